@@ -1,0 +1,9 @@
+"""Shared test fixtures."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+# The finite-element reference lives beside the tests, not in the package.
+sys.path.insert(0, str(Path(__file__).parent))

@@ -1,0 +1,148 @@
+"""The general exact solver against Eq. (5), a finite-element model and its own limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fe_reference import FEBeam
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from augerviz.beam import BeamBatch, fundamental_matrix, natural_alphas
+from augerviz.closedform import base_frequencies_hz
+from augerviz.faults import Condition, DrillState, natural_frequencies_hz
+from augerviz.tube import DEFAULT_TUBE
+
+EI = DEFAULT_TUBE.flexural_rigidity_nm2
+M = DEFAULT_TUBE.mass_per_length_kg_per_m
+
+
+def test_hollow_tube_base_model_gives_paper_frequencies() -> None:
+    f = natural_frequencies_hz(DrillState(1.0, 0.0), n_modes=2)
+    assert f == pytest.approx([9.0, 94.7], abs=0.05)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    ks=st.floats(1e3, 1e8),
+    bs=st.floats(10.0, 1e6),
+    length=st.floats(0.5, 4.0),
+)
+def test_general_solver_matches_closed_form_eq5(ks: float, bs: float, length: float) -> None:
+    closed = base_frequencies_hz(ks, bs, length, n_modes=2)
+    general = natural_frequencies_hz(DrillState(length, 0.0, ks_n_per_m=ks, bs_nm_per_rad=bs),
+                                     n_modes=2)
+    np.testing.assert_allclose(general, closed, rtol=1e-6)
+
+
+@pytest.mark.parametrize("p", [0.0, 1.3, -2.0])
+@pytest.mark.parametrize("q", [-400.0, -1.0, 0.0, 1e-9, 0.4225, 50.0])
+def test_fundamental_matrix_solves_the_ode(p: float, q: float) -> None:
+    """Φ(0) = I and Φ' = AΦ with the companion matrix of U'''' + pU'' + qU = 0,
+    including the coincident-root case q = p²/4 (0.4225 for p = 1.3)."""
+    x = np.linspace(0.0, 1.0, 41)
+    phi = fundamental_matrix(p, q, x)
+    np.testing.assert_allclose(phi[0], np.eye(4), atol=1e-14)
+    A = np.zeros((4, 4))
+    A[0, 1] = A[1, 2] = A[2, 3] = 1.0
+    A[3, 0], A[3, 2] = -q, -p
+    h = 1e-6
+    dphi = (fundamental_matrix(p, q, x[1:-1] + h) - fundamental_matrix(p, q, x[1:-1] - h)) / (2 * h)
+    scale = np.max(np.abs(phi)) + 1.0
+    np.testing.assert_allclose(dphi, A @ phi[1:-1], atol=2e-6 * scale)
+
+
+def test_alpha4_equal_d_boundary_is_continuous() -> None:
+    """Across μα⁴ = D the impulse solution switches branch; Φ must not jump or blow up."""
+    qs = np.array([-1e-7, -1e-12, 0.0, 1e-12, 1e-7])
+    phi = fundamental_matrix(0.0, qs, 0.7)
+    assert np.all(np.isfinite(phi))
+    np.testing.assert_allclose(phi, np.broadcast_to(phi[2], phi.shape), rtol=0, atol=1e-6)
+
+
+def _fe(state: DrillState, zones=(), springs=()) -> FEBeam:
+    return FEBeam(
+        state.length_m, EI, M,
+        zones=[(state.surface_m, state.length_m + 1e-12, state.kd_n_per_m2, 1.0, 0.0), *zones],
+        springs=[(0.0, state.ks_n_per_m, state.bs_nm_per_rad), *springs],
+    )
+
+
+@pytest.mark.parametrize(
+    ("length", "depth"), [(1.0, 0.0), (1.0, 0.1), (1.0, 0.3), (2.0, 0.5), (3.75, 2.77), (4.0, 1.0)]
+)
+def test_nominal_model_matches_finite_elements(length: float, depth: float) -> None:
+    state = DrillState(length, depth)
+    exact = natural_frequencies_hz(state, n_modes=3)
+    fe = _fe(state).frequencies_hz(n_elements=48, n_modes=3)
+    np.testing.assert_allclose(exact, fe, rtol=5e-3)
+
+
+@pytest.mark.parametrize(
+    ("length", "depth", "strength", "location"),
+    [(1.0, 0.5, 0.3, 0.8), (1.0, 0.5, 0.9, 0.6), (2.0, 0.7, 0.6, 1.5), (2.0, 0.5, 1.0, 1.7)],
+)
+def test_jammed_model_matches_finite_elements(
+    length: float, depth: float, strength: float, location: float
+) -> None:
+    from augerviz.faults import REFERENCE_BETA_NM_PER_RAD, REFERENCE_KAPPA_N_PER_M, spring_from_severity
+
+    state = DrillState(length, depth)
+    exact = natural_frequencies_hz(state, Condition("jamming", strength, location), n_modes=3)
+    kz = float(spring_from_severity(strength, REFERENCE_KAPPA_N_PER_M))
+    bz = float(spring_from_severity(strength, REFERENCE_BETA_NM_PER_RAD))
+    fe = _fe(state, springs=[(location, kz, bz)]).frequencies_hz(n_elements=60, n_modes=3)
+    np.testing.assert_allclose(exact, fe, rtol=5e-3)
+
+
+def test_axially_loaded_segments_match_finite_elements() -> None:
+    """Compression with a tip support, and tension, through the geometric stiffness."""
+    state = DrillState(2.0, 0.6)
+    for condition, zones, springs in (
+        (Condition("hard_material", axial_load_n=400.0, severity=0.5), None, None),
+        (Condition("corkscrewing", severity=0.8), None, None),
+    ):
+        from augerviz.faults import state_batch
+
+        b = state_batch(state, condition)
+        zones = [
+            (0.0, state.surface_m, 0.0, 1.0, b.segment_compression_n[0, 0]),
+            (state.surface_m, 2.0 + 1e-12, state.kd_n_per_m2, 1.0, b.segment_compression_n[0, 1]),
+        ]
+        springs = [(0.0, state.ks_n_per_m, state.bs_nm_per_rad),
+                   (2.0, b.tip_translational_n_per_m[0], b.tip_rotational_nm_per_rad[0])]
+        fe = FEBeam(2.0, EI, M, zones=zones, springs=springs).frequencies_hz(60, 3)
+        exact = natural_frequencies_hz(state, condition)
+        np.testing.assert_allclose(exact, fe, rtol=5e-3)
+
+
+def test_batch_equals_one_by_one() -> None:
+    rng = np.random.default_rng(3)
+    lengths = rng.uniform(1.0, 4.0, 12)
+    depths = rng.uniform(0.0, 1.0, 12) * lengths
+    from augerviz.faults import batch_frequencies_hz, beam_batch
+
+    batch = beam_batch(lengths, depths, "nominal")
+    together = batch_frequencies_hz(batch, 3)
+    for i in range(12):
+        alone = natural_frequencies_hz(DrillState(lengths[i], depths[i]))
+        np.testing.assert_allclose(together[i], alone, rtol=1e-9)
+
+
+def test_infinite_spring_is_the_limit_of_finite_ones() -> None:
+    state = DrillState(1.0, 0.5)
+    fixed = natural_frequencies_hz(state, Condition("jamming", 1.0, 0.75))
+    near = natural_frequencies_hz(state, Condition("jamming", 1.0 - 1e-7, 0.75))
+    np.testing.assert_allclose(near, fixed, rtol=1e-4)
+
+
+def test_zero_length_segments_change_nothing() -> None:
+    kw = dict(length_m=1.5, flexural_rigidity_nm2=EI, mass_per_length_kg_per_m=M,
+              segment_foundation_n_per_m2=[[0.0, 1e6, 1e6]], segment_mass_ratio=1.0,
+              segment_compression_n=0.0, head_translational_n_per_m=712e3,
+              head_rotational_nm_per_rad=4706.0, tip_translational_n_per_m=0.0,
+              tip_rotational_nm_per_rad=0.0, joint_translational_n_per_m=0.0,
+              joint_rotational_nm_per_rad=0.0)
+    a = natural_alphas(BeamBatch.from_arrays(segment_fraction=[[0.6, 0.4, 0.0]], **kw))
+    b = natural_alphas(BeamBatch.from_arrays(segment_fraction=[[0.6, 0.0, 0.4]], **kw))
+    np.testing.assert_allclose(a, b, rtol=1e-10)
