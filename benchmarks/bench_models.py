@@ -9,14 +9,12 @@ import sys
 import time
 from pathlib import Path
 
-import _pin
-
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from fe_reference import FEBeam  # noqa: E402
+import _pin
 
-from augerviz.faults import (  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from augerviz.faults import (
     CONDITIONS,
     Condition,
     DrillState,
@@ -24,7 +22,8 @@ from augerviz.faults import (  # noqa: E402
     beam_batch,
     natural_frequencies_hz,
 )
-from augerviz.tube import DEFAULT_TUBE  # noqa: E402
+from augerviz.tube import DEFAULT_TUBE
+from fe_reference import FEBeam
 
 
 def best_of(fn, repeat: int = 7, number: int = 20) -> float:
@@ -67,8 +66,13 @@ def main() -> None:
     state = DrillState(2.0, 0.7)
     exact = natural_frequencies_hz(state)
     ei, m = DEFAULT_TUBE.flexural_rigidity_nm2, DEFAULT_TUBE.mass_per_length_kg_per_m
-    fe = FEBeam(2.0, ei, m, zones=[(1.3, 2.0 + 1e-12, state.kd_n_per_m2, 1.0, 0.0)],
-                springs=[(0.0, state.ks_n_per_m, state.bs_nm_per_rad)])
+    fe = FEBeam(
+        2.0,
+        ei,
+        m,
+        zones=[(1.3, 2.0 + 1e-12, state.kd_n_per_m2, 1.0, 0.0)],
+        springs=[(0.0, state.ks_n_per_m, state.bs_nm_per_rad)],
+    )
     t_exact = best_of(lambda: natural_frequencies_hz(state))
     for target in (1e-3, 1e-4, 1e-5):
         for n_el in (4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128):
@@ -76,8 +80,10 @@ def main() -> None:
             if err <= target:
                 break
         t_fe = best_of(lambda k=n_el: fe.frequencies_hz(k, 3), repeat=5, number=5)
-        print(f"  error ≤ {target:.0e}: FE needs {n_el:3d} elements, {t_fe * 1e3:7.2f} ms; "
-              f"exact {t_exact * 1e3:.3f} ms → exact is {t_fe / t_exact:5.1f}× faster")
+        print(
+            f"  error ≤ {target:.0e}: FE needs {n_el:3d} elements, {t_fe * 1e3:7.2f} ms; "
+            f"exact {t_exact * 1e3:.3f} ms → exact is {t_fe / t_exact:5.1f}× faster"
+        )
 
 
 if __name__ == "__main__":

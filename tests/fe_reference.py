@@ -8,6 +8,7 @@ stiffness and consistent geometric stiffness for the axial load; springs added a
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,7 +37,7 @@ class FEBeam:
         points |= {s[0] for s in self.springs}
         points = sorted(p for p in points if 0.0 <= p <= self.length_m)
         nodes = [points[0]]
-        for a, b in zip(points[:-1], points[1:], strict=True):
+        for a, b in itertools.pairwise(points):
             n = max(1, round(n_elements * (b - a) / self.length_m))
             nodes.extend(np.linspace(a, b, n + 1)[1:])
         nodes = np.array(nodes)
@@ -48,29 +49,41 @@ class FEBeam:
             h = nodes[e + 1] - nodes[e]
             k_f, mu, p = self.properties(0.5 * (nodes[e] + nodes[e + 1]))
             m = self.mass_kg_per_m * mu
-            ke = ei / h**3 * np.array(
-                [
-                    [12, 6 * h, -12, 6 * h],
-                    [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-                    [-12, -6 * h, 12, -6 * h],
-                    [6 * h, 2 * h * h, -6 * h, 4 * h * h],
-                ]
+            ke = (
+                ei
+                / h**3
+                * np.array(
+                    [
+                        [12, 6 * h, -12, 6 * h],
+                        [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                        [-12, -6 * h, 12, -6 * h],
+                        [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+                    ]
+                )
             )
-            me = h / 420.0 * np.array(
-                [
-                    [156, 22 * h, 54, -13 * h],
-                    [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-                    [54, 13 * h, 156, -22 * h],
-                    [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
-                ]
+            me = (
+                h
+                / 420.0
+                * np.array(
+                    [
+                        [156, 22 * h, 54, -13 * h],
+                        [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                        [54, 13 * h, 156, -22 * h],
+                        [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+                    ]
+                )
             )
-            kg = 1.0 / (30.0 * h) * np.array(
-                [
-                    [36, 3 * h, -36, 3 * h],
-                    [3 * h, 4 * h * h, -3 * h, -h * h],
-                    [-36, -3 * h, 36, -3 * h],
-                    [3 * h, -h * h, -3 * h, 4 * h * h],
-                ]
+            kg = (
+                1.0
+                / (30.0 * h)
+                * np.array(
+                    [
+                        [36, 3 * h, -36, 3 * h],
+                        [3 * h, 4 * h * h, -3 * h, -h * h],
+                        [-36, -3 * h, 36, -3 * h],
+                        [3 * h, -h * h, -3 * h, 4 * h * h],
+                    ]
+                )
             )
             dofs = slice(2 * e, 2 * e + 4)
             K[dofs, dofs] += ke + k_f * me - p * kg
@@ -85,7 +98,9 @@ class FEBeam:
                     K[dof, dof] += k
         free = np.setdiff1d(np.arange(ndof), fixed)
         w2 = scipy.linalg.eigh(
-            K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True,
+            K[np.ix_(free, free)],
+            M[np.ix_(free, free)],
+            eigvals_only=True,
             subset_by_index=[0, n_modes - 1],
         )
         return np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi)

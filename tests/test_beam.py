@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fe_reference import FEBeam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from augerviz.beam import BeamBatch, fundamental_matrix, natural_alphas
 from augerviz.closedform import base_frequencies_hz
-from augerviz.faults import Condition, DrillState, natural_frequencies_hz
+from augerviz.faults import Condition, DrillState, natural_frequencies_hz, state_batch
 from augerviz.tube import DEFAULT_TUBE
+from fe_reference import FEBeam
 
 EI = DEFAULT_TUBE.flexural_rigidity_nm2
 M = DEFAULT_TUBE.mass_per_length_kg_per_m
@@ -30,8 +30,9 @@ def test_hollow_tube_base_model_gives_paper_frequencies() -> None:
 )
 def test_general_solver_matches_closed_form_eq5(ks: float, bs: float, length: float) -> None:
     closed = base_frequencies_hz(ks, bs, length, n_modes=2)
-    general = natural_frequencies_hz(DrillState(length, 0.0, ks_n_per_m=ks, bs_nm_per_rad=bs),
-                                     n_modes=2)
+    general = natural_frequencies_hz(
+        DrillState(length, 0.0, ks_n_per_m=ks, bs_nm_per_rad=bs), n_modes=2
+    )
     np.testing.assert_allclose(general, closed, rtol=1e-6)
 
 
@@ -62,7 +63,9 @@ def test_alpha4_equal_d_boundary_is_continuous() -> None:
 
 def _fe(state: DrillState, zones=(), springs=()) -> FEBeam:
     return FEBeam(
-        state.length_m, EI, M,
+        state.length_m,
+        EI,
+        M,
         zones=[(state.surface_m, state.length_m + 1e-12, state.kd_n_per_m2, 1.0, 0.0), *zones],
         springs=[(0.0, state.ks_n_per_m, state.bs_nm_per_rad), *springs],
     )
@@ -85,7 +88,11 @@ def test_nominal_model_matches_finite_elements(length: float, depth: float) -> N
 def test_jammed_model_matches_finite_elements(
     length: float, depth: float, strength: float, location: float
 ) -> None:
-    from augerviz.faults import REFERENCE_BETA_NM_PER_RAD, REFERENCE_KAPPA_N_PER_M, spring_from_severity
+    from augerviz.faults import (
+        REFERENCE_BETA_NM_PER_RAD,
+        REFERENCE_KAPPA_N_PER_M,
+        spring_from_severity,
+    )
 
     state = DrillState(length, depth)
     exact = natural_frequencies_hz(state, Condition("jamming", strength, location), n_modes=3)
@@ -98,19 +105,19 @@ def test_jammed_model_matches_finite_elements(
 def test_axially_loaded_segments_match_finite_elements() -> None:
     """Compression with a tip support, and tension, through the geometric stiffness."""
     state = DrillState(2.0, 0.6)
-    for condition, zones, springs in (
-        (Condition("hard_material", axial_load_n=400.0, severity=0.5), None, None),
-        (Condition("corkscrewing", severity=0.8), None, None),
+    for condition in (
+        Condition("hard_material", axial_load_n=400.0, severity=0.5),
+        Condition("corkscrewing", severity=0.8),
     ):
-        from augerviz.faults import state_batch
-
         b = state_batch(state, condition)
         zones = [
             (0.0, state.surface_m, 0.0, 1.0, b.segment_compression_n[0, 0]),
             (state.surface_m, 2.0 + 1e-12, state.kd_n_per_m2, 1.0, b.segment_compression_n[0, 1]),
         ]
-        springs = [(0.0, state.ks_n_per_m, state.bs_nm_per_rad),
-                   (2.0, b.tip_translational_n_per_m[0], b.tip_rotational_nm_per_rad[0])]
+        springs = [
+            (0.0, state.ks_n_per_m, state.bs_nm_per_rad),
+            (2.0, b.tip_translational_n_per_m[0], b.tip_rotational_nm_per_rad[0]),
+        ]
         fe = FEBeam(2.0, EI, M, zones=zones, springs=springs).frequencies_hz(60, 3)
         exact = natural_frequencies_hz(state, condition)
         np.testing.assert_allclose(exact, fe, rtol=5e-3)
@@ -137,12 +144,20 @@ def test_infinite_spring_is_the_limit_of_finite_ones() -> None:
 
 
 def test_zero_length_segments_change_nothing() -> None:
-    kw = dict(length_m=1.5, flexural_rigidity_nm2=EI, mass_per_length_kg_per_m=M,
-              segment_foundation_n_per_m2=[[0.0, 1e6, 1e6]], segment_mass_ratio=1.0,
-              segment_compression_n=0.0, head_translational_n_per_m=712e3,
-              head_rotational_nm_per_rad=4706.0, tip_translational_n_per_m=0.0,
-              tip_rotational_nm_per_rad=0.0, joint_translational_n_per_m=0.0,
-              joint_rotational_nm_per_rad=0.0)
+    kw = dict(
+        length_m=1.5,
+        flexural_rigidity_nm2=EI,
+        mass_per_length_kg_per_m=M,
+        segment_foundation_n_per_m2=[[0.0, 1e6, 1e6]],
+        segment_mass_ratio=1.0,
+        segment_compression_n=0.0,
+        head_translational_n_per_m=712e3,
+        head_rotational_nm_per_rad=4706.0,
+        tip_translational_n_per_m=0.0,
+        tip_rotational_nm_per_rad=0.0,
+        joint_translational_n_per_m=0.0,
+        joint_rotational_nm_per_rad=0.0,
+    )
     a = natural_alphas(BeamBatch.from_arrays(segment_fraction=[[0.6, 0.4, 0.0]], **kw))
     b = natural_alphas(BeamBatch.from_arrays(segment_fraction=[[0.6, 0.0, 0.4]], **kw))
     np.testing.assert_allclose(a, b, rtol=1e-10)

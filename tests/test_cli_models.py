@@ -25,20 +25,46 @@ def test_frequencies_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 0
     rec = json.loads(out)
     assert rec["frequencies_hz"] == pytest.approx(
-        list(natural_frequencies_hz(DrillState(1.0, 0.3))), rel=1e-12)
+        list(natural_frequencies_hz(DrillState(1.0, 0.3))), rel=1e-12
+    )
     for key in ("length_m", "depth_m", "kd_n_per_m2", "ks_n_per_m", "bs_nm_per_rad"):
         assert key in rec
 
 
 def test_jam_by_strength_and_by_springs(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "frequencies", "--length", "1", "--depth", "0.5", "--fault",
-                       "jamming", "--strength", "0.6", "--location", "0.8", "--json")
+    _, out, _ = run(
+        capsys,
+        "frequencies",
+        "--length",
+        "1",
+        "--depth",
+        "0.5",
+        "--fault",
+        "jamming",
+        "--strength",
+        "0.6",
+        "--location",
+        "0.8",
+        "--json",
+    )
     rec = json.loads(out)
     expected = natural_frequencies_hz(DrillState(1.0, 0.5), Condition("jamming", 0.6, 0.8))
     assert rec["frequencies_hz"] == pytest.approx(list(expected))
-    code, out, _ = run(capsys, "frequencies", "--length", "1", "--depth", "0.5", "--kz",
-                       str(rec["kz_n_per_m"]), "--bz", str(rec["bz_nm_per_rad"]),
-                       "--location", "0.8", "--json")
+    _code, out, _ = run(
+        capsys,
+        "frequencies",
+        "--length",
+        "1",
+        "--depth",
+        "0.5",
+        "--kz",
+        str(rec["kz_n_per_m"]),
+        "--bz",
+        str(rec["bz_nm_per_rad"]),
+        "--location",
+        "0.8",
+        "--json",
+    )
     again = json.loads(out)
     assert again["fault"] == "jamming"
     assert again["frequencies_hz"] == pytest.approx(rec["frequencies_hz"], rel=1e-9)
@@ -63,7 +89,7 @@ def test_bad_input_is_one_line_exit_2(capsys: pytest.CaptureFixture[str], args: 
         code = main(["frequencies", *args])
     except SystemExit as exc:  # argparse type errors exit directly
         code = exc.code
-    out, err = capsys.readouterr()
+    _out, err = capsys.readouterr()
     assert code == 2
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
@@ -95,7 +121,7 @@ def test_batch_error_names_the_line(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 def test_calibrate_json(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "calibrate", "--json")
+    _code, out, _ = run(capsys, "calibrate", "--json")
     rec = json.loads(out)
     assert {"ks_n_per_m", "bs_nm_per_rad", "kd_n_per_m2", "table1"} <= set(rec)
     assert len(rec["table1"]) == 9
@@ -108,5 +134,5 @@ def test_model_commands_do_not_import_viser_or_torch() -> None:
         "bad = [m for m in ('viser', 'torch', 'h5py', 'trimesh') if m in sys.modules]; "
         "sys.exit(1 if bad else 0)"
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr

@@ -27,17 +27,20 @@ def test_severity_zero_is_exactly_nominal(fault: str, length: float, depth: floa
     state = DrillState(length, depth)
     nominal = natural_frequencies_hz(state)
     # Identical up to the root solver's tolerance (xtol 1e-10 in α).
-    np.testing.assert_allclose(natural_frequencies_hz(state, Condition(fault, 0.0)), nominal,
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        natural_frequencies_hz(state, Condition(fault, 0.0)), nominal, rtol=1e-9
+    )
 
 
 def test_jam_strength_one_is_fixed_at_location() -> None:
     """s → 1 approaches the beam fixed at L′ (FE with the DOFs removed is in test_beam)."""
     state = DrillState(1.0, 0.5)
-    fixed = natural_frequencies_hz(state, Condition("jamming", kz_n_per_m=np.inf,
-                                                    bz_nm_per_rad=np.inf, location_m=0.8))
-    by_strength = [natural_frequencies_hz(state, Condition("jamming", s, 0.8))
-                   for s in (0.9, 0.99, 0.999, 1.0)]
+    fixed = natural_frequencies_hz(
+        state, Condition("jamming", kz_n_per_m=np.inf, bz_nm_per_rad=np.inf, location_m=0.8)
+    )
+    by_strength = [
+        natural_frequencies_hz(state, Condition("jamming", s, 0.8)) for s in (0.9, 0.99, 0.999, 1.0)
+    ]
     gaps = [np.max(np.abs(f / fixed - 1)) for f in by_strength]
     assert gaps[-1] < 1e-12
     assert gaps[0] > gaps[1] > gaps[2] > gaps[3]
@@ -60,7 +63,7 @@ def test_each_fault_has_its_own_signature() -> None:
         shifts[fault] = np.log(f / nominal)
     names = list(shifts)
     for i, a in enumerate(names):
-        for b in names[i + 1:]:
+        for b in names[i + 1 :]:
             va, vb = shifts[a], shifts[b]
             distinct_direction = abs(np.arctan2(va[1], va[0]) - np.arctan2(vb[1], vb[0])) > 0.05
             distinct_size = abs(np.linalg.norm(va) / np.linalg.norm(vb) - 1) > 0.2
@@ -76,7 +79,7 @@ def test_spring_mapping_roundtrip() -> None:
 
 
 def test_mixed_batch_keeps_row_order() -> None:
-    names = list(FAULTS) + ["nominal"]
+    names = [*list(FAULTS), "nominal"]
     batch = beam_batch(np.full(7, 1.5), np.full(7, 0.6), names, np.full(7, 0.7))
     together = batch_frequencies_hz(batch, 3)
     for i, name in enumerate(names):

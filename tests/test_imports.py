@@ -8,8 +8,13 @@ import sys
 import pytest
 
 CORE = [
-    "augerviz.tube", "augerviz.beam", "augerviz.faults", "augerviz.modes",
-    "augerviz.closedform", "augerviz.calibration", "augerviz.measurements",
+    "augerviz.tube",
+    "augerviz.beam",
+    "augerviz.faults",
+    "augerviz.modes",
+    "augerviz.closedform",
+    "augerviz.calibration",
+    "augerviz.measurements",
 ]
 OPTIONAL = ["augerviz.harmonics", "augerviz.spectrum", "augerviz.peaks", "augerviz.recording"]
 
@@ -24,5 +29,5 @@ def test_core_module_imports_neither_viser_nor_torch(module: str) -> None:
         "bad = [m for m in ('viser', 'torch', 'trimesh') if m in sys.modules]\n"
         "print(bad); sys.exit(1 if bad else 0)\n"
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr

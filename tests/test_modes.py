@@ -34,14 +34,20 @@ def test_fixed_jam_has_zero_deflection_and_slope() -> None:
     alphas = natural_alphas(batch, 3)[0]
     v = mode_values(batch, alphas, [0.8 - 1e-12, 0.8 + 1e-12], derivatives=1)
     for k in range(3):
-        assert np.max(np.abs(v[k])) < 1e-8 * np.max(np.abs(mode_values(batch, alphas[k:k+1],
-                                                      np.linspace(0, 1, 101), 1)))
+        assert np.max(np.abs(v[k])) < 1e-8 * np.max(
+            np.abs(mode_values(batch, alphas[k : k + 1], np.linspace(0, 1, 101), 1))
+        )
 
 
 @pytest.mark.parametrize(
     "condition",
-    [Condition(), Condition("choking", 0.8), Condition("jamming", 0.6, 1.6),
-     Condition("hard_material", 0.7), Condition("corkscrewing", 1.0)],
+    [
+        Condition(),
+        Condition("choking", 0.8),
+        Condition("jamming", 0.6, 1.6),
+        Condition("hard_material", 0.7),
+        Condition("corkscrewing", 1.0),
+    ],
 )
 def test_shapes_are_mass_orthogonal(condition: Condition) -> None:
     state = DrillState(2.0, 0.7)

@@ -29,6 +29,7 @@ refinement finds the roots in order.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -226,7 +227,7 @@ def _impulse_series(p: FloatArray, q: FloatArray, x: FloatArray) -> FloatArray:
     t_odd = x.copy()  # x^(2k-1)/(2k-1)! at k=1 → x
     t_even = np.ones_like(x)  # x^(2k-2)/(2k-2)! at k=1 → 1
     for k in range(1, n + 1):
-        # a_k for S: x^(2k+1)/(2k+1)!  ; C: x^(2k)/(2k)!  ; sS: x^(2k-1)/(2k-1)!  ; sC: x^(2k-2)/(2k-2)!
+        # a_k of S, C, sS, sC: x^(2k+1)/(2k+1)!, x^(2k)/(2k)!, x^(2k-1)/(2k-1)!, x^(2k-2)/(2k-2)!
         t_even_next = t_odd * x / (2 * k)  # x^(2k)/(2k)!
         t_odd_next = t_even_next * x / (2 * k + 1)  # x^(2k+1)/(2k+1)!
         g[0] += t_odd_next * h
@@ -345,7 +346,7 @@ class CharacteristicSystem:
     def block_segments(self) -> list[range]:
         """Segment indices of each block."""
         edges = [-1, *self.breaks, self.batch.n_segments - 1]
-        return [range(a + 1, b + 1) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        return [range(a + 1, b + 1) for a, b in itertools.pairwise(edges)]
 
     def matrix(
         self, alpha: ArrayLike, rows: NDArray[np.intp] | None = None
@@ -474,7 +475,9 @@ def _refine(
     side = np.zeros(a.shape, dtype=int)
     for _ in range(80):
         denom = fb - fa
-        c = np.where(denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b))
+        c = np.where(
+            denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b)
+        )
         bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b)))
         c = np.where(bad, 0.5 * (a + b), c)
         fc = f(c)

@@ -51,6 +51,7 @@ def base_frequencies_hz(
 ) -> NDArray[np.float64]:
     """Roots of Eq. (5) by a fine scan and Brent's method, as Hz (``α⁴ = ω² m L⁴/EI``)."""
     sk, sb = support_numbers(ks_n_per_m, bs_nm_per_rad, length_m, tube)
+
     # Eq. (5) grows like e^α; divide by cosh α so the scan stays in range.
     def f(a: float) -> float:
         return float(eq5_residual(a, sk, sb)) / math.cosh(a)

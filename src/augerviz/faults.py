@@ -45,9 +45,9 @@ from augerviz.tube import (
 )
 
 __all__ = [
-    "CONDITIONS",
     "CHOKING_MASS_GAIN",
     "CHOKING_STIFFENING",
+    "CONDITIONS",
     "CORKSCREW_MAX_TENSION_N",
     "HARD_MATERIAL_MAX_LOAD_N",
     "LOCATED_CONDITIONS",
@@ -55,13 +55,13 @@ __all__ = [
     "REFERENCE_KAPPA_N_PER_M",
     "Condition",
     "DrillState",
-    "beam_batch",
     "batch_frequencies_hz",
+    "beam_batch",
     "frequencies_from_alphas",
     "natural_frequencies_hz",
-    "state_batch",
     "severity_from_spring",
     "spring_from_severity",
+    "state_batch",
 ]
 
 CONDITIONS: tuple[str, ...] = (
@@ -160,7 +160,9 @@ class Condition:
 
     def __post_init__(self) -> None:
         if self.name not in CONDITIONS:
-            raise InputError(f"fault {self.name!r} is unknown; choose one of {', '.join(CONDITIONS)}")
+            raise InputError(
+                f"fault {self.name!r} is unknown; choose one of {', '.join(CONDITIONS)}"
+            )
         if not (0.0 <= self.severity <= 1.0):
             raise InputError(f"strength = {self.severity:g}: must be between 0 and 1")
         for label, value in (("kz", self.kz_n_per_m), ("bz", self.bz_nm_per_rad)):
@@ -214,10 +216,21 @@ def beam_batch(
         except KeyError as exc:
             raise InputError(f"fault {exc.args[0]!r} is unknown") from None
     arrays = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (
-            length_m, depth_m, severity, location_m, kd_n_per_m2, ks_n_per_m, bs_nm_per_rad,
-            kz_n_per_m, bz_nm_per_rad, axial_load_n,
-        )),
+        *(
+            np.asarray(a, dtype=float)
+            for a in (
+                length_m,
+                depth_m,
+                severity,
+                location_m,
+                kd_n_per_m2,
+                ks_n_per_m,
+                bs_nm_per_rad,
+                kz_n_per_m,
+                bz_nm_per_rad,
+                axial_load_n,
+            )
+        ),
         cond.astype(int),
     )
     L, depth, s, loc, kd, ks, bs, kz_in, bz_in, load_in, code = (a.reshape(-1) for a in arrays)

@@ -128,7 +128,9 @@ def _modal_mass(batch: BeamBatch, alphas: FloatArray) -> FloatArray:
             continue
         z.append(0.5 * (b - a) * nodes + 0.5 * (a + b))
         w.append(
-            0.5 * (b - a) * weights
+            0.5
+            * (b - a)
+            * weights
             * batch.mass_per_length_kg_per_m[0]
             * batch.segment_mass_ratio[0, s]
         )
@@ -164,123 +166,6 @@ def mode_set(
         peak=np.max(np.abs(raw[:, z.size :]), axis=1),
         length_m=state.length_m,
     )
-
-
-def observability(self, sensor_position_m: float) -> FloatArray:
-        """``|U_n(z_s)| / max |U_n|`` by interpolation of the sampled shapes."""
-        values = np.array([np.interp(sensor_position_m, self.z_m, s) for s in self.shapes])
-        return np.abs(values) / self.peak
-
-
-def _segment_starts(batch: BeamBatch) -> FloatArray:
-    return np.concatenate([[0.0], np.cumsum(batch.segment_fraction[0])])
-
-
-def _mode_coefficients(system: CharacteristicSystem, alphas: FloatArray) -> list[FloatArray]:
-    """Per mode, the state ``(U, U', U'', U''')`` at the start of every segment, ``(S, 4)``."""
-    G, transfers = system.matrix(alphas[None, :])
-    plain = system.plain[0]
-    out = []
-    for k in range(alphas.size):
-        _, _, vt = np.linalg.svd(G[0, k])
-        c = vt[-1]
-        starts = np.zeros((system.batch.n_segments, 4))
-        for b, segs in enumerate(system.block_segments()):
-            y = c[4 * b : 4 * b + 4]
-            starts[segs[0]] = y
-            for i, s in enumerate(segs[1:]):
-                starts[s] = plain[s - 1] @ (transfers[b][i][0, k] @ y)
-        out.append(starts)
-    return out
-
-
-def mode_values(
-    batch: BeamBatch, alphas: ArrayLike, z_m: ArrayLike, derivatives: int = 0
-) -> FloatArray:
-    """Raw (unnormalised) mode values of a one-beam batch at ``z_m``.
-
-    Returns ``(n_modes, derivatives + 1, nz)``: ``U`` and its derivatives with respect to
-    ``z`` (SI, 1/m per order) up to the third.
-    """
-    if batch.size != 1:
-        raise ValueError("mode_values takes a one-beam batch")
-    alphas = np.atleast_1d(np.asarray(alphas, dtype=float))
-    z = np.atleast_1d(np.asarray(z_m, dtype=float))
-    system = CharacteristicSystem(batch)
-    length = float(batch.length_m[0])
-    eta = z / length
-    starts = _segment_starts(batch)
-    seg = np.clip(np.searchsorted(starts, eta, side="right") - 1, 0, batch.n_segments - 1)
-    # A point on a joint belongs to the next non-empty segment; the bit to the last one.
-    for s in range(batch.n_segments - 1, -1, -1):
-        if batch.segment_fraction[0, s] == 0:
-            seg = np.where(seg == s, s + 1 if s + 1 < batch.n_segments else s - 1, seg)
-    seg = np.clip(seg, 0, batch.n_segments - 1)
-    local = np.clip(eta - starts[seg], 0.0, None)
-    out = np.empty((alphas.size, derivatives + 1, z.size))
-    scale = length ** -np.arange(derivatives + 1)
-    for k, starts_k in enumerate(_mode_coefficients(system, alphas)):
-        q = system.D[0, seg] - system.mu[0, seg] * alphas[k] ** 4
-        phi = fundamental_matrix(system.p[0, seg], q, local)  # (nz, 4, 4)
-        state = np.einsum("zij,zj->zi", phi, starts_k[seg])
-        out[k] = state[:, : derivatives + 1].T * scale[:, None]
-    return out
-
-
-def _modal_mass(batch: BeamBatch, alphas: FloatArray) -> FloatArray:
-    """``∫ m(z) U² dz`` of the raw shapes, Gauss–Legendre on each segment."""
-    nodes, weights = np.polynomial.legendre.leggauss(_QUAD_POINTS)
-    length = float(batch.length_m[0])
-    starts = _segment_starts(batch) * length
-    z, w = [], []
-    for s in range(batch.n_segments):
-        a, b = starts[s], starts[s + 1]
-        if b <= a:
-            continue
-        z.append(0.5 * (b - a) * nodes + 0.5 * (a + b))
-        w.append(
-            0.5 * (b - a) * weights
-            * batch.mass_per_length_kg_per_m[0]
-            * batch.segment_mass_ratio[0, s]
-        )
-    zq, wq = np.concatenate(z), np.concatenate(w)
-    values = mode_values(batch, alphas, zq)[:, 0]
-    return values**2 @ wq
-
-
-def mode_set(
-    state: DrillState,
-    condition: Condition | None = None,
-    n_modes: int = 3,
-    n_points: int = 201,
-    z_m: ArrayLike | None = None,
-) -> ModeSet:
-    """Frequencies and mass-normalised shapes of the first ``n_modes`` modes."""
-    batch = state_batch(state, condition or Condition())
-    alphas = natural_alphas(batch, n_modes)[0]
-    freqs = frequencies_from_alphas(batch, alphas[None, :])[0]
-    z = np.linspace(0.0, state.length_m, n_points) if z_m is None else np.asarray(z_m, float)
-    # The peak is searched on a fine grid whatever the caller samples.
-    fine = np.linspace(0.0, state.length_m, 801)
-    raw = mode_values(batch, alphas, np.concatenate([z, fine]))[:, 0]
-    raw = raw / np.sqrt(_modal_mass(batch, alphas))[:, None]
-    fine_vals = raw[:, z.size :]
-    idx = np.argmax(np.abs(fine_vals), axis=1)
-    sign = np.sign(fine_vals[np.arange(alphas.size), idx])
-    raw *= np.where(sign == 0, 1.0, sign)[:, None]
-    return ModeSet(
-        frequencies_hz=freqs,
-        z_m=z,
-        shapes=raw[:, : z.size],
-        peak=np.max(np.abs(raw[:, z.size :]), axis=1),
-        length_m=state.length_m,
-    )
-
-
-def batch_frequencies_hz_from_alphas(batch: BeamBatch, alphas: FloatArray) -> FloatArray:
-    from augerviz.beam import omega_scale_rad_per_s
-
-    return alphas**2 * omega_scale_rad_per_s(batch)[0] / (2.0 * np.pi)
 
 
 def observability(
@@ -292,4 +177,3 @@ def observability(
     """Frequencies and relative amplitude at the sensor of the first ``n_modes`` modes."""
     modes = mode_set(state, condition, n_modes)
     return modes.frequencies_hz, modes.observability(sensor_position_m)
-

@@ -9,11 +9,11 @@ import math
 from dataclasses import dataclass
 
 __all__ = [
+    "DEFAULT_TUBE",
     "PAPER_BS_NM_PER_RAD",
     "PAPER_KD_N_PER_M2",
     "PAPER_KS_N_PER_M",
     "AugerTube",
-    "DEFAULT_TUBE",
 ]
 
 #: Paper values fitted to the stationary 9 Hz / 95 Hz modes (Sec. III.C, Eq. 5).

@@ -18,8 +18,19 @@ from augerviz.errors import InputError
 __all__ = ["register"]
 
 #: CSV columns of ``--batch``, named like the long flags.
-BATCH_COLUMNS = ("length", "depth", "kd", "ks", "bs", "fault", "strength", "location", "kz", "bz",
-                 "load")
+BATCH_COLUMNS = (
+    "length",
+    "depth",
+    "kd",
+    "ks",
+    "bs",
+    "fault",
+    "strength",
+    "location",
+    "kz",
+    "bz",
+    "load",
+)
 
 
 def _number(text: str) -> float:
@@ -44,19 +55,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--kd", type=_number, help="Winkler foundation modulus κD, N/m² (1333e3)")
     p.add_argument("--ks", type=_number, help="head translational spring κs, N/m (712e3)")
     p.add_argument("--bs", type=_number, help="head rotational spring βs, N·m/rad (4706)")
-    p.add_argument("--fault", default=None, help="nominal, binding, choking, bit_inclusion, "
-                   "jamming, hard_material or corkscrewing (default nominal; jamming with --kz)")
+    p.add_argument(
+        "--fault",
+        default=None,
+        help="nominal, binding, choking, bit_inclusion, "
+        "jamming, hard_material or corkscrewing (default nominal; jamming with --kz)",
+    )
     p.add_argument("--strength", type=_number, help="fault severity / jam strength s in [0, 1]")
-    p.add_argument("--location", type=_number, help="fault location L′, m from the head "
-                   "(binding, jamming; default mid-embedded)")
-    p.add_argument("--kz", type=_number, help="translational spring at the fault, N/m (inf = "
-                   "fixed); jamming, binding, bit_inclusion")
+    p.add_argument(
+        "--location",
+        type=_number,
+        help="fault location L′, m from the head (binding, jamming; default mid-embedded)",
+    )
+    p.add_argument(
+        "--kz",
+        type=_number,
+        help="translational spring at the fault, N/m (inf = "
+        "fixed); jamming, binding, bit_inclusion",
+    )
     p.add_argument("--bz", type=_number, help="rotational spring at the jam, N·m/rad (inf = fixed)")
-    p.add_argument("--load", type=_number, help="axial load, N: compression for hard_material, "
-                   "tension for corkscrewing")
+    p.add_argument(
+        "--load",
+        type=_number,
+        help="axial load, N: compression for hard_material, tension for corkscrewing",
+    )
     p.add_argument("--modes", type=int, default=3, help="number of modes (default 3)")
-    p.add_argument("--batch", type=Path, help="CSV file, one parameter set per row; columns "
-                   + ", ".join(BATCH_COLUMNS) + " (empty cell = default)")
+    p.add_argument(
+        "--batch",
+        type=Path,
+        help="CSV file, one parameter set per row; columns "
+        + ", ".join(BATCH_COLUMNS)
+        + " (empty cell = default)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(handler=_frequencies)
 
@@ -84,12 +114,17 @@ def _parameters(values: dict[str, Any]) -> tuple[Any, Any]:
 
     fault = values.get("fault")
     if fault is None:
-        fault = "jamming" if values.get("kz") is not None or values.get("bz") is not None \
-            else "nominal"
+        fault = (
+            "jamming" if values.get("kz") is not None or values.get("bz") is not None else "nominal"
+        )
     state_kwargs = {
-        k: values[f] for k, f in (
-            ("kd_n_per_m2", "kd"), ("ks_n_per_m", "ks"), ("bs_nm_per_rad", "bs"),
-        ) if values.get(f) is not None
+        k: values[f]
+        for k, f in (
+            ("kd_n_per_m2", "kd"),
+            ("ks_n_per_m", "ks"),
+            ("bs_nm_per_rad", "bs"),
+        )
+        if values.get(f) is not None
     }
     state = DrillState(
         length_m=values.get("length") if values.get("length") is not None else 1.0,
@@ -199,8 +234,10 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
             if not header:
                 raise InputError(f"{path}: empty CSV, expected a header row")
             if unknown:
-                raise InputError(f"{path}: unknown column(s) {', '.join(unknown)}; expected "
-                                 + ", ".join(BATCH_COLUMNS))
+                raise InputError(
+                    f"{path}: unknown column(s) {', '.join(unknown)}; expected "
+                    + ", ".join(BATCH_COLUMNS)
+                )
             rows = [{k.strip(): (v or "").strip() for k, v in r.items() if k} for r in reader]
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror})") from None
@@ -253,17 +290,21 @@ def _calibrate(args: argparse.Namespace) -> int:
         for t in cal.table1
     ]
     if args.json:
-        print(json.dumps({
-            "ks_n_per_m": cal.ks_n_per_m,
-            "bs_nm_per_rad": cal.bs_nm_per_rad,
-            "kd_n_per_m2": cal.kd_n_per_m2,
-            "paper": {
-                "ks_n_per_m": PAPER_KS_N_PER_M,
-                "bs_nm_per_rad": PAPER_BS_NM_PER_RAD,
-                "kd_n_per_m2": PAPER_KD_N_PER_M2,
-            },
-            "table1": table,
-        }))
+        print(
+            json.dumps(
+                {
+                    "ks_n_per_m": cal.ks_n_per_m,
+                    "bs_nm_per_rad": cal.bs_nm_per_rad,
+                    "kd_n_per_m2": cal.kd_n_per_m2,
+                    "paper": {
+                        "ks_n_per_m": PAPER_KS_N_PER_M,
+                        "bs_nm_per_rad": PAPER_BS_NM_PER_RAD,
+                        "kd_n_per_m2": PAPER_KD_N_PER_M2,
+                    },
+                    "table1": table,
+                }
+            )
+        )
         return 0
     rows = [
         ("κs", cal.ks_n_per_m / 1e3, PAPER_KS_N_PER_M / 1e3, "kN/m"),
@@ -275,12 +316,16 @@ def _calibrate(args: argparse.Namespace) -> int:
         print(f"{name:4}{ours:12.1f}{paper:10.1f}  {unit}   ({(ours / paper - 1) * 100:+.1f} %)")
     print()
     print("Table 1 vs nominal model (calibrated constants)")
-    print(f"{'L m':>5}{'depth m':>9}{'f1 meas':>9}{'f1 model':>10}{'f2 meas':>9}{'f2 model':>10}"
-          f"{'κD fit kN/m²':>14}")
+    print(
+        f"{'L m':>5}{'depth m':>9}{'f1 meas':>9}{'f1 model':>10}{'f2 meas':>9}{'f2 model':>10}"
+        f"{'κD fit kN/m²':>14}"
+    )
     for t in table:
         kd = t["kd_fit_n_per_m2"]
         kd_text = f"{kd / 1e3:14.1f}" if isinstance(kd, float) else f"{'—':>14}"
-        print(f"{t['length_m']:5.1f}{t['depth_m']:9.2f}{t['measured_mode1_hz']:9.1f}"
-              f"{t['model_mode1_hz']:10.1f}{t['measured_mode2_hz']:9.1f}"
-              f"{t['model_mode2_hz']:10.1f}{kd_text}")
+        print(
+            f"{t['length_m']:5.1f}{t['depth_m']:9.2f}{t['measured_mode1_hz']:9.1f}"
+            f"{t['model_mode1_hz']:10.1f}{t['measured_mode2_hz']:9.1f}"
+            f"{t['model_mode2_hz']:10.1f}{kd_text}"
+        )
     return 0
