@@ -52,7 +52,16 @@ FloatArray = NDArray[np.float64]
 _COINCIDENT = 1e-4
 _SERIES_TERMS = 18
 #: Scan chunk (grid points per determinant call) and points in each buried-mode band.
-_CHUNK = 192
+_CHUNK = 144
+#: Index of g^(k) in Φ[i, j] (column j is the solution with y(0) = e_j).
+_HANKEL = np.array([[i + 3 - j for j in range(4)] for i in range(4)])
+#: Chebyshev nodes per bracket in the root refinement.
+_CHEB_NODES = 12
+_ZOOM_POINTS = 48
+#: Relative size of the last Chebyshev coefficients below which the interpolant is trusted,
+#: and the sub-scan that narrows a bracket where it is not.
+_CHEB_TAIL = 1e-9
+_SUBSCAN = 16
 _BAND_POINTS = 48
 
 
@@ -82,27 +91,22 @@ class BeamBatch:
     @classmethod
     def from_arrays(cls, **values: ArrayLike) -> BeamBatch:
         """Broadcast all inputs to a common batch size ``B`` (segments/joints keep their axis)."""
-        seg = np.atleast_2d(np.asarray(values["segment_fraction"], dtype=float))
-        n_seg = seg.shape[-1]
-        sizes = [seg.shape[0]]
+        n_seg = np.shape(values["segment_fraction"])[-1]
         arrays: dict[str, np.ndarray] = {}
-        for f in fields(cls):
-            a = np.asarray(values[f.name], dtype=float)
-            if f.name.startswith("segment_"):
-                a = np.broadcast_to(a, np.broadcast_shapes(a.shape, (1, n_seg)))
-                a = a.reshape(-1, n_seg)
-            elif f.name.startswith("joint_"):
-                a = np.broadcast_to(a, np.broadcast_shapes(a.shape, (1, n_seg - 1)))
-                a = a.reshape(-1, n_seg - 1)
+        for name in _FIELDS:
+            a = np.asarray(values[name], dtype=float)
+            if name.startswith("segment_"):
+                a = a.reshape(-1, n_seg) if a.ndim else np.full((1, n_seg), a)
+            elif name.startswith("joint_"):
+                a = a.reshape(-1, n_seg - 1) if a.ndim else np.full((1, n_seg - 1), a)
             else:
-                a = np.atleast_1d(a).reshape(-1)
-            arrays[f.name] = a
-            sizes.append(a.shape[0])
-        size = max(sizes)
-        out = {}
-        for name, a in arrays.items():
-            shape = (size, *a.shape[1:])
-            out[name] = np.ascontiguousarray(np.broadcast_to(a, shape))
+                a = a.reshape(-1)
+            arrays[name] = a
+        size = max(a.shape[0] for a in arrays.values())
+        out = {
+            name: a if a.shape[0] == size else np.repeat(a, size, axis=0)
+            for name, a in arrays.items()
+        }
         return cls(**out)
 
     @property
@@ -140,6 +144,9 @@ class BeamBatch:
         """Joints that carry a spring anywhere in the batch: each opens a block of unknowns."""
         has = (self.joint_translational_n_per_m != 0) | (self.joint_rotational_nm_per_rad != 0)
         return tuple(int(j) for j in np.flatnonzero(has.any(axis=0)))
+
+
+_FIELDS = tuple(f.name for f in fields(BeamBatch))
 
 
 def omega_scale_rad_per_s(batch: BeamBatch) -> FloatArray:
@@ -189,27 +196,44 @@ def _impulse_functions(p: FloatArray, q: FloatArray, x: FloatArray) -> FloatArra
     real = (disc2 >= 0.0) & ~series
     cplx = (disc2 < 0.0) & ~series
     out = np.empty((4, *p.shape))
-    if real.any():
-        pr, xr, hr = p[real], x[real], half[real]
+    n_real = int(np.count_nonzero(real))
+    if n_real == real.size and not p.any():
+        # No axial load, above the foundation resonance: s = ±√(−q), the classical
+        # cosh/sinh/cos/sin beam functions of Eq. (4), with r = (−q)^¼ > 0.
+        h = half
+        r = np.sqrt(h)
+        rx = r * x
+        sh, ch, sn, cs = np.sinh(rx), np.cosh(rx), np.sin(rx), np.cos(rx)
+        out[0] = (sh - sn) / (2.0 * h * r)
+        out[1] = (ch - cs) / (2.0 * h)
+        out[2] = (sh + sn) / (2.0 * r)
+        out[3] = 0.5 * (ch + cs)
+        return out
+    if n_real:
+        # Whole arrays when every element is on this branch (the common case): no gathers.
+        sel = slice(None) if n_real == real.size else real
+        pr, xr, hr = p[sel], x[sel], half[sel]
         s1, s2 = -0.5 * pr + hr, -0.5 * pr - hr
         S1, C1 = _real_root_terms(s1, xr)
         S2, C2 = _real_root_terms(s2, xr)
-        d = 2.0 * hr
-        out[0][real] = (S1 - S2) / d
-        out[1][real] = (C1 - C2) / d
-        out[2][real] = (s1 * S1 - s2 * S2) / d
-        out[3][real] = (s1 * C1 - s2 * C2) / d
-    if cplx.any():
+        inv = 0.5 / hr
+        out[0][sel] = (S1 - S2) * inv
+        out[1][sel] = (C1 - C2) * inv
+        out[2][sel] = (s1 * S1 - s2 * S2) * inv
+        out[3][sel] = (s1 * C1 - s2 * C2) * inv
+    n_cplx = int(np.count_nonzero(cplx))
+    if n_cplx:
         # s₁ = a + ib, √s₁ = u + iv; f[s₁, s̄₁] = Im f(s₁) / b.
-        a, b, xc, m = -0.5 * p[cplx], half[cplx], x[cplx], mod[cplx]
+        sel = slice(None) if n_cplx == cplx.size else cplx
+        a, b, xc, m = -0.5 * p[sel], half[sel], x[sel], mod[sel]
         u = np.sqrt(0.5 * (m + a))
         v = np.sqrt(np.maximum(0.5 * (m - a), 0.0))
         shu, chu = np.sinh(u * xc), np.cosh(u * xc)
         sv, cv = np.sin(v * xc), np.cos(v * xc)
-        out[0][cplx] = (u * chu * sv - v * shu * cv) / (m * b)
-        out[1][cplx] = shu * sv / b
-        out[2][cplx] = (u * chu * sv + v * shu * cv) / b
-        out[3][cplx] = (a / b) * shu * sv + chu * cv
+        out[0][sel] = (u * chu * sv - v * shu * cv) / (m * b)
+        out[1][sel] = shu * sv / b
+        out[2][sel] = (u * chu * sv + v * shu * cv) / b
+        out[3][sel] = (a / b) * shu * sv + chu * cv
     if series.any():
         out[:, series] = _impulse_series(p[series], q[series], x[series])
     return out
@@ -254,16 +278,13 @@ def fundamental_matrix(p: ArrayLike, q: ArrayLike, x: ArrayLike) -> FloatArray:
     g4 = -p * g2 - q * g0
     g5 = -p * g3 - q * g1
     g6 = -p * g4 - q * g2
-    phi = np.empty((*g0.shape, 4, 4))
-    for i, gi in enumerate((g0, g1, g2, g3)):
-        phi[..., i, 3] = gi
-    for i, gi in enumerate((g1, g2, g3, g4)):
-        phi[..., i, 2] = gi
-    pg = (p * g0, p * g1, p * g2, p * g3, p * g4)
-    for i, gi in enumerate((g2, g3, g4, g5)):
-        phi[..., i, 1] = gi + pg[i]
-    for i, gi in enumerate((g3, g4, g5, g6)):
-        phi[..., i, 0] = gi + pg[i + 1]
+    # Φ[i, j] = g^(i+3−j) (+ p g^(i) in column 1, + p g^(i+1) in column 0): a Hankel gather.
+    gs = np.stack([g0, g1, g2, g3, g4, g5, g6], axis=-1)
+    phi = gs[..., _HANKEL]
+    if np.any(p != 0):
+        pg = p[..., None] * gs
+        phi[..., 1] += pg[..., 0:4]
+        phi[..., 0] += pg[..., 1:5]
     return phi
 
 
@@ -320,6 +341,7 @@ class CharacteristicSystem:
         if n_seg > 1:
             plain[:, :, 3, 1] = self.p[:, :-1] - self.p[:, 1:]
         self.plain = plain
+        self.plain_is_identity = np.all(plain[:, :, 3, 1] == 0, axis=0)
 
         self.left: list[FloatArray] = []
         self.right: list[FloatArray] = []
@@ -360,20 +382,28 @@ class CharacteristicSystem:
         if alpha.ndim == 1:
             alpha = np.broadcast_to(alpha, (p.shape[0], alpha.shape[0]))
         lam = alpha**4
-        q = D[:, None, :] - mu[:, None, :] * lam[:, :, None]
-        phi = fundamental_matrix(p[:, None, :], q, x[:, None, :])  # (b, N, S, 4, 4)
         bsz, npts = lam.shape
+        # Empty segments (Φ = I) are skipped: the nominal model has one in every batch.
+        active = np.flatnonzero(np.any(x > 0, axis=0))
+        q = D[:, None, active] - mu[:, None, active] * lam[:, :, None]
+        phi_active = fundamental_matrix(p[:, None, active], q, x[:, None, active])
+        phi: dict[int, FloatArray] = {int(s): phi_active[:, :, i] for i, s in enumerate(active)}
         size = 4 * self.n_blocks
         G = np.zeros((bsz, npts, size, size))
         G[:, :, 0:2, 0:4] = self.head[sel][:, None]
         plain = self.plain[sel]
         transfers: list[list[FloatArray]] = []
         row = 2
+        eye = np.broadcast_to(np.eye(4), (bsz, npts, 4, 4))
         for b, segs in enumerate(self.block_segments()):
-            T = phi[:, :, segs[0]]
+            T = phi.get(segs[0], eye)
             cumulative = [T]
             for s in segs[1:]:
-                T = phi[:, :, s] @ (plain[:, None, s - 1] @ T)
+                if self.plain_is_identity[s - 1]:
+                    J_T = T
+                else:
+                    J_T = plain[:, None, s - 1] @ T
+                T = phi[s] @ J_T if s in phi else J_T
                 cumulative.append(T)
             transfers.append(cumulative)
             col = 4 * b
@@ -386,9 +416,11 @@ class CharacteristicSystem:
         return G, transfers
 
     def determinant(self, alpha: ArrayLike, rows: NDArray[np.intp] | None = None) -> FloatArray:
-        """``det G(α)`` (columns scaled to keep it in range; the zeros do not move)."""
+        """``det G(α)``, columns scaled to keep it in range (the zeros do not move)."""
         G, _ = self.matrix(alpha, rows)
-        scale = np.max(np.abs(G), axis=-2, keepdims=True)
+        # Column 2-norms: positive and smooth in α, so the zeros and the analyticity that the
+        # Chebyshev refinement relies on survive (a max-abs scaling would be only piecewise).
+        scale = np.sqrt(np.einsum("...ij,...ij->...j", G, G))[..., None, :]
         return np.linalg.det(G / np.where(scale > 0, scale, 1.0))
 
 
@@ -409,6 +441,8 @@ def _alpha_grid(system: CharacteristicSystem, alpha_max: float, step: float) -> 
     with np.errstate(divide="ignore", invalid="ignore"):
         a0 = (system.D / system.mu) ** 0.25  # (B, S)
     a0 = np.where((system.x > 0) & (system.D > 0) & (a0 < alpha_max), a0, base[0])
+    # Neighbouring segments on the same soil share one band.
+    a0[:, 1:] = np.where(a0[:, 1:] == a0[:, :-1], base[0], a0[:, 1:])
     band = np.concatenate([np.linspace(0.99, 1.0, 12), np.geomspace(1.0005, 1.08, _BAND_POINTS)])
     extra = (a0[:, :, None] * band).reshape(a0.shape[0], -1)
     grid = np.concatenate([np.broadcast_to(base, (a0.shape[0], base.size)), extra], axis=1)
@@ -436,8 +470,11 @@ def natural_alphas(
     found = np.zeros(batch.size, dtype=int)
     pending = np.arange(batch.size)
     start = 0
+    # Small chunks for big batches (rows leave as soon as they have their roots), one large
+    # chunk for a single beam (each call has a fixed overhead).
+    chunk = _CHUNK if batch.size <= 8 else _CHUNK // 6
     while pending.size and start < grid.shape[1] - 1:
-        stop = min(start + _CHUNK, grid.shape[1])
+        stop = min(start + chunk, grid.shape[1])
         a = grid[pending, start:stop]
         vals = system.determinant(a, pending)
         hits = (np.signbit(vals[:, :-1]) != np.signbit(vals[:, 1:])) | (vals[:, 1:] == 0.0)
@@ -457,6 +494,42 @@ def natural_alphas(
     return out
 
 
+def _chebyshev_values(coef: FloatArray, t: FloatArray) -> FloatArray:
+    """``Σ_j c_j T_j(t)`` for coefficients ``(n, k)`` at points ``(n, m)``."""
+    t_prev = np.ones_like(t)
+    total = coef[:, :1] * t_prev + coef[:, 1:2] * t
+    t_cur = t
+    for j in range(2, coef.shape[1]):
+        t_prev, t_cur = t_cur, 2.0 * t * t_cur - t_prev
+        total += coef[:, j : j + 1] * t_cur
+    return total
+
+
+def _zoom_root(coef: FloatArray, mid: FloatArray, half: FloatArray, xtol: float) -> FloatArray:
+    """Root of each Chebyshev interpolant on ``[−1, 1]`` by repeated ``_ZOOM_POINTS`` scans
+    (each one matrix-vector pass), then linear interpolation."""
+    lo_t = -np.ones_like(mid)
+    hi_t = np.ones_like(mid)
+    frac = np.linspace(0.0, 1.0, _ZOOM_POINTS)
+    idx = np.arange(mid.size)
+    while True:
+        t = lo_t[:, None] + (hi_t - lo_t)[:, None] * frac
+        v = _chebyshev_values(coef, t)
+        change = np.signbit(v[:, :-1]) != np.signbit(v[:, 1:])
+        first = np.where(
+            change.any(axis=1),
+            np.argmax(change, axis=1),
+            np.minimum(np.argmin(np.abs(v), axis=1), _ZOOM_POINTS - 2),
+        )
+        lo_t, hi_t = t[idx, first], t[idx, first + 1]
+        v_lo, v_hi = v[idx, first], v[idx, first + 1]
+        if np.all((hi_t - lo_t) * half <= 1e3 * xtol * np.maximum(1.0, np.abs(mid))):
+            break
+    denom = v_hi - v_lo
+    w = np.where(denom != 0, -v_lo / np.where(denom != 0, denom, 1.0), 0.5)
+    return mid + half * (lo_t + np.clip(w, 0.0, 1.0) * (hi_t - lo_t))
+
+
 def _refine(
     system: CharacteristicSystem,
     lo: FloatArray,
@@ -464,34 +537,37 @@ def _refine(
     valid: NDArray[np.bool_],
     xtol: float,
 ) -> FloatArray:
+    """Roots inside the brackets.
+
+    One determinant call at Chebyshev nodes of every bracket gives an interpolant whose root
+    is found by zooming. The determinant is analytic in α and a bracket is one scan step
+    wide, so the interpolant has converged wherever its last coefficients are negligible;
+    brackets where they are not (buried-mode clusters next to ``μα⁴ = D``, where the
+    determinant turns quickly) are first narrowed by a direct sub-scan, and interpolated again.
+    """
     rows, cols = np.nonzero(valid)
     a = lo[rows, cols].copy()
     b = hi[rows, cols].copy()
-
-    def f(x: FloatArray) -> FloatArray:
-        return system.determinant(x[:, None], rows)[:, 0]
-
-    fa, fb = f(a), f(b)
-    side = np.zeros(a.shape, dtype=int)
-    for _ in range(80):
-        denom = fb - fa
-        c = np.where(
-            denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b)
-        )
-        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b)))
-        c = np.where(bad, 0.5 * (a + b), c)
-        fc = f(c)
-        left = np.signbit(fc) == np.signbit(fa)
-        # Illinois: halve the retained endpoint's value when the same side is kept twice.
-        a_new = np.where(left, c, a)
-        fa_new = np.where(left, fc, np.where(side == -1, 0.5 * fa, fa))
-        b_new = np.where(left, b, c)
-        fb_new = np.where(left, np.where(side == 1, 0.5 * fb, fb), fc)
-        side = np.where(left, 1, -1)
-        a, b, fa, fb = a_new, b_new, fa_new, fb_new
-        zero = fc == 0
-        a = np.where(zero, c, a)
-        b = np.where(zero, c, b)
-        if np.all(np.abs(b - a) <= xtol * np.maximum(1.0, np.abs(a))):
+    k = _CHEB_NODES
+    theta = np.pi * (np.arange(k) + 0.5) / k
+    cosines = np.cos(np.outer(np.arange(k), theta)).T * (2.0 / k)
+    roots = 0.5 * (a + b)
+    todo = np.arange(a.size)
+    for _pass in range(6):
+        mid, half = 0.5 * (a[todo] + b[todo]), 0.5 * (b[todo] - a[todo])
+        values = system.determinant(mid[:, None] + half[:, None] * np.cos(theta), rows[todo])
+        coef = values @ cosines
+        coef[:, 0] *= 0.5
+        roots[todo] = _zoom_root(coef, mid, half, xtol)
+        tail = np.max(np.abs(coef[:, -2:]), axis=1) / np.max(np.abs(coef), axis=1)
+        todo = todo[~(tail < _CHEB_TAIL)]
+        if not todo.size:
             break
-    return 0.5 * (a + b)
+        # Narrow the unconverged brackets: the determinant on a uniform sub-grid.
+        grid = a[todo, None] + (b - a)[todo, None] * np.linspace(0.0, 1.0, _SUBSCAN + 1)
+        vals = system.determinant(grid, rows[todo])
+        change = np.signbit(vals[:, :-1]) != np.signbit(vals[:, 1:])
+        first = np.argmax(change, axis=1)
+        sel = np.arange(todo.size)
+        a[todo], b[todo] = grid[sel, first], grid[sel, first + 1]
+    return roots

@@ -98,8 +98,8 @@ CORKSCREW_MAX_TENSION_N = 8000.0
 def spring_from_severity(severity: ArrayLike, reference: float) -> NDArray[np.float64]:
     """``κ = κ_ref s / (1 − s)``: 0 at ``s = 0``, ``κ_ref`` at ``s = ½``, ``∞`` at ``s = 1``."""
     s = np.asarray(severity, dtype=float)
-    with np.errstate(divide="ignore"):
-        return np.where(s >= 1.0, np.inf, reference * s / np.where(s >= 1.0, 1.0, 1.0 - s))
+    full = s >= 1.0
+    return np.where(full, np.inf, reference * s / np.where(full, 1.0, 1.0 - s))
 
 
 def severity_from_spring(spring: ArrayLike, reference: float) -> NDArray[np.float64]:
@@ -212,7 +212,7 @@ def beam_batch(
     if cond.dtype.kind in "US":
         lookup = {name: i for i, name in enumerate(CONDITIONS)}
         try:
-            cond = np.vectorize(lookup.__getitem__, otypes=[int])(cond)
+            cond = np.array([lookup[str(c)] for c in cond.ravel()], int).reshape(cond.shape)
         except KeyError as exc:
             raise InputError(f"fault {exc.args[0]!r} is unknown") from None
     arrays = np.broadcast_arrays(
@@ -238,7 +238,7 @@ def beam_batch(
     n = L.size
     surface = L - depth
     loc = np.where(np.isnan(loc), L - 0.5 * depth, loc)
-    located = np.isin(name, list(LOCATED_CONDITIONS))
+    located = (name == "binding") | (name == "jamming")
     joint_at = np.where(located, np.clip(loc, surface, L), L)
 
     k_ref, b_ref = REFERENCE_KAPPA_N_PER_M, REFERENCE_BETA_NM_PER_RAD
