@@ -399,10 +399,7 @@ class CharacteristicSystem:
             T = phi.get(segs[0], eye)
             cumulative = [T]
             for s in segs[1:]:
-                if self.plain_is_identity[s - 1]:
-                    J_T = T
-                else:
-                    J_T = plain[:, None, s - 1] @ T
+                J_T = T if self.plain_is_identity[s - 1] else plain[:, None, s - 1] @ T
                 T = phi[s] @ J_T if s in phi else J_T
                 cumulative.append(T)
             transfers.append(cumulative)
