@@ -1,0 +1,275 @@
+"""``augerviz info`` and ``augerviz import``: inspect and create recordings from the shell.
+
+``info FILE.h5`` validates a recording (every sample) and prints its summary; ``import FORMAT
+INPUT -o OUT.h5`` converts a CSV or UFF dataset-58 export. h5py and the recording modules are
+imported inside the handlers, so other sub-commands start without them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+#: Telemetry columns summarised as ranges by ``info`` (column, label, unit).
+_RANGES = (
+    ("depth_m", "depth", "m"),
+    ("auger_length_m", "auger length", "m"),
+    ("rotation_speed_rpm", "rotation speed", "rpm"),
+    ("auger_torque_Nm", "auger torque", "N·m"),
+    ("bit_torque_Nm", "bit torque", "N·m"),
+    ("downhole_force_N", "down-hole force", "N (+ = compression)"),
+    ("rate_of_penetration_mm_s", "rate of penetration", "mm/s"),
+)
+_LISTED_RUNS = 5
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _teeth(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"gear teeth must be ≥ 1, got {value}")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "info",
+        help="validate a recording (.h5) and summarise it",
+        description="Validate an augerviz recording, every LDV sample included, and print its "
+        "summary: channels, rate, duration, telemetry ranges, NaN gaps and truth episodes. "
+        "An invalid file gives one error line and exit code 2.",
+    )
+    p.add_argument("file", metavar="FILE.h5", help="recording to inspect")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(handler=_info)
+
+    q = sub.add_parser(
+        "import",
+        help="convert a CSV or UFF dataset-58 LDV export to a recording",
+        description="Convert LDV data exported by modal-test equipment into an augerviz "
+        "recording. csv: a time_s column plus one velocity column (m/s) per channel; uff58: "
+        "universal-file dataset 58 time responses, one per channel. Telemetry comes from "
+        "--telemetry (CSV with time_s and depth_m, auger_length_m, rotation_speed_rpm, "
+        "auger_torque_Nm, bit_torque_Nm, downhole_force_N, rate_of_penetration_mm_s) or, "
+        "without it, from the constants --depth, --length and --rpm.",
+    )
+    q.add_argument("format", choices=("csv", "uff58"), help="input format")
+    q.add_argument("input", metavar="INPUT", help="exported file")
+    q.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="recording to write")
+    q.add_argument(
+        "--sensor-position",
+        type=_finite,
+        required=True,
+        metavar="M",
+        help="distance of the laser spot from the drill head, m",
+    )
+    q.add_argument("--telemetry", metavar="CSV", help="telemetry CSV on the LDV clock")
+    q.add_argument("--depth", type=_finite, metavar="M", help="drill depth, m (constant)")
+    q.add_argument("--length", type=_finite, metavar="M", help="auger length, m (constant)")
+    q.add_argument("--rpm", type=_finite, help="rotation speed, rpm (constant)")
+    q.add_argument("--title", help="recording title (default: the input file's name)")
+    q.add_argument("--site", default="", help="where it was measured")
+    q.add_argument("--gear-teeth", type=_teeth, default=90, metavar="Q", help="default 90")
+    q.add_argument(
+        "--velocity-scale",
+        type=_finite,
+        default=1.0,
+        metavar="K",
+        help="multiply the velocities by K to get m/s (e.g. 0.001 for mm/s)",
+    )
+    q.add_argument(
+        "--channels",
+        metavar="NAMES",
+        help="uff58: comma-separated channel names replacing the direction-based ones",
+    )
+    q.add_argument("--float64", action="store_true", help="store LDV as float64 (default f32)")
+    q.add_argument("--json", action="store_true", help="print the written file's summary as JSON")
+    q.set_defaults(handler=_import)
+
+
+def _json_float(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def _summary(recording: Any) -> dict[str, Any]:
+    import numpy as np
+
+    info, telemetry = recording.info, recording.telemetry
+    ranges: dict[str, Any] = {}
+    for name, _, _ in _RANGES:
+        column = getattr(telemetry, name)
+        valid = column[~np.isnan(column)]
+        ranges[name] = [float(valid.min()), float(valid.max())] if valid.size else None
+
+    def gaps(g: Any) -> dict[str, Any]:
+        return {
+            "nan_values": g.nan_values,
+            "runs": g.run_count,
+            "runs_s": [list(r) for r in g.runs_s],
+        }
+
+    episodes = None
+    if recording.truth is not None:
+        episodes = [
+            {
+                "start_s": start,
+                "stop_s": stop,
+                "condition": state.condition,
+                "severity": state.severity,
+                "location_m": _json_float(state.location_m),
+            }
+            for start, stop, state in recording.truth.episodes(info.end_time_s)
+        ]
+    return {
+        "path": info.path,
+        "title": info.title,
+        "site": info.site,
+        "gear_teeth": info.gear_teeth,
+        "sample_rate_hz": info.sample_rate_hz,
+        "channel_names": list(info.channel_names),
+        "ldv_dtype": info.ldv_dtype,
+        "sensor_position_m": info.sensor_position_m,
+        "start_time_s": info.start_time_s,
+        "n_samples": info.n_samples,
+        "duration_s": info.duration_s,
+        "telemetry_rows": info.telemetry_rows,
+        "telemetry_span_s": [float(telemetry.time_s[0]), float(telemetry.time_s[-1])],
+        "telemetry_ranges": ranges,
+        "ldv_dropouts": gaps(info.ldv_dropouts),
+        "telemetry_gaps": {k: gaps(g) for k, g in info.telemetry_gaps.items() if g.any},
+        "truth_episodes": episodes,
+    }
+
+
+def _runs_text(runs_s: list[list[float]], total: int) -> str:
+    shown = ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in runs_s[:_LISTED_RUNS])
+    return shown + (f", … ({total - _LISTED_RUNS} more)" if total > _LISTED_RUNS else "")
+
+
+def _print_summary(s: dict[str, Any]) -> None:
+    print(f"{s['path']}: augerviz recording")
+    print(f"  title            {s['title']}")
+    print(f"  site             {s['site']}")
+    print(
+        f"  LDV              {len(s['channel_names'])} channel(s) {', '.join(s['channel_names'])}"
+        f" ({s['ldv_dtype']}), {s['sample_rate_hz']:g} Hz"
+    )
+    print(
+        f"  duration         {s['duration_s']:.3f} s ({s['n_samples']} samples) from "
+        f"{s['start_time_s']:g} s"
+    )
+    print(f"  sensor position  {s['sensor_position_m']:g} m from the drill head")
+    print(f"  gear teeth       {s['gear_teeth']}")
+    t0, t1 = s["telemetry_span_s"]
+    print(f"  telemetry        {s['telemetry_rows']} rows, {t0:g}–{t1:g} s")
+    for name, label, unit in _RANGES:
+        r = s["telemetry_ranges"][name]
+        print(f"    {label:<20} {'missing' if r is None else f'{r[0]:g} – {r[1]:g} {unit}'}")
+    d = s["ldv_dropouts"]
+    if d["nan_values"]:
+        print(
+            f"  LDV dropouts     {d['nan_values']} NaN values in {d['runs']} run(s): "
+            + _runs_text(d["runs_s"], d["runs"])
+        )
+    else:
+        print("  LDV dropouts     none")
+    if not s["telemetry_gaps"]:
+        print("  telemetry gaps   none")
+    for name, g in s["telemetry_gaps"].items():
+        print(
+            f"  telemetry gaps   {name}: {g['nan_values']} NaN row(s) in {g['runs']} run(s): "
+            + _runs_text(g["runs_s"], g["runs"])
+        )
+    episodes = s["truth_episodes"]
+    if episodes is None:
+        print("  truth            none")
+        return
+    print(f"  truth            {len(episodes)} episode(s)")
+    for e in episodes:
+        where = "" if e["location_m"] is None else f" at {e['location_m']:g} m"
+        print(
+            f"    {e['start_s']:.3f}–{e['stop_s']:.3f} s  {e['condition']}"
+            f" (severity {e['severity']:.2f}){where}"
+        )
+
+
+def _info(args: argparse.Namespace) -> int:
+    from augerviz.recording import Recording
+
+    with Recording.open(args.file) as recording:
+        summary = _summary(recording)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False))
+    else:
+        _print_summary(summary)
+    return 0
+
+
+def _import(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from augerviz.errors import InputError
+    from augerviz.importers import ImportOptions, import_csv, import_uff58
+
+    options = ImportOptions(
+        sensor_position_m=args.sensor_position,
+        telemetry_csv=args.telemetry,
+        depth_m=args.depth,
+        auger_length_m=args.length,
+        rotation_speed_rpm=args.rpm,
+        title=args.title,
+        site=args.site,
+        gear_teeth=args.gear_teeth,
+        ldv_dtype=np.float64 if args.float64 else np.float32,
+    )
+    if Path(args.input).resolve() == Path(args.output).resolve():
+        raise InputError(f"{args.output}: the output would overwrite the input")
+    if args.format == "csv":
+        if args.channels is not None:
+            raise InputError("--channels is for uff58; a CSV names its channels in its header")
+        info = import_csv(args.input, args.output, options, velocity_scale=args.velocity_scale)
+    else:
+        names = None if args.channels is None else [n.strip() for n in args.channels.split(",")]
+        info = import_uff58(
+            args.input,
+            args.output,
+            options,
+            channel_names=names,
+            velocity_scale=args.velocity_scale,
+        )
+    if args.json:
+        record = {
+            "path": info.path,
+            "sample_rate_hz": info.sample_rate_hz,
+            "channel_names": list(info.channel_names),
+            "n_samples": info.n_samples,
+            "duration_s": info.duration_s,
+            "start_time_s": info.start_time_s,
+            "telemetry_rows": info.telemetry_rows,
+            "ldv_dropout_values": info.ldv_dropouts.nan_values,
+        }
+        print(json.dumps(record))
+    else:
+        print(
+            f"wrote {info.path}: {info.n_channels} channel(s) {', '.join(info.channel_names)}, "
+            f"{info.n_samples} samples at {info.sample_rate_hz:g} Hz ({info.duration_s:.3f} s), "
+            f"{info.telemetry_rows} telemetry rows"
+        )
+    return 0
