@@ -1,3 +1,4 @@
+# ruff: noqa: I001  (the thread pin must be imported before numpy)
 """Model speed: one parameter set, batched sweeps, and the exact solver vs finite elements.
 
 Run: ``.venv/bin/python benchmarks/bench_models.py`` (pins itself to one core).
@@ -5,13 +6,13 @@ Run: ``.venv/bin/python benchmarks/bench_models.py`` (pins itself to one core).
 
 from __future__ import annotations
 
+import _pin  # first: pins threads before numpy loads
+
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-
-import _pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from augerviz.faults import (

@@ -18,21 +18,31 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.beam import BeamBatch, CharacteristicSystem, fundamental_matrix, natural_alphas
+from augerviz.beam import (
+    BeamBatch,
+    CharacteristicSystem,
+    _impulse_functions,
+    fundamental_matrix,
+    natural_alphas,
+)
 from augerviz.faults import Condition, DrillState, frequencies_from_alphas, state_batch
 
 __all__ = [
-    "VISIBLE_OBSERVABILITY",
+    "OBSERVED_THRESHOLD",
     "ModeSet",
+    "ObservedModes",
     "mode_set",
     "mode_values",
     "observability",
+    "observed_modes",
 ]
 
 FloatArray = NDArray[np.float64]
 
-#: A mode whose relative amplitude at the sensor is below this is treated as invisible.
-VISIBLE_OBSERVABILITY = 0.05
+#: A mode whose amplitude at the sensor is below this fraction of the best-seen mode's is
+#: not counted as measured: its peak would fall under the peak picking's 30 % rule
+#: (Sec. III.D.2), every mode being excited alike by the drilling.
+OBSERVED_THRESHOLD = 0.3
 _QUAD_POINTS = 24
 
 
@@ -177,3 +187,93 @@ def observability(
     """Frequencies and relative amplitude at the sensor of the first ``n_modes`` modes."""
     modes = mode_set(state, condition, n_modes)
     return modes.frequencies_hz, modes.observability(sensor_position_m)
+
+
+@dataclass(frozen=True)
+class ObservedModes:
+    """Batch result of :func:`observed_modes`: all searched modes and what the LDV sees.
+
+    ``frequencies_hz``/``observability``: ``(B, n_search)``; ``observed_hz``: ``(B, n)``, the
+    first ``n`` modes whose observability reaches ``threshold`` times the best one's
+    (``nan`` if fewer).
+    """
+
+    frequencies_hz: FloatArray
+    observability: FloatArray
+    observed_hz: FloatArray
+
+
+def observed_modes(
+    batch: BeamBatch,
+    sensor_position_m: ArrayLike,
+    *,
+    n_observed: int = 2,
+    n_search: int = 6,
+    threshold: float = OBSERVED_THRESHOLD,
+    n_points: int = 41,
+    chunk: int = 1024,
+) -> ObservedModes:
+    """The natural frequencies an LDV at ``sensor_position_m`` (m from the head) measures.
+
+    The SHM system's "first two natural frequencies" are the first two the laser sees: on a
+    long auger deep in the ground, buried modes near ``√(κD/m)/2π`` have almost no amplitude
+    above ground and never show as peaks. Vectorised over the batch: the mode shapes come from
+    batched null vectors of ``G(α_n)`` and are sampled at ``n_points`` along the tube.
+    """
+    sensor = np.broadcast_to(np.asarray(sensor_position_m, dtype=float), (batch.size,))
+    freqs = np.full((batch.size, n_search), np.nan)
+    obs = np.full((batch.size, n_search), np.nan)
+    for lo in range(0, batch.size, chunk):
+        rows = np.arange(lo, min(lo + chunk, batch.size))
+        sub = batch.take(rows)
+        alphas = natural_alphas(sub, n_search)
+        freqs[rows] = frequencies_from_alphas(sub, alphas)
+        obs[rows] = _batch_observability(sub, alphas, sensor[rows], n_points)
+    # Relative to the best-seen mode, as the 30 % rule compares a peak with the window's
+    # largest (every mode is excited alike by the drilling, so its peak scales with this).
+    best = np.nanmax(np.where(np.isfinite(obs), obs, 0.0), axis=1, keepdims=True)
+    seen = np.where(obs >= threshold * best, freqs, np.nan)
+    order = np.argsort(np.isnan(seen), axis=1, kind="stable")
+    observed = np.take_along_axis(seen, order, axis=1)[:, :n_observed]
+    return ObservedModes(freqs, obs, observed)
+
+
+def _batch_observability(
+    batch: BeamBatch, alphas: FloatArray, sensor_m: FloatArray, n_points: int
+) -> FloatArray:
+    """``|U(z_s)| / max_z |U(z)|`` for every beam and mode, ``(B, K)``."""
+    good = np.isfinite(alphas)
+    a = np.where(good, alphas, 1.0)
+    system = CharacteristicSystem(batch)
+    G, transfers = system.matrix(a)
+    _, _, vt = np.linalg.svd(G)
+    c = vt[..., -1, :]  # (B, K, 4k)
+    n_b, n_k = a.shape
+    starts = np.zeros((n_b, n_k, batch.n_segments, 4))
+    for b, segs in enumerate(system.block_segments()):
+        y = c[..., 4 * b : 4 * b + 4]
+        starts[:, :, segs[0]] = y
+        for i, s in enumerate(segs[1:]):
+            end = np.einsum("bkij,bkj->bki", transfers[b][i], y)
+            starts[:, :, s] = np.einsum("bij,bkj->bki", system.plain[:, s - 1], end)
+    eta = np.concatenate(
+        [
+            np.broadcast_to(np.linspace(0.0, 1.0, n_points), (n_b, n_points)),
+            (sensor_m / batch.length_m)[:, None],
+        ],
+        axis=1,
+    )  # (B, P)
+    edges = np.concatenate([np.zeros((n_b, 1)), np.cumsum(batch.segment_fraction, axis=1)], 1)
+    seg = np.clip((eta[:, :, None] >= edges[:, None, 1:]).sum(axis=2), 0, batch.n_segments - 1)
+    local = np.clip(eta - np.take_along_axis(edges, seg, axis=1), 0.0, None)
+    take = lambda arr: np.take_along_axis(arr, seg, axis=1)  # noqa: E731
+    p = take(system.p)[:, None, :]
+    q = take(system.D)[:, None, :] - take(system.mu)[:, None, :] * (a**4)[:, :, None]
+    g0, g1, g2, g3 = _impulse_functions(
+        np.broadcast_to(p, q.shape), q, np.broadcast_to(local[:, None, :], q.shape)
+    )
+    y = np.take_along_axis(starts, seg[:, None, :, None], axis=2)  # (B, K, P, 4)
+    u = (g3 + p * g1) * y[..., 0] + (g2 + p * g0) * y[..., 1] + g1 * y[..., 2] + g0 * y[..., 3]
+    peak = np.max(np.abs(u), axis=2)
+    ratio = np.abs(u[:, :, -1]) / np.where(peak > 0, peak, 1.0)
+    return np.where(good, ratio, np.nan)

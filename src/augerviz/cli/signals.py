@@ -1,0 +1,145 @@
+"""``augerviz simulate`` and ``augerviz spectrum``: synthetic recordings and window analysis."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from augerviz.errors import InputError
+
+__all__ = ["register"]
+
+#: Where the shipped scenario library lives (rebuilt by ``augerviz simulate --all``).
+RECORDINGS_DIR = Path("recordings")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser(
+        "simulate",
+        help="synthesise a recording from a scenario (library name or scenario.json)",
+        description="Synthesise LDV + telemetry for a drilling scenario. Library: "
+        "devon2006_jam, jpl2007_blind, devon2008_campaign, fault_tour.",
+    )
+    s.add_argument("scenario", nargs="?", help="library scenario name or scenario.json")
+    s.add_argument("-o", "--output", type=Path, help="output recording (.h5)")
+    s.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
+    s.add_argument(
+        "--all",
+        action="store_true",
+        help="rebuild the whole library into recordings/ (bit-for-bit from seeds)",
+    )
+    s.set_defaults(handler=_simulate)
+
+    p = sub.add_parser(
+        "spectrum",
+        help="analyse the window centred at a time: harmonics, search ranges, f1, f2, rules",
+    )
+    p.add_argument("file", type=Path, help="recording (.h5)")
+    p.add_argument("--at", type=float, required=True, help="window centre, s")
+    p.add_argument("--window", type=float, default=20.0, help="window length, s (default 20)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(handler=_spectrum)
+
+
+def _progress(label: str) -> Any:
+    from tqdm import tqdm
+
+    bar = tqdm(total=0, desc=label, unit="block", disable=not sys.stderr.isatty(), leave=False)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update, bar
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from augerviz.scenarios import LIBRARY, load_scenario
+    from augerviz.simulation import simulate
+
+    if args.all:
+        RECORDINGS_DIR.mkdir(exist_ok=True)
+        jobs = [(sc, RECORDINGS_DIR / f"{name}.h5") for name, sc in LIBRARY.items()]
+    else:
+        if args.scenario is None or args.output is None:
+            raise InputError("give SCENARIO and -o OUT.h5 (or --all)")
+        jobs = [(load_scenario(args.scenario), args.output)]
+    for scenario, out in jobs:
+        update, bar = _progress(scenario.name)
+        try:
+            path = simulate(scenario, out, seed=args.seed, progress=update)
+        finally:
+            bar.close()
+        print(f"{path}: {scenario.title} ({scenario.duration_s:g} s)")
+    return 0
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float):
+        return None if not math.isfinite(value) else value
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def _spectrum(args: argparse.Namespace) -> int:
+    from augerviz.analysis import analyse_window
+    from augerviz.recording import Recording
+
+    if not (math.isfinite(args.window) and args.window > 0):
+        raise InputError(f"window = {args.window}: must be > 0 s")
+    with Recording.open(args.file) as rec:
+        info = rec.info
+        start = args.at - 0.5 * args.window
+        end = info.start_time_s + info.duration_s
+        if not (info.start_time_s <= args.at <= end):
+            raise InputError(
+                f"{args.file}: --at {args.at:g} s is outside the recording "
+                f"[{info.start_time_s:g}, {end:g}] s"
+            )
+        start = min(max(start, info.start_time_s), max(end - args.window, info.start_time_s))
+        samples = rec.read_ldv(start, start + args.window)
+        if samples.shape[0] < 16:
+            raise InputError(f"{args.file}: the window at {args.at:g} s holds no samples")
+        result = analyse_window(
+            samples,
+            info.sample_rate_hz,
+            start,
+            rec.telemetry,
+            channel_names=info.channel_names,
+            sensor_position_m=info.sensor_position_m,
+            gear_teeth=info.gear_teeth,
+        )
+    record = {
+        "time_s": result.time_s,
+        "depth_m": result.reading.depth_m,
+        "auger_length_m": result.reading.auger_length_m,
+        "rotation_speed_rpm": result.reading.rotation_speed_rpm,
+        "harmonics_hz": [float(h) for h in result.harmonics_hz],
+        "search_ranges_hz": [list(r) for r in result.search_ranges_hz],
+        "f1_hz": result.f1_hz,
+        "f2_hz": result.f2_hz,
+        "rules": list(result.rules),
+        "degraded": result.degraded,
+    }
+    if args.json:
+        print(json.dumps(_clean(record)))
+        return 0
+    print(f"window {result.start_time_s:.1f}–{result.start_time_s + result.duration_s:.1f} s")
+    print(
+        f"  depth {record['depth_m']:.3f} m, auger {record['auger_length_m']:.2f} m, "
+        f"{record['rotation_speed_rpm']:.1f} rpm"
+    )
+    shown = ", ".join(f"{h:.1f}" for h in result.harmonics_hz[:8])
+    more = " …" if len(result.harmonics_hz) > 8 else ""
+    print(f"  harmonics removed ({len(result.harmonics_hz)}): {shown}{more} Hz")
+    (a, b), (c, d) = result.search_ranges_hz
+    print(f"  search ranges: f1 {a:.1f}–{b:.1f} Hz, f2 {c:.1f}–{d:.1f} Hz")
+    print(f"  f1 = {result.f1_hz:.2f} Hz, f2 = {result.f2_hz:.2f} Hz")
+    print(f"  rules: {', '.join(result.rules)}{'  (degraded)' if result.degraded else ''}")
+    return 0
