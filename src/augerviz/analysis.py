@@ -40,9 +40,11 @@ __all__ = [
 DEFAULT_WINDOW_S = 20.0
 #: LDV dropout above this fraction of a window marks its diagnosis degraded.
 DEGRADED_DROPOUT = 0.05
-_SEVERITIES = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
-_LOCATIONS = (0.05, 0.3, 0.6, 0.95)
+_SEVERITIES = (0.5, 0.9, 1.0)
+_LOCATIONS = (0.05, 0.5, 0.95)
 _KD_SPREAD = (0.6, 1.0, 1.5)
+#: Ranges are computed on a 5 cm grid of depth and length (they carry a 6 % margin).
+_GRID_M = 0.05
 _MARGIN = 0.06
 #: Two picks closer than this are one resonance (its skirt, split by noise), not "two
 #: distinct frequencies" (a ζ = 1.5 % mode at 85 Hz is 2.6 Hz wide at half power).
@@ -58,12 +60,12 @@ def _ranges_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) 
     rows = []
     for name in CONDITIONS:
         severities = (0.0,) if name == "nominal" else _SEVERITIES
+        spreads = _KD_SPREAD if name == "nominal" else _KD_SPREAD[::2]
         fractions = _LOCATIONS if name in LOCATED_CONDITIONS else (math.nan,)
         for s in severities:
             for frac in fractions:
                 loc = length - depth + frac * depth if math.isfinite(frac) else math.nan
-                for spread in _KD_SPREAD:
-                    rows.append((name, s, loc, kd * spread))
+                rows.extend((name, s, loc, kd * spread) for spread in spreads)
     names, sev, loc, kds = zip(*rows, strict=True)
     batch = beam_batch(length, depth, list(names), sev, loc, kd_n_per_m2=kds)
     seen = observed_modes(batch, sensor).observed_hz
@@ -83,11 +85,12 @@ def search_ranges_hz(
     kd_n_per_m2: float = PAPER_KD_N_PER_M2,
 ) -> Ranges:
     """Search ranges ``((lo₁, hi₁), (lo₂, hi₂))`` in Hz for the first two observed modes at
-    this depth and auger length: the envelope over all conditions (cached per cm / kN/m²)."""
-    depth = min(max(depth_m, 0.0), length_m)
-    sensor = min(max(sensor_position_m, 0.0), length_m - depth)
+    this depth and auger length: the envelope over all conditions (cached on a 5 cm grid)."""
+    length = max(_GRID_M, round(length_m / _GRID_M) * _GRID_M)
+    depth = min(max(round(depth_m / _GRID_M) * _GRID_M, 0.0), length)
+    sensor = min(max(sensor_position_m, 0.0), length - depth)
     return _ranges_cached(
-        round(length_m * 100), round(depth * 100), round(sensor * 100), round(kd_n_per_m2 / 1e3)
+        round(length * 100), round(depth * 100), round(sensor * 100), round(kd_n_per_m2 / 1e3)
     )
 
 

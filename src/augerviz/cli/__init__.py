@@ -17,7 +17,12 @@ from augerviz.errors import InputError
 __all__ = ["main"]
 
 #: Sub-command modules, in help order.
-_MODULES = ("augerviz.cli.models", "augerviz.cli.signals", "augerviz.cli.signals_io")
+_MODULES = (
+    "augerviz.cli.models",
+    "augerviz.cli.signals",
+    "augerviz.cli.signals_io",
+    "augerviz.cli.diagnostics",
+)
 
 
 class _Parser(argparse.ArgumentParser):

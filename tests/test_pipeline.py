@@ -1,0 +1,96 @@
+"""The automation loop: event schema, cadence, degraded data, the scorecard."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from augerviz.diagnosis import Diagnostic
+from augerviz.faults import CONDITIONS
+from augerviz.pipeline import Pipeline, RecordingSource, SyntheticSource
+from augerviz.scenarios import LIBRARY, FaultEpisode
+from augerviz.scorecard import score_timeline
+from augerviz.simulation import simulate
+from augerviz.synthesis import SignalSynthesizer
+
+KEYS = {
+    "time_s",
+    "source",
+    "depth_m",
+    "f1_hz",
+    "f2_hz",
+    "probabilities",
+    "condition",
+    "rules",
+    "degraded",
+}
+SHORT = replace(
+    LIBRARY["fault_tour"],
+    duration_s=100.0,
+    episodes=(
+        FaultEpisode("jamming", onset_s=50.0, duration_s=30.0, severity=0.8, location_m=1.1),
+    ),
+)
+
+
+@pytest.fixture(scope="module")
+def events(tmp_path_factory: pytest.TempPathFactory) -> tuple[list[Diagnostic], RecordingSource]:
+    path = simulate(SHORT, tmp_path_factory.mktemp("rec") / "short.h5")
+    source = RecordingSource(path)
+    return Pipeline.for_source(source).run(source), source
+
+
+def test_event_schema_is_stable(events) -> None:
+    evs, _ = events
+    for e in evs:
+        rec = json.loads(e.to_json())
+        assert set(rec) == KEYS
+        probs = rec["probabilities"]
+        flat = (
+            [probs[m] for m in ("network", "joint", "filtered")]
+            if e.source == "signal"
+            else [probs]
+        )
+        for p in flat:
+            assert set(p) == set(CONDITIONS)
+            assert all(0.0 <= v <= 1.0 for v in p.values())
+        if e.source != "signal":
+            assert rec["f1_hz"] is None or e.source == "fused"
+
+
+def test_cadence(events) -> None:
+    evs, _ = events
+    tel = [e.time_s for e in evs if e.source == "telemetry"]
+    sig = [e.time_s for e in evs if e.source == "signal"]
+    assert np.allclose(np.diff(tel), 2.0)
+    assert np.allclose(np.diff(sig), 20.0)
+    assert len([e for e in evs if e.source == "fused"]) == len(tel)
+
+
+def test_jam_flagged_by_telemetry_within_one_sample(events) -> None:
+    evs, source = events
+    scores = score_timeline(evs, source.truth, 100.0, 20.0)
+    assert scores["telemetry"].detected["jamming"]
+    assert scores["telemetry"].delay_s["jamming"] <= 2.0
+    assert scores["fused"].false_positive_rate <= 0.05
+
+
+def test_gaps_and_dropout_are_degraded_not_a_crash(tmp_path: Path) -> None:
+    sc = replace(SHORT, telemetry_gaps_s=((20.0, 30.0),), ldv_dropouts_s=((60.0, 66.0),))
+    source = RecordingSource(simulate(sc, tmp_path / "gaps.h5"))
+    evs = Pipeline.for_source(source).run(source)
+    tel_gap = [e for e in evs if e.source == "telemetry" and 20.0 <= e.time_s < 30.0]
+    assert tel_gap and all(e.degraded for e in tel_gap)
+    signal = {round(e.time_s): e for e in evs if e.source == "signal"}
+    assert signal[70].degraded  # the 60–80 s window lost 6 s of LDV
+    assert not signal[10].degraded
+
+
+def test_live_synthetic_stream() -> None:
+    source = SyntheticSource(SignalSynthesizer(SHORT), n_blocks=12)
+    evs = Pipeline.for_source(source).run(source)
+    assert [e.source for e in evs].count("signal") == 1
