@@ -1,0 +1,42 @@
+"""``augerviz serve``: the browser explorer.
+
+viser is imported inside the handler only, so the other commands start without it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from augerviz.errors import InputError
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "serve",
+        help="start the browser 3D explorer (auger tube, mode shapes, frequencies)",
+        description="Serve the explorer: open the printed URL in a browser. Every browser tab "
+        "is its own session. Ctrl-C stops the server.",
+    )
+    p.add_argument(
+        "--recording",
+        type=Path,
+        help="recording file for the Replay mode (checked now, replayed once that mode exists)",
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
+    p.set_defaults(handler=_serve)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    if args.recording is not None and not args.recording.is_file():
+        raise InputError(f"recording {str(args.recording)!r}: no such file")
+    if not 0 <= args.port <= 65535:
+        raise InputError(f"port = {args.port}: must be between 0 and 65535")
+    from augerviz.explorer import ExplorerApp
+
+    app = ExplorerApp(args.host, args.port, recording=args.recording)
+    app.serve_forever()  # prints the URL; returns after Ctrl-C
+    return 0

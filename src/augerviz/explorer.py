@@ -1,0 +1,445 @@
+"""The browser explorer: a viser app showing the auger tube, its modes and its frequencies.
+
+Every browser tab is its own :class:`ExplorerSession` with its own GUI (``client.gui``) and
+scene (``client.scene``): two people on one server never move each other's sliders. A
+session's callbacks only read the controls, call the library
+(:func:`~augerviz.faults.natural_frequencies_hz`, :func:`~augerviz.modes.mode_set`) and set
+handle properties; a background thread per session animates the chosen mode shape.
+
+Roles (viser-like split):
+
+- :mod:`augerviz.explorer_controls` — the GUI elements and their values (:class:`Settings`);
+- :mod:`augerviz.explorer_scene` — the 3D scene, the animation thread and its fast path;
+- :mod:`augerviz.explorer_plots` — the uPlot charts and the spectrum / diagnostics hooks;
+- this module — sessions, the app and the :class:`Driver` extension point.
+
+Modes. The *Mode* dropdown lists the registered drivers; only ``"Explore"``
+(:class:`ExploreDriver`) exists yet. A Synthetic / Replay / Training driver implements
+:class:`Driver` and is registered with ``ExplorerApp(drivers={...})``; it gets the session
+(:meth:`ExplorerSession.set_fault_colours`, ``session.plots.set_spectrum`` /
+``push_diagnosis``, ``session.controls``) and a ``tick(dt)`` from the animation thread.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.colours import imposed_probabilities, segment_colours
+from augerviz.errors import InputError
+from augerviz.explorer_controls import (
+    LABELS,
+    READOUT_LINE,
+    Controls,
+    Settings,
+    format_frequency_line,
+    parse_readout,
+    readout_markdown,
+)
+from augerviz.explorer_plots import PlotPanel
+from augerviz.explorer_scene import Animator, SceneLayout, SessionScene
+from augerviz.faults import Condition, DrillState, natural_frequencies_hz
+from augerviz.mesh import TubeResolution
+from augerviz.modes import ModeSet, mode_set
+
+__all__ = [
+    "LABELS",
+    "READOUT_LINE",
+    "Driver",
+    "ExploreDriver",
+    "ExplorerApp",
+    "ExplorerSession",
+    "ModelView",
+    "Settings",
+    "format_frequency_line",
+    "parse_readout",
+]
+
+DEFAULT_FRAME_RATE_HZ = 40.0
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """What the library said about the current settings."""
+
+    settings: Settings
+    state: DrillState
+    condition: Condition
+    frequencies_hz: NDArray[np.float64]
+    nominal_hz: NDArray[np.float64]
+    modes: ModeSet
+    observability: NDArray[np.float64]
+
+    def readout_markdown(self) -> str:
+        return readout_markdown(
+            self.settings, self.frequencies_hz, self.nominal_hz, self.observability
+        )
+
+
+class Driver(Protocol):
+    """What drives a session in one *Mode* (Explore, later Synthetic / Replay / Training).
+
+    ``start`` is called when the mode is chosen, ``stop`` when another is (or the browser
+    leaves), ``tick(dt)`` from the session's animation thread at the frame rate, and
+    ``on_model_changed(view)`` from the GUI thread after every model recompute.
+    """
+
+    def start(self, session: ExplorerSession) -> None: ...
+
+    def stop(self) -> None: ...
+
+    def tick(self, dt: float) -> None: ...
+
+    def on_model_changed(self, view: ModelView) -> None: ...
+
+
+class ExploreDriver:
+    """Explore mode: the user sets everything; the tube is coloured where the *imposed*
+    condition acts, at its severity (a picture of the input, not a diagnosis)."""
+
+    def __init__(self) -> None:
+        self._session: ExplorerSession | None = None
+
+    def start(self, session: ExplorerSession) -> None:
+        self._session = session
+        if session.view is not None:
+            self.on_model_changed(session.view)
+
+    def stop(self) -> None:
+        self._session = None
+
+    def tick(self, dt: float) -> None:
+        return None
+
+    def on_model_changed(self, view: ModelView) -> None:
+        session = self._session
+        if session is None:
+            return
+        s = view.settings
+        session.set_fault_colours(
+            imposed_probabilities(s.condition_name, s.fault_severity), s.fault_location_m
+        )
+
+
+DriverFactory = Callable[[], Driver]
+
+
+class ExplorerSession:
+    """One browser tab: its controls, scene, plots, model and animation thread."""
+
+    def __init__(
+        self,
+        client: Any,
+        drivers: Mapping[str, DriverFactory],
+        resolution: TubeResolution | None = None,
+        initial: Settings | None = None,
+        frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+    ) -> None:
+        self.client = client
+        self.client_id: int = client.client_id
+        self._drivers = dict(drivers)
+        self._model_lock = threading.RLock()
+        self._count_lock = threading.Lock()
+        self._requested = self._done = 0
+        self._physics_key: tuple[DrillState, Condition] | None = None
+        self._plot_key: tuple[Any, ...] | None = None
+        self.view: ModelView | None = None
+        self.model_version = 0
+        self.error: str | None = None
+        self._driver: Driver | None = None
+        self._driver_lock = threading.Lock()
+        self._closed = threading.Event()
+
+        self.controls = Controls(
+            client.gui, tuple(self._drivers), self.request_update, self.set_driver, initial
+        )
+        s = self.controls.settings()
+        self._display = s
+        self.scene = SessionScene(
+            client.scene, client.atomic, self._layout(s), resolution=resolution
+        )
+        self.plots = PlotPanel(client.gui)
+        self.set_driver(next(iter(self._drivers)))
+        self.animator = Animator(
+            self.scene,
+            lambda: self._display,
+            self._tick,
+            frame_rate_hz,
+            name=f"augerviz-anim-{self.client_id}",
+        )
+        self.request_update()
+
+    # ------------------------------------------------------------------ model
+
+    @staticmethod
+    def _layout(s: Settings) -> SceneLayout:
+        return SceneLayout(s.length_m, s.depth_m, min(s.sensor_position_m, s.surface_m))
+
+    def request_update(self) -> None:
+        """Recompute from the controls (coalesced: concurrent requests run once, with the
+        newest values)."""
+        with self._count_lock:
+            self._requested += 1
+        with self._model_lock:
+            with self._count_lock:
+                if self._requested == self._done:
+                    return
+                target = self._requested
+            self._recompute()
+            with self._count_lock:
+                self._done = target
+
+    def _recompute(self) -> None:
+        if self._closed.is_set():  # the browser has gone
+            return
+        s = self.controls.settings()
+        try:
+            state, condition = s.drill_state(), s.condition()
+            key = (state, condition)
+            if key != self._physics_key or self.view is None:
+                freqs = natural_frequencies_hz(state, condition, 3)
+                nominal = natural_frequencies_hz(state, None, 3)
+                modes = mode_set(state, condition, 3)
+            else:
+                freqs, nominal, modes = (
+                    self.view.frequencies_hz,
+                    self.view.nominal_hz,
+                    self.view.modes,
+                )
+            observed = modes.observability(min(s.sensor_position_m, s.surface_m))
+        except InputError as exc:
+            self.error = str(exc)
+            self.controls.readout.content = f"**Input:** {exc}"
+            return
+        self.error = None
+        self._physics_key = key
+        view = ModelView(s, state, condition, freqs, nominal, modes, observed)
+        self.scene.set_layout(self._layout(s))
+        self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
+        self.scene.set_markers(s.condition_name, s.fault_location_m)
+        self.view, self._display = view, s
+        self.model_version += 1
+        self.controls.readout.content = view.readout_markdown()
+        with self._driver_lock:
+            driver = self._driver
+        if driver is not None:
+            driver.on_model_changed(view)
+        plot_key = (
+            s.length_m,
+            s.depth_m,
+            s.kd_n_per_m2,
+            s.ks_n_per_m,
+            s.bs_nm_per_rad,
+            tuple(np.round(freqs, 6)),
+        )
+        if plot_key != self._plot_key:
+            self._plot_key = plot_key
+            self.plots.update(s, freqs)
+        self.animator.redraw()
+
+    @property
+    def readout_text(self) -> str:
+        """The frequency readout as shown (markdown source)."""
+        return str(self.controls.readout.content)
+
+    # ------------------------------------------------------------------ colours & modes
+
+    def set_fault_colours(
+        self, probabilities: Mapping[str, float], location_m: float | None = None
+    ) -> NDArray[np.uint8]:
+        """Colour the tube segments by condition probabilities, localised where each fault
+        acts (:func:`augerviz.colours.segment_colours`); ``location_m`` is ``L′`` (m from
+        the head) for jamming / binding. Returns the segment colours."""
+        view = self.view
+        s = view.settings if view is not None else self.controls.settings()
+        colours = segment_colours(
+            self.scene.segment_centres_m,
+            probabilities,
+            length_m=s.length_m,
+            depth_m=s.depth_m,
+            location_m=location_m,
+        )
+        self.scene.set_segment_colours(colours)
+        return colours
+
+    def set_driver(self, name: str) -> None:
+        """Switch the session's mode to the driver registered as ``name``."""
+        if name not in self._drivers:
+            raise InputError(f"mode {name!r} is unknown; choose one of {', '.join(self._drivers)}")
+        with self._driver_lock:
+            old, self._driver = self._driver, None
+        if old is not None:
+            old.stop()
+        new = self._drivers[name]()
+        new.start(self)
+        with self._driver_lock:
+            self._driver = new
+
+    # ------------------------------------------------------------------ animation
+
+    def _tick(self, dt: float) -> None:
+        with self._driver_lock:
+            driver = self._driver
+        if driver is not None:
+            driver.tick(dt)
+
+    def animation_stats(self) -> tuple[int, float]:
+        """``(frames drawn, server CPU seconds spent drawing them)``."""
+        return self.scene.frame_count, self.scene.frame_cpu_s
+
+    def close(self) -> None:
+        self._closed.set()
+        self.animator.stop()
+        with self._driver_lock:
+            driver, self._driver = self._driver, None
+        if driver is not None:
+            driver.stop()
+        self.plots.close()
+
+
+class ExplorerApp:
+    """The explorer server. ``start()`` / ``stop()``, or ``serve_forever()`` (Ctrl-C stops).
+
+    ``drivers`` maps *Mode* names to driver factories (default: Explore only);
+    ``recording`` is kept for the Replay driver (``app.recording``).
+    """
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        *,
+        recording: str | Path | None = None,
+        drivers: Mapping[str, DriverFactory] | None = None,
+        resolution: TubeResolution | None = None,
+        initial: Settings | None = None,
+        frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+        verbose: bool = False,
+    ) -> None:
+        if recording is not None and not Path(recording).is_file():
+            raise InputError(f"recording {str(recording)!r}: no such file")
+        self.host, self._port = host, port
+        self.recording = None if recording is None else Path(recording)
+        self.drivers: dict[str, DriverFactory] = dict(drivers or {"Explore": ExploreDriver})
+        if not self.drivers:
+            raise InputError("drivers: at least one mode is needed")
+        self.resolution = resolution
+        self.initial = initial
+        self.frame_rate_hz = frame_rate_hz
+        self.verbose = verbose
+        self.server: Any = None
+        self._sessions: dict[int, ExplorerSession] = {}
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def start(self) -> ExplorerApp:
+        import viser
+
+        if self.server is not None:
+            return self
+        # A session's animation / plot thread may finish one last update while its browser
+        # disconnects; viser warns about each such write, which here is expected.
+        warnings.filterwarnings(
+            "ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning
+        )
+        server = viser.ViserServer(host=self.host, port=self._port, verbose=self.verbose)
+        server.initial_camera.position = (-1.3, -1.7, 0.75)
+        server.initial_camera.look_at = (0.0, 0.0, 0.05)
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(self._disconnect)
+        self.server = server
+        return self
+
+    def stop(self) -> None:
+        with self._lock:
+            sessions = list(self._sessions.values())
+            self._sessions.clear()
+        for session in sessions:
+            session.close()
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+
+    def __enter__(self) -> ExplorerApp:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def serve_forever(self) -> None:
+        """Start, print the URL and serve until Ctrl-C (then stop cleanly and return)."""
+        try:
+            self.start()
+            print(f"augerviz explorer: {self.url}  (Ctrl-C to stop)", flush=True)
+            while True:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            print("augerviz explorer: stopping", flush=True)
+        finally:
+            self.stop()
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port()) if self.server is not None else self._port
+
+    @property
+    def url(self) -> str:
+        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        return f"http://{host}:{self.port}"
+
+    # ------------------------------------------------------------------ sessions
+
+    def _connect(self, client: Any) -> None:
+        client.gui.configure_theme(control_width="large", show_share_button=False)
+        session = ExplorerSession(
+            client, self.drivers, self.resolution, self.initial, self.frame_rate_hz
+        )
+        with self._lock:
+            self._sessions[client.client_id] = session
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            session = self._sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    @property
+    def sessions(self) -> dict[int, ExplorerSession]:
+        """Live sessions by viser client id (a copy)."""
+        with self._lock:
+            return dict(self._sessions)
+
+    def session(self, client_id: int) -> ExplorerSession:
+        try:
+            return self.sessions[client_id]
+        except KeyError:
+            raise InputError(f"client {client_id}: no such session") from None
+
+    def wait_for_sessions(self, n: int, timeout: float = 10.0) -> list[ExplorerSession]:
+        """Block until at least ``n`` sessions exist (for tests and benchmarks)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            sessions = self.sessions
+            if len(sessions) >= n:
+                return [sessions[k] for k in sorted(sessions)]
+            time.sleep(0.02)
+        raise TimeoutError(f"{len(self.sessions)} of {n} sessions after {timeout} s")
+
+    def set_fault_colours(
+        self,
+        client_id: int | ExplorerSession,
+        probabilities: Mapping[str, float],
+        location_m: float | None = None,
+    ) -> NDArray[np.uint8]:
+        """Pipeline entry point: colour one session's tube by condition probabilities."""
+        session = client_id if isinstance(client_id, ExplorerSession) else self.session(client_id)
+        return session.set_fault_colours(probabilities, location_m)
