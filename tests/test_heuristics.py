@@ -39,3 +39,34 @@ def test_quiet_telemetry_damps_fault_probabilities() -> None:
     p, rules = apply_heuristics({**TIE, "binding": 0.55, "bit_inclusion": 0.0}, telemetry(0.0, 0.0))
     assert "quiet_telemetry" in rules and p["binding"] < 0.55
     assert abs(p["nominal"] - (1 - max(v for k, v in p.items() if k != "nominal"))) < 1e-12
+
+
+def test_stopped_rotation_makes_a_plausible_jam_outrank_its_causes() -> None:
+    net = {
+        "nominal": 0.0,
+        "binding": 0.7,
+        "choking": 1.0,
+        "bit_inclusion": 0.0,
+        "jamming": 0.77,
+        "hard_material": 0.0,
+        "corkscrewing": 0.0,
+    }
+    stopped = TelemetryDiagnosis(
+        0.0,
+        2.8,
+        {**dict.fromkeys(net, 0.0), "jamming": 1.0},
+        "jamming",
+        ("rpm_drop",),
+        False,
+        30.0,
+        0.0,
+        0.12,
+    )
+    p, rules = apply_heuristics(net, stopped)
+    assert max((c for c in p if c != "nominal"), key=p.get) == "jamming"
+    assert "jam_over_causes:rpm_drop" in rules
+    rotating = TelemetryDiagnosis(
+        0.0, 2.8, dict.fromkeys(net, 0.0), "nominal", (), False, 0.0, 0.0, 1.0
+    )
+    p, rules = apply_heuristics({**net, "choking": 0.8}, rotating)
+    assert p["jamming"] < 0.5 and "tie_jam:rotating" in rules

@@ -262,3 +262,20 @@ def test_never_crashes_and_orders(
     assert len(pick.modes) == 2 and all(isinstance(r, str) for r in pick.rules)
     if np.isfinite(pick.f1_hz) and np.isfinite(pick.f2_hz):
         assert pick.f1_hz <= pick.f2_hz
+
+
+def test_first_selection_takes_the_lowest_pair_above_the_threshold() -> None:
+    """A long, deeply embedded auger: the third mode is stronger at the sensor than the
+    second; ``selection="first"`` keeps the second (the models' observed modes)."""
+    from augerviz.peaks import pick_natural_frequencies
+
+    f = np.arange(0.0, 300.0, 0.25)
+    amp = np.full(f.size, 0.01)
+    for centre, height in ((70.0, 1.0), (101.0, 0.35), (136.0, 0.8)):
+        amp += height * np.exp(-0.5 * ((f - centre) / 0.4) ** 2)
+    ranges = ((50.0, 90.0), (80.0, 200.0))
+    strongest = pick_natural_frequencies(f, amp, ranges, min_separation_hz=5.0)
+    first = pick_natural_frequencies(f, amp, ranges, min_separation_hz=5.0, selection="first")
+    assert strongest.f2_hz == pytest.approx(136.0, abs=0.3)
+    assert first.f1_hz == pytest.approx(70.0, abs=0.3)
+    assert first.f2_hz == pytest.approx(101.0, abs=0.3)

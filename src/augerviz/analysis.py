@@ -6,7 +6,10 @@ spectrum (:mod:`augerviz.spectrum`), frequency search ranges for the first two m
 models at that depth and auger length — the envelope over all seven conditions, their
 severities, locations and a spread of foundation moduli, of the modes the LDV at the sensor
 position can see (:func:`augerviz.modes.observed_modes`) — and the peak picking with the
-paper's 30 % / nearest-harmonic rule (:mod:`augerviz.peaks`).
+paper's 30 % / nearest-harmonic rule (:mod:`augerviz.peaks`). In the search ranges the
+*first* pair of peaks above the 30 % threshold is taken (``selection="first"``), matching
+the models' definition of the observed modes: on a long, deeply embedded auger the third mode
+can be stronger at the sensor than the second.
 """
 
 from __future__ import annotations
@@ -193,6 +196,7 @@ def analyse_window(
         filtered.harmonics_hz,
         analysis_band_hz=band,
         min_separation_hz=MIN_SEPARATION_HZ,
+        selection="first",
     )
     return WindowAnalysis(
         time_s=start_time_s + 0.5 * duration,

@@ -9,9 +9,9 @@ per-condition networks, ``joint`` — the calibrated joint classifier, ``filtere
 networks after the heuristic filter), ``condition`` (the decided one), ``rules`` (which fired)
 and ``degraded`` (true when data gaps or LDV dropout weakened it).
 
-Fusion (every telemetry sample): per fault, ``1 − (1 − p_signal)(1 − p_telemetry)`` (either
-system may see it; the telemetry one is immediate), with the signal system's latest filtered
-probabilities; a signal result older than one window counts as absent.
+Fusion (every telemetry sample, :func:`fuse`): with the signal system's latest filtered
+probabilities (a result older than one window counts as absent), a fault the telemetry also
+sees is the noisy-OR of both, one it does not see counts at half weight.
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ __all__ = ["DECISION_PROBABILITY", "Diagnostic", "decide", "fuse"]
 
 #: A fault whose probability reaches this is the decided condition.
 DECISION_PROBABILITY = 0.5
+#: Weight of a signal-only fault while the telemetry is quiet (a certain signal diagnosis,
+#: p = 1, still decides alone).
+UNCONFIRMED_WEIGHT = 0.5
 SOURCES = ("signal", "telemetry", "fused")
 
 
@@ -36,14 +39,30 @@ def decide(probabilities: dict[str, float], threshold: float = DECISION_PROBABIL
     return fault if probabilities.get(fault, 0.0) >= threshold else "nominal"
 
 
-def fuse(signal: dict[str, float] | None, telemetry: dict[str, float]) -> dict[str, float]:
-    """Noisy-OR of the two systems' fault probabilities; nominal is 1 − the largest."""
+def fuse(
+    signal: dict[str, float] | None,
+    telemetry: dict[str, float],
+    telemetry_degraded: bool = False,
+) -> dict[str, float]:
+    """The fused fault probabilities (nominal is 1 − the largest).
+
+    A fault the telemetry system sees is corroborated: noisy-OR of both systems (either may
+    see it first; the telemetry one at once). A fault the telemetry does not see is the
+    signal system's alone and, with the telemetry quiet, counts at :data:`UNCONFIRMED_WEIGHT`
+    — the BC system as "an additional heuristic filter for the dynamics-based diagnostics"
+    (Sec. IV.C). With the telemetry degraded (gaps), the signal counts in full.
+    """
     out = {}
     for c in CONDITIONS[1:]:
         s = 0.0 if signal is None else signal.get(c, 0.0)
-        out[c] = 1.0 - (1.0 - s) * (1.0 - telemetry.get(c, 0.0))
-    out = {"nominal": 1.0 - max(out.values()), **out}
-    return out
+        t = telemetry.get(c, 0.0)
+        if t > 0.0:
+            out[c] = 1.0 - (1.0 - s) * (1.0 - t)
+        elif telemetry_degraded:
+            out[c] = s
+        else:
+            out[c] = UNCONFIRMED_WEIGHT * s
+    return {"nominal": 1.0 - max(out.values()), **out}
 
 
 def _number(value: float | None) -> float | None:

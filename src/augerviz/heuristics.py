@@ -13,8 +13,10 @@ probabilities with the telemetry system's excesses over its nominal baselines:
 1. ``tie_bit_vs_binding``: bit inclusion and binding within ``tie_margin`` and both above
    ``tie_floor``: the larger of bit-torque and auger-torque excess keeps its fault, the
    other is scaled by ``loser_scale``.
-2. ``tie_jam``: jamming tied with binding or bit inclusion: a rotation-speed drop keeps the
-   jam, full speed demotes it.
+2. ``jam_over_causes`` / ``tie_jam``: jamming "is an extreme condition of binding, choking,
+   and/or bit inclusion where the auger tube completely stops rotating" (Sec. III.A): with
+   the rotation speed dropped (below ``jam_rpm_ratio`` of its baseline) a plausible jam
+   outranks its causes; at full speed a jam tied with one of them is demoted.
 3. ``tie_hard_vs_bit``: hard material tied with bit inclusion: a low rate of penetration with
    a high down-hole force keeps hard material, otherwise bit inclusion.
 4. ``quiet_telemetry``: no telemetry signature at all: every fault probability is scaled by
@@ -65,11 +67,15 @@ def apply_heuristics(
         loser = "binding" if bit >= auger else "bit_inclusion"
         p[loser] *= r.loser_scale
         fired.append(f"tie_bit_vs_binding:{'bit_torque' if loser == 'binding' else 'auger_torque'}")
-    for other in ("binding", "bit_inclusion"):
-        if _tied(p, "jamming", other, r):
-            stopped = telemetry.rpm_ratio < r.jam_rpm_ratio
-            p[other if stopped else "jamming"] *= r.loser_scale
-            fired.append(f"tie_jam_vs_{other}:{'rpm_drop' if stopped else 'rotating'}")
+    causes = [c for c in ("binding", "choking", "bit_inclusion") if p[c] >= r.tie_floor]
+    if p["jamming"] >= r.tie_floor and causes:
+        if telemetry.rpm_ratio < r.jam_rpm_ratio:
+            for c in causes:
+                p[c] *= r.loser_scale
+            fired.append("jam_over_causes:rpm_drop")
+        elif any(abs(p[c] - p["jamming"]) <= r.tie_margin for c in causes):
+            p["jamming"] *= r.loser_scale
+            fired.append("tie_jam:rotating")
     if _tied(p, "hard_material", "bit_inclusion", r):
         hard = telemetry.probabilities.get("hard_material", 0.0) > 0
         p["bit_inclusion" if hard else "hard_material"] *= r.loser_scale

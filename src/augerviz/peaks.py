@@ -177,6 +177,19 @@ def _refine(freq: FloatArray, amp: FloatArray, peak: _Peak) -> _Peak:
     return _Peak(float(freq[k] + vertex), float(np.exp(c0 + vertex * (c1 + c2 * vertex))), k)
 
 
+def _first_pair(
+    c1: list[_Peak], c2: list[_Peak], min_sep: float, threshold: float
+) -> tuple[_Peak, _Peak] | None:
+    """The lowest ``f1 < f2`` pair whose peaks both pass the 30 % threshold."""
+    s1 = sorted((p for p in c1 if p.amplitude >= threshold), key=lambda p: p.frequency_hz)
+    s2 = sorted((p for p in c2 if p.amplitude >= threshold), key=lambda p: p.frequency_hz)
+    for a in s1:
+        for b in s2:
+            if b.frequency_hz - a.frequency_hz >= min_sep:
+                return a, b
+    return None
+
+
 def _best_pair(c1: list[_Peak], c2: list[_Peak], min_sep: float) -> tuple[_Peak, _Peak] | None:
     if not c1 or not c2:
         return None
@@ -277,13 +290,20 @@ def pick_natural_frequencies(
     min_separation_hz: float | None = None,
     max_harmonics: int = 256,
     notch_guard_hz: float = 4.0 * DEFAULT_HALF_WIDTH_HZ,
+    selection: str = "strongest",
 ) -> PeakPick:
     """Pick ``f1``, ``f2`` from an amplitude spectrum by the Sec. III.D.2 rules (module doc).
 
     ``amplitude`` is 1-D (e.g. :attr:`Spectrum.combined`) or ``(bins, channels)``, combined
     then like the spectrum's channels. ``search_ranges_hz`` are the modes' (low, high) ranges;
     ``harmonics_hz`` the harmonics the filter removed (:attr:`FilteredWindow.harmonics_hz`).
+    ``selection``: ``"strongest"`` — the highest pair (the paper's "maximum amplitudes") —
+    or ``"first"`` — the lowest pair whose peaks both pass the 30 % threshold (the *first*
+    two natural frequencies: a higher mode can be the stronger one at the sensor), falling
+    back to the strongest pair.
     """
+    if selection not in ("strongest", "first"):
+        raise InputError(f"selection must be 'strongest' or 'first', got {selection!r}")
     freq = np.asarray(spectrum_frequency_hz, dtype=np.float64)
     amp = np.asarray(amplitude, dtype=np.float64)
     ranges = tuple((float(lo), float(hi)) for lo, hi in search_ranges_hz)
@@ -309,7 +329,8 @@ def pick_natural_frequencies(
     h = _usable_harmonics(harmonics_hz, freq[band], max_harmonics, rules)
     maxima = _drop_shoulders(_interpolated_peaks(freq, amp, band), h, notch_guard_hz, ranges, rules)
     cands = [_in_range(maxima, lo, hi) for lo, hi in ranges]
-    pair = _best_pair(cands[0], cands[1], min_sep)
+    pair = _first_pair(cands[0], cands[1], min_sep, threshold) if selection == "first" else None
+    pair = pair or _best_pair(cands[0], cands[1], min_sep)
     picks: list[_Peak | None]
     triggers = ["", ""]
     if pair is not None:

@@ -230,7 +230,11 @@ class Pipeline:
         )
         signal = self.last_signal
         fresh = signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
-        fused = fuse(signal.probabilities["filtered"] if fresh else None, diag.probabilities)
+        fused = fuse(
+            signal.probabilities["filtered"] if fresh else None,
+            diag.probabilities,
+            diag.degraded,
+        )
         rules = tuple(f"telemetry:{r}" for r in diag.rules)
         if fresh:
             rules += (f"signal:{signal.condition}",)  # type: ignore[union-attr]

@@ -213,7 +213,15 @@ def _library() -> dict[str, Scenario]:
         auger_length_m=((0.0, 2.0),),
         depth_start_m=0.45,
         rate_of_penetration_mm_s=0.5,
-        rotation_speed_rpm=((0.0, 20.0), (120.0, 25.0), (240.0, 21.0), (360.0, 24.0)),
+        # Speed steps between 22 and 25 rpm (the paper: 20–25 rpm); within a window the
+        # speed is steady, so the notches sit on the harmonics.
+        rotation_speed_rpm=(
+            (0.0, 22.0),
+            (120.0, 22.0),
+            (122.0, 25.0),
+            (240.0, 25.0),
+            (242.0, 24.0),
+        ),
         episodes=(
             FaultEpisode(
                 "hard_material", onset_s=100.0, duration_s=110.0, severity=0.75, ramp_s=20.0
@@ -231,7 +239,7 @@ def _library() -> dict[str, Scenario]:
         auger_length_m=((0.0, 2.5),),
         depth_start_m=1.7,
         rate_of_penetration_mm_s=0.55,
-        rotation_speed_rpm=((0.0, 22.0), (300.0, 22.0), (600.0, 18.0)),
+        rotation_speed_rpm=((0.0, 20.0), (300.0, 20.0), (302.0, 19.0)),
         episodes=(
             FaultEpisode("choking", onset_s=80.0, duration_s=130.0, severity=0.8, ramp_s=40.0),
             FaultEpisode("binding", onset_s=290.0, duration_s=90.0, severity=0.8, location_m=0.95),

@@ -92,7 +92,7 @@ def score_timeline(
             state = truth.at(t)
             label = state.condition if state else "nominal"
             confusion[label][decided] += 1
-            clean = not any(a < t + after and b > t - before for a, b, _ in episodes)
+            clean = not any(a <= t + after and b > t - before for a, b, _ in episodes)
             if clean:
                 nominal += 1
                 false += decided != "nominal"

@@ -22,6 +22,7 @@ _MODULES = (
     "augerviz.cli.signals",
     "augerviz.cli.signals_io",
     "augerviz.cli.diagnostics",
+    "augerviz.cli.diagnostics_train",
     "augerviz.cli.explorer",
 )
 
