@@ -460,6 +460,17 @@ def natural_alphas(
     roots, and each bracketed sign change is refined by a vectorised Illinois (regula falsi)
     iteration. Roots beyond ``alpha_max`` are ``nan``.
     """
+    # Rows without springed joints need no extra blocks: solve each topology on its own.
+    springed = (batch.joint_translational_n_per_m != 0) | (batch.joint_rotational_nm_per_rad != 0)
+    patterns, group = np.unique(springed, axis=0, return_inverse=True)
+    if patterns.shape[0] > 1:
+        out = np.full((batch.size, n_modes), np.nan)
+        for g in range(patterns.shape[0]):
+            rows = np.flatnonzero(group.reshape(-1) == g)
+            out[rows] = natural_alphas(
+                batch.take(rows), n_modes, step=step, alpha_max=alpha_max, xtol=xtol
+            )
+        return out
     system = CharacteristicSystem(batch)
     grid = _alpha_grid(system, alpha_max, step)
     lo = np.full((batch.size, n_modes), np.nan)
