@@ -1,11 +1,14 @@
-"""Explorer speed: mode animation rate and cost, slider round trip, 8 simultaneous clients.
+"""Explorer speed: mode animation rate and cost, slider round trip, replay through the
+pipeline while animating, 8 simultaneous clients.
 
 Run: ``.venv/bin/python benchmarks/bench_explorer.py`` (pins itself to one core). Clients
 are headless viser websocket clients (``tests/test_explorer_server.py``) that receive and
 decode every message, as a browser would, without rendering.
 
 Budgets: ≥ 30 animation updates/s per client, ≤ 5 ms server CPU per frame per client,
-slider change → updated scene ≤ 50 ms (server side).
+slider change → updated scene ≤ 50 ms (server side), a library recording replayed at 10×
+keeps up (recording seconds advanced / wall seconds ≥ 9.5) while the tube animates at
+≥ 30 updates/s.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import _pin
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from augerviz.explorer import ExplorerApp
 from test_explorer_server import HeadlessClient
+
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 
 SEGMENT = "/auger/tube/s00"
 rows: list[tuple[str, str, str, bool]] = []
@@ -104,6 +109,106 @@ def bench_single(app: ExplorerApp) -> None:
         client.close()
 
 
+def _replay_rate(app: ExplorerApp, speed: float, seconds: float) -> None:
+    """Replay the 600 s Devon 2008 campaign at ``speed``× for ``seconds`` of wall time."""
+    client = HeadlessClient(app.port)
+    try:
+        (session,) = app.wait_for_sessions(1)
+        session.plots.wait_idle(30.0)
+        session.set_driver("Replay")
+        replay = session.driver
+        assert replay.select("devon2008_campaign.h5")
+        time.sleep(1.0)  # the opening recompute (length change) settles
+        replay.play(speed=speed)
+        time.sleep(2.0)  # the networks load on first use; the first window fills
+        pos0, t0, c0 = replay.position_s, time.perf_counter(), time.process_time()
+        frames0, cpu0 = session.animation_stats()
+        n0 = client.vertex_updates[SEGMENT]
+        time.sleep(seconds)
+        wall = time.perf_counter() - t0
+        achieved = (replay.position_s - pos0) / wall
+        process = time.process_time() - c0
+        frames1, cpu1 = session.animation_stats()
+        rate = (client.vertex_updates[SEGMENT] - n0) / wall
+        per_frame = (cpu1 - cpu0) / max(frames1 - frames0, 1)
+        counts = replay.feed.counts
+        replay.pause()
+        ok = achieved >= 0.95 * speed
+        budget = "≥ 9.5" if speed == 10 else "(max)"
+        report(
+            f"replay {speed:.0f}× for {wall:.0f} s: recording s advanced / wall s",
+            f"{achieved:.1f}×",
+            budget,
+            ok or speed != 10,
+        )
+        report(
+            f"replay {speed:.0f}×: animation updates/s received while replaying",
+            f"{rate:.1f}",
+            "≥ 30",
+            rate >= 30,
+        )
+        report(
+            f"replay {speed:.0f}×: server CPU per animation frame",
+            f"{per_frame * 1e3:.2f} ms",
+            "≤ 5 ms",
+            per_frame <= 5e-3,
+        )
+        report(
+            f"replay {speed:.0f}×: whole process CPU (pipeline + GUI + animation + client)",
+            f"{100 * process / wall:.0f} % of a core",
+            "",
+            True,
+        )
+        report(
+            f"replay {speed:.0f}×: diagnostics published (signal / telemetry / fused)",
+            f"{counts['signal']} / {counts['telemetry']} / {counts['fused']}",
+            "",
+            True,
+        )
+    finally:
+        client.close()
+
+
+def bench_replay() -> None:
+    for speed, seconds in ((10.0, 30.0), (100.0, 5.0)):
+        with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
+            _replay_rate(app, speed, seconds)
+
+
+def bench_synthetic(seconds: float = 10.0) -> None:
+    """The live synthetic stream at its top speed-up (20×)."""
+    with ExplorerApp(port=0) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            session.plots.wait_idle(30.0)
+            session.set_driver("Synthetic")
+            synthetic = session.driver
+            synthetic.gui["speed"].value = 20.0
+            time.sleep(2.0)
+            pos0, t0 = synthetic.player.position_s, time.perf_counter()
+            n0 = client.vertex_updates[SEGMENT]
+            time.sleep(seconds)
+            wall = time.perf_counter() - t0
+            achieved = (synthetic.player.position_s - pos0) / wall
+            rate = (client.vertex_updates[SEGMENT] - n0) / wall
+            synthetic.stop_player()
+            report(
+                "synthetic stream 20×: signal s generated + diagnosed / wall s",
+                f"{achieved:.1f}×",
+                "(≥ 1)",
+                achieved >= 1.0,
+            )
+            report(
+                "synthetic stream 20×: animation updates/s received",
+                f"{rate:.1f}",
+                "≥ 30",
+                rate >= 30,
+            )
+        finally:
+            client.close()
+
+
 def bench_many(app: ExplorerApp, n: int = 8) -> None:
     clients = [HeadlessClient(app.port) for _ in range(n)]
     try:
@@ -148,6 +253,8 @@ def main() -> None:
     print(f"machine: {_pin.machine()}")
     with ExplorerApp(port=0) as app:
         bench_single(app)
+    bench_replay()
+    bench_synthetic()
     with ExplorerApp(port=0) as app:
         bench_many(app)
     width = max(len(r[0]) for r in rows)

@@ -1,4 +1,6 @@
-"""End-to-end: the explorer in a real (headless) Chromium, driven through its controls.
+"""End-to-end: the explorer in a real (headless) Chromium, driven through its controls:
+Explore (the depth slider moves the readout), Replay (a recording plays, the diagnostics
+timeline grows, the tube is coloured by the diagnosis) and a corrupt upload (notification).
 
 Needs Debian's ``/usr/bin/chromium`` (``apt-get install -y chromium``); skipped without it
 unless ``AUGERVIZ_REQUIRE_BROWSER=1``. Saves ``assets/screenshot.png`` for the README.
@@ -11,10 +13,16 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from augerviz.colours import FAULT_COLOURS
+
 CHROMIUM = Path("/usr/bin/chromium")
-SCREENSHOT = Path(__file__).resolve().parents[1] / "assets" / "screenshot.png"
+ROOT = Path(__file__).resolve().parents[1]
+SCREENSHOT = ROOT / "assets" / "screenshot.png"
+RECORDINGS = ROOT / "recordings"
+JAM = "devon2006_jam.h5"
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
@@ -36,20 +44,46 @@ def _need_browser() -> None:
     pytest.skip(reason)
 
 
+def _by_label(page, label: str):
+    """The input a viser control's label points at (exact label text)."""
+    exact = re.compile(f"^{re.escape(label)}$")
+    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
+    return page.locator(f"[id='{uuid}']")
+
+
 def _slider_input(page, label: str):
     """The number box next to a viser slider, found through the slider's label."""
-    uuid = page.locator("label", has_text=label).first.get_attribute("for")
-    return page.locator(f"[id='{uuid}']").locator("xpath=..").locator("input:not([type=hidden])")
+    return _by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
 
 
-def test_depth_slider_updates_the_readout_in_the_browser() -> None:
+def _set_number(page, label: str, value: float) -> None:
+    box = _slider_input(page, label)
+    box.fill(str(value), force=True)
+    box.press("Enter")
+
+
+def _choose(page, label: str, option: str) -> None:
+    """Pick ``option`` in a viser dropdown."""
+    _by_label(page, label).click(force=True)
+    page.get_by_role("option", name=option, exact=True).click(force=True)
+
+
+def _received(page) -> int:
+    m = re.search(r"Diagnostics received: (\d+)", page.inner_text("body"))
+    return int(m[1]) if m else -1
+
+
+def test_explorer_in_the_browser() -> None:
+    """Explore (depth slider → readout), then Replay a recording (timeline grows, the tube
+    is coloured by the diagnosis), then a corrupt upload (error notification)."""
     _need_browser()
     sync_api = pytest.importorskip("playwright.sync_api")
     from augerviz.explorer import LABELS, ExplorerApp, parse_readout
+    from augerviz.explorer_replay import REPLAY_LABELS as R
     from augerviz.faults import DrillState, natural_frequencies_hz
 
     started = time.monotonic()
-    app = ExplorerApp(port=0).start()
+    app = ExplorerApp(port=0, recordings_dir=RECORDINGS).start()
     try:
         with sync_api.sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
@@ -71,9 +105,7 @@ def test_depth_slider_updates_the_readout_in_the_browser() -> None:
                 nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
                 assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
 
-                box = _slider_input(page, LABELS["depth"])
-                box.fill("0.55")
-                box.press("Enter")
+                _set_number(page, LABELS["depth"], 0.55)
                 expected = natural_frequencies_hz(DrillState(1.0, 0.55))[0]
                 end = time.monotonic() + 20.0
                 while time.monotonic() < end:
@@ -86,25 +118,71 @@ def test_depth_slider_updates_the_readout_in_the_browser() -> None:
                 assert session.controls.depth.value == pytest.approx(0.55)
                 assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page.inner_text("body"))
 
-                # For the picture: a jam near the bit (the tube turns red around L′).
-                jam = _slider_input(page, LABELS["jam_strength"])
-                jam.fill("0.7")
-                jam.press("Enter")
+                # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
+                # browser action slow: stand the drawing still for the rest.
+                _by_label(page, LABELS["animate"]).click(force=True)
+                end = time.monotonic() + 10.0
+                while session.controls.animate.value and time.monotonic() < end:
+                    time.sleep(0.05)
+                assert not session.controls.animate.value
+
+                # Replay: open the jam recording and play it fast; the timeline grows.
+                _choose(page, LABELS["mode"], "Replay")
+                page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+                _choose(page, R["recording"], JAM)
+                page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
+                _set_number(page, R["speed"], 100)
+                page.get_by_role("button", name=R["play"]).click(force=True)
                 page.wait_for_function(
-                    "() => document.body.innerText.includes('jamming, s = 0.70')",
-                    timeout=20_000,
+                    "() => { const m = /Diagnostics received: (\\d+)/"
+                    ".exec(document.body.innerText); return m && +m[1] >= 40; }",
+                    timeout=30_000,
                 )
-                # Let the plots and a few animation frames arrive, then take the picture.
-                assert session.plots.wait_idle(20.0)
+                first = _received(page)
+                page.wait_for_function(
+                    f"() => {{ const m = /Diagnostics received: (\\d+)/"
+                    f".exec(document.body.innerText); return m && +m[1] > {first}; }}",
+                    timeout=30_000,
+                )
+                replay = session.driver
+                assert replay.feed.counts["signal"] >= 1
+                assert session.plots.timeline.count("telemetry") >= 20
+
+                # Seek to just before the jam, play slowly, pause while the tube is red.
+                _set_number(page, R["speed"], 5)
+                _set_number(page, R["time"], 146)
+                end = time.monotonic() + 20.0
+                while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
+                    time.sleep(0.05)
+                page.get_by_role("button", name=R["play"]).click(force=True)
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('fused: jamming')", timeout=30_000
+                )
+                page.get_by_role("button", name=R["pause"]).click(force=True)
+                red = FAULT_COLOURS["jamming"]
+                colours = session.scene.segment_colours.astype(int)
+                assert (np.abs(colours - red).sum(axis=1) < 150).any(), colours
+
+                # The picture for the README: mid-replay, coloured tube, Fig. 21 timeline.
+                page.get_by_role("tab", name="Diagnostics").click(force=True)
+                session.client.camera.position = (-1.5, -2.0, 0.1)
+                session.client.camera.look_at = (0.0, 0.0, -0.9)
                 page.wait_for_timeout(1500)
                 for close in page.locator(".mantine-Notification-closeButton").all():
-                    close.click()  # e.g. the "software WebGL" notice of headless Chromium
-                page.wait_for_timeout(300)
+                    close.click(force=True)  # e.g. the "software WebGL" notice
+                page.wait_for_timeout(500)
                 SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
                 page.screenshot(path=str(SCREENSHOT))
+
+                # A corrupt upload: the reader's error, in a notification.
+                page.locator("input[type=file]").set_input_files(
+                    files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
+                )
+                page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=20_000)
+                assert replay.label == JAM  # the loaded recording stays
             finally:
                 browser.close()
     finally:
         app.stop()
     assert SCREENSHOT.stat().st_size > 10_000
-    assert time.monotonic() - started < 60.0
+    assert time.monotonic() - started < 90.0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import re
 import threading
 import time
 from collections import Counter
@@ -48,11 +49,13 @@ _CAMERA = {
 
 class HeadlessClient:
     """A viser websocket client in a background thread: records the GUI elements it is
-    sent (label → uuid) and counts vertex updates per scene node."""
+    sent (label → uuid), the notifications it is shown (title, body), and counts vertex
+    updates per scene node. It can move sliders, click buttons and upload files."""
 
     def __init__(self, port: int) -> None:
         self.port = port
         self.gui: dict[str, str] = {}
+        self.notifications: list[tuple[str, str]] = []
         self.vertex_updates: Counter[str] = Counter()
         self.update_times: list[float] = []
         self.bytes = 0
@@ -100,6 +103,8 @@ class HeadlessClient:
                         self.update_times.append(now)
                 elif kind.startswith("Gui") and "label" in msg.get("props", {}):
                     self.gui[msg["props"]["label"]] = msg["uuid"]
+                elif kind == "NotificationShowMessage":
+                    self.notifications.append((msg["props"]["title"], msg["props"]["body"]))
 
     def wait_for_gui(self, label: str, timeout: float = 10.0) -> str:
         end = time.monotonic() + timeout
@@ -109,13 +114,61 @@ class HeadlessClient:
             time.sleep(0.02)
         raise TimeoutError(f"no GUI element {label!r}")
 
-    def set_value(self, label: str, value: float | str | bool) -> None:
-        """Send a user edit of a GUI element, as the browser does."""
-        uuid = self.wait_for_gui(label)
-        message = {"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}}
+    def _send(self, message: dict[str, Any]) -> None:
         asyncio.run_coroutine_threadsafe(
             self._ws.send(msgspec.msgpack.encode(message)), self._loop
         ).result(5.0)
+
+    def set_value(self, label: str, value: float | str | bool) -> None:
+        """Send a user edit of a GUI element, as the browser does."""
+        uuid = self.wait_for_gui(label)
+        self._send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
+
+    def click(self, label: str) -> None:
+        """Click a button, as the browser does."""
+        self.set_value(label, True)
+
+    def upload(
+        self, label: str, name: str, content: bytes, declared_size: int | None = None
+    ) -> None:
+        """Upload a file through an upload button, in 512 kB parts as the browser does
+        (``declared_size``: announce a file of that size and send only ``content``)."""
+        uuid = self.wait_for_gui(label)
+        transfer = f"t{time.monotonic_ns()}"
+        part = 512 * 1024
+        parts = [content[i : i + part] for i in range(0, len(content), part)]
+        size = len(content) if declared_size is None else declared_size
+        self._send(
+            {
+                "type": "FileTransferStartUpload",
+                "source_component_uuid": uuid,
+                "transfer_uuid": transfer,
+                "filename": name,
+                "mime_type": "",
+                "part_count": -(-size // part),
+                "size_bytes": size,
+            }
+        )
+        for i, chunk in enumerate(parts):
+            self._send(
+                {
+                    "type": "FileTransferPart",
+                    "source_component_uuid": uuid,
+                    "transfer_uuid": transfer,
+                    "part_index": i,
+                    "content": chunk,
+                }
+            )
+
+    def wait_for_notification(self, text: str, timeout: float = 10.0) -> tuple[str, str]:
+        """The first notification whose title or body contains ``text``."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for note in list(self.notifications):
+                if text in note[0] or text in note[1]:
+                    return note
+            time.sleep(0.02)
+        raise AssertionError(f"no notification with {text!r}; got {self.notifications}")
 
     def close(self) -> None:
         self._loop.call_soon_threadsafe(self._closed.set)
@@ -297,3 +350,259 @@ def test_cli_serve_prints_the_url_and_exits_0_on_ctrl_c() -> None:
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+# --------------------------------------------------------------------------- driven modes
+
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+JAM = "devon2006_jam.h5"
+
+
+def _grey_or_not(session: Any) -> bool:
+    return bool((session.scene.segment_colours != np.asarray(NEUTRAL_GREY)).any())
+
+
+def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
+    from augerviz.explorer_replay import REPLAY_LABELS as R
+    from augerviz.explorer_replay import ReplayDriver
+
+    with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            client.set_value(LABELS["mode"], "Replay")
+            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            replay = session.driver
+            assert JAM in replay.options and "fault_tour.h5" in replay.options
+            client.set_value(R["recording"], JAM)
+            _wait(lambda: replay.label == JAM, timeout=30.0)
+            # The drawn drill follows the recording: 3.75 m auger, 2.72 m deep, locked.
+            _wait(lambda: session.view.state.length_m == pytest.approx(3.75), timeout=30.0)
+            assert session.controls.depth.value == pytest.approx(2.72, abs=0.011)
+            assert session.controls.depth.disabled
+            assert not session.controls.condition_folder.visible
+            client.set_value(R["speed"], 100.0)
+            client.click(R["play"])
+            _wait(lambda: replay.position_s >= 110.0, timeout=30.0)
+            client.set_value(R["speed"], 10.0)  # the jam (150–220 s) lasts 7 s of wall time
+            # The BC system flags the jam (t = 150 s) and the fused result colours the tube.
+            _wait(
+                lambda: (
+                    replay.feed.latest.get("fused") is not None
+                    and replay.feed.latest["fused"].condition == "jamming"
+                ),
+                timeout=30.0,
+            )
+            _wait(lambda: _grey_or_not(session), timeout=30.0)
+            counts = replay.feed.counts
+            assert counts["telemetry"] >= 75 and counts["signal"] >= 7
+            assert counts["fused"] == counts["telemetry"]
+            t, *columns = session.plots.timeline.data("telemetry")
+            assert t.size == counts["telemetry"] and np.all(np.diff(t) > 0)
+            truth_jam = columns[6 + 3]  # the truth dots of jamming (faults 0..5, then truths)
+            assert np.nanmax(truth_jam) == pytest.approx(0.8)
+            assert "f1 = " in session.plots.spectrum.note.content
+            assert "Diagnostics received:" in replay.gui["status"].content
+            # Depth follows the telemetry as it plays (ROP 0.4 mm/s).
+            assert session.view.state.depth_m > 2.72
+            client.set_value(R["speed"], 100.0)
+            _wait(lambda: replay.player.finished, timeout=30.0)
+            assert replay.position_s == pytest.approx(240.0)
+            # Seek back: the pipeline restarts there; the timeline keeps only what was before.
+            client.set_value(R["time"], 60.0)
+            _wait(lambda: replay.position_s == pytest.approx(60.0), timeout=30.0)
+            _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 60.0, timeout=30.0)
+            replay.play(speed=20.0)
+            _wait(lambda: replay.position_s >= 70.0, timeout=30.0)
+            replay.pause()
+            time.sleep(0.3)
+            held = replay.position_s
+            time.sleep(0.5)
+            assert replay.position_s == held
+            t = session.plots.timeline.data("telemetry")[0]
+            assert t.max() >= 66.0 and np.all(np.diff(t) > 0)
+        finally:
+            client.close()
+
+
+def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
+    tmp_path: Path,
+) -> None:
+    from augerviz.explorer_replay import REPLAY_LABELS as R
+
+    (tmp_path / "bad.h5").write_text("this is not HDF5\n")
+    (tmp_path / JAM).symlink_to(RECORDINGS / JAM)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    with ExplorerApp(port=0, recordings_dir=tmp_path) as app:
+        a = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            a.set_value(LABELS["mode"], "Replay")
+            # The first listed file is opened by default: it is not a recording.
+            title, body = a.wait_for_notification("not an HDF5 file")
+            assert "bad.h5" in body and title == "Not a valid recording"
+            replay = session.driver
+            a.set_value(R["recording"], JAM)
+            _wait(lambda: replay.label == JAM, timeout=30.0)
+            a.set_value(R["recording"], "bad.h5")
+            a.wait_for_notification("bad.h5: not an HDF5 file")
+            _wait(lambda: replay.gui["recording"].value == JAM, timeout=30.0)  # the good one stays
+            assert replay.label == JAM
+            # Uploads: a corrupt file, and one announced above the limit.
+            a.upload(R["upload"], "broken.h5", b"\x89HDF\r\n\x1a\n" + b"\0" * 700_000)
+            _, body = a.wait_for_notification("broken.h5")
+            assert body.startswith("broken.h5: ") and "/tmp" not in body
+            a.upload(R["upload"], "huge.h5", b"\0" * 600_000, declared_size=300_000_000)
+            title, body = a.wait_for_notification("upload limit")
+            assert title == "Upload refused" and "huge.h5" in body and "200 MB" in body
+            if replay.guarded:  # refused when announced: nothing of it is buffered
+                assert not session.client.gui._current_file_upload_states
+            # A valid upload is replayable (a private copy, never in recordings/).
+            a.upload(R["upload"], "mine.h5", (RECORDINGS / JAM).read_bytes())
+            _wait(lambda: replay.label == "uploaded: mine.h5", timeout=30.0)
+            assert replay.source.path.parent != tmp_path
+            # The server keeps serving: the session animates, a new client works.
+            frames = a.vertex_updates["/auger/tube/s00"]
+            b = HeadlessClient(app.port)
+            try:
+                sb = next(s for s in app.wait_for_sessions(2) if s is not session)
+                b.set_value(LABELS["depth"], 0.5)
+                target = natural_frequencies_hz(DrillState(1.0, 0.5))[0]
+                _wait(lambda: abs(_f1(sb) - target) < 0.005, timeout=30.0)
+                assert not b.notifications
+            finally:
+                b.close()
+            _wait(lambda: a.vertex_updates["/auger/tube/s00"] > frames + 5, timeout=30.0)
+        finally:
+            a.close()
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -> None:
+    from augerviz.explorer_replay import ReplayDriver
+    from augerviz.explorer_synthetic import SYNTHETIC_LABELS as S
+    from augerviz.explorer_synthetic import SyntheticDriver
+    from augerviz.recording import Recording
+
+    with ExplorerApp(port=0, recordings_dir=tmp_path) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            client.set_value(LABELS["mode"], "Synthetic")
+            _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+            synthetic = session.driver
+            client.set_value(S["speed"], 20.0)
+            _wait(lambda: synthetic.player.position_s >= 24.0, timeout=30.0)
+            assert synthetic.feed.counts["signal"] >= 1
+            client.set_value(LABELS["jam_strength"], 0.9)  # a jam, imposed live
+            _wait(lambda: synthetic.player.position_s >= 44.0, timeout=30.0)
+            # Jamming stops the rotation: the telemetry system sees it at once.
+            jam = synthetic.feed.latest["telemetry"]
+            assert jam.condition == "jamming", jam
+            _wait(lambda: _grey_or_not(session), timeout=30.0)
+            client.click(S["save"])
+            _wait(lambda: synthetic.last_saved is not None, timeout=30.0)
+            path = synthetic.last_saved
+            client.wait_for_notification("Session saved")
+            # Away and back: the same stream goes on (its generator and pipeline kept).
+            t = synthetic.player.position_s
+            session.set_driver("Explore")
+            session.set_driver("Synthetic")
+            assert session.driver is synthetic
+            _wait(lambda: synthetic.player.position_s >= t + 4.0, timeout=30.0)
+            assert synthetic.recorder.duration_s >= t + 4.0
+        finally:
+            client.close()
+        assert path.parent == tmp_path
+        assert re.fullmatch(r"session_\d{8}_\d{6}(_\d+)?\.h5", path.name)
+        with Recording.open(path) as rec:
+            assert rec.info.duration_s >= 44.0
+            assert rec.info.sample_rate_hz == 1000.0 and rec.info.n_channels == 3
+            assert len(rec.telemetry) == rec.info.duration_s / 2
+            assert rec.truth is not None and "jamming" in rec.truth.condition
+            state = rec.truth.at(rec.info.end_time_s - 1.0)
+            assert state.condition == "jamming" and state.severity == pytest.approx(0.9)
+            assert rec.telemetry.depth_m[0] == pytest.approx(0.3)
+        # Saved sessions appear in Replay's list.
+        client = HeadlessClient(app.port)
+        try:
+            session = next(s for s in app.wait_for_sessions(1))
+            session.set_driver("Replay")
+            assert isinstance(session.driver, ReplayDriver)
+            assert path.name in session.driver.options
+        finally:
+            client.close()
+
+
+def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
+    from augerviz.explorer_quiz import QUIZ_LABELS as Q
+    from augerviz.explorer_quiz import TrainingDriver
+
+    client = HeadlessClient(app.port)
+    try:
+        (session,) = app.wait_for_sessions(1)
+        client.set_value(LABELS["mode"], "Training")
+        _wait(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
+        quiz = session.driver
+        assert quiz.wait_ready(30.0)
+        truth = quiz.run.case.condition
+        # The operator's view hides the answer: no fault colours, no diagnostics yet.
+        assert not _grey_or_not(session)
+        assert session.plots.timeline is None or session.plots.timeline.count("fused") == 0
+        shown = quiz.gui["question"].content + quiz.gui["telemetry"].content
+        assert truth not in shown.replace(" ", "_")
+        assert "| t (s) |" in quiz.gui["telemetry"].content
+        assert "f1 = " in session.plots.spectrum.note.content
+        assert session.controls.settings().condition_name == "nominal"
+        client.set_value(Q["answer"], truth)
+        client.click(Q["submit"])
+        _wait(lambda: "Correct" in quiz.gui["result"].content, timeout=30.0)
+        assert (quiz.score.correct, quiz.score.attempted) == (1, 1)
+        assert quiz.submit(truth) is None  # answered already: not counted twice
+        assert session.plots.timeline.count("fused") == 20
+        client.click(Q["new"])
+        _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        assert quiz.wait_ready(30.0)
+        wrong = next(c for c in ("jamming", "choking") if c != quiz.run.case.condition)
+        outcome = quiz.submit(wrong)
+        assert outcome is not None and not outcome.correct
+        assert (quiz.score.correct, quiz.score.attempted) == (1, 2)
+        assert "Not quite" in quiz.gui["result"].content
+        assert "Score: 1 / 2" in quiz.gui["score"].content
+    finally:
+        client.close()
+
+
+def test_training_explains_the_giveaway_in_the_runs_numbers() -> None:
+    from augerviz.explorer_quiz import explain, quiz_case, run_case
+
+    jam = run_case(quiz_case(1, "jamming", 0.9, 1.5, 0.6, location_m=1.3, rpm=20.0, seed=3))
+    text = explain(jam)
+    assert text.startswith("jamming: rotation speed dropped from 20 to ")
+    assert "in one telemetry sample" in text and "f1 " in text and "Hz" in text
+    nominal = explain(run_case(quiz_case(2, "nominal", 0.0, 2.0, 0.8, seed=4)))
+    assert nominal.startswith("nominal: no telemetry signature")
+    cork = explain(run_case(quiz_case(3, "corkscrewing", 0.8, 1.5, 0.5, seed=5)))
+    assert "(tension)" in cork
+
+
+def test_serve_recording_is_preselected_and_tabs_start_in_replay(tmp_path: Path) -> None:
+    from augerviz.explorer_replay import ReplayDriver
+
+    given = RECORDINGS / JAM
+    with ExplorerApp(port=0, recording=given, recordings_dir=tmp_path) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            assert session.controls.mode.value == "Replay"
+            replay = session.driver
+            _wait(lambda: replay.source is not None, timeout=30.0)
+            assert replay.label == str(given) and replay.options == (str(given),)
+            assert not replay.player.playing  # loaded, paused at the start
+            session.set_driver("Explore")  # the other modes are one choice away
+            assert not session.controls.depth.disabled
+            session.set_driver("Replay")  # and back: the same recording, still loaded
+            assert session.driver is replay and replay.label == str(given)
+        finally:
+            client.close()

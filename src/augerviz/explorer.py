@@ -13,20 +13,32 @@ Roles (viser-like split):
 - :mod:`augerviz.explorer_plots` — the uPlot charts and the spectrum / diagnostics hooks;
 - this module — sessions, the app and the :class:`Driver` extension point.
 
-Modes. The *Mode* dropdown lists the registered drivers; only ``"Explore"``
-(:class:`ExploreDriver`) exists yet. A Synthetic / Replay / Training driver implements
-:class:`Driver` and is registered with ``ExplorerApp(drivers={...})``; it gets the session
-(:meth:`ExplorerSession.set_fault_colours`, ``session.plots.set_spectrum`` /
-``push_diagnosis``, ``session.controls``) and a ``tick(dt)`` from the animation thread.
+Modes. The *Mode* dropdown lists the registered drivers (:func:`default_drivers`), one at a
+time driving the session:
+
+- ``Explore`` (:class:`ExploreDriver`): sliders → models only;
+- ``Synthetic`` (:class:`~augerviz.explorer_synthetic.SyntheticDriver`): a live synthetic
+  LDV + telemetry stream from the sliders through the whole pipeline, savable as a recording;
+- ``Replay`` (:class:`~augerviz.explorer_replay.ReplayDriver`): a recording from
+  ``recordings/`` or uploaded, played through the pipeline (play, pause, speed, seek);
+- ``Training`` (:class:`~augerviz.explorer_quiz.TrainingDriver`): diagnose a hidden scenario.
+
+A driver implements :class:`Driver`; it gets the session
+(:meth:`ExplorerSession.set_fault_colours`, :meth:`ExplorerSession.apply_reading`,
+:meth:`ExplorerSession.notify`, ``session.plots``, ``session.controls``) and a ``tick(dt)``
+from the animation thread. A session creates each driver once, on first use, and keeps it
+(its state — a loaded recording, a quiz score — survives switching modes).
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -45,7 +57,11 @@ from augerviz.explorer_controls import (
     readout_markdown,
 )
 from augerviz.explorer_plots import PlotPanel
+from augerviz.explorer_quiz import TrainingDriver
+from augerviz.explorer_replay import ReplayDriver
 from augerviz.explorer_scene import Animator, SceneLayout, SessionScene
+from augerviz.explorer_stream import StreamContext
+from augerviz.explorer_synthetic import SyntheticDriver
 from augerviz.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.mesh import TubeResolution
 from augerviz.modes import ModeSet, mode_set
@@ -58,7 +74,12 @@ __all__ = [
     "ExplorerApp",
     "ExplorerSession",
     "ModelView",
+    "ReplayDriver",
     "Settings",
+    "StreamContext",
+    "SyntheticDriver",
+    "TrainingDriver",
+    "default_drivers",
     "format_frequency_line",
     "parse_readout",
 ]
@@ -110,6 +131,7 @@ class ExploreDriver:
 
     def start(self, session: ExplorerSession) -> None:
         self._session = session
+        session.controls.set_layout(follow_drill=False, show_faults=True)
         if session.view is not None:
             self.on_model_changed(session.view)
 
@@ -132,6 +154,17 @@ class ExploreDriver:
 DriverFactory = Callable[[], Driver]
 
 
+def default_drivers(context: StreamContext | None = None) -> dict[str, DriverFactory]:
+    """The four modes, sharing ``context`` (recordings directory, networks)."""
+    ctx = context or StreamContext()
+    return {
+        "Explore": ExploreDriver,
+        "Synthetic": partial(SyntheticDriver, ctx),
+        "Replay": partial(ReplayDriver, ctx),
+        "Training": partial(TrainingDriver, ctx),
+    }
+
+
 class ExplorerSession:
     """One browser tab: its controls, scene, plots, model and animation thread."""
 
@@ -142,6 +175,8 @@ class ExplorerSession:
         resolution: TubeResolution | None = None,
         initial: Settings | None = None,
         frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+        *,
+        initial_mode: str | None = None,
     ) -> None:
         self.client = client
         self.client_id: int = client.client_id
@@ -155,11 +190,19 @@ class ExplorerSession:
         self.model_version = 0
         self.error: str | None = None
         self._driver: Driver | None = None
+        self._instances: dict[str, Driver] = {}
         self._driver_lock = threading.Lock()
+        self._switch_lock = threading.RLock()
         self._closed = threading.Event()
+        mode = initial_mode if initial_mode in self._drivers else next(iter(self._drivers))
 
         self.controls = Controls(
-            client.gui, tuple(self._drivers), self.request_update, self.set_driver, initial
+            client.gui,
+            tuple(self._drivers),
+            self.request_update,
+            self.set_driver,
+            initial,
+            initial_mode=mode,
         )
         s = self.controls.settings()
         self._display = s
@@ -167,7 +210,6 @@ class ExplorerSession:
             client.scene, client.atomic, self._layout(s), resolution=resolution
         )
         self.plots = PlotPanel(client.gui)
-        self.set_driver(next(iter(self._drivers)))
         self.animator = Animator(
             self.scene,
             lambda: self._display,
@@ -176,6 +218,7 @@ class ExplorerSession:
             name=f"augerviz-anim-{self.client_id}",
         )
         self.request_update()
+        self.set_driver(mode)
 
     # ------------------------------------------------------------------ model
 
@@ -246,6 +289,11 @@ class ExplorerSession:
         self.animator.redraw()
 
     @property
+    def closed(self) -> bool:
+        """The browser has gone (background threads stop writing to it)."""
+        return self._closed.is_set()
+
+    @property
     def readout_text(self) -> str:
         """The frequency readout as shown (markdown source)."""
         return str(self.controls.readout.content)
@@ -271,17 +319,54 @@ class ExplorerSession:
         return colours
 
     def set_driver(self, name: str) -> None:
-        """Switch the session's mode to the driver registered as ``name``."""
+        """Switch the session's mode to the driver registered as ``name`` (created on first
+        use, then kept: switching back resumes it)."""
         if name not in self._drivers:
             raise InputError(f"mode {name!r} is unknown; choose one of {', '.join(self._drivers)}")
+        with self._switch_lock:
+            if self._closed.is_set():
+                return
+            with self._driver_lock:
+                old, self._driver = self._driver, None
+            if old is not None:
+                old.stop()
+            new = self._instances.get(name)
+            if new is None:
+                new = self._instances[name] = self._drivers[name]()
+            if self.controls.mode.value != name:
+                with self.controls.quiet():
+                    self.controls.mode.value = name
+            try:
+                new.start(self)
+            except Exception as exc:  # a failing mode must not take the session down
+                self.notify(f"{name} mode failed", f"{type(exc).__name__}: {exc}", error=True)
+                return
+            with self._driver_lock:
+                self._driver = new
+
+    @property
+    def driver(self) -> Driver | None:
+        """The driver of the current mode."""
         with self._driver_lock:
-            old, self._driver = self._driver, None
-        if old is not None:
-            old.stop()
-        new = self._drivers[name]()
-        new.start(self)
-        with self._driver_lock:
-            self._driver = new
+            return self._driver
+
+    def apply_reading(self, length_m: float, depth_m: float, rpm: float, **kw: bool) -> None:
+        """Set the drawn drill from a telemetry reading (length, depth, rotation speed) and
+        recompute the model (modes of the drawn tube); ``nominal=True`` also clears the
+        imposed condition."""
+        self.controls.apply_reading(length_m, depth_m, rpm, **kw)
+        self.request_update()
+
+    def notify(self, title: str, body: str, *, error: bool = False) -> None:
+        """A notification in this session's browser (errors stay until closed)."""
+        with contextlib.suppress(Exception):  # the browser has gone
+            self.client.add_notification(
+                title,
+                body,
+                with_close_button=True,
+                auto_close_seconds=None if error else 8.0,
+                color="red" if error else "blue",
+            )
 
     # ------------------------------------------------------------------ animation
 
@@ -298,18 +383,27 @@ class ExplorerSession:
     def close(self) -> None:
         self._closed.set()
         self.animator.stop()
-        with self._driver_lock:
-            driver, self._driver = self._driver, None
-        if driver is not None:
-            driver.stop()
+        with self._switch_lock:
+            with self._driver_lock:
+                driver, self._driver = self._driver, None
+            if driver is not None:
+                driver.stop()
+            for instance in self._instances.values():
+                closer = getattr(instance, "close", None)
+                if closer is not None:
+                    closer()
         self.plots.close()
 
 
 class ExplorerApp:
     """The explorer server. ``start()`` / ``stop()``, or ``serve_forever()`` (Ctrl-C stops).
 
-    ``drivers`` maps *Mode* names to driver factories (default: Explore only);
-    ``recording`` is kept for the Replay driver (``app.recording``).
+    ``drivers`` maps *Mode* names to driver factories (default: :func:`default_drivers`,
+    Explore, Synthetic, Replay and Training). ``recordings_dir`` is listed by the Replay mode
+    and receives saved synthetic sessions; ``recording`` (``augerviz serve --recording``) is
+    preselected there and makes Replay the mode a new tab starts in (unless
+    ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
+    trained networks (they load once, on first use, from ``assets/``).
     """
 
     def __init__(
@@ -323,14 +417,27 @@ class ExplorerApp:
         initial: Settings | None = None,
         frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
         verbose: bool = False,
+        recordings_dir: str | Path = "recordings",
+        initial_mode: str | None = None,
+        use_networks: bool = True,
     ) -> None:
         if recording is not None and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
         self.host, self._port = host, port
         self.recording = None if recording is None else Path(recording)
-        self.drivers: dict[str, DriverFactory] = dict(drivers or {"Explore": ExploreDriver})
+        self.context = StreamContext(Path(recordings_dir), self.recording, use_networks)
+        self.drivers: dict[str, DriverFactory] = (
+            default_drivers(self.context) if drivers is None else dict(drivers)
+        )
         if not self.drivers:
             raise InputError("drivers: at least one mode is needed")
+        if initial_mode is None and self.recording is not None and "Replay" in self.drivers:
+            initial_mode = "Replay"
+        if initial_mode is not None and initial_mode not in self.drivers:
+            raise InputError(
+                f"mode {initial_mode!r} is unknown; choose one of {', '.join(self.drivers)}"
+            )
+        self.initial_mode = initial_mode
         self.resolution = resolution
         self.initial = initial
         self.frame_rate_hz = frame_rate_hz
@@ -401,7 +508,12 @@ class ExplorerApp:
     def _connect(self, client: Any) -> None:
         client.gui.configure_theme(control_width="large", show_share_button=False)
         session = ExplorerSession(
-            client, self.drivers, self.resolution, self.initial, self.frame_rate_hz
+            client,
+            self.drivers,
+            self.resolution,
+            self.initial,
+            self.frame_rate_hz,
+            initial_mode=self.initial_mode,
         )
         with self._lock:
             self._sessions[client.client_id] = session

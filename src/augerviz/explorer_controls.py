@@ -174,6 +174,8 @@ class Controls:
         on_change: Callable[[], None],
         on_mode: Callable[[str], None],
         initial: Settings | None = None,
+        *,
+        initial_mode: str | None = None,
     ) -> None:
         s = initial or Settings()
         self._gui = gui
@@ -185,12 +187,15 @@ class Controls:
         self.mode = gui.add_dropdown(
             L["mode"],
             tuple(modes),
-            initial_value=modes[0],
-            hint="Explore: set the drill and a fault by hand. Synthetic / Replay / Training "
-            "will appear here when their drivers are registered.",
+            initial_value=initial_mode if initial_mode in modes else modes[0],
+            hint="Explore: set the drill and a fault by hand (models only). Synthetic: a live "
+            "LDV + telemetry stream from these sliders through the whole monitoring pipeline. "
+            "Replay: a recording through the pipeline. Training: diagnose a hidden scenario.",
         )
         self.readout = gui.add_markdown("")
-        with gui.add_folder("Drill"):
+        #: GUI order just after the readout: where a mode's own folder goes.
+        self.driver_order = float(self.readout.order) + 0.5
+        with gui.add_folder("Drill") as self.drill_folder:
             self.length = gui.add_slider(L["length"], 1.0, 4.0, 0.05, s.length_m)
             self.depth = gui.add_slider(L["depth"], 0.0, s.length_m, _STEP_M, s.depth_m)
             self.kd = gui.add_slider(L["kd"], 0.0, 4000.0, 1.0, float(round(s.kd_n_per_m2 / 1e3)))
@@ -203,7 +208,7 @@ class Controls:
                 hint="Drawn only: rotation has a "
                 "negligible effect on the frequencies (paper Sec. III.B).",
             )
-        with gui.add_folder("Jamming (Fig. 12–13)"):
+        with gui.add_folder("Jamming (Fig. 12–13)") as self.jam_folder:
             self.jam_strength = gui.add_slider(
                 L["jam_strength"],
                 0.0,
@@ -220,7 +225,7 @@ class Controls:
                 s.jam_location_m,
                 hint="L′, metres from the drill head, on the embedded auger.",
             )
-        with gui.add_folder("Imposed condition"):
+        with gui.add_folder("Imposed condition") as self.condition_folder:
             self.condition = gui.add_dropdown(
                 L["condition"], CONDITIONS, initial_value=s.condition_name
             )
@@ -288,7 +293,7 @@ class Controls:
         self.condition.on_update(self._condition_changed)
         self.jam_strength.on_update(self._jam_changed)
         self.jam_location.on_update(self._jam_changed)
-        self.mode.on_update(lambda _e: on_mode(self.mode.value))
+        self.mode.on_update(lambda _e: None if self._is_quiet() else on_mode(self.mode.value))
         with self.quiet():
             self._sync_ranges()
             self._sync_enabled()
@@ -315,6 +320,33 @@ class Controls:
             animate=bool(self.animate.value),
             sensor_position_m=float(self.sensor.value),
         )
+
+    # ------------------------------------------------------------------ driven modes
+
+    def apply_reading(
+        self, length_m: float, depth_m: float, rpm: float, *, nominal: bool = False
+    ) -> None:
+        """Set the drill sliders from a telemetry reading (Replay, Training) without
+        calling ``on_change`` (the caller recomputes once). ``nominal`` also clears the
+        imposed condition (the drawn model must not show a hidden one)."""
+        with self.quiet():
+            self.length.value = float(min(max(length_m, self.length.min), self.length.max))
+            self.depth.max = float(self.length.value)
+            self.depth.value = float(min(max(depth_m, 0.0), self.length.value))
+            self.rpm.value = float(min(max(rpm, self.rpm.min), self.rpm.max))
+            if nominal:
+                self.condition.value = "nominal"
+                self.jam_strength.value = 0.0
+            self._sync_ranges()
+            self._sync_enabled()
+
+    def set_layout(self, *, follow_drill: bool, show_faults: bool) -> None:
+        """A mode's use of the controls: ``follow_drill`` locks length, depth and rpm (they
+        follow the stream); ``show_faults`` shows the imposed-condition folders."""
+        for handle in (self.length, self.depth, self.rpm):
+            handle.disabled = follow_drill
+        self.jam_folder.visible = show_faults
+        self.condition_folder.visible = show_faults
 
     # ------------------------------------------------------------------ callbacks
 

@@ -11,17 +11,17 @@ The sweeps are library calls (:func:`~augerviz.faults.batch_frequencies_hz` on a
 :func:`~augerviz.faults.beam_batch`), run off the GUI thread by a :class:`LatestOnlyWorker`
 so a slider drag never waits for a plot.
 
-Hooks for later features (called by drivers / the pipeline, never with made-up data):
-:meth:`PlotPanel.set_spectrum` (raw / filtered LDV spectrum with gear harmonics and peak
-picks) and :meth:`PlotPanel.push_diagnosis` (fault probabilities over time). Each creates its
-tab on first use.
+Pipeline hooks (called by the Synthetic / Replay / Training drivers, never with made-up
+data): :meth:`PlotPanel.set_spectrum` / :meth:`PlotPanel.show_analysis` (the current
+window's raw and filtered LDV spectrum with gear harmonics, peak picks and the rule that
+chose them) and :meth:`PlotPanel.push_diagnosis` (the diagnostics timeline of Fig. 21). Each
+creates its tab on first use (:mod:`augerviz.explorer_timeline`).
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.explorer_controls import Settings
-from augerviz.faults import CONDITIONS, batch_frequencies_hz, beam_batch
+from augerviz.explorer_timeline import DiagnosisTimeline, SpectrumView
+from augerviz.faults import batch_frequencies_hz, beam_batch
 from augerviz.measurements import TABLE1
 
 __all__ = [
@@ -194,15 +195,6 @@ def _nice_top(value: float, step: float = 20.0) -> float:
     return step * max(1.0, float(np.ceil(1.1 * v / step)))
 
 
-def _decade_top(value: float) -> float:
-    """The smallest 1, 2 or 5 × 10ᵏ above ``value`` (changes rarely as data moves)."""
-    v = float(value)
-    if not (np.isfinite(v) and v > 0):
-        return 1.0
-    k = 10.0 ** np.floor(np.log10(v))
-    return float(next(m * k for m in (1.0, 2.0, 5.0, 10.0) if m * k >= v))
-
-
 def _line(label: str, colour: str, dash: tuple[float, ...] | None = None) -> dict[str, Any]:
     out: dict[str, Any] = {"label": label, "stroke": colour, "width": 2}
     if dash:
@@ -269,9 +261,8 @@ class PlotPanel:
             self.jam_note = gui.add_markdown("")
         self.panel.dock_left()
         self.panel.set_width(420)
-        self._spectrum_plot: Any = None
-        self._diagnosis_plot: Any = None
-        self._diagnosis: deque[tuple[float, tuple[float, ...]]] = deque(maxlen=600)
+        self.spectrum: SpectrumView | None = None
+        self.timeline: DiagnosisTimeline | None = None
 
     # ------------------------------------------------------------------ model plots
 
@@ -292,7 +283,10 @@ class PlotPanel:
             top = _nice_top(
                 np.nanmax(np.concatenate([sweep.model_hz, sweep.measured_hz, sweep.current_hz]))
             )
-            scales = {"x": {"time": False}, "y": {"range": (0.0, top)}}
+            scales = {
+                "x": {"time": False, "range": (0.0, float(settings.length_m))},
+                "y": {"range": (0.0, top)},
+            }
             if self.depth_plot.scales != scales:
                 self.depth_plot.scales = scales
             self.depth_plot.data = (
@@ -323,6 +317,18 @@ class PlotPanel:
 
     # ------------------------------------------------------------------ hooks
 
+    def _spectrum_view(self) -> SpectrumView:
+        with self._lock:
+            if self.spectrum is None:
+                self.spectrum = SpectrumView(self._gui, self.panel)
+            return self.spectrum
+
+    def _timeline(self) -> DiagnosisTimeline:
+        with self._lock:
+            if self.timeline is None:
+                self.timeline = DiagnosisTimeline(self._gui, self.panel)
+            return self.timeline
+
     def set_spectrum(
         self,
         frequency_hz: ArrayLike,
@@ -330,85 +336,47 @@ class PlotPanel:
         filtered: ArrayLike | None = None,
         harmonics_hz: Sequence[float] = (),
         picks_hz: Sequence[float] = (),
+        *,
+        note: str = "",
     ) -> None:
-        """Hook (Synthetic / Replay drivers): show an LDV amplitude spectrum, raw and
-        harmonic-filtered, with the gear-mesh harmonics and the picked natural frequencies
-        marked on the raw curve. Creates the *Spectrum* tab on first call."""
-        f = np.asarray(frequency_hz, float)
-        raw_a = np.asarray(raw, float)
-        filt = np.full_like(raw_a, np.nan) if filtered is None else np.asarray(filtered, float)
-        marks = []
-        for targets in (harmonics_hz, picks_hz):
-            col = np.full_like(raw_a, np.nan)
-            for t in targets:
-                i = int(np.argmin(np.abs(f - t)))
-                col[i] = raw_a[i]
-            marks.append(col)
-        data = (f, raw_a, filt, *marks)
-        finite = np.concatenate([raw_a[np.isfinite(raw_a)], filt[np.isfinite(filt)], [0.0]])
-        scales = {
-            "x": {"time": False},
-            "y": {"range": (float(min(finite.min(), 0.0)), _decade_top(finite.max()))},
-        }
-        with self._lock:
-            if self._spectrum_plot is None:
-                with self.panel.add_tab("Spectrum"):
-                    self._spectrum_plot = self._gui.add_uplot(
-                        data=data,
-                        series=(
-                            {"label": "frequency (Hz)"},
-                            _line("raw", "#888888"),
-                            _line("filtered", _BLUE),
-                            _dots("harmonics", "#d62728", 6.0),
-                            _dots("picks", "#2ca02c", 10.0),
-                        ),
-                        title="LDV spectrum",
-                        scales=scales,
-                        axes=({"label": "frequency (Hz)"}, {"label": "amplitude"}),
-                        legend={"show": True},
-                        aspect=1.2,
-                    )
-            else:
-                if self._spectrum_plot.scales != scales:
-                    self._spectrum_plot.scales = scales
-                self._spectrum_plot.data = data
+        """Hook (Synthetic / Replay / Training drivers): show an LDV amplitude spectrum, raw
+        and harmonic-filtered, with the gear-mesh harmonics marked on the raw curve, the
+        picked natural frequencies on the filtered one and ``note`` (markdown) under it.
+        Creates the *Spectrum* tab on first call."""
+        self._spectrum_view().set(frequency_hz, raw, filtered, harmonics_hz, picks_hz, note=note)
 
-    def push_diagnosis(self, time_s: float, probabilities: Mapping[str, float]) -> None:
-        """Hook (the diagnosis pipeline): append one set of condition probabilities to the
-        diagnostics timeline (last 600 points). Creates the *Diagnostics* tab on first
-        call."""
-        row = tuple(float(probabilities.get(c, 0.0)) for c in CONDITIONS)
-        with self._lock:
-            self._diagnosis.append((float(time_s), row))
-            t = np.array([p[0] for p in self._diagnosis])
-            values = np.array([p[1] for p in self._diagnosis]).reshape(len(t), len(CONDITIONS))
-            if t.size < 2:  # uPlot wants at least two x values
-                t = np.array([t[0], t[0] + 1e-3])
-                values = np.repeat(values, 2, axis=0)
-            data = (t, *values.T)
-            if self._diagnosis_plot is None:
-                from augerviz.colours import FAULT_COLOURS
+    def show_analysis(self, analysis: Any, previous: Any | None = None) -> None:
+        """:meth:`set_spectrum` of a pipeline window (:class:`~augerviz.analysis.
+        WindowAnalysis`), with the picks, their rules and the search ranges in the note."""
+        self._spectrum_view().show_analysis(analysis, previous)
 
-                with self.panel.add_tab("Diagnostics"):
-                    self._diagnosis_plot = self._gui.add_uplot(
-                        data=data,
-                        series=(
-                            {"label": "time (s)"},
-                            *(
-                                _line(
-                                    c.replace("_", " "), "rgb({},{},{})".format(*FAULT_COLOURS[c])
-                                )
-                                for c in CONDITIONS
-                            ),
-                        ),
-                        title="Diagnosis: condition probabilities",
-                        axes=({"label": "time (s)"}, {"label": "probability"}),
-                        scales={"x": {"time": False}, "y": {"range": (0.0, 1.0)}},
-                        legend={"show": True},
-                        aspect=1.2,
-                    )
-            else:
-                self._diagnosis_plot.data = data
+    def push_diagnosis(
+        self,
+        time_s: float,
+        probabilities: Mapping[str, float],
+        source: str = "signal",
+        truth: tuple[str, float] | None = None,
+        *,
+        send: bool = True,
+    ) -> None:
+        """Hook (the diagnosis pipeline): append one set of condition probabilities of
+        ``source`` (``signal``, ``telemetry`` or ``fused``) to the diagnostics timeline,
+        with the truth ``(condition, severity)`` when known. ``send=False`` only stores it
+        (then :meth:`flush_diagnosis`). Creates the *Diagnostics* tab on first call."""
+        timeline = self._timeline()
+        timeline.push(time_s, probabilities, source, truth)
+        if send:
+            timeline.send()
+
+    def flush_diagnosis(self) -> None:
+        """Draw the timeline points stored with ``send=False``."""
+        if self.timeline is not None:
+            self.timeline.send()
+
+    def clear_diagnosis(self, after_s: float | None = None) -> None:
+        """Empty the timeline (``after_s``: drop only the points from then on)."""
+        if self.timeline is not None:
+            self.timeline.clear(after_s)
 
     def close(self) -> None:
         if self._owns_worker:

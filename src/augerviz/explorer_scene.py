@@ -229,10 +229,10 @@ class SessionScene:
 
 class Animator:
     """A session's animation thread: at ``frame_rate_hz`` it calls ``tick(dt)`` (the mode's
-    driver) and, while the mode is animated or the tube turns, draws a frame of the chosen
-    mode shape at ``amplitude × sin(phase)``, the phase advancing at the (slowed-down)
-    display speed and the tube turning at the set rpm. ``display()`` returns the current
-    :class:`~augerviz.explorer_controls.Settings`."""
+    driver) and, while *Animate* is on, draws a frame of the chosen mode shape at
+    ``amplitude × sin(phase)``, the phase advancing at the (slowed-down) display speed and
+    the tube turning at the set rpm (*Animate* off: the drawing stands still).
+    ``display()`` returns the current :class:`~augerviz.explorer_controls.Settings`."""
 
     def __init__(
         self,
@@ -270,11 +270,12 @@ class Animator:
                 self._tick(dt)
                 d = self._display()
                 moving = d.animate and d.amplitude_m > 0
+                turning = d.animate and d.rpm > 0
                 if moving:
                     phase = (phase + 2.0 * math.pi * d.speed_hz * dt) % (2.0 * math.pi)
-                if d.rpm > 0:
+                if turning:
                     angle = (angle + 2.0 * math.pi * d.rpm / 60.0 * dt) % (2.0 * math.pi)
-                if moving or d.rpm > 0 or self._redraw.is_set():
+                if moving or turning or self._redraw.is_set():
                     self._redraw.clear()
                     amp = d.amplitude_m * math.sin(phase) if moving else 0.0
                     self._scene.render_frame(amp, angle)

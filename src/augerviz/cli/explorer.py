@@ -16,14 +16,24 @@ __all__ = ["register"]
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "serve",
-        help="start the browser 3D explorer (auger tube, mode shapes, frequencies)",
+        help="start the browser 3D explorer (tube, modes, live pipeline, replay, training)",
         description="Serve the explorer: open the printed URL in a browser. Every browser tab "
-        "is its own session. Ctrl-C stops the server.",
+        "is its own session with four modes: Explore (models), Synthetic (a live stream from "
+        "the sliders through the monitoring pipeline), Replay (a recording) and Training "
+        "(diagnose a hidden scenario). Ctrl-C stops the server.",
     )
     p.add_argument(
         "--recording",
         type=Path,
-        help="recording file for the Replay mode (checked now, replayed once that mode exists)",
+        help="recording to replay: preselected in the Replay mode, which new tabs then start in",
+    )
+    p.add_argument(
+        "--recordings",
+        type=Path,
+        default=Path("recordings"),
+        metavar="DIR",
+        help="directory listed by the Replay mode and receiving saved synthetic sessions "
+        "(default: recordings)",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
@@ -37,6 +47,8 @@ def _serve(args: argparse.Namespace) -> int:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
     from augerviz.explorer import ExplorerApp
 
-    app = ExplorerApp(args.host, args.port, recording=args.recording)
+    app = ExplorerApp(
+        args.host, args.port, recording=args.recording, recordings_dir=args.recordings
+    )
     app.serve_forever()  # prints the URL; returns after Ctrl-C
     return 0

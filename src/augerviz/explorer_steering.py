@@ -1,0 +1,199 @@
+"""Steering the synthetic generator from the explorer's sliders, and keeping the session.
+
+Glue, not physics: :class:`SteeredSynthesizer` points the generator's scenario at the sliders
+before each block (so its telemetry carries the imposed fault's signature — the rotation drop
+of a jam, the torque spikes of binding, …) and reports the slider depth and length in the
+telemetry row; ``SignalSynthesizer.block(override=...)`` itself only applies the override to
+the LDV modes. :class:`SessionRecorder` keeps the streamed blocks and writes them as a
+recording (LDV, telemetry, and truth rows of what was imposed).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from augerviz.errors import InputError
+from augerviz.explorer_controls import Settings
+from augerviz.faults import Condition, DrillState
+from augerviz.recording import RecordingWriter, Telemetry
+from augerviz.scenarios import FaultEpisode, Scenario
+from augerviz.synthesis import BLOCK_S, Block, SignalSynthesizer, TelemetryRow, quantise_float32
+
+__all__ = [
+    "MAX_SAVED_S",
+    "SessionRecorder",
+    "SteeredSynthesizer",
+    "session_scenario",
+    "steered_scenario",
+]
+
+#: The saved recording keeps at most the last this many seconds of the stream.
+MAX_SAVED_S = 1800.0
+SAMPLE_RATE_HZ = 1000.0
+_SESSION_S = 86400.0
+
+
+def session_scenario(settings: Settings, seed: int | None = None) -> Scenario:
+    """The base scenario of a session: 1 kHz, three LDV channels, the sliders' auger, depth,
+    κD, LDV spot and rotation speed (commanded), no fault episodes (they come from the
+    sliders block by block)."""
+    s = settings
+    return Scenario(
+        name="explorer_session",
+        title="Explorer synthetic session",
+        site="synthetic (augerviz explorer)",
+        duration_s=_SESSION_S,
+        auger_length_m=((0.0, s.length_m),),
+        depth_start_m=s.depth_m,
+        rate_of_penetration_mm_s=0.4,
+        rotation_speed_rpm=((0.0, s.rpm),),
+        sensor_position_m=min(s.sensor_position_m, s.surface_m),
+        sample_rate_hz=SAMPLE_RATE_HZ,
+        kd_n_per_m2=s.kd_n_per_m2,
+        seed=int(np.random.default_rng(seed).integers(2**31)),
+    )
+
+
+def steered_scenario(base: Scenario, settings: Settings, time_s: float) -> Scenario:
+    """``base`` with the sliders' auger, depth, rpm and imposed condition at ``time_s``."""
+    s = settings
+    condition = s.condition()
+    episodes: tuple[FaultEpisode, ...] = ()
+    if condition.name != "nominal":
+        episodes = (
+            FaultEpisode(
+                condition.name,
+                onset_s=time_s,
+                duration_s=BLOCK_S,
+                severity=float(condition.severity),
+                location_m=condition.location_m,
+            ),
+        )
+    return replace(
+        base,
+        auger_length_m=((0.0, s.length_m),),
+        depth_start_m=min(s.depth_m, s.length_m),
+        rotation_speed_rpm=((0.0, s.rpm),),
+        kd_n_per_m2=s.kd_n_per_m2,
+        sensor_position_m=min(base.sensor_position_m, s.length_m),
+        episodes=episodes,
+    )
+
+
+class SteeredSynthesizer:
+    """A :class:`~augerviz.synthesis.SignalSynthesizer` steered by ``settings()`` (the
+    session's sliders): pass :meth:`steer` to :class:`~augerviz.pipeline.SyntheticSource`.
+    ``on_block`` gets every block produced."""
+
+    def __init__(
+        self,
+        base: Scenario,
+        settings: Callable[[], Settings],
+        on_block: Callable[[Block], None] | None = None,
+    ) -> None:
+        self._inner = SignalSynthesizer(base)
+        self._base = base
+        self._settings = settings
+        self._on_block = on_block
+        self._pending: Settings | None = None
+
+    @property
+    def scenario(self) -> Scenario:
+        return self._inner.scenario
+
+    def steer(self) -> tuple[DrillState, Condition]:
+        """The sliders now, as the generator's override (read once per block)."""
+        self._pending = self._settings()
+        return self._pending.drill_state(), self._pending.condition()
+
+    def block(self, index: int, override: tuple[DrillState, Condition] | None = None) -> Block:
+        s = self._pending if override is not None else None
+        if s is not None:
+            self._inner.scenario = steered_scenario(self._base, s, index * BLOCK_S)
+        block = self._inner.block(index, override)
+        if s is not None:  # the telemetry reports the drawn drill, not the ROP integral
+            row = replace(block.telemetry, depth_m=s.depth_m, auger_length_m=s.length_m)
+            block = replace(block, telemetry=row)
+        if self._on_block is not None:
+            self._on_block(block)
+        return block
+
+
+def _truth_key(block: Block) -> tuple[str, float, float | None]:
+    loc = None if math.isnan(block.location_m) else round(block.location_m, 6)
+    return block.condition, round(block.severity, 6), loc
+
+
+class SessionRecorder:
+    """The blocks of a synthetic session (the last ``max_s`` seconds), for saving."""
+
+    def __init__(self, scenario: Scenario, max_s: float = MAX_SAVED_S) -> None:
+        self.scenario = scenario
+        self._blocks: deque[Block] = deque(maxlen=max(1, math.ceil(max_s / BLOCK_S)))
+        self._lock = threading.Lock()
+
+    def add(self, block: Block) -> None:
+        stored = replace(block, samples=quantise_float32(block.samples))
+        with self._lock:
+            self._blocks.append(stored)
+
+    @property
+    def duration_s(self) -> float:
+        with self._lock:
+            return len(self._blocks) * BLOCK_S
+
+    def truth_at(self, time_s: float) -> tuple[str, float] | None:
+        """What was imposed at ``time_s`` (``None`` outside the kept blocks)."""
+        with self._lock:
+            for block in reversed(self._blocks):
+                if block.start_time_s <= time_s:
+                    return block.condition, block.severity
+        return None
+
+    def save(self, directory: Path, lock: threading.Lock | None = None) -> Path:
+        """Write a recording ``session_YYYYmmdd_HHMMSS.h5`` into ``directory`` (never
+        overwriting a file); raises :class:`InputError` if there is nothing to save."""
+        with self._lock:
+            blocks = list(self._blocks)
+        if not blocks:
+            raise InputError("nothing streamed yet: no session to save")
+        directory.mkdir(parents=True, exist_ok=True)
+        with lock or threading.Lock():
+            stamp = time.strftime("%Y%m%d_%H%M%S")
+            path, n = directory / f"session_{stamp}.h5", 1
+            while path.exists():
+                n += 1
+                path = directory / f"session_{stamp}_{n}.h5"
+            self._write(path, blocks, stamp)
+        return path
+
+    def _write(self, path: Path, blocks: list[Block], stamp: str) -> None:
+        sc = self.scenario
+        names = [f.name for f in fields(TelemetryRow)]
+        columns = {n: np.array([getattr(b.telemetry, n) for b in blocks], float) for n in names}
+        with RecordingWriter(
+            path,
+            sample_rate_hz=sc.sample_rate_hz,
+            channel_names=sc.channel_names,
+            sensor_position_m=sc.sensor_position_m,
+            title=f"Explorer synthetic session {stamp}",
+            site=sc.site,
+            gear_teeth=sc.gear_teeth,
+            start_time_s=blocks[0].start_time_s,
+        ) as writer:
+            for b in blocks:
+                writer.append_ldv(b.samples)
+            writer.append_telemetry(Telemetry.from_columns(columns))
+            last = None
+            for b in blocks:
+                if _truth_key(b) != last:
+                    last = _truth_key(b)
+                    writer.append_truth_row(b.start_time_s, b.condition, b.severity, b.location_m)
