@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -35,6 +36,8 @@ __all__ = ["Chunk", "Pipeline", "RecordingSource", "Source", "SyntheticSource"]
 
 FloatArray = NDArray[np.float64]
 _TELEMETRY_FIELDS = tuple(f.name for f in fields(TelemetrySample))
+#: Blocks a live synthetic stream keeps (its truth and model frequencies, ~48 kB each).
+LIVE_BLOCKS_KEPT = 64
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
 
@@ -102,7 +105,11 @@ class SyntheticSource:
     returning ``(DrillState, Condition)`` (the explorer's sliders) for each block."""
 
     def __init__(
-        self, synthesizer: Any, steer: Callable[[], Any] | None = None, n_blocks: int | None = None
+        self,
+        synthesizer: Any,
+        steer: Callable[[], Any] | None = None,
+        n_blocks: int | None = None,
+        keep_blocks: int | None = None,
     ):
         sc = synthesizer.scenario
         self.synthesizer = synthesizer
@@ -112,7 +119,10 @@ class SyntheticSource:
         self.channel_names = tuple(sc.channel_names)
         self.sensor_position_m = sc.sensor_position_m
         self.gear_teeth = sc.gear_teeth
-        self.blocks: list[Any] = []
+        # A finite stream keeps all its blocks; a live one (hours) only the latest.
+        if keep_blocks is None and n_blocks is None:
+            keep_blocks = LIVE_BLOCKS_KEPT
+        self.blocks: deque[Any] = deque(maxlen=keep_blocks)
 
     def chunks(self) -> Iterator[Chunk]:
         i = 0
