@@ -26,7 +26,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from augerviz.errors import InputError
-from augerviz.explorer_stream import DiagnosisFeed, Stream, StreamContext, StreamPlayer
+from augerviz.explorer_stream import (
+    DiagnosisFeed,
+    PlayerDriver,
+    Stream,
+    StreamContext,
+    StreamPlayer,
+)
 from augerviz.explorer_uploads import (
     MAX_UPLOAD_BYTES,
     UploadStore,
@@ -36,7 +42,7 @@ from augerviz.explorer_uploads import (
 from augerviz.pipeline import Pipeline, RecordingSource
 
 if TYPE_CHECKING:
-    from augerviz.explorer import ExplorerSession, ModelView
+    from augerviz.explorer import ExplorerSession
 
 __all__ = ["MAX_UPLOAD_BYTES", "REPLAY_LABELS", "ReplayDriver", "list_recordings"]
 
@@ -60,7 +66,7 @@ def list_recordings(directory: str | Path) -> list[Path]:
     return sorted(p for p in base.glob("*.h5") if p.is_file() and not p.name.startswith("."))
 
 
-class ReplayDriver:
+class ReplayDriver(PlayerDriver):
     """Replay mode of one session (see the module docstring)."""
 
     def __init__(self, context: StreamContext) -> None:
@@ -101,15 +107,7 @@ class ReplayDriver:
         if player is not None:
             self._resume_s = player.position_s
             player.stop()
-        if self.gui:
-            self.gui["folder"].visible = False
-
-    def tick(self, dt: float) -> None:
-        return None
-
-    def on_model_changed(self, view: ModelView) -> None:
-        if self.feed is not None and self._player is not None:
-            self.feed.apply_colours()
+        self._hide_folder()
 
     def close(self) -> None:
         self.stop()

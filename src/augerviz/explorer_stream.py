@@ -345,3 +345,23 @@ class DiagnosisFeed:
             + f"  \nDiagnostics received: {total} (signal {counts['signal']}, telemetry "
             f"{counts['telemetry']}, fused {counts['fused']})"
         )
+
+
+class PlayerDriver:
+    """What the Replay and Synthetic drivers share: a :class:`StreamPlayer` feeding one
+    session through a :class:`DiagnosisFeed`, and a GUI folder shown while active."""
+
+    _player: StreamPlayer | None
+    feed: DiagnosisFeed | None
+    gui: dict[str, Any]
+
+    def tick(self, dt: float) -> None:
+        return None
+
+    def on_model_changed(self, view: Any) -> None:
+        if self.feed is not None and self._player is not None:
+            self.feed.apply_colours()
+
+    def _hide_folder(self) -> None:
+        if self.gui:
+            self.gui["folder"].visible = False

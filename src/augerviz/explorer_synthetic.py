@@ -32,11 +32,17 @@ from augerviz.explorer_steering import (
     SteeredSynthesizer,
     session_scenario,
 )
-from augerviz.explorer_stream import DiagnosisFeed, Stream, StreamContext, StreamPlayer
+from augerviz.explorer_stream import (
+    DiagnosisFeed,
+    PlayerDriver,
+    Stream,
+    StreamContext,
+    StreamPlayer,
+)
 from augerviz.pipeline import Pipeline, SyntheticSource
 
 if TYPE_CHECKING:
-    from augerviz.explorer import ExplorerSession, ModelView
+    from augerviz.explorer import ExplorerSession
 
 __all__ = [
     "MAX_SAVED_S",
@@ -56,7 +62,7 @@ SYNTHETIC_LABELS = {
 }
 
 
-class SyntheticDriver:
+class SyntheticDriver(PlayerDriver):
     """Synthetic mode of one session (see the module docstring)."""
 
     def __init__(self, context: StreamContext) -> None:
@@ -97,15 +103,7 @@ class SyntheticDriver:
             self._resume_s = player.position_s
             if self._stream is not None and player.pending is not None:
                 self._stream = (chain([player.pending], self._stream[0]), self._stream[1])
-        if self.gui:
-            self.gui["folder"].visible = False
-
-    def tick(self, dt: float) -> None:
-        return None
-
-    def on_model_changed(self, view: ModelView) -> None:
-        if self.feed is not None and self._player is not None:
-            self.feed.apply_colours()
+        self._hide_folder()
 
     # ------------------------------------------------------------------ GUI
 
