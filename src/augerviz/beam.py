@@ -440,7 +440,9 @@ def _alpha_grid(system: CharacteristicSystem, alpha_max: float, step: float) -> 
     a0 = np.where((system.x > 0) & (system.D > 0) & (a0 < alpha_max), a0, base[0])
     # Neighbouring segments on the same soil share one band.
     a0[:, 1:] = np.where(a0[:, 1:] == a0[:, :-1], base[0], a0[:, 1:])
-    band = np.concatenate([np.linspace(0.99, 1.0, 12), np.geomspace(1.0005, 1.08, _BAND_POINTS)])
+    band = np.concatenate(
+        [np.linspace(0.99, 1.0, 12, endpoint=False), np.geomspace(1.0005, 1.08, _BAND_POINTS)]
+    )
     extra = (a0[:, :, None] * band).reshape(a0.shape[0], -1)
     grid = np.concatenate([np.broadcast_to(base, (a0.shape[0], base.size)), extra], axis=1)
     return np.sort(grid, axis=1)
@@ -531,7 +533,7 @@ def _zoom_root(coef: FloatArray, mid: FloatArray, half: FloatArray, xtol: float)
         )
         lo_t, hi_t = t[idx, first], t[idx, first + 1]
         v_lo, v_hi = v[idx, first], v[idx, first + 1]
-        if np.all((hi_t - lo_t) * half <= 1e3 * xtol * np.maximum(1.0, np.abs(mid))):
+        if np.all((hi_t - lo_t) * half <= 1e4 * xtol * np.maximum(1.0, np.abs(mid))):
             break
     denom = v_hi - v_lo
     w = np.where(denom != 0, -v_lo / np.where(denom != 0, denom, 1.0), 0.5)
