@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--recording",
         type=Path,
-        help="recording to replay: preselected in the Replay mode, which new tabs then start in",
+        help="recording to replay: preselected in the Replay mode, which new tabs then start "
+        f"in (default: {DEFAULT_RECORDING} from the recordings directory)",
     )
     p.add_argument(
         "--recordings",
@@ -40,9 +41,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_serve)
 
 
+#: Opened when ``--recording`` is not given (a bundled library file), so that a fresh
+#: install + ``augerviz serve`` shows a recording with no other step.
+DEFAULT_RECORDING = "devon2006_jam.h5"
+
+
 def _serve(args: argparse.Namespace) -> int:
     if args.recording is not None and not args.recording.is_file():
         raise InputError(f"recording {str(args.recording)!r}: no such file")
+    if args.recording is None and (args.recordings / DEFAULT_RECORDING).is_file():
+        args.recording = args.recordings / DEFAULT_RECORDING
     if not 0 <= args.port <= 65535:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
     from augerviz.explorer import ExplorerApp
