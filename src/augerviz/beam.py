@@ -57,7 +57,7 @@ _CHUNK = 144
 _HANKEL = np.array([[i + 3 - j for j in range(4)] for i in range(4)])
 #: Chebyshev nodes per bracket in the root refinement.
 _CHEB_NODES = 12
-_ZOOM_POINTS = 48
+_ZOOM_POINTS = 96
 #: Relative size of the last Chebyshev coefficients below which the interpolant is trusted,
 #: and the sub-scan that narrows a bracket where it is not.
 _CHEB_TAIL = 1e-9
@@ -437,13 +437,16 @@ def _alpha_grid(system: CharacteristicSystem, alpha_max: float, step: float) -> 
     base = np.arange(0.5 * step, alpha_max + step, step)
     with np.errstate(divide="ignore", invalid="ignore"):
         a0 = (system.D / system.mu) ** 0.25  # (B, S)
-    a0 = np.where((system.x > 0) & (system.D > 0) & (a0 < alpha_max), a0, base[0])
+    used = (system.x > 0) & (system.D > 0) & (a0 < alpha_max)
     # Neighbouring segments on the same soil share one band.
-    a0[:, 1:] = np.where(a0[:, 1:] == a0[:, :-1], base[0], a0[:, 1:])
+    used[:, 1:] &= a0[:, 1:] != a0[:, :-1]
     band = np.concatenate(
         [np.linspace(0.99, 1.0, 12, endpoint=False), np.geomspace(1.0005, 1.08, _BAND_POINTS)]
     )
-    extra = (a0[:, :, None] * band).reshape(a0.shape[0], -1)
+    # Unused bands are parked on the scan's last point: they sort to the end, where repeated
+    # points bracket nothing, instead of crowding the start of the scan.
+    extra = np.where(used[:, :, None], a0[:, :, None] * band, base[-1]).reshape(a0.shape[0], -1)
+    extra = extra[:, np.any(extra != base[-1], axis=0)]
     grid = np.concatenate([np.broadcast_to(base, (a0.shape[0], base.size)), extra], axis=1)
     return np.sort(grid, axis=1)
 
@@ -533,7 +536,7 @@ def _zoom_root(coef: FloatArray, mid: FloatArray, half: FloatArray, xtol: float)
         )
         lo_t, hi_t = t[idx, first], t[idx, first + 1]
         v_lo, v_hi = v[idx, first], v[idx, first + 1]
-        if np.all((hi_t - lo_t) * half <= 1e4 * xtol * np.maximum(1.0, np.abs(mid))):
+        if np.all((hi_t - lo_t) * half <= 1e5 * xtol * np.maximum(1.0, np.abs(mid))):
             break
     denom = v_hi - v_lo
     w = np.where(denom != 0, -v_lo / np.where(denom != 0, denom, 1.0), 0.5)
