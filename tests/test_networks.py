@@ -23,15 +23,13 @@ from augerviz.faults import CONDITIONS, Condition, DrillState, state_batch
 from augerviz.networks import (
     MANIFEST_FILE,
     WEIGHTS_FILE,
-    TrainingConfig,
     default_assets_dir,
     evaluate,
     load_manifest,
     load_networks,
     save_networks,
-    train_networks,
-    training_manifest,
 )
+from augerviz.training import TrainingConfig, train_networks, training_manifest
 
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)

@@ -71,13 +71,8 @@ def _train(args: argparse.Namespace) -> int:
     import torch
 
     from augerviz.database import build_database, write_database
-    from augerviz.networks import (
-        default_assets_dir,
-        presets,
-        save_networks,
-        train_networks,
-        training_manifest,
-    )
+    from augerviz.networks import default_assets_dir, save_networks
+    from augerviz.training import presets, train_networks, training_manifest
 
     if args.seed < 0:
         raise InputError(f"seed = {args.seed}: must be ≥ 0")
