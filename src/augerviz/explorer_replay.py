@@ -308,16 +308,6 @@ class ReplayDriver(PlayerDriver):
         if old is not None:
             old.stop()
 
-    def stop_player(self) -> None:
-        with self._lock:
-            player, self._player = self._player, None
-        if player is not None:
-            player.stop()
-
-    @property
-    def player(self) -> StreamPlayer | None:
-        return self._player
-
     @property
     def position_s(self) -> float:
         player = self._player

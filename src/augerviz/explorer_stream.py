@@ -352,8 +352,19 @@ class PlayerDriver:
     session through a :class:`DiagnosisFeed`, and a GUI folder shown while active."""
 
     _player: StreamPlayer | None
+    _lock: Any
     feed: DiagnosisFeed | None
     gui: dict[str, Any]
+
+    def stop_player(self) -> None:
+        with self._lock:
+            player, self._player = self._player, None
+        if player is not None:
+            player.stop()
+
+    @property
+    def player(self) -> StreamPlayer | None:
+        return self._player
 
     def tick(self, dt: float) -> None:
         return None

@@ -187,16 +187,6 @@ class SyntheticDriver(PlayerDriver):
             self._stream = (source.chunks(), pipeline)
         return self._stream
 
-    def stop_player(self) -> None:
-        with self._lock:
-            player, self._player = self._player, None
-        if player is not None:
-            player.stop()
-
-    @property
-    def player(self) -> StreamPlayer | None:
-        return self._player
-
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
         if self.source is not None:
             self.source.blocks.clear()  # the recorder keeps what is needed
