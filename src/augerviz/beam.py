@@ -467,8 +467,9 @@ def natural_alphas(
     """
     # Rows without springed joints need no extra blocks: solve each topology on its own.
     springed = (batch.joint_translational_n_per_m != 0) | (batch.joint_rotational_nm_per_rad != 0)
-    patterns, group = np.unique(springed, axis=0, return_inverse=True)
-    if patterns.shape[0] > 1:
+    mixed = bool(np.any(springed.any(axis=0) & ~springed.all(axis=0)))
+    if mixed:
+        patterns, group = np.unique(springed, axis=0, return_inverse=True)
         out = np.full((batch.size, n_modes), np.nan)
         for g in range(patterns.shape[0]):
             rows = np.flatnonzero(group.reshape(-1) == g)
