@@ -77,7 +77,7 @@ def test_telemetry_signatures(fault: str, check) -> None:
         episodes=(FaultEpisode(fault, onset_s=20.0, duration_s=40.0, severity=0.9),),
     )
     rows = [b.telemetry for b in blocks(sc)]
-    cols = {k: np.array([getattr(r, k) for r in rows]) for k in rows[0].__dataclass_fields__}
+    cols = Telemetry.from_rows(rows).columns()
     before = {k: v[cols["time_s"] < 20] for k, v in cols.items()}
     during = {k: v[cols["time_s"] >= 20] for k, v in cols.items()}
     assert check(before, during)
@@ -110,9 +110,7 @@ def test_ldv_carries_the_model_frequencies() -> None:
     bs = list(synth.blocks())
     samples = np.concatenate([b.samples for b in bs])[: 20 * 1000]
     rows = [b.telemetry for b in bs]
-    tel = Telemetry.from_columns(
-        {k: np.array([getattr(r, k) for r in rows]) for k in rows[0].__dataclass_fields__}
-    )
+    tel = Telemetry.from_rows(rows)
     result = analyse_window(
         samples, 1000.0, 0.0, tel, channel_names=BASE.channel_names, sensor_position_m=0.3
     )

@@ -15,7 +15,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import fields, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,7 @@ from augerviz.explorer_controls import Settings
 from augerviz.faults import Condition, DrillState
 from augerviz.recording import RecordingWriter, Telemetry
 from augerviz.scenarios import FaultEpisode, Scenario
-from augerviz.synthesis import BLOCK_S, Block, SignalSynthesizer, TelemetryRow, quantise_float32
+from augerviz.synthesis import BLOCK_S, Block, SignalSynthesizer, quantise_float32
 
 __all__ = [
     "MAX_SAVED_S",
@@ -177,8 +177,6 @@ class SessionRecorder:
 
     def _write(self, path: Path, blocks: list[Block], stamp: str) -> None:
         sc = self.scenario
-        names = [f.name for f in fields(TelemetryRow)]
-        columns = {n: np.array([getattr(b.telemetry, n) for b in blocks], float) for n in names}
         with RecordingWriter(
             path,
             sample_rate_hz=sc.sample_rate_hz,
@@ -191,7 +189,7 @@ class SessionRecorder:
         ) as writer:
             for b in blocks:
                 writer.append_ldv(b.samples)
-            writer.append_telemetry(Telemetry.from_columns(columns))
+            writer.append_telemetry(Telemetry.from_rows(b.telemetry for b in blocks))
             last = None
             for b in blocks:
                 if _truth_key(b) != last:

@@ -214,8 +214,7 @@ class Pipeline:
         return out
 
     def _telemetry_table(self) -> Telemetry:
-        cols = {f: np.array([getattr(r, f) for r in self._rows], float) for f in _TELEMETRY_FIELDS}
-        return Telemetry.from_columns(cols)
+        return Telemetry.from_rows(self._rows)
 
     def _telemetry_event(self, row: TelemetrySample, out: list[Diagnostic]) -> None:
         self._rows.append(row)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -176,6 +176,18 @@ class Telemetry:
         if missing:
             raise InputError(f"telemetry lacks column(s) {', '.join(missing)}")
         return cls(**{n: columns[n] for n in ("time_s", *TELEMETRY_FIELDS)})
+
+    @classmethod
+    def from_rows(cls, rows: Iterable[Any]) -> Telemetry:
+        """Build from row objects with the column names as attributes (e.g.
+        :class:`TelemetrySample`, or the generator's own rows)."""
+        table = list(rows)
+        return cls.from_columns(
+            {
+                n: np.array([getattr(r, n) for r in table], float)
+                for n in ("time_s", *TELEMETRY_FIELDS)
+            }
+        )
 
     def __len__(self) -> int:
         return int(self.time_s.size)

@@ -7,8 +7,6 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from augerviz.recording import RecordingWriter, Telemetry, Truth
 from augerviz.scenarios import Scenario
 from augerviz.synthesis import SignalSynthesizer, quantise_float32
@@ -58,10 +56,6 @@ def simulate(
             rows.append(block.telemetry)
             if progress is not None:
                 progress(i + 1, total)
-        columns = {
-            name: np.array([getattr(r, name) for r in rows], float)
-            for name in rows[0].__dataclass_fields__
-        }
-        writer.append_telemetry(Telemetry.from_columns(columns))
+        writer.append_telemetry(Telemetry.from_rows(rows))
         writer.append_truth(truth_of(scenario))
     return Path(path)
