@@ -1,5 +1,6 @@
 # ruff: noqa: I001  (the thread pin must be imported before numpy)
-"""Model speed: one parameter set, batched sweeps, and the exact solver vs finite elements.
+"""Model speed: one parameter set, batched sweeps, the exact solver vs finite elements, and
+how often the root scan loses a mode.
 
 Run: ``.venv/bin/python benchmarks/bench_models.py`` (pins itself to one core).
 """
@@ -10,11 +11,13 @@ import _pin  # first: pins threads before numpy loads
 
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from augerviz.beam import Scan, scan_roots
 from augerviz.faults import (
     CONDITIONS,
     Condition,
@@ -22,12 +25,12 @@ from augerviz.faults import (
     batch_frequencies_hz,
     beam_batch,
     natural_frequencies_hz,
+    state_batch,
 )
-from augerviz.tube import DEFAULT_TUBE
-from fe_reference import FEBeam
+from fe_reference import fe_from_batch
 
 
-def best_of(fn, repeat: int = 7, number: int = 20) -> float:
+def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> float:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -37,9 +40,22 @@ def best_of(fn, repeat: int = 7, number: int = 20) -> float:
     return min(times)
 
 
+def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]
+    """Determinant evaluations per parameter set with the shipped scan settings."""
+    return scan_roots(batch, 3)[1] / batch.size
+
+
+def random_batch(n: int, names: list[str], seed: int = 0):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    length = rng.uniform(1.0, 4.0, n)
+    depth = rng.uniform(0.0, 1.0, n) * length
+    location = length - rng.uniform(0.0, 1.0, n) * depth
+    return beam_batch(length, depth, rng.choice(names, n), rng.uniform(0.0, 1.0, n), location)
+
+
 def main() -> None:
     print(f"machine: {_pin.machine()}")
-    print("\n## One parameter set, first three frequencies")
+    print("\n## One parameter set, first three frequencies (natural_frequencies_hz, end to end)")
     cases = [
         ("nominal 1 m, 0.3 m", DrillState(1.0, 0.3), Condition()),
         ("jam 1 m, 0.5 m, s=0.6", DrillState(1.0, 0.5), Condition("jamming", 0.6, 0.8)),
@@ -47,44 +63,58 @@ def main() -> None:
     ]
     for name, state, cond in cases:
         t = best_of(lambda s=state, c=cond: natural_frequencies_hz(s, c, 3))
-        print(f"  {name:26s} {t * 1e3:7.3f} ms")
+        evals = evaluations_per_set(state_batch(state, cond))
+        print(f"  {name:26s} {t * 1e3:7.3f} ms   ({evals:.0f} determinant evaluations)")
 
-    print("\n## Batched sweeps (random length 1–4 m, depth, severity, all conditions)")
-    rng = np.random.default_rng(0)
-    n = 5000
-    length = rng.uniform(1.0, 4.0, n)
-    depth = rng.uniform(0.0, 1.0, n) * length
-    sev = rng.uniform(0.0, 1.0, n)
+    print("\n## Batched sweeps (random length 1–4 m, depth, severity, location)")
+    n = 20000
     for label, names in (("nominal only", ["nominal"]), ("all seven", list(CONDITIONS))):
-        cond = rng.choice(names, n)
-        batch = beam_batch(length, depth, cond, sev)
+        batch = random_batch(n, names)
         t0 = time.perf_counter()
         batch_frequencies_hz(batch, 3)
         dt = time.perf_counter() - t0
-        print(f"  {label:14s} {n} sets in {dt:6.2f} s  → {n / dt:8.0f} sets/s")
+        print(
+            f"  {label:14s} {n} sets in {dt:5.2f} s → {n / dt:8.0f} sets/s "
+            f"({evaluations_per_set(batch):.0f} evaluations per set)"
+        )
 
-    print("\n## Exact solver vs finite elements at equal accuracy (nominal 2 m, 0.7 m)")
+    print("\n## Exact solver vs the tests' finite elements at equal accuracy (nominal 2 m, 0.7 m)")
+    print("   both on a prepared model: a BeamBatch for the exact solver, an FEBeam for FE")
     state = DrillState(2.0, 0.7)
-    exact = natural_frequencies_hz(state)
-    ei, m = DEFAULT_TUBE.flexural_rigidity_nm2, DEFAULT_TUBE.mass_per_length_kg_per_m
-    fe = FEBeam(
-        2.0,
-        ei,
-        m,
-        zones=[(1.3, 2.0 + 1e-12, state.kd_n_per_m2, 1.0, 0.0)],
-        springs=[(0.0, state.ks_n_per_m, state.bs_nm_per_rad)],
-    )
-    t_exact = best_of(lambda: natural_frequencies_hz(state))
-    for target in (1e-3, 1e-4, 1e-5):
-        for n_el in (4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128):
+    batch = state_batch(state, Condition())
+    fe = fe_from_batch(batch)
+    exact = batch_frequencies_hz(batch, 3)[0]
+    t_exact = best_of(lambda: batch_frequencies_hz(batch, 3), number=200)
+    t_end = best_of(lambda: natural_frequencies_hz(state), number=200)
+    print(f"  exact solver {t_exact * 1e3:.4f} ms (from a DrillState: {t_end * 1e3:.4f} ms)")
+    for target in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        for n_el in (4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384):
             err = np.max(np.abs(fe.frequencies_hz(n_el, 3) / exact - 1))
             if err <= target:
                 break
         t_fe = best_of(lambda k=n_el: fe.frequencies_hz(k, 3), repeat=5, number=5)
         print(
-            f"  error ≤ {target:.0e}: FE needs {n_el:3d} elements, {t_fe * 1e3:7.2f} ms; "
-            f"exact {t_exact * 1e3:.3f} ms → exact is {t_fe / t_exact:5.1f}× faster"
+            f"  error ≤ {target:.0e}: FE needs {n_el:3d} elements, {t_fe * 1e3:7.2f} ms → exact is "
+            f"{t_fe / t_exact:6.1f}× faster ({t_fe / t_end:5.1f}× end to end)"
         )
+
+    print("\n## Lost modes: shipped scan vs a 16× finer one (random sets, all seven, 4 modes)")
+    n = 50000
+    rng = np.random.default_rng(7)
+    length = rng.uniform(0.5, 4.0, n)
+    depth = rng.uniform(0.0, 1.0, n) * length
+    wide = beam_batch(
+        length,
+        depth,
+        rng.choice(list(CONDITIONS), n),
+        rng.uniform(0.0, 1.0, n),
+        length - rng.uniform(0.0, 1.0, n) * depth,
+        kd_n_per_m2=rng.uniform(0.2e6, 3e6, n),
+    )
+    shipped, _ = scan_roots(wide, 4)
+    fine, _ = scan_roots(wide, 4, Scan(step=0.01, max_step=0.01, band_step=0.025))
+    lost = int(np.count_nonzero(~np.isclose(shipped, fine, rtol=1e-8).all(axis=1)))
+    print(f"  {n} sets (length 0.5–4 m, κD 0.2–3 MN/m²): {lost} differ")
 
 
 if __name__ == "__main__":

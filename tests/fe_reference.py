@@ -104,3 +104,46 @@ class FEBeam:
             subset_by_index=[0, n_modes - 1],
         )
         return np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi)
+
+
+def fe_from_batch(batch, row: int = 0) -> FEBeam:  # type: ignore[no-untyped-def]
+    """The FE model of one beam of an ``augerviz.beam.BeamBatch`` (segments → zones, head,
+    joint and tip springs → point springs). Reads only the batch's physical fields."""
+    length = float(batch.length_m[row])
+    edges = np.concatenate([[0.0], np.cumsum(batch.segment_fraction[row])]) * length
+    edges[-1] = length + 1e-12  # the last zone includes the tip node
+    zones = [
+        (
+            float(edges[s]),
+            float(edges[s + 1]),
+            float(batch.segment_foundation_n_per_m2[row, s]),
+            float(batch.segment_mass_ratio[row, s]),
+            float(batch.segment_compression_n[row, s]),
+        )
+        for s in range(batch.n_segments)
+        if edges[s + 1] > edges[s]
+    ]
+    springs = [
+        (
+            0.0,
+            float(batch.head_translational_n_per_m[row]),
+            float(batch.head_rotational_nm_per_rad[row]),
+        ),
+        (
+            length,
+            float(batch.tip_translational_n_per_m[row]),
+            float(batch.tip_rotational_nm_per_rad[row]),
+        ),
+    ]
+    for j in range(batch.n_segments - 1):
+        k = float(batch.joint_translational_n_per_m[row, j])
+        b = float(batch.joint_rotational_nm_per_rad[row, j])
+        if k or b:
+            springs.append((float(edges[j + 1]), k, b))
+    return FEBeam(
+        length,
+        float(batch.flexural_rigidity_nm2[row]),
+        float(batch.mass_per_length_kg_per_m[row]),
+        zones=zones,
+        springs=springs,
+    )

@@ -24,25 +24,33 @@ number. Segments between springed joints are chained by transfer matrices; each 
 opens a new block of four unknowns, so the characteristic matrix is 4 × 4 for the nominal
 model and 8 × 8 for a jam. Its determinant is an entire function of ``α⁴``: it changes sign at
 every simple natural frequency and has no poles, so a grid scan followed by bracketed
-refinement finds the roots in order.
+refinement finds the roots in order (:func:`scan_roots`; the scan is compiled, ``_roots.c``,
+and also searches the minima of ``|det G|`` for pairs of roots closer than the grid).
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz import _roots
+
 __all__ = [
+    "DEFAULT_SCAN",
     "BeamBatch",
     "CharacteristicSystem",
+    "Scan",
     "characteristic_determinant",
     "characteristic_matrix",
+    "compiled_determinant",
     "fundamental_matrix",
     "natural_alphas",
     "omega_scale_rad_per_s",
+    "scan_roots",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -51,18 +59,10 @@ FloatArray = NDArray[np.float64]
 #: then summed as power series, exact to rounding, at the ``α⁴ = D`` boundary.
 _COINCIDENT = 1e-4
 _SERIES_TERMS = 18
-#: Scan chunk (grid points per determinant call) and points in each buried-mode band.
-_CHUNK = 144
+#: Row k of the scale factors of :meth:`BeamBatch.nondimensional` is (L/EI)·L^(k−1).
+_POWERS = np.array([-1.0, 0.0, 1.0, 2.0, 3.0])
 #: Index of g^(k) in Φ[i, j] (column j is the solution with y(0) = e_j).
 _HANKEL = np.array([[i + 3 - j for j in range(4)] for i in range(4)])
-#: Chebyshev nodes per bracket in the root refinement.
-_CHEB_NODES = 12
-_ZOOM_POINTS = 96
-#: Relative size of the last Chebyshev coefficients below which the interpolant is trusted,
-#: and the sub-scan that narrows a bracket where it is not.
-_CHEB_TAIL = 1e-9
-_SUBSCAN = 16
-_BAND_POINTS = 48
 
 
 @dataclass(frozen=True)
@@ -122,23 +122,46 @@ class BeamBatch:
         idx = np.asarray(index)
         return BeamBatch(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
 
-    # Nondimensional groups (Eq. 5 and Eq. 8 notation).
+    def nondimensional(self) -> FloatArray:
+        """One row per beam of the nondimensional groups (Eq. 5 and Eq. 8 notation)
+        ``x[S] D[S] μ[S] p[S] Kh Bh Kt Bt Kj[S−1] Bj[S−1]``, C-contiguous: ``x`` the segment
+        fractions, ``D = κL⁴/EI``, ``μ`` the mass ratios, ``p = PL²/EI``, ``K = κL³/EI`` and
+        ``B = βL/EI`` for the springs at the head, the tip and each joint. This is what the
+        compiled root finder reads."""
+        l1 = self.length_m / self.flexural_rigidity_nm2
+        powers = l1 * self.length_m ** _POWERS[:, None]  # row k: L^k / EI …
+        powers[0] = 1.0  # … but row 0: 1
+        physical = np.concatenate(
+            [
+                self.segment_fraction,
+                self.segment_foundation_n_per_m2,
+                self.segment_mass_ratio,
+                self.segment_compression_n,
+                self.head_translational_n_per_m[:, None],
+                self.head_rotational_nm_per_rad[:, None],
+                self.tip_translational_n_per_m[:, None],
+                self.tip_rotational_nm_per_rad[:, None],
+                self.joint_translational_n_per_m,
+                self.joint_rotational_nm_per_rad,
+            ],
+            axis=1,
+        )
+        physical *= powers.T[:, _column_powers(self.n_segments)]
+        return physical
+
     def _nondim(self) -> dict[str, FloatArray]:
-        ei = self.flexural_rigidity_nm2
-        length = self.length_m
-        l2 = (length**2 / ei)[:, None]
-        return {
-            "x": self.segment_fraction,
-            "D": self.segment_foundation_n_per_m2 * (length**4 / ei)[:, None],
-            "mu": self.segment_mass_ratio,
-            "p": self.segment_compression_n * l2,
-            "Kh": self.head_translational_n_per_m * length**3 / ei,
-            "Bh": self.head_rotational_nm_per_rad * length / ei,
-            "Kt": self.tip_translational_n_per_m * length**3 / ei,
-            "Bt": self.tip_rotational_nm_per_rad * length / ei,
-            "Kj": self.joint_translational_n_per_m * (length**3 / ei)[:, None],
-            "Bj": self.joint_rotational_nm_per_rad * (length / ei)[:, None],
-        }
+        """:meth:`nondimensional`, split by name."""
+        s = self.n_segments
+        rows = self.nondimensional()
+        names = ("x", "D", "mu", "p", "Kh", "Bh", "Kt", "Bt", "Kj", "Bj")
+        widths = (s, s, s, s, 1, 1, 1, 1, s - 1, s - 1)
+        out: dict[str, FloatArray] = {}
+        start = 0
+        for name, width in zip(names, widths, strict=True):
+            block = rows[:, start : start + width]
+            out[name] = block[:, 0] if name in ("Kh", "Bh", "Kt", "Bt") else block
+            start += width
+        return out
 
     def breaks(self) -> tuple[int, ...]:
         """Joints that carry a spring anywhere in the batch: each opens a block of unknowns."""
@@ -147,6 +170,14 @@ class BeamBatch:
 
 
 _FIELDS = tuple(f.name for f in fields(BeamBatch))
+
+
+@functools.cache
+def _column_powers(n_segments: int) -> NDArray[np.intp]:
+    """Row of :data:`_POWERS` for each column of :meth:`BeamBatch.nondimensional`:
+    ``x, μ`` none, ``D`` L⁴/EI, ``p`` L²/EI, ``K`` L³/EI, ``B`` L/EI."""
+    s, j = n_segments, n_segments - 1
+    return np.repeat([0, 4, 0, 2, 3, 1, 3, 1, 3, 1], [s, s, s, s, 1, 1, 1, 1, j, j])
 
 
 def omega_scale_rad_per_s(batch: BeamBatch) -> FloatArray:
@@ -415,8 +446,9 @@ class CharacteristicSystem:
     def determinant(self, alpha: ArrayLike, rows: NDArray[np.intp] | None = None) -> FloatArray:
         """``det G(α)``, columns scaled to keep it in range (the zeros do not move)."""
         G, _ = self.matrix(alpha, rows)
-        # Column 2-norms: positive and smooth in α, so the zeros and the analyticity that the
-        # Chebyshev refinement relies on survive (a max-abs scaling would be only piecewise).
+        # Column 2-norms: positive and smooth in α, so the zeros survive and the minima of
+        # |det| that the root scan searches for hidden pairs are not made by the scaling
+        # (a max-abs scaling would be only piecewise smooth).
         scale = np.sqrt(np.einsum("...ij,...ij->...j", G, G))[..., None, :]
         return np.linalg.det(G / np.where(scale > 0, scale, 1.0))
 
@@ -431,157 +463,71 @@ def characteristic_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray
     return CharacteristicSystem(batch).determinant(alpha)
 
 
-def _alpha_grid(system: CharacteristicSystem, alpha_max: float, step: float) -> FloatArray:
-    """Per-beam scan grid ``(B, N)``: uniform in ``α`` plus a dense band around each segment's
-    foundation resonance ``μα⁴ = D``, where buried modes cluster (issue: ≈ 93.6 Hz)."""
-    base = np.arange(0.5 * step, alpha_max + step, step)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a0 = (system.D / system.mu) ** 0.25  # (B, S)
-    used = (system.x > 0) & (system.D > 0) & (a0 < alpha_max)
-    # Neighbouring segments on the same soil share one band.
-    used[:, 1:] &= a0[:, 1:] != a0[:, :-1]
-    band = np.concatenate(
-        [np.linspace(0.99, 1.0, 12, endpoint=False), np.geomspace(1.0005, 1.08, _BAND_POINTS)]
+@dataclass(frozen=True)
+class Scan:
+    """Settings of the root scan of ``det G(α)`` (nondimensional ``α``).
+
+    The uniform grid starts at ``step`` and stretches to at most ``max_step`` where the
+    secant through the last two values meets zero far ahead; each foundation resonance gets a
+    band uniform in the signed embedded wavenumber ``t = (μα⁴ − D)^¼`` in steps of
+    ``band_step``; roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
+    ``alpha_max`` are ``nan``. The defaults lose no mode in 50,000 random sets of all seven
+    conditions against a 16× finer scan (``benchmarks/bench_models.py``).
+    """
+
+    step: float = 0.16
+    max_step: float = 0.32
+    band_step: float = 0.4
+    alpha_max: float = 40.0
+    xtol: float = 1e-10
+
+
+DEFAULT_SCAN = Scan()
+
+
+def scan_roots(
+    batch: BeamBatch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN
+) -> tuple[FloatArray, int]:
+    """The first ``n_modes`` roots ``α_n`` of ``det G(α) = 0`` of every beam, ``(B, n_modes)``,
+    and the number of determinant evaluations it took.
+
+    Per beam, ``det G`` (the matrix of :class:`CharacteristicSystem`, blocks opened only at
+    that beam's own springed joints) is scanned upwards in ``α`` (:class:`Scan`). A sign
+    change brackets a root, refined by Brent's method. A local minimum of ``|det G|`` without
+    a sign change may hide two roots closer than the grid (a jam splitting the auger into two
+    nearly independent parts, or buried modes): it is searched (Brent's minimiser) until the
+    determinant changes sign, which brackets both, or the minimum is found to be positive
+    (none) or zero to rounding (a double root, reported twice). The scan is sequential per
+    beam, so it runs compiled (``_roots.c``, the same equations as this module).
+    """
+    if n_modes < 1:
+        raise ValueError(f"n_modes = {n_modes}: must be ≥ 1")
+    out = np.empty((batch.size, n_modes))
+    evaluations = _roots.natural_alphas(
+        batch.nondimensional(),
+        batch.n_segments,
+        n_modes,
+        scan.step,
+        scan.max_step,
+        scan.band_step,
+        scan.alpha_max,
+        scan.xtol,
+        out,
     )
-    # Unused bands are parked on the scan's last point: they sort to the end, where repeated
-    # points bracket nothing, instead of crowding the start of the scan.
-    extra = np.where(used[:, :, None], a0[:, :, None] * band, base[-1]).reshape(a0.shape[0], -1)
-    extra = extra[:, np.any(extra != base[-1], axis=0)]
-    grid = np.concatenate([np.broadcast_to(base, (a0.shape[0], base.size)), extra], axis=1)
-    return np.sort(grid, axis=1)
+    return out, int(evaluations)
 
 
-def natural_alphas(
-    batch: BeamBatch,
-    n_modes: int = 3,
-    *,
-    step: float = 0.08,
-    alpha_max: float = 40.0,
-    xtol: float = 1e-10,
-) -> FloatArray:
-    """The first ``n_modes`` roots ``α_n`` of ``det G(α) = 0`` for every beam, ``(B, n_modes)``.
+def natural_alphas(batch: BeamBatch, n_modes: int = 3, **settings: float) -> FloatArray:
+    """The first ``n_modes`` roots ``α_n`` of every beam, ``(B, n_modes)``; ``settings`` are
+    fields of :class:`Scan`."""
+    return scan_roots(batch, n_modes, Scan(**settings) if settings else DEFAULT_SCAN)[0]
 
-    The determinant is scanned on a per-beam grid, chunk by chunk until every beam has its
-    roots, and each bracketed sign change is refined by a vectorised Illinois (regula falsi)
-    iteration. Roots beyond ``alpha_max`` are ``nan``.
-    """
-    # Rows without springed joints need no extra blocks: solve each topology on its own.
-    springed = (batch.joint_translational_n_per_m != 0) | (batch.joint_rotational_nm_per_rad != 0)
-    mixed = bool(np.any(springed.any(axis=0) & ~springed.all(axis=0)))
-    if mixed:
-        patterns, group = np.unique(springed, axis=0, return_inverse=True)
-        out = np.full((batch.size, n_modes), np.nan)
-        for g in range(patterns.shape[0]):
-            rows = np.flatnonzero(group.reshape(-1) == g)
-            out[rows] = natural_alphas(
-                batch.take(rows), n_modes, step=step, alpha_max=alpha_max, xtol=xtol
-            )
-        return out
-    system = CharacteristicSystem(batch)
-    grid = _alpha_grid(system, alpha_max, step)
-    lo = np.full((batch.size, n_modes), np.nan)
-    hi = np.full((batch.size, n_modes), np.nan)
-    found = np.zeros(batch.size, dtype=int)
-    pending = np.arange(batch.size)
-    start = 0
-    # Small chunks for big batches (rows leave as soon as they have their roots), one large
-    # chunk for a single beam (each call has a fixed overhead).
-    chunk = _CHUNK if batch.size <= 8 else _CHUNK // 6
-    while pending.size and start < grid.shape[1] - 1:
-        stop = min(start + chunk, grid.shape[1])
-        a = grid[pending, start:stop]
-        vals = system.determinant(a, pending)
-        hits = (np.signbit(vals[:, :-1]) != np.signbit(vals[:, 1:])) | (vals[:, 1:] == 0.0)
-        rank = found[pending][:, None] + np.cumsum(hits, axis=1) - 1
-        take = hits & (rank < n_modes)
-        r_local, k = np.nonzero(take)
-        rows = pending[r_local]
-        lo[rows, rank[r_local, k]] = a[r_local, k]
-        hi[rows, rank[r_local, k]] = a[r_local, k + 1]
-        found[pending] = np.minimum(found[pending] + hits.sum(axis=1), n_modes)
-        pending = pending[found[pending] < n_modes]
-        start = stop - 1  # the chunks share an end point
-    out = np.full((batch.size, n_modes), np.nan)
-    valid = ~np.isnan(lo)
-    if valid.any():
-        out[valid] = _refine(system, lo, hi, valid, xtol)
+
+def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
+    """``det G(α)`` of a one-beam batch as the compiled root finder sees it (for tests)."""
+    if batch.size != 1:
+        raise ValueError(f"batch of {batch.size} beams: one beam expected")
+    a = np.ascontiguousarray(alpha, dtype=float)
+    out = np.empty_like(a)
+    _roots.determinant(batch.nondimensional(), batch.n_segments, a, out)
     return out
-
-
-def _chebyshev_values(coef: FloatArray, t: FloatArray) -> FloatArray:
-    """``Σ_j c_j T_j(t)`` for coefficients ``(n, k)`` at points ``(n, m)``."""
-    t_prev = np.ones_like(t)
-    total = coef[:, :1] * t_prev + coef[:, 1:2] * t
-    t_cur = t
-    for j in range(2, coef.shape[1]):
-        t_prev, t_cur = t_cur, 2.0 * t * t_cur - t_prev
-        total += coef[:, j : j + 1] * t_cur
-    return total
-
-
-def _zoom_root(coef: FloatArray, mid: FloatArray, half: FloatArray, xtol: float) -> FloatArray:
-    """Root of each Chebyshev interpolant on ``[−1, 1]`` by repeated ``_ZOOM_POINTS`` scans
-    (each one matrix-vector pass), then linear interpolation."""
-    lo_t = -np.ones_like(mid)
-    hi_t = np.ones_like(mid)
-    frac = np.linspace(0.0, 1.0, _ZOOM_POINTS)
-    idx = np.arange(mid.size)
-    while True:
-        t = lo_t[:, None] + (hi_t - lo_t)[:, None] * frac
-        v = _chebyshev_values(coef, t)
-        change = np.signbit(v[:, :-1]) != np.signbit(v[:, 1:])
-        first = np.where(
-            change.any(axis=1),
-            np.argmax(change, axis=1),
-            np.minimum(np.argmin(np.abs(v), axis=1), _ZOOM_POINTS - 2),
-        )
-        lo_t, hi_t = t[idx, first], t[idx, first + 1]
-        v_lo, v_hi = v[idx, first], v[idx, first + 1]
-        if np.all((hi_t - lo_t) * half <= 1e5 * xtol * np.maximum(1.0, np.abs(mid))):
-            break
-    denom = v_hi - v_lo
-    w = np.where(denom != 0, -v_lo / np.where(denom != 0, denom, 1.0), 0.5)
-    return mid + half * (lo_t + np.clip(w, 0.0, 1.0) * (hi_t - lo_t))
-
-
-def _refine(
-    system: CharacteristicSystem,
-    lo: FloatArray,
-    hi: FloatArray,
-    valid: NDArray[np.bool_],
-    xtol: float,
-) -> FloatArray:
-    """Roots inside the brackets.
-
-    One determinant call at Chebyshev nodes of every bracket gives an interpolant whose root
-    is found by zooming. The determinant is analytic in α and a bracket is one scan step
-    wide, so the interpolant has converged wherever its last coefficients are negligible;
-    brackets where they are not (buried-mode clusters next to ``μα⁴ = D``, where the
-    determinant turns quickly) are first narrowed by a direct sub-scan, and interpolated again.
-    """
-    rows, cols = np.nonzero(valid)
-    a = lo[rows, cols].copy()
-    b = hi[rows, cols].copy()
-    k = _CHEB_NODES
-    theta = np.pi * (np.arange(k) + 0.5) / k
-    cosines = np.cos(np.outer(np.arange(k), theta)).T * (2.0 / k)
-    roots = 0.5 * (a + b)
-    todo = np.arange(a.size)
-    for _pass in range(6):
-        mid, half = 0.5 * (a[todo] + b[todo]), 0.5 * (b[todo] - a[todo])
-        values = system.determinant(mid[:, None] + half[:, None] * np.cos(theta), rows[todo])
-        coef = values @ cosines
-        coef[:, 0] *= 0.5
-        roots[todo] = _zoom_root(coef, mid, half, xtol)
-        tail = np.max(np.abs(coef[:, -2:]), axis=1) / np.max(np.abs(coef), axis=1)
-        todo = todo[~(tail < _CHEB_TAIL)]
-        if not todo.size:
-            break
-        # Narrow the unconverged brackets: the determinant on a uniform sub-grid.
-        grid = a[todo, None] + (b - a)[todo, None] * np.linspace(0.0, 1.0, _SUBSCAN + 1)
-        vals = system.determinant(grid, rows[todo])
-        change = np.signbit(vals[:, :-1]) != np.signbit(vals[:, 1:])
-        first = np.argmax(change, axis=1)
-        sel = np.arange(todo.size)
-        a[todo], b[todo] = grid[sel, first], grid[sel, first + 1]
-    return roots
