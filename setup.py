@@ -1,4 +1,4 @@
-"""The compiled part of augerviz: the per-beam root scan of ``augerviz.beam``.
+"""The compiled part of augerviz: the per-beam root scan of ``augerviz.roots``.
 
 Everything else is configured in pyproject.toml; setuptools' stable way to declare a C
 extension is still this file.

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from augerviz.beam import Scan, scan_roots
+from augerviz.roots import Scan, scan_roots
 from augerviz.faults import (
     CONDITIONS,
     Condition,

@@ -7,7 +7,18 @@ import sys
 
 import pytest
 
-PHYSICS = ["tube", "beam", "faults", "modes", "closedform", "calibration", "measurements"]
+PHYSICS = [
+    "tube",
+    "beam",
+    "transfer",
+    "characteristic",
+    "roots",
+    "faults",
+    "modes",
+    "closedform",
+    "calibration",
+    "measurements",
+]
 SIGNALS = [
     "recording",
     "importers",
@@ -29,6 +40,7 @@ DIAGNOSTICS = [
     "pipeline",
     "scorecard",
     "colours",
+    "json_values",
 ]
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from augerviz.beam import natural_alphas
 from augerviz.faults import Condition, DrillState, state_batch
 from augerviz.modes import mode_set, mode_values
+from augerviz.roots import natural_alphas
 from augerviz.tube import DEFAULT_TUBE
 
 EI = DEFAULT_TUBE.flexural_rigidity_nm2

@@ -17,11 +17,11 @@ sees is the noisy-OR of both, one it does not see counts at half weight.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from augerviz.faults import CONDITIONS
+from augerviz.json_values import finite_or_none
 
 __all__ = ["DECISION_PROBABILITY", "Diagnostic", "decide", "fuse"]
 
@@ -65,12 +65,6 @@ def fuse(
     return {"nominal": 1.0 - max(out.values()), **out}
 
 
-def _number(value: float | None) -> float | None:
-    if value is None or not math.isfinite(value):
-        return None
-    return float(value)
-
-
 @dataclass(frozen=True)
 class Diagnostic:
     """One diagnostic event (see the module docstring for the JSON schema)."""
@@ -104,9 +98,9 @@ class Diagnostic:
         return {
             "time_s": round(float(self.time_s), 6),
             "source": self.source,
-            "depth_m": _number(self.depth_m),
-            "f1_hz": _number(self.f1_hz),
-            "f2_hz": _number(self.f2_hz),
+            "depth_m": finite_or_none(self.depth_m),
+            "f1_hz": finite_or_none(self.f1_hz),
+            "f2_hz": finite_or_none(self.f2_hz),
             "probabilities": clean(self.probabilities),
             "condition": self.condition,
             "rules": list(self.rules),

@@ -34,8 +34,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.beam import BeamBatch, natural_alphas, omega_scale_rad_per_s
+from augerviz.beam import BeamBatch, omega_scale_rad_per_s
 from augerviz.errors import InputError
+from augerviz.roots import natural_alphas
 from augerviz.tube import (
     DEFAULT_TUBE,
     PAPER_BS_NM_PER_RAD,

@@ -18,14 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.beam import (
-    BeamBatch,
-    CharacteristicSystem,
-    _impulse_functions,
-    fundamental_matrix,
-    natural_alphas,
-)
+from augerviz.beam import BeamBatch
+from augerviz.characteristic import CharacteristicSystem
 from augerviz.faults import Condition, DrillState, frequencies_from_alphas, state_batch
+from augerviz.roots import natural_alphas
+from augerviz.transfer import fundamental_matrix, impulse_functions
 
 __all__ = [
     "OBSERVED_THRESHOLD",
@@ -269,7 +266,7 @@ def _batch_observability(
     take = lambda arr: np.take_along_axis(arr, seg, axis=1)  # noqa: E731
     p = take(system.p)[:, None, :]
     q = take(system.D)[:, None, :] - take(system.mu)[:, None, :] * (a**4)[:, :, None]
-    g0, g1, g2, g3 = _impulse_functions(
+    g0, g1, g2, g3 = impulse_functions(
         np.broadcast_to(p, q.shape), q, np.broadcast_to(local[:, None, :], q.shape)
     )
     y = np.take_along_axis(starts, seg[:, None, :, None], axis=2)  # (B, K, P, 4)

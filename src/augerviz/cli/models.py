@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from augerviz.errors import InputError
+from augerviz.json_values import json_number
 
 __all__ = ["register"]
 
@@ -98,16 +99,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(handler=_calibrate)
 
 
-def _json_number(value: float) -> float | str | None:
-    if value is None:
-        return None
-    if math.isinf(value):
-        return "inf"
-    if math.isnan(value):
-        return None
-    return float(value)
-
-
 def _parameters(values: dict[str, Any]) -> tuple[Any, Any]:
     """``DrillState`` and ``Condition`` from flag-named values (``None`` = default)."""
     from augerviz.faults import LOCATED_CONDITIONS, Condition, DrillState
@@ -168,13 +159,13 @@ def _resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[s
         "length_m": state.length_m,
         "depth_m": state.depth_m,
         "kd_n_per_m2": state.kd_n_per_m2,
-        "ks_n_per_m": _json_number(state.ks_n_per_m),
-        "bs_nm_per_rad": _json_number(state.bs_nm_per_rad),
+        "ks_n_per_m": json_number(state.ks_n_per_m),
+        "bs_nm_per_rad": json_number(state.bs_nm_per_rad),
         "fault": condition.name,
         "strength": strength,
         "location_m": condition.location_m,
-        "kz_n_per_m": _json_number(kz),
-        "bz_nm_per_rad": _json_number(bz),
+        "kz_n_per_m": json_number(kz),
+        "bz_nm_per_rad": json_number(bz),
         "axial_compression_n": compression,
     }
 
@@ -190,7 +181,7 @@ def _frequencies(args: argparse.Namespace) -> int:
     batch = _batch_of([(state, condition)], beam_batch)
     freqs = batch_frequencies_hz(batch, args.modes)[0]
     if args.json:
-        record = {"frequencies_hz": [_json_number(f) for f in freqs]}
+        record = {"frequencies_hz": [json_number(f) for f in freqs]}
         record.update(_resolved_record(state, condition, batch, 0))
         print(json.dumps(record))
     else:
@@ -266,7 +257,7 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
     freqs = batch_frequencies_hz(batch, args.modes)
     out = sys.stdout
     for i, (state, condition) in enumerate(pairs):
-        record = {"frequencies_hz": [_json_number(f) for f in freqs[i]]}
+        record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
         record.update(_resolved_record(state, condition, batch, i))
         out.write(json.dumps(record) + "\n")
     return 0
@@ -285,7 +276,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             "measured_mode2_hz": t.row.mode2_hz,
             "model_mode1_hz": t.model_mode1_hz,
             "model_mode2_hz": t.model_mode2_hz,
-            "kd_fit_n_per_m2": _json_number(t.kd_fit_n_per_m2),
+            "kd_fit_n_per_m2": json_number(t.kd_fit_n_per_m2),
         }
         for t in cal.table1
     ]

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from augerviz.errors import InputError
+from augerviz.json_values import json_clean
 
 __all__ = ["register"]
 
@@ -79,14 +80,6 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _clean(value: Any) -> Any:
-    if isinstance(value, float):
-        return None if not math.isfinite(value) else value
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    return value
-
-
 def _spectrum(args: argparse.Namespace) -> int:
     from augerviz.analysis import analyse_window
     from augerviz.recording import Recording
@@ -128,7 +121,7 @@ def _spectrum(args: argparse.Namespace) -> int:
         "degraded": result.degraded,
     }
     if args.json:
-        print(json.dumps(_clean(record)))
+        print(json.dumps(json_clean(record)))
         return 0
     print(f"window {result.start_time_s:.1f}–{result.start_time_s + result.duration_s:.1f} s")
     print(

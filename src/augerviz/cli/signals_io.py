@@ -13,6 +13,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from augerviz.json_values import finite_or_none
+
 __all__ = ["register"]
 
 #: Telemetry columns summarised as ranges by ``info`` (column, label, unit).
@@ -104,10 +106,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.set_defaults(handler=_import)
 
 
-def _json_float(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
 def _summary(recording: Any) -> dict[str, Any]:
     import numpy as np
 
@@ -133,7 +131,7 @@ def _summary(recording: Any) -> dict[str, Any]:
                 "stop_s": stop,
                 "condition": state.condition,
                 "severity": state.severity,
-                "location_m": _json_float(state.location_m),
+                "location_m": finite_or_none(state.location_m),
             }
             for start, stop, state in recording.truth.episodes(info.end_time_s)
         ]

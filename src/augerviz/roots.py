@@ -1,0 +1,84 @@
+"""Natural frequencies as the roots of ``det G(α)`` (:mod:`augerviz.characteristic`), found by
+a per-beam scan compiled in ``_roots.c``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from augerviz import _roots
+from augerviz.beam import BeamBatch, FloatArray
+
+__all__ = ["DEFAULT_SCAN", "Scan", "compiled_determinant", "natural_alphas", "scan_roots"]
+
+
+@dataclass(frozen=True)
+class Scan:
+    """Settings of the root scan of ``det G(α)`` (nondimensional ``α``).
+
+    The uniform grid starts at ``step`` and stretches to at most ``max_step`` where the
+    secant through the last two values meets zero far ahead; each foundation resonance gets a
+    band uniform in the signed embedded wavenumber ``t = (μα⁴ − D)^¼`` in steps of
+    ``band_step``; roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
+    ``alpha_max`` are ``nan``. The defaults lose no mode in 50,000 random sets of all seven
+    conditions against a 16× finer scan (``benchmarks/bench_models.py``).
+    """
+
+    step: float = 0.16
+    max_step: float = 0.32
+    band_step: float = 0.4
+    alpha_max: float = 40.0
+    xtol: float = 1e-10
+
+
+DEFAULT_SCAN = Scan()
+
+
+def scan_roots(
+    batch: BeamBatch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN
+) -> tuple[FloatArray, int]:
+    """The first ``n_modes`` roots ``α_n`` of ``det G(α) = 0`` of every beam, ``(B, n_modes)``,
+    and the number of determinant evaluations it took.
+
+    Per beam, ``det G`` (the matrix of :class:`CharacteristicSystem`, blocks opened only at
+    that beam's own springed joints) is scanned upwards in ``α`` (:class:`Scan`). A sign
+    change brackets a root, refined by Brent's method. A local minimum of ``|det G|`` without
+    a sign change may hide two roots closer than the grid (a jam splitting the auger into two
+    nearly independent parts, or buried modes): it is searched (Brent's minimiser) until the
+    determinant changes sign, which brackets both, or the minimum is found to be positive
+    (none) or zero to rounding (a double root, reported twice). The scan is sequential per
+    beam, so it runs compiled (``_roots.c``, the same equations as this module).
+    """
+    if n_modes < 1:
+        raise ValueError(f"n_modes = {n_modes}: must be ≥ 1")
+    out = np.empty((batch.size, n_modes))
+    evaluations = _roots.natural_alphas(
+        batch.nondimensional(),
+        batch.n_segments,
+        n_modes,
+        scan.step,
+        scan.max_step,
+        scan.band_step,
+        scan.alpha_max,
+        scan.xtol,
+        out,
+    )
+    return out, int(evaluations)
+
+
+def natural_alphas(batch: BeamBatch, n_modes: int = 3, **settings: float) -> FloatArray:
+    """The first ``n_modes`` roots ``α_n`` of every beam, ``(B, n_modes)``; ``settings`` are
+    fields of :class:`Scan`."""
+    return scan_roots(batch, n_modes, Scan(**settings) if settings else DEFAULT_SCAN)[0]
+
+
+def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
+    """``det G(α)`` of a one-beam batch as the compiled root finder sees it (for tests)."""
+    if batch.size != 1:
+        raise ValueError(f"batch of {batch.size} beams: one beam expected")
+    a = np.ascontiguousarray(alpha, dtype=float)
+    out = np.empty_like(a)
+    _roots.determinant(batch.nondimensional(), batch.n_segments, a, out)
+    return out

@@ -1,0 +1,119 @@
+"""The compiled root scan: the NumPy determinant value for value, and no lost modes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from augerviz import _roots
+from augerviz.characteristic import characteristic_determinant
+from augerviz.faults import (
+    CONDITIONS,
+    Condition,
+    DrillState,
+    batch_frequencies_hz,
+    beam_batch,
+    natural_frequencies_hz,
+    state_batch,
+)
+from augerviz.roots import compiled_determinant, natural_alphas
+from fe_reference import fe_from_batch
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    condition=st.sampled_from(CONDITIONS),
+    length=st.floats(0.5, 4.0),
+    depth_fraction=st.floats(0.0, 1.0),
+    severity=st.floats(0.0, 1.0),
+    location_fraction=st.floats(0.0, 1.0),
+    alpha=st.floats(0.05, 30.0),
+)
+def test_compiled_determinant_is_the_numpy_one(
+    *,
+    condition: str,
+    length: float,
+    depth_fraction: float,
+    severity: float,
+    location_fraction: float,
+    alpha: float,
+) -> None:
+    depth = depth_fraction * length
+    location = length - location_fraction * depth
+    batch = beam_batch(length, depth, condition, severity, location)
+    compiled = compiled_determinant(batch, [alpha])
+    numpy = characteristic_determinant(batch, [alpha])[0]
+    # Columns are scaled to unit norm, so |det| ≤ 1 (Hadamard) and 1e-9 is rounding.
+    np.testing.assert_allclose(compiled, numpy, rtol=1e-7, atol=1e-9)
+
+
+#: Beams where a uniform scan of det G in steps of 0.08 (the solver before the compiled one)
+#: lost modes: two roots inside one step, next to the foundation resonance μα⁴ = D (nominal,
+#: choking) or split by a jam or a binding contact.
+HARD_CASES = [
+    ("nominal", 3.96, 3.69, 0.0, None),
+    ("choking", 3.59, 2.74, 0.5, None),
+    ("binding", 2.97, 2.01, 0.49, 1.65),
+    ("jamming", 1.51, 0.87, 0.99, 0.89),
+    ("jamming", 2.45, 1.43, 0.57, 1.87),
+]
+
+
+@pytest.mark.parametrize(("fault", "length", "depth", "severity", "location"), HARD_CASES)
+def test_close_pairs_of_modes_are_all_found(
+    fault: str, length: float, depth: float, severity: float, location: float | None
+) -> None:
+    state, condition = DrillState(length, depth), Condition(fault, severity, location)
+    exact = natural_frequencies_hz(state, condition)
+    fe = fe_from_batch(state_batch(state, condition)).frequencies_hz(300, 3)
+    np.testing.assert_allclose(exact, fe, rtol=1e-5)
+
+
+def test_a_pair_inside_one_scan_step_is_found_by_the_dip_search() -> None:
+    """Roots 0.035 apart in α, scanned in steps of 1: no grid point falls between them, so
+    only the search of the dip in |det G| can find both."""
+    batch = state_batch(DrillState(1.51, 0.87), Condition("jamming", 0.99, 0.89))
+    fine = natural_alphas(batch, 3, step=0.01, max_step=0.01, band_step=0.05)
+    coarse = natural_alphas(batch, 3, step=1.0, max_step=1.0)
+    assert fine[0, 1] - fine[0, 0] < 0.04
+    np.testing.assert_allclose(coarse, fine, rtol=1e-9)
+
+
+def test_random_sets_of_every_condition_match_finite_elements() -> None:
+    rng = np.random.default_rng(2026)
+    n = 4 * len(CONDITIONS)
+    length = rng.uniform(0.5, 4.0, n)
+    depth = rng.uniform(0.0, 1.0, n) * length
+    location = length - rng.uniform(0.0, 1.0, n) * depth
+    condition = np.repeat(CONDITIONS, 4)
+    batch = beam_batch(length, depth, condition, rng.uniform(0.0, 1.0, n), location)
+    exact = batch_frequencies_hz(batch, 3)
+    for i in range(n):
+        fe = fe_from_batch(batch, i).frequencies_hz(300, 3)
+        np.testing.assert_allclose(exact[i], fe, rtol=2e-4, err_msg=f"{condition[i]} row {i}")
+
+
+def test_root_finder_rejects_malformed_input() -> None:
+    batch = state_batch(DrillState(1.0, 0.3), Condition())
+    rows = batch.nondimensional()
+    with pytest.raises(ValueError, match="n_modes"):
+        natural_alphas(batch, 0)
+    with pytest.raises(ValueError, match="out"):
+        _roots.natural_alphas(rows, 3, 3, 0.16, 0.32, 0.4, 40.0, 1e-10, np.empty((1, 2)))
+    with pytest.raises(ValueError, match="whole number of rows"):
+        _roots.natural_alphas(rows[:, :-1], 3, 3, 0.16, 0.32, 0.4, 40.0, 1e-10, np.empty(3))
+    with pytest.raises(ValueError, match="positive"):
+        _roots.natural_alphas(rows, 3, 3, -0.16, 0.32, 0.4, 40.0, 1e-10, np.empty((1, 3)))
+    bad = rows.copy()
+    bad[0, 1] = np.nan
+    out = np.zeros((1, 3))
+    _roots.natural_alphas(bad, 3, 3, 0.16, 0.32, 0.4, 40.0, 1e-10, out)
+    assert np.isnan(out).all()
+
+
+def test_roots_past_alpha_max_are_nan() -> None:
+    batch = state_batch(DrillState(1.0, 0.3), Condition())
+    alphas = natural_alphas(batch, 3, alpha_max=3.5)
+    assert np.isfinite(alphas[0, 0]) and np.isnan(alphas[0, 1:]).all()
