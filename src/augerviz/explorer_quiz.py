@@ -33,7 +33,7 @@ from augerviz.explorer_stream import StreamContext
 from augerviz.faults import CONDITIONS
 
 if TYPE_CHECKING:
-    from augerviz.explorer import ExplorerSession, ModelView
+    from augerviz.explorer_session import ExplorerSession, ModelView
 
 __all__ = [
     "QUIZ_LABELS",

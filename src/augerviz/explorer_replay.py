@@ -42,7 +42,7 @@ from augerviz.explorer_uploads import (
 from augerviz.pipeline import Pipeline, RecordingSource
 
 if TYPE_CHECKING:
-    from augerviz.explorer import ExplorerSession
+    from augerviz.explorer_session import ExplorerSession
 
 __all__ = ["MAX_UPLOAD_BYTES", "REPLAY_LABELS", "ReplayDriver", "list_recordings"]
 

@@ -42,7 +42,7 @@ from augerviz.explorer_stream import (
 from augerviz.pipeline import Pipeline, SyntheticSource
 
 if TYPE_CHECKING:
-    from augerviz.explorer import ExplorerSession
+    from augerviz.explorer_session import ExplorerSession
 
 __all__ = [
     "MAX_SAVED_S",
