@@ -16,20 +16,8 @@ from augerviz.colours import (
 )
 from augerviz.errors import InputError
 from augerviz.faults import CONDITIONS
-from augerviz.mesh import (
-    FLUTE_PITCH_M,
-    MeshPiece,
-    TubeResolution,
-    auger_mesh,
-    bit_marker,
-    deform,
-    ground_pieces,
-    head_piece,
-    jam_marker,
-    ldv_pieces,
-    mast_piece,
-    world_z,
-)
+from augerviz.mesh import FLUTE_PITCH_M, MeshPiece, TubeResolution, auger_mesh, deform, world_z
+from augerviz.rig import bit_marker, ground_pieces, head_piece, jam_marker, ldv_pieces, mast_piece
 from augerviz.tube import DEFAULT_TUBE
 
 

@@ -29,19 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from augerviz.colours import FAULT_COLOURS, NEUTRAL_GREY
 from augerviz.explorer_controls import Settings
-from augerviz.mesh import (
-    AugerMesh,
-    MeshPiece,
-    TubeResolution,
-    auger_mesh,
-    bit_marker,
-    deform,
-    ground_pieces,
-    head_piece,
-    jam_marker,
-    ldv_pieces,
-    mast_piece,
-)
+from augerviz.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh, deform
+from augerviz.rig import bit_marker, ground_pieces, head_piece, jam_marker, ldv_pieces, mast_piece
 from augerviz.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = ["Animator", "SceneLayout", "SessionScene"]
