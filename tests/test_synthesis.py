@@ -9,9 +9,16 @@ import numpy as np
 import pytest
 
 from augerviz.analysis import analyse_window
+from augerviz.faults import Condition, DrillState
 from augerviz.recording import Telemetry
 from augerviz.scenarios import LIBRARY, FaultEpisode, Scenario
-from augerviz.synthesis import BLOCK_S, DRILL_POWER_W, SignalSynthesizer, quantise_float32
+from augerviz.synthesis import (
+    BLOCK_S,
+    DRILL_POWER_W,
+    SignalSynthesizer,
+    Steering,
+    quantise_float32,
+)
 
 BASE = Scenario(
     name="t",
@@ -124,3 +131,27 @@ def test_library_sizes_fit_the_budget() -> None:
         sc.duration_s * sc.sample_rate_hz * len(sc.channel_names) for sc in LIBRARY.values()
     )
     assert total_s * 2.6 < 25e6  # ≈ 2.6 bytes per quantised, compressed sample (measured)
+
+
+def test_steering_imposes_drill_condition_rpm_and_spot_on_ldv_and_telemetry() -> None:
+    """A live session's steering replaces the scenario's drill, episodes, rpm and LDV spot:
+    the modes and their observability follow it, and so does the telemetry signature."""
+    synth = SignalSynthesizer(BASE)
+    state = DrillState(3.0, 1.2)
+    jam = Steering(state, Condition("jamming", 0.9, 2.5), 30.0, 0.2)
+    blocks = [synth.block(i, jam) for i in range(3)]
+    for b in blocks:
+        assert (b.condition, b.severity, b.location_m) == ("jamming", 0.9, 2.5)
+        assert b.telemetry.depth_m == 1.2 and b.telemetry.auger_length_m == 3.0
+        assert b.telemetry.rotation_speed_rpm < 0.3 * 30.0  # the jam stops the rotation
+    from augerviz.modes import mode_set
+
+    modes = mode_set(state, jam.condition, len(blocks[0].frequencies_hz))
+    np.testing.assert_allclose(blocks[0].frequencies_hz, modes.frequencies_hz)
+    np.testing.assert_allclose(blocks[0].observability, modes.observability(0.2))
+    free = synth.block(3, Steering(state, Condition(), 30.0, 0.2))
+    assert free.condition == "nominal"
+    assert free.telemetry.rotation_speed_rpm == pytest.approx(30.0, rel=0.01)
+    # Without steering the scenario takes over again, from the steered depth.
+    after = synth.block(4)
+    assert after.telemetry.auger_length_m == 2.0 and after.condition == "nominal"

@@ -1,11 +1,10 @@
 """Steering the synthetic generator from the explorer's sliders, and keeping the session.
 
-Glue, not physics: :class:`SteeredSynthesizer` points the generator's scenario at the sliders
-before each block (so its telemetry carries the imposed fault's signature — the rotation drop
-of a jam, the torque spikes of binding, …) and reports the slider depth and length in the
-telemetry row; ``SignalSynthesizer.block(override=...)`` itself only applies the override to
-the LDV modes. :class:`SessionRecorder` keeps the streamed blocks and writes them as a
-recording (LDV, telemetry, and truth rows of what was imposed).
+Glue, not physics: :class:`SteeredSynthesizer` hands the generator the sliders as a
+:class:`~augerviz.synthesis.Steering` for each block (drill, condition, rpm, LDV spot: the
+block's LDV modes and its telemetry signature follow them). :class:`SessionRecorder` keeps
+the streamed blocks and writes them as a recording (LDV, telemetry, and truth rows of what
+was imposed).
 """
 
 from __future__ import annotations
@@ -22,17 +21,15 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.explorer_controls import Settings
-from augerviz.faults import Condition, DrillState
 from augerviz.recording import RecordingWriter, Telemetry
-from augerviz.scenarios import FaultEpisode, Scenario
-from augerviz.synthesis import BLOCK_S, Block, SignalSynthesizer, quantise_float32
+from augerviz.scenarios import Scenario
+from augerviz.synthesis import BLOCK_S, Block, SignalSynthesizer, Steering, quantise_float32
 
 __all__ = [
     "MAX_SAVED_S",
     "SessionRecorder",
     "SteeredSynthesizer",
     "session_scenario",
-    "steered_scenario",
 ]
 
 #: The saved recording keeps at most the last this many seconds of the stream.
@@ -62,32 +59,6 @@ def session_scenario(settings: Settings, seed: int | None = None) -> Scenario:
     )
 
 
-def steered_scenario(base: Scenario, settings: Settings, time_s: float) -> Scenario:
-    """``base`` with the sliders' auger, depth, rpm and imposed condition at ``time_s``."""
-    s = settings
-    condition = s.condition()
-    episodes: tuple[FaultEpisode, ...] = ()
-    if condition.name != "nominal":
-        episodes = (
-            FaultEpisode(
-                condition.name,
-                onset_s=time_s,
-                duration_s=BLOCK_S,
-                severity=float(condition.severity),
-                location_m=condition.location_m,
-            ),
-        )
-    return replace(
-        base,
-        auger_length_m=((0.0, s.length_m),),
-        depth_start_m=min(s.depth_m, s.length_m),
-        rotation_speed_rpm=((0.0, s.rpm),),
-        kd_n_per_m2=s.kd_n_per_m2,
-        sensor_position_m=min(base.sensor_position_m, s.length_m),
-        episodes=episodes,
-    )
-
-
 class SteeredSynthesizer:
     """A :class:`~augerviz.synthesis.SignalSynthesizer` steered by ``settings()`` (the
     session's sliders): pass :meth:`steer` to :class:`~augerviz.pipeline.SyntheticSource`.
@@ -100,28 +71,22 @@ class SteeredSynthesizer:
         on_block: Callable[[Block], None] | None = None,
     ) -> None:
         self._inner = SignalSynthesizer(base)
-        self._base = base
         self._settings = settings
         self._on_block = on_block
-        self._pending: Settings | None = None
 
     @property
     def scenario(self) -> Scenario:
         return self._inner.scenario
 
-    def steer(self) -> tuple[DrillState, Condition]:
-        """The sliders now, as the generator's override (read once per block)."""
-        self._pending = self._settings()
-        return self._pending.drill_state(), self._pending.condition()
+    def steer(self) -> Steering:
+        """The sliders now, as the generator's steering (read once per block)."""
+        s = self._settings()
+        return Steering(
+            s.drill_state(), s.condition(), s.rpm, min(s.sensor_position_m, s.surface_m)
+        )
 
-    def block(self, index: int, override: tuple[DrillState, Condition] | None = None) -> Block:
-        s = self._pending if override is not None else None
-        if s is not None:
-            self._inner.scenario = steered_scenario(self._base, s, index * BLOCK_S)
-        block = self._inner.block(index, override)
-        if s is not None:  # the telemetry reports the drawn drill, not the ROP integral
-            row = replace(block.telemetry, depth_m=s.depth_m, auger_length_m=s.length_m)
-            block = replace(block, telemetry=row)
+    def block(self, index: int, steering: Steering | None = None) -> Block:
+        block = self._inner.block(index, steering)
         if self._on_block is not None:
             self._on_block(block)
         return block

@@ -102,7 +102,8 @@ class RecordingSource:
 
 class SyntheticSource:
     """A live synthetic stream: the generator's blocks, optionally steered by a callback
-    returning ``(DrillState, Condition)`` (the explorer's sliders) for each block."""
+    returning a :class:`~augerviz.synthesis.Steering` (the explorer's sliders) for each
+    block."""
 
     def __init__(
         self,

@@ -37,6 +37,7 @@ __all__ = [
     "DRILL_POWER_W",
     "Block",
     "SignalSynthesizer",
+    "Steering",
     "TelemetryRow",
     "quantise_float32",
 ]
@@ -78,6 +79,19 @@ class TelemetryRow:
 
 
 @dataclass(frozen=True)
+class Steering:
+    """What a live session imposes on a block instead of the scenario (the explorer's
+    sliders): the drill (length, depth, κD), the condition, the commanded rotation speed and
+    the LDV spot. The block's telemetry then carries the condition's signature (the rotation
+    drop of a jam, the torque spikes of binding, …) and reports this depth and length."""
+
+    state: DrillState
+    condition: Condition
+    rotation_speed_rpm: float
+    sensor_position_m: float
+
+
+@dataclass(frozen=True)
 class Block:
     """One 2 s block: LDV samples ``(n, channels)`` and the telemetry row at its start,
     with the truth and the model frequencies used for it."""
@@ -106,8 +120,8 @@ class SignalSynthesizer:
     """Block-by-block generator of a scenario (deterministic for a seed).
 
     ``blocks()`` yields :class:`Block` in time order; the explorer's live stream and
-    ``augerviz simulate`` both use it. ``override`` lets a live session impose its own
-    state (the explorer's sliders) instead of the scenario's episodes.
+    ``augerviz simulate`` both use it. A :class:`Steering` lets a live session impose its
+    own drill, condition, rotation speed and LDV spot on a block instead of the scenario's.
     """
 
     def __init__(self, scenario: Scenario, seed: int | None = None) -> None:
@@ -130,10 +144,15 @@ class SignalSynthesizer:
         self._choke_torque = 0.0
 
     # -- telemetry ----------------------------------------------------------------
-    def _telemetry(self, time_s: float, condition: str, severity: float) -> TelemetryRow:
+    def _telemetry(
+        self, time_s: float, condition: str, severity: float, steering: Steering | None = None
+    ) -> TelemetryRow:
         sc, rng = self.scenario, self.rng
-        length = sc.length_at(time_s)
-        rpm = sc.commanded_rpm_at(time_s)
+        if steering is None:
+            length, rpm = sc.length_at(time_s), sc.commanded_rpm_at(time_s)
+        else:
+            length, rpm = steering.state.length_m, steering.rotation_speed_rpm
+            self._depth_m = steering.state.depth_m  # reported as set, not integrated
         torque = _NOMINAL["auger_torque_Nm"] * (1 + 0.04 * rng.standard_normal())
         bit = _NOMINAL["bit_torque_Nm"] * (1 + 0.06 * rng.standard_normal())
         force = _NOMINAL["downhole_force_N"] * (1 + 0.05 * rng.standard_normal())
@@ -210,17 +229,20 @@ class SignalSynthesizer:
         )
         return out
 
-    def block(self, index: int, override: tuple[DrillState, Condition] | None = None) -> Block:
+    def block(self, index: int, steering: Steering | None = None) -> Block:
         """Block ``index`` (call in order: the generator keeps continuous state)."""
         sc = self.scenario
         t0 = index * BLOCK_S
-        episode = sc.episode_at(t0)
-        condition = episode.condition if episode else "nominal"
-        severity = episode.severity_at(t0) if episode else 0.0
-        row = self._telemetry(t0, condition, severity)
-        if override is not None:
-            state, cond = override
+        sensor_m = sc.sensor_position_m
+        if steering is not None:
+            state, cond = steering.state, steering.condition
+            row = self._telemetry(t0, cond.name, cond.severity, steering)
+            sensor_m = steering.sensor_position_m
         else:
+            episode = sc.episode_at(t0)
+            condition = episode.condition if episode else "nominal"
+            severity = episode.severity_at(t0) if episode else 0.0
+            row = self._telemetry(t0, condition, severity)
             state = DrillState(row.auger_length_m, row.depth_m, sc.kd_n_per_m2)
             location = episode.location_m if episode else None
             if condition in ("binding", "jamming"):
@@ -229,7 +251,7 @@ class SignalSynthesizer:
                 location = min(max(location, surface), state.length_m)
             cond = Condition(condition, severity, location)
         modes = mode_set(state, cond, N_MODES)
-        obs = modes.observability(sc.sensor_position_m)
+        obs = modes.observability(sensor_m)
         seg = self._modal_segment(modes.frequencies_hz, obs)
         n = self.block_samples
         windowed = seg * self._window[:, None]
