@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.analysis import drill_reading, search_ranges_hz
-from augerviz.faults import CONDITIONS, beam_batch
+from augerviz.analysis import analyse_window, drill_reading, search_ranges_hz
+from augerviz.faults import CONDITIONS, Condition, DrillState, beam_batch, state_batch
 from augerviz.modes import observed_modes
 from augerviz.recording import Telemetry
+from augerviz.scenarios import Scenario
+from augerviz.synthesis import SignalSynthesizer
 
 
 def test_ranges_contain_every_condition() -> None:
@@ -30,3 +32,43 @@ def test_reading_borrows_across_gaps() -> None:
     assert not ok.gap and 1.0 <= ok.depth_m <= 1.03
     gap = drill_reading(tel, 22.0, 38.0)
     assert gap.gap and gap.depth_m == depth[9]
+
+
+def test_a_ramping_rpm_is_tracked_inside_the_window() -> None:
+    """12 → 30 rpm in 3 minutes: the window's mean rpm misses the gear harmonics of most of
+    its 2 s telemetry rows and the picker lands on them; notching each rpm run recovers the
+    modes the LDV sees (benchmarks/bench_rpm_ramp.py measures the same over 10 minutes)."""
+    sc = Scenario(
+        name="ramp",
+        title="ramp",
+        site="test",
+        duration_s=180.0,
+        auger_length_m=((0.0, 2.0),),
+        depth_start_m=0.6,
+        rate_of_penetration_mm_s=0.0,
+        rotation_speed_rpm=((0.0, 12.0), (180.0, 30.0)),
+        sensor_position_m=0.3,
+        seed=11,
+    )
+    blocks = list(SignalSynthesizer(sc).blocks())
+    samples = np.concatenate([b.samples for b in blocks])
+    telemetry = Telemetry.from_rows(b.telemetry for b in blocks)
+    f_true = observed_modes(state_batch(DrillState(2.0, 0.6), Condition()), 0.3).frequencies_hz
+    n, rate = 20_000, sc.sample_rate_hz
+    hits = {True: 0, False: 0}
+    starts = np.arange(0.0, 161.0, 10.0)
+    for track in hits:
+        for t0 in starts:
+            i0 = round(t0 * rate)
+            w = analyse_window(
+                samples[i0 : i0 + n],
+                rate,
+                float(t0),
+                telemetry,
+                channel_names=sc.channel_names,
+                sensor_position_m=0.3,
+                track_rpm=track,
+            )
+            hits[track] += bool(abs(w.f1_hz / f_true[0, 0] - 1) < 0.03)
+    assert hits[True] >= 0.7 * starts.size  # measured 14 of 17; the mean rpm: 2
+    assert hits[False] <= 0.4 * starts.size

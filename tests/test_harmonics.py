@@ -225,3 +225,28 @@ def test_filter_parameters_are_validated() -> None:
         HarmonicFilter(ripple_db=-1.0)
     with pytest.raises(InputError):
         remove_harmonics(np.ones(10), 0.0, [30.0])
+
+
+def test_rpm_step_inside_one_window_notches_each_run_with_its_own_harmonics() -> None:
+    """20 rpm for the first 10 s, 25 rpm after: the window's mean rpm (22.5) notches neither
+    set of harmonics; the per-sample rpm notches both, and a mode between them survives."""
+    rate = 2000.0
+    t = np.arange(int(20 * rate)) / rate
+    first = t < 10.0
+    rpm = np.where(first, 20.0, 25.0)
+    h_a, h_b = mesh_harmonics_hz(20.0, 90, 200.0), mesh_harmonics_hz(25.0, 90, 200.0)
+    gear = np.where(
+        first,
+        gear_mesh_signal(t, 20.0, 90, np.ones(h_a.size)),
+        gear_mesh_signal(t, 25.0, 90, np.ones(h_b.size)),
+    )
+    mode = 0.5 * np.cos(2 * np.pi * 41.3 * t)
+    tracked = filter_window(gear + mode, rate, rpm, 90, 200.0, decimate=False)
+    mean = filter_window(gear + mode, rate, float(rpm.mean()), 90, 200.0, decimate=False)
+    a, b = (t >= 2.0) & (t < 8.0), (t >= 12.0) & (t < 18.0)
+    assert tracked.rotation_speed_rpm == pytest.approx(22.5)
+    assert set(np.round(h_a, 6)) | set(np.round(h_b, 6)) <= set(np.round(tracked.harmonics_hz, 6))
+    assert _tone_amplitudes(tracked.samples[a], t[a], h_a).max() < 0.0316
+    assert _tone_amplitudes(tracked.samples[b], t[b], h_b).max() < 0.0316
+    assert _tone_amplitudes(mean.samples[a], t[a], h_a).min() > 0.5
+    assert _tone_amplitudes(tracked.samples[a], t[a], np.array([41.3]))[0] > 0.45

@@ -25,6 +25,7 @@ SIGNALS = [
     "scenarios",
     "synthesis",
     "simulation",
+    "rotation",
     "harmonics",
     "spectrum",
     "peaks",

@@ -27,6 +27,7 @@ from augerviz.harmonics import filter_window
 from augerviz.modes import observed_modes
 from augerviz.peaks import PeakPick, pick_natural_frequencies
 from augerviz.recording import Telemetry
+from augerviz.rotation import rpm_per_sample
 from augerviz.spectrum import Spectrum, averaged_spectrum
 from augerviz.tube import PAPER_KD_N_PER_M2
 
@@ -174,8 +175,15 @@ def analyse_window(
     sensor_position_m: float,
     gear_teeth: int = 90,
     kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+    track_rpm: bool = True,
 ) -> WindowAnalysis:
-    """Harmonic filter, spectrum and peak picking of one window (Sec. III.D.1–2)."""
+    """Harmonic filter, spectrum and peak picking of one window (Sec. III.D.1–2).
+
+    ``track_rpm``: notch each run of nearly constant rotation speed inside the window with its
+    own harmonics (:mod:`augerviz.rotation`); ``False`` notches the harmonics of the window's
+    mean rpm only, as the paper describes its filter (kept for comparison:
+    ``benchmarks/bench_rpm_ramp.py``).
+    """
     x = np.asarray(samples, dtype=float)
     duration = x.shape[0] / sample_rate_hz
     reading = drill_reading(telemetry, start_time_s, start_time_s + duration)
@@ -184,7 +192,17 @@ def analyse_window(
     ranges = search_ranges_hz(length, min(depth, length), sensor_position_m, kd_n_per_m2)
     top = min(max(ranges[1][1] * 1.25, 60.0), 0.45 * sample_rate_hz)
     band = (max(0.5 * ranges[0][0], 1.0), top)
-    filtered = filter_window(x, sample_rate_hz, reading.rotation_speed_rpm, gear_teeth, top)
+    rpm: float | FloatArray = reading.rotation_speed_rpm
+    if track_rpm:  # held from row to row, from the last row before the window on
+        rpm = rpm_per_sample(
+            telemetry.time_s,
+            telemetry.rotation_speed_rpm,
+            start_time_s,
+            x.shape[0],
+            sample_rate_hz,
+            fallback_rpm=reading.rotation_speed_rpm,
+        )
+    filtered = filter_window(x, sample_rate_hz, rpm, gear_teeth, top)
     raw = averaged_spectrum(x, sample_rate_hz, channel_names=channel_names, band_hz=band)
     spec = averaged_spectrum(
         filtered.samples, filtered.sample_rate_hz, channel_names=channel_names, band_hz=band

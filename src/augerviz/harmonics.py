@@ -30,6 +30,7 @@ original harmonic peak (a known limitation of filtering finite windows).
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.rotation import RotationRun, rotation_runs
 from augerviz.spectrum import decimate_for_band, fill_dropouts, zero_phase_filter
 
 __all__ = [
@@ -307,9 +309,10 @@ class FilteredWindow:
     """One window after harmonic removal (:func:`filter_window`); arrays read-only.
 
     ``samples`` at ``sample_rate_hz`` (the input rate divided by ``decimation_factor``), NaN
-    where the input had dropout. ``harmonics_hz``: the notched harmonics (Eq. 11 of
-    ``rotation_speed_rpm``), the ones the peak picking's nearest-harmonic rule may fall back to;
-    ``skipped_harmonics_hz``/``dense_grid`` as in :class:`NotchPlan`.
+    where the input had dropout. ``harmonics_hz``: the notched harmonics (Eq. 11 of each rpm
+    run's speed), the ones the peak picking's nearest-harmonic rule may fall back to;
+    ``skipped_harmonics_hz``/``dense_grid`` as in :class:`NotchPlan`; ``rotation_speed_rpm``:
+    the runs' duration-weighted mean.
     """
 
     samples: FloatArray
@@ -339,16 +342,23 @@ def filter_window(
     the band does not leak into its top bins) with Eq. (12) notches, restore NaN where the input
     had dropout.
 
-    ``rotation_speed_rpm`` may be the per-sample telemetry: its NaN-mean is used.
+    ``rotation_speed_rpm``: a scalar, or one value per sample (the telemetry held from row to
+    row, :func:`~augerviz.rotation.rpm_per_sample`), whose runs of nearly constant rpm are
+    notched each with their own harmonics (:func:`~augerviz.rotation.rotation_runs`); any
+    other array is reduced to its NaN-mean.
     """
     x = np.asarray(samples, dtype=np.float64)
     if x.ndim not in (1, 2):
         raise InputError(f"samples must be (n,) or (n, channels), got shape {x.shape}")
     rate = _check_rate(sample_rate_hz)
     bank = HarmonicFilter() if harmonic_filter is None else harmonic_filter
+    top = float(max_frequency_hz) + 4.0 * bank.half_width_hz
     rpm_values = np.asarray(rotation_speed_rpm, dtype=np.float64)
-    finite = rpm_values[np.isfinite(rpm_values)]
-    rpm = float(finite.mean()) if finite.size else float("nan")
+    if rpm_values.ndim == 1 and rpm_values.size == x.shape[0] > 0:
+        runs = rotation_runs(rpm_values, rate, top, bank.half_width_hz)
+    else:
+        finite = rpm_values[np.isfinite(rpm_values)]
+        runs = (RotationRun(0, x.shape[0], float(finite.mean()) if finite.size else math.nan),)
     filled, mask = fill_dropouts(x)
     q = 1
     if decimate:
@@ -357,19 +367,26 @@ def filter_window(
             # A decimated sample is dropout if any input sample it summarises was.
             mask = scipy.ndimage.maximum_filter1d(mask.astype(np.uint8), size=q, axis=0)[::q]
             mask = mask.astype(bool)
-    top = float(max_frequency_hz) + 4.0 * bank.half_width_hz
-    predicted = mesh_harmonics_hz(rpm, gear_teeth, top)
-    plan = bank.plan(predicted, rate)
-    out = zero_phase_filter(bank.sos(plan.notched_hz, rate), filled)
+    out = np.empty_like(filled)
+    plans = []
+    edges = [min(-(-r.start // q), filled.shape[0]) for r in runs] + [filled.shape[0]]
+    for run, a, b in zip(runs, edges[:-1], edges[1:], strict=True):
+        plan = bank.plan(mesh_harmonics_hz(run.rotation_speed_rpm, gear_teeth, top), rate)
+        out[a:b] = zero_phase_filter(bank.sos(plan.notched_hz, rate), filled[a:b])
+        plans.append(plan)
     out[mask] = np.nan
+    weights = np.array([r.stop - r.start for r in runs], dtype=float)
+    speeds = np.array([r.rotation_speed_rpm for r in runs])
+    ok = np.isfinite(speeds) & (weights > 0)
+    rpm = float(np.average(speeds[ok], weights=weights[ok])) if ok.any() else math.nan
     return FilteredWindow(
         samples=_frozen(out),
         sample_rate_hz=rate,
         decimation_factor=q,
         rotation_speed_rpm=rpm,
         mesh_frequency_hz=mesh_frequency_hz(rpm, gear_teeth),
-        harmonics_hz=plan.notched_hz,
-        skipped_harmonics_hz=plan.skipped_hz,
-        dense_grid=plan.dense_grid,
+        harmonics_hz=_frozen(np.unique(np.concatenate([p.notched_hz for p in plans]))),
+        skipped_harmonics_hz=_frozen(np.unique(np.concatenate([p.skipped_hz for p in plans]))),
+        dense_grid=any(p.dense_grid for p in plans),
         dropout_fraction=float(np.mean(~np.isfinite(x))) if x.size else 0.0,
     )

@@ -1,0 +1,66 @@
+"""Rotation speed inside a window: held per sample, split into runs of nearly constant rpm."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from augerviz.rotation import rotation_runs, rpm_per_sample
+
+RATE = 100.0
+
+
+def test_constant_and_noisy_rpm_are_one_run() -> None:
+    assert len(rotation_runs(np.full(2000, 20.0), RATE, 203.0, 0.75)) == 1
+    # 0.1 % steps: the top harmonic moves 0.2 Hz, well inside half a 0.75 Hz half-width.
+    wobble = 20.0 * (1 + 0.001 * np.repeat([0, 1, 0, 1], 500))
+    assert len(rotation_runs(wobble, RATE, 203.0, 0.75)) == 1
+
+
+def test_a_step_starts_a_run_and_a_blip_is_merged() -> None:
+    rpm = np.concatenate([np.full(1000, 20.0), np.full(1000, 25.0)])
+    runs = rotation_runs(rpm, RATE, 203.0, 0.75)
+    assert [(r.start, r.stop, r.rotation_speed_rpm) for r in runs] == [
+        (0, 1000, 20.0),
+        (1000, 2000, 25.0),
+    ]
+    blip = rpm.copy()
+    blip[400:450] = 2.4  # 0.5 s: shorter than a run may be
+    merged = rotation_runs(blip, RATE, 203.0, 0.75)
+    assert [(r.start, r.stop, r.rotation_speed_rpm) for r in merged] == [
+        (0, 1000, 20.0),
+        (1000, 2000, 25.0),
+    ]
+
+
+def test_missing_rpm_continues_the_run() -> None:
+    rpm = np.full(1000, 20.0)
+    rpm[300:500] = np.nan
+    (run,) = rotation_runs(rpm, RATE, 203.0, 0.75)
+    assert run.rotation_speed_rpm == 20.0
+    (empty,) = rotation_runs(np.full(10, np.nan), RATE, 203.0, 0.75)
+    assert math.isnan(empty.rotation_speed_rpm)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(1, 600), st.floats(0.0, 60.0)), min_size=1, max_size=8))
+def test_runs_partition_the_window(pieces: list[tuple[int, float]]) -> None:
+    rpm = np.concatenate([np.full(n, v) for n, v in pieces])
+    runs = rotation_runs(rpm, RATE, 203.0, 0.75)
+    assert runs[0].start == 0 and runs[-1].stop == rpm.size
+    assert all(a.stop == b.start for a, b in itertools.pairwise(runs))
+    assert len(runs) == 1 or min(r.stop - r.start for r in runs) >= 2.0 * RATE
+
+
+def test_rpm_is_held_from_row_to_row() -> None:
+    rows_t = np.array([0.0, 2.0, 4.0, 6.0])
+    rows_rpm = np.array([20.0, np.nan, 25.0, 30.0])
+    rpm = rpm_per_sample(rows_t, rows_rpm, 1.0, 6, 1.0, fallback_rpm=7.0)
+    np.testing.assert_array_equal(rpm, [20.0, 20.0, 20.0, 25.0, 25.0, 30.0])
+    before = rpm_per_sample(rows_t, rows_rpm, -2.0, 3, 1.0, fallback_rpm=7.0)
+    np.testing.assert_array_equal(before, [7.0, 7.0, 20.0])
+    assert np.isnan(rpm_per_sample([], [], 0.0, 3, 1.0)).all()
