@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import _pin  # first: pins threads before numpy loads
 
+import csv
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -53,6 +56,35 @@ def random_batch(n: int, names: list[str], seed: int = 0):  # type: ignore[no-un
     return beam_batch(length, depth, rng.choice(names, n), rng.uniform(0.0, 1.0, n), location)
 
 
+def sweep_command(n: int) -> None:
+    """Time ``augerviz frequencies --batch`` on ``n`` random rows, start-up included."""
+    rng = np.random.default_rng(0)
+    faults = ["", *CONDITIONS[1:]]
+    exe = Path(sys.executable).with_name("augerviz")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "sweep.csv"
+        with path.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["length", "depth", "fault", "strength"])
+            for i in range(n):
+                length = rng.uniform(1.0, 4.0)
+                fault = faults[i % len(faults)]
+                strength = f"{rng.uniform():.3f}" if fault else ""
+                w.writerow([f"{length:.3f}", f"{rng.uniform() * length:.3f}", fault, strength])
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            out = subprocess.run(
+                [str(exe), "frequencies", "--batch", str(path), "--json"],
+                capture_output=True,
+                check=True,
+                text=True,
+            ).stdout
+            best = min(best, time.perf_counter() - t0)
+        assert out.count("\n") == n
+    print(f"  {n} rows in {best:.2f} s → {n / best:8.0f} rows/s (process start-up included)")
+
+
 def main() -> None:
     print(f"machine: {_pin.machine()}")
     print("\n## One parameter set, first three frequencies (natural_frequencies_hz, end to end)")
@@ -77,6 +109,9 @@ def main() -> None:
             f"  {label:14s} {n} sets in {dt:5.2f} s → {n / dt:8.0f} sets/s "
             f"({evaluations_per_set(batch):.0f} evaluations per set)"
         )
+
+    print("\n## The sweep command: augerviz frequencies --batch FILE.csv --json (a subprocess)")
+    sweep_command(20000)
 
     print("\n## Exact solver vs the tests' finite elements at equal accuracy (nominal 2 m, 0.7 m)")
     print("   both on a prepared model: a BeamBatch for the exact solver, an FEBeam for FE")
