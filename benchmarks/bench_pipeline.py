@@ -10,6 +10,7 @@ from __future__ import annotations
 import _pin
 
 import resource
+import shutil
 import sys
 import tempfile
 import time
@@ -76,6 +77,20 @@ def main() -> None:
             f"peak Python allocations {traced_peak / 1e6:.1f} MB "
             f"(the whole LDV would be {info.n_samples * 3 * 8 / 1e6:.0f} MB as float64); "
             f"process peak RSS {rss0:.0f} → {peak_rss_mb():.0f} MB"
+        )
+
+        print("\n## Replay seek: re-opening the recording at 30 min (explorer Replay mode)")
+        copy = Path(tmp) / "copy.h5"  # a file this process has not validated yet
+        shutil.copyfile(path, copy)
+        t0 = time.perf_counter()
+        RecordingSource(copy, start_s=1800.0)
+        first = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        next(RecordingSource(copy, start_s=1800.0).chunks())
+        again = time.perf_counter() - t0
+        print(
+            f"  first open (every sample validated) {first * 1e3:.0f} ms; "
+            f"a seek after it, first chunk read: {again * 1e3:.1f} ms"
         )
 
         print("\n## augerviz diagnose (the full loop, networks included)")

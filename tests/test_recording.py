@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
+import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -610,3 +612,36 @@ def test_random_valid_recordings_round_trip(rec: dict[str, Any]) -> None:
                 np.testing.assert_array_equal(getattr(back.telemetry, name), column)
             joined = np.concatenate([w.samples for w in back.windows(7 / rec["sample_rate_hz"])])
             np.testing.assert_array_equal(joined, expected)
+
+
+def test_reopening_an_unchanged_file_does_not_scan_it_again(
+    tmp_path: Path, monkeypatch: Any
+) -> None:
+    """The explorer's replay re-opens its file at every seek: the sample scan runs once."""
+    from augerviz import recording
+
+    path = write(tmp_path / "r.h5")
+    calls: list[str] = []
+    real = recording.load_header
+    monkeypatch.setattr(
+        recording, "load_header", lambda f, label: calls.append(label) or real(f, label)
+    )
+    first = validate_recording(path)
+    again = validate_recording(str(path))
+    assert calls == [str(path)]
+    assert again == dataclasses.replace(first, path=str(path))
+
+
+def test_a_file_changed_after_validation_is_validated_again(tmp_path: Path) -> None:
+    path = write(tmp_path / "r.h5")
+    validate_recording(path)
+    # Changed in place (h5py may keep the size): the modification time tells.
+    with h5py.File(path, "r+") as f:
+        f["ldv/velocity"].attrs["sample_rate_hz"] = -1.0
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 10_000_000))
+    with pytest.raises(InputError, match="sample_rate_hz must be > 0"):
+        validate_recording(path)
+    # Replaced by a new file (the atomic writers rename over it): a new inode.
+    write(tmp_path / "r.h5", ldv=ldv_samples(seed=5))
+    assert validate_recording(path).n_samples == 4000

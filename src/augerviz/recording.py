@@ -37,7 +37,10 @@ from __future__ import annotations
 
 import math
 import os
+import threading
+from collections import OrderedDict
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from types import TracebackType
 
@@ -84,6 +87,40 @@ __all__ = [
 
 _INDEX_TOLERANCE = 1e-6  # samples: a time within this of a sample instant counts as on it
 
+_Header = tuple[RecordingInfo, Telemetry, Truth | None]
+#: Headers of files validated in this process, by file identity (device, inode, size,
+#: modification time): re-opening an unchanged file — every seek of the explorer's replay —
+#: skips the scan of every LDV sample; a rewritten or replaced file is validated again.
+_VALIDATED: OrderedDict[tuple[int, int, int, int], _Header] = OrderedDict()
+_VALIDATED_MAX = 16
+_VALIDATED_LOCK = threading.Lock()
+
+
+def _identity(target: Path) -> tuple[int, int, int, int] | None:
+    try:
+        st = target.stat()
+    except OSError:
+        return None
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+def _header(file: h5py.File, label: str, key: tuple[int, int, int, int] | None) -> _Header:
+    """:func:`load_header`, or the cached header of the same unchanged file."""
+    with _VALIDATED_LOCK:
+        cached = _VALIDATED.get(key) if key is not None else None
+        if cached is not None:
+            _VALIDATED.move_to_end(key)
+    if cached is not None:
+        info, telemetry, truth = cached
+        return replace(info, path=label), telemetry, truth
+    header = load_header(file, label)
+    if key is not None:
+        with _VALIDATED_LOCK:
+            _VALIDATED[key] = header
+            while len(_VALIDATED) > _VALIDATED_MAX:
+                _VALIDATED.popitem(last=False)
+    return header
+
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
@@ -103,7 +140,10 @@ class Recording:
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> Recording:
-        """Open and validate ``path``; raise :class:`InputError` ``"<path>: <problem>"``."""
+        """Open and validate ``path``; raise :class:`InputError` ``"<path>: <problem>"``.
+
+        A file already validated in this process and unchanged since (same device, inode,
+        size and modification time) is not scanned again."""
         label = os.fspath(path)
         target = Path(path)
         if not target.exists():
@@ -116,14 +156,17 @@ class Recording:
             raise InputError(f"{label}: cannot read ({_one_line(exc)})") from None
         if not is_hdf5:
             raise InputError(f"{label}: not an HDF5 file")
+        before = _identity(target)
         try:
             file = h5py.File(target, "r")
         except OSError as exc:
             raise InputError(
                 f"{label}: cannot open the HDF5 file, truncated or corrupt ({_one_line(exc)})"
             ) from None
+        # The cache is only trusted if the file did not change while it was being opened.
+        key = before if before is not None and _identity(target) == before else None
         try:
-            info, telemetry, truth = load_header(file, label)
+            info, telemetry, truth = _header(file, label, key)
             return cls(file, info, telemetry, truth)
         except InputError as exc:
             file.close()
