@@ -1,9 +1,13 @@
-"""The compiled part of augerviz: the per-beam root scan of ``augerviz.roots``.
-
-Everything else is configured in pyproject.toml; setuptools' stable way to declare a C
-extension is still this file.
+"""What pyproject.toml cannot declare stably: the compiled root scan of ``augerviz.roots`` and
+the trained networks shipped beside the package in a wheel (``share/augerviz/assets``, where
+:func:`augerviz.networks.default_assets_dir` finds them outside a source checkout).
 """
 
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("augerviz._roots", sources=["src/augerviz/_roots.c"])])
+NETWORKS = ["assets/networks.npz", "assets/networks_manifest.json"]
+
+setup(
+    ext_modules=[Extension("augerviz._roots", sources=["src/augerviz/_roots.c"])],
+    data_files=[("share/augerviz/assets", NETWORKS)],
+)

@@ -136,3 +136,12 @@ def test_model_commands_do_not_import_viser_or_torch() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    from augerviz import __version__
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"augerviz {__version__}"

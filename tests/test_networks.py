@@ -283,3 +283,21 @@ def test_quick_cli_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     )
     assert args.handler(args) == 0
     assert load_manifest(tmp_path / "b")["weights_sha256"] == sha  # reproducible
+
+
+def test_assets_are_found_in_a_checkout_or_where_a_wheel_installs_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from augerviz import networks
+
+    monkeypatch.delenv("AUGERVIZ_ASSETS", raising=False)
+    assert (networks.default_assets_dir() / networks.WEIGHTS_FILE).is_file()  # this checkout
+    site = tmp_path / "venv" / "lib" / "python3.11" / "site-packages" / "augerviz"
+    monkeypatch.setattr(networks, "__file__", str(site / "networks.py"))
+    monkeypatch.setattr(sys, "prefix", str(tmp_path / "venv"))
+    installed = tmp_path / "venv" / "share" / "augerviz" / "assets"
+    installed.mkdir(parents=True)
+    (installed / networks.WEIGHTS_FILE).write_bytes(b"")
+    assert networks.default_assets_dir() == installed
+    monkeypatch.setenv("AUGERVIZ_ASSETS", str(tmp_path / "mine"))
+    assert networks.default_assets_dir() == tmp_path / "mine"

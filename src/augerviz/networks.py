@@ -32,6 +32,7 @@ import hashlib
 import json
 import math
 import os
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -84,9 +85,16 @@ _ALPHA_SCALE = (
 
 
 def default_assets_dir() -> Path:
-    """``$AUGERVIZ_ASSETS`` or the repository's ``assets/`` directory."""
+    """``$AUGERVIZ_ASSETS``; else the repository's ``assets/`` (a source checkout, an editable
+    install); else ``<prefix>/share/augerviz/assets``, where a wheel installs the networks."""
     env = os.environ.get("AUGERVIZ_ASSETS")
-    return Path(env) if env else Path(__file__).resolve().parents[2] / "assets"
+    if env:
+        return Path(env)
+    checkout = Path(__file__).resolve().parents[2] / "assets"
+    installed = Path(sys.prefix) / "share" / "augerviz" / "assets"
+    if not (checkout / WEIGHTS_FILE).is_file() and (installed / WEIGHTS_FILE).is_file():
+        return installed
+    return checkout
 
 
 def _interp_grid(grid: FloatArray, x: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:

@@ -12,6 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from augerviz import __version__
 from augerviz.errors import InputError
 
 __all__ = ["main"]
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="augerviz",
         description="Structural health monitoring of a Mars drill auger tube.",
     )
+    parser.add_argument("--version", action="version", version=f"augerviz {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in _MODULES:
         importlib.import_module(name).register(sub)
