@@ -8,6 +8,10 @@ from setuptools import Extension, setup
 NETWORKS = ["assets/networks.npz", "assets/networks_manifest.json"]
 
 setup(
-    ext_modules=[Extension("augerviz._roots", sources=["src/augerviz/_roots.c"])],
+    ext_modules=[Extension(
+            "augerviz._roots",
+            sources=["src/augerviz/_roots.c", "src/augerviz/_roots_det.c"],
+            depends=["src/augerviz/_roots.h"],
+        )],
     data_files=[("share/augerviz/assets", NETWORKS)],
 )

@@ -49,7 +49,8 @@ def scan_roots(
     nearly independent parts, or buried modes): it is searched (Brent's minimiser) until the
     determinant changes sign, which brackets both, or the minimum is found to be positive
     (none) or zero to rounding (a double root, reported twice). The scan is sequential per
-    beam, so it runs compiled (``_roots.c``, the same equations as this module).
+    beam, so it runs compiled (``_roots.c``; its determinant, ``_roots_det.c``, is that of
+    :mod:`augerviz.characteristic`).
     """
     if n_modes < 1:
         raise ValueError(f"n_modes = {n_modes}: must be ≥ 1")
