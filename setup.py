@@ -8,10 +8,12 @@ from setuptools import Extension, setup
 NETWORKS = ["assets/networks.npz", "assets/networks_manifest.json"]
 
 setup(
-    ext_modules=[Extension(
+    ext_modules=[
+        Extension(
             "augerviz._roots",
             sources=["src/augerviz/_roots.c", "src/augerviz/_roots_det.c"],
             depends=["src/augerviz/_roots.h"],
-        )],
+        )
+    ],
     data_files=[("share/augerviz/assets", NETWORKS)],
 )
