@@ -72,12 +72,20 @@ def test_close_pairs_of_modes_are_all_found(
 
 
 def test_a_pair_inside_one_scan_step_is_found_by_the_dip_search() -> None:
-    """Roots 0.035 apart in α, scanned in steps of 1: no grid point falls between them, so
-    only the search of the dip in |det G| can find both."""
+    """Roots 0.035 apart in α, scanned in fixed steps of 0.16 from the foundation resonance
+    α₀ (a band of one point): det G has the same sign at the grid points either side of the
+    pair, so only the search of the dip in |det G| between them can find both."""
     batch = state_batch(DrillState(1.51, 0.87), Condition("jamming", 0.99, 0.89))
-    fine = natural_alphas(batch, 3, step=0.01, max_step=0.01, band_step=0.05)
-    coarse = natural_alphas(batch, 3, step=1.0, max_step=1.0)
+    fine = natural_alphas(batch, 3, step=0.01, max_step=0.01, band_step=0.02)
     assert fine[0, 1] - fine[0, 0] < 0.04
+    a0 = float(batch.nondimensional()[0, 4]) ** 0.25  # D of the embedded segment
+    grid = a0 + 0.16 * np.arange(6)
+    left = grid[grid < fine[0, 0]].max()
+    right = grid[grid > fine[0, 1]].min()
+    assert right - left < 0.17  # no grid point between the two roots
+    values = compiled_determinant(batch, [left, right])
+    assert np.sign(values[0]) == np.sign(values[1])
+    coarse = natural_alphas(batch, 3, step=0.16, max_step=0.16, band_step=100.0)
     np.testing.assert_allclose(coarse, fine, rtol=1e-9)
 
 
