@@ -17,8 +17,6 @@
 /* Relative width to which a dip of |det| is searched for a hidden pair of roots: a closer
  * pair is reported as a double root. */
 #define DIP_XTOL 1e-7
-/* Embedded length (fraction of L) below which a band's step stops growing. */
-#define BAND_MIN_X 0.3
 
 /* Brent's method on [a, c] with f(a), f(c) of opposite signs. */
 static double brent(Beam *bm, double a, double c, double fa, double fc, double xtol) {
@@ -88,13 +86,13 @@ static double brent(Beam *bm, double a, double c, double fa, double fc, double x
 typedef struct {
     double step, max_step, base_next, alpha_max;
     int n_bands;
-    double D[MAX_SEG], mu[MAX_SEG], x[MAX_SEG], band_step[MAX_SEG];
+    double D[MAX_SEG], mu[MAX_SEG], band_step;
     long k[MAX_SEG], k_end[MAX_SEG];
     double next[MAX_SEG]; /* band_point at k, cached: pow is dear */
 } Grid;
 
 static double band_point(const Grid *g, int band, long k) {
-    const double t = (double)k * g->band_step[band], t4 = t * t * t * t;
+    const double t = (double)k * g->band_step, t4 = t * t * t * t;
     return pow((g->D[band] + (k < 0 ? -t4 : t4)) / g->mu[band], 0.25);
 }
 
@@ -105,28 +103,23 @@ static void grid_init(Grid *g, Beam *b, double step, double max_step, double alp
     g->max_step = max_step;
     g->base_next = 0.5 * step;
     g->alpha_max = alpha_max + 0.5 * step;
-    /* One band per soil (D, mu), over the embedded segments that share it. */
+    g->band_step = band_step;
     for (int s = 0; s < b->n_seg; s++) {
         const double D = b->D[s], mu = b->mu[s];
-        if (!(b->x[s] > 0.0 && D > 0.0 && mu > 0.0 && pow(D / mu, 0.25) < alpha_max)) continue;
-        int k = 0;
-        while (k < g->n_bands && !(g->D[k] == D && g->mu[k] == mu)) k++;
-        if (k == g->n_bands) {
-            g->D[k] = D;
-            g->mu[k] = mu;
-            g->n_bands++;
-        }
-        g->x[k] += b->x[s];
-    }
-    for (int n = 0; n < g->n_bands; n++) {
-        const double D = g->D[n], mu = g->mu[n], a0 = pow(D / mu, 0.25);
-        /* The embedded part's own roots are ~pi/x apart in t: a short one needs fewer points. */
-        const double h = g->band_step[n] = band_step / fmin(fmax(g->x[n], BAND_MIN_X), 1.0);
+        if (!(b->x[s] > 0.0 && D > 0.0 && mu > 0.0)) continue;
+        const double a0 = pow(D / mu, 0.25);
+        if (!(a0 < alpha_max)) continue;
+        int dup = 0;
+        for (int k = 0; k < g->n_bands; k++) dup |= g->D[k] == D && g->mu[k] == mu;
+        if (dup) continue;
         /* d alpha / dt = t^3 / (mu alpha^3): the band is finer than the grid up to t_max. */
         const double t_max = a0 * cbrt(mu * step / band_step);
-        const long n_above = (long)ceil(t_max / h);
+        const long n_above = (long)ceil(t_max / band_step);
         /* Below the resonance t^4 < D. */
-        const long n_below = (long)fmin(ceil(t_max / h), ceil(pow(D, 0.25) / h) - 1);
+        const long n_below = (long)fmin(ceil(t_max / band_step), ceil(pow(D, 0.25) / band_step) - 1);
+        const int n = g->n_bands++;
+        g->D[n] = D;
+        g->mu[n] = mu;
         g->k[n] = -n_below;
         g->k_end[n] = n_above + 1;
         g->next[n] = band_point(g, n, g->k[n]);

@@ -21,8 +21,7 @@ class Scan:
     The uniform grid starts at ``step`` and stretches to at most ``max_step`` where the
     secant through the last two values meets zero far ahead; each foundation resonance gets a
     band uniform in the signed embedded wavenumber ``t = (μα⁴ − D)^¼`` in steps of
-    ``band_step / x`` (``x`` the embedded fraction on that soil, at least 0.3: the embedded
-    part's own roots are about ``π/x`` apart in ``t``); roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
+    ``band_step``; roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
     ``alpha_max`` are ``nan``. The defaults lose no mode in 50,000 random sets of all seven
     conditions against a 16× finer scan (``benchmarks/bench_models.py``).
     """
