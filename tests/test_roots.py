@@ -49,23 +49,26 @@ def test_compiled_determinant_is_the_numpy_one(
     np.testing.assert_allclose(compiled, numpy, rtol=1e-7, atol=1e-9)
 
 
-#: Beams where a uniform scan of det G in steps of 0.08 (the solver before the compiled one)
-#: lost modes: two roots inside one step, next to the foundation resonance μα⁴ = D (nominal,
-#: choking) or split by a jam or a binding contact.
+#: Beams where a scan lost modes: two roots inside one step, next to the foundation resonance
+#: μα⁴ = D (nominal, choking) or split by a jam or a binding contact. The first five defeated
+#: the first version's uniform 0.08 grid; the last two a resonance band coarsened for short
+#: embedded parts (tried and reverted). (fault, L, depth, severity, location, κD)
 HARD_CASES = [
-    ("nominal", 3.96, 3.69, 0.0, None),
-    ("choking", 3.59, 2.74, 0.5, None),
-    ("binding", 2.97, 2.01, 0.49, 1.65),
-    ("jamming", 1.51, 0.87, 0.99, 0.89),
-    ("jamming", 2.45, 1.43, 0.57, 1.87),
+    ("nominal", 3.96, 3.69, 0.0, None, 1333e3),
+    ("choking", 3.59, 2.74, 0.5, None, 1333e3),
+    ("binding", 2.97, 2.01, 0.49, 1.65, 1333e3),
+    ("jamming", 1.51, 0.87, 0.99, 0.89, 1333e3),
+    ("jamming", 2.45, 1.43, 0.57, 1.87, 1333e3),
+    ("jamming", 2.68, 1.09, 0.4, 1.68, 1246e3),
+    ("jamming", 2.2, 1.03, 0.54, 1.41, 2446e3),
 ]
 
 
-@pytest.mark.parametrize(("fault", "length", "depth", "severity", "location"), HARD_CASES)
-def test_close_pairs_of_modes_are_all_found(
-    fault: str, length: float, depth: float, severity: float, location: float | None
-) -> None:
-    state, condition = DrillState(length, depth), Condition(fault, severity, location)
+@pytest.mark.parametrize("case", HARD_CASES, ids=lambda c: f"{c[0]}-{c[1]}-{c[2]}")
+def test_close_pairs_of_modes_are_all_found(case: tuple) -> None:
+    fault, length, depth, severity, location, kd = case
+    state = DrillState(length, depth, kd_n_per_m2=kd)
+    condition = Condition(fault, severity, location)
     exact = natural_frequencies_hz(state, condition)
     fe = fe_from_batch(state_batch(state, condition)).frequencies_hz(300, 3)
     np.testing.assert_allclose(exact, fe, rtol=1e-5)
