@@ -235,48 +235,51 @@ def beam_batch(
         cond.astype(int),
     )
     L, depth, s, loc, kd, ks, bs, kz_in, bz_in, load_in, code = (a.reshape(-1) for a in arrays)
-    name = np.asarray(CONDITIONS)[code]
     n = L.size
+    is_ = {c: code == i for i, c in enumerate(CONDITIONS)}
+    # Each fault's changes are skipped where no beam has it (most batches hold one or two).
+    has = {c: bool(m.any()) for c, m in is_.items()}
     surface = L - depth
-    loc = np.where(np.isnan(loc), L - 0.5 * depth, loc)
-    located = (name == "binding") | (name == "jamming")
-    joint_at = np.where(located, np.clip(loc, surface, L), L)
-
     k_ref, b_ref = REFERENCE_KAPPA_N_PER_M, REFERENCE_BETA_NM_PER_RAD
-    spring = spring_from_severity(s, k_ref)
-    kz = np.where(np.isnan(kz_in), spring, kz_in)
-    bz = np.where(np.isnan(bz_in), spring_from_severity(s, b_ref), bz_in)
+    joint_at = L
+    joint_k = np.zeros((n, 2))
+    joint_b = np.zeros((n, 2))
+    tip_k = np.zeros(n)
+    tip_b = np.zeros(n)
+    if has["binding"] or has["jamming"] or has["bit_inclusion"]:
+        located = is_["binding"] | is_["jamming"]
+        loc = np.where(np.isnan(loc), L - 0.5 * depth, loc)
+        joint_at = np.where(located, np.clip(loc, surface, L), L)
+        kz = np.where(np.isnan(kz_in), spring_from_severity(s, k_ref), kz_in)
+        bz = np.where(np.isnan(bz_in), spring_from_severity(s, b_ref), bz_in)
+        joint_k[:, 1] = np.where(located, kz, 0.0)
+        joint_b[:, 1] = np.where(is_["jamming"], bz, 0.0)
+        tip_k = np.where(is_["bit_inclusion"], kz, tip_k)
 
     seg_len = np.stack([surface, joint_at - surface, L - joint_at], axis=1)
     fraction = seg_len / L[:, None]
     foundation = np.stack([np.zeros(n), kd, kd], axis=1)
     mass_ratio = np.ones((n, 3))
     compression = np.zeros((n, 3))
-    joint_k = np.zeros((n, 2))
-    joint_b = np.zeros((n, 2))
-    tip_k = np.zeros(n)
-    tip_b = np.zeros(n)
 
-    is_ = {c: name == c for c in CONDITIONS}
-    joint_k[:, 1] = np.where(is_["jamming"] | is_["binding"], kz, 0.0)
-    joint_b[:, 1] = np.where(is_["jamming"], bz, 0.0)
-    tip_k = np.where(is_["bit_inclusion"], kz, tip_k)
+    if has["choking"]:
+        choke = is_["choking"]
+        foundation[:, 1:] *= np.where(choke, 1.0 + CHOKING_STIFFENING * s, 1.0)[:, None]
+        mass_ratio[:, 1:] = np.where(choke, 1.0 + CHOKING_MASS_GAIN * s, 1.0)[:, None]
 
-    choke = is_["choking"]
-    foundation[:, 1:] *= np.where(choke, 1.0 + CHOKING_STIFFENING * s, 1.0)[:, None]
-    mass_ratio[:, 1:] = np.where(choke, 1.0 + CHOKING_MASS_GAIN * s, 1.0)[:, None]
+    if has["hard_material"]:
+        hard = is_["hard_material"]
+        load = np.where(np.isnan(load_in), s * HARD_MATERIAL_MAX_LOAD_N, load_in)
+        compression = np.where(hard[:, None], load[:, None], compression)
+        tip_k = np.where(hard, s * k_ref, tip_k)
+        tip_b = np.where(hard, s * b_ref, tip_b)
 
-    hard = is_["hard_material"]
-    load = np.where(np.isnan(load_in), s * HARD_MATERIAL_MAX_LOAD_N, load_in)
-    compression = np.where(hard[:, None], load[:, None], compression)
-    tip_k = np.where(hard, s * k_ref, tip_k)
-    tip_b = np.where(hard, s * b_ref, tip_b)
-
-    cork = is_["corkscrewing"]
-    tension = np.where(np.isnan(load_in), s * CORKSCREW_MAX_TENSION_N, load_in)
-    compression = np.where(
-        cork[:, None], -tension[:, None] * np.array([1.0, 0.5, 0.5]), compression
-    )
+    if has["corkscrewing"]:
+        cork = is_["corkscrewing"]
+        tension = np.where(np.isnan(load_in), s * CORKSCREW_MAX_TENSION_N, load_in)
+        compression = np.where(
+            cork[:, None], -tension[:, None] * np.array([1.0, 0.5, 0.5]), compression
+        )
 
     return BeamBatch.from_arrays(
         length_m=L,
