@@ -14,6 +14,7 @@
 typedef struct {
     int n_seg;
     double x[MAX_SEG], D[MAX_SEG], mu[MAX_SEG], p[MAX_SEG];
+    double mu4[MAX_SEG]; /* mu^(1/4) */
     double head[2][4], tip[2][4];
     int n_breaks;
     int brk[MAX_SEG];

@@ -33,6 +33,7 @@ int beam_from_row(const double *row, int n_seg, Beam *b) {
         b->D[s] = row[S + s];
         b->mu[s] = row[2 * S + s];
         b->p[s] = row[3 * S + s];
+        b->mu4[s] = b->mu[s] > 0.0 ? sqrt(sqrt(b->mu[s])) : 0.0;
     }
     const double *r = row + 4 * S;
     for (int i = 0; i < 4 + 2 * (S - 1); i++) {
@@ -109,6 +110,19 @@ static void real_root_terms(double s, double x, double *S, double *C) {
     }
 }
 
+/* No axial load, above the foundation resonance: s = +-sqrt(-q), the classical
+ * cosh/sinh/cos/sin beam functions of Eq. (4), with r = (-q)^(1/4) > 0. */
+static void classical(double r, double x, double g[4]) {
+    const double half = r * r, rx = r * x;
+    double sh, ch;
+    hyperbolic(rx, &sh, &ch);
+    const double sn = sin(rx), cs = cos(rx), ih = 0.5 / half, ir = 1.0 / r;
+    g[0] = (sh - sn) * ih * ir;
+    g[1] = (ch - cs) * ih;
+    g[2] = (sh + sn) * 0.5 * ir;
+    g[3] = 0.5 * (ch + cs);
+}
+
 /* g, g', g'', g''' of U'''' + pU'' + qU = 0 with g(0) = g'(0) = g''(0) = 0, g'''(0) = 1. */
 static void impulse(double p, double q, double x, double g[4]) {
     const double disc2 = p * p - 4.0 * q;
@@ -134,16 +148,7 @@ static void impulse(double p, double q, double x, double g[4]) {
             t_even = t_even_next;
         }
     } else if (disc2 >= 0.0 && p == 0.0) {
-        /* No axial load, above the foundation resonance: s = +-sqrt(-q), the classical
-         * cosh/sinh/cos/sin beam functions of Eq. (4), with r = (-q)^(1/4) > 0. */
-        const double r = sqrt(half), rx = r * x;
-        double sh, ch;
-        hyperbolic(rx, &sh, &ch);
-        const double sn = sin(rx), cs = cos(rx), ih = 0.5 / half, ir = 1.0 / r;
-        g[0] = (sh - sn) * ih * ir;
-        g[1] = (ch - cs) * ih;
-        g[2] = (sh + sn) * 0.5 * ir;
-        g[3] = 0.5 * (ch + cs);
+        classical(sqrt(half), x, g);
     } else if (disc2 >= 0.0) {
         const double s1 = -0.5 * p + half, s2 = -0.5 * p - half;
         double S1, C1, S2, C2;
@@ -172,9 +177,8 @@ static void impulse(double p, double q, double x, double g[4]) {
 
 /* Transfer matrix Phi(x) of the state (U, U', U'', U'''); Phi[i][j] = g^(i+3-j) plus the
  * axial-load terms in columns 0 and 1. */
-static void fundamental(double p, double q, double x, double phi[4][4]) {
-    double gs[7];
-    impulse(p, q, x, gs);
+static void fundamental_from(const double g[4], double p, double q, double phi[4][4]) {
+    double gs[7] = {g[0], g[1], g[2], g[3], 0.0, 0.0, 0.0};
     gs[4] = -p * gs[2] - q * gs[0];
     gs[5] = -p * gs[3] - q * gs[1];
     gs[6] = -p * gs[4] - q * gs[2];
@@ -246,11 +250,18 @@ static double det_2x2_blocks(const double h[2][4], const double r[2][4]) {
 
 /* One block's conditions carried back to the block's start state: rows (m x 4) times the
  * transfer matrices of segments last .. first, with the plain joints between them. */
-static void carry_rows(Beam *b, int first, int last, double lam, double rows[][4], int m) {
+static void carry_rows(Beam *b, int first, int last, double alpha, double rows[][4], int m) {
+    const double lam = alpha * alpha * alpha * alpha;
     for (int s = last; s >= first; s--) {
         if (b->x[s] > 0.0) {
-            double phi[4][4];
-            fundamental(b->p[s], b->D[s] - b->mu[s] * lam, b->x[s], phi);
+            const double p = b->p[s], q = b->D[s] - b->mu[s] * lam;
+            const double r = b->mu4[s] * alpha; /* (-q)^(1/4) of a free segment */
+            double g[4], phi[4][4];
+            if (p == 0.0 && b->D[s] == 0.0 && 2.0 * r * r >= COINCIDENT * (1.0 + r * r))
+                classical(r, b->x[s], g); /* the free part, without a square root */
+            else
+                impulse(p, q, b->x[s], g);
+            fundamental_from(g, p, q, phi);
             rows_times(rows, m, phi);
         }
         if (s > first && b->p[s - 1] != b->p[s]) {
@@ -264,12 +275,11 @@ static void carry_rows(Beam *b, int first, int last, double lam, double rows[][4
 /* det G(alpha), columns scaled to unit 2-norm (positive, smooth in alpha: the zeros stay). */
 double determinant(Beam *b, double alpha) {
     b->evaluations++;
-    const double lam = alpha * alpha * alpha * alpha;
     const int nb = b->n_breaks + 1, n = 4 * nb;
     if (nb == 1) {
         double tip[2][4];
         memcpy(tip, b->tip, sizeof(tip));
-        carry_rows(b, 0, b->n_seg - 1, lam, tip, 2);
+        carry_rows(b, 0, b->n_seg - 1, alpha, tip, 2);
         double scale = 1.0;
         for (int j = 0; j < 4; j++) {
             const double ss = b->head[0][j] * b->head[0][j] + b->head[1][j] * b->head[1][j] +
@@ -288,7 +298,7 @@ double determinant(Beam *b, double alpha) {
         const int last = inner ? b->brk[blk] : b->n_seg - 1, m = inner ? 4 : 2;
         double rows[4][4];
         memcpy(rows, inner ? b->left[blk] : b->tip, sizeof(double) * 4 * m);
-        carry_rows(b, seg, last, lam, rows, m);
+        carry_rows(b, seg, last, alpha, rows, m);
         const int col = 4 * blk;
         for (int i = 0; i < m; i++) {
             for (int j = 0; j < 4; j++) {
