@@ -14,35 +14,24 @@ from __future__ import annotations
 
 import _pin  # first: pins threads before numpy loads
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from augerviz.analysis import analyse_window
 from augerviz.faults import DrillState, Condition, state_batch
 from augerviz.modes import observed_modes
-from augerviz.recording import Telemetry
-from augerviz.scenarios import Scenario
-from augerviz.synthesis import SignalSynthesizer
+from signal_fixtures import rpm_ramp, synthesize
 
 WINDOW_S, HOP_S, TOLERANCE = 20.0, 10.0, 0.03
 
 
 def main() -> None:
     print(f"machine: {_pin.machine()}")
-    scenario = Scenario(
-        name="rpm_ramp",
-        title="rpm ramp",
-        site="synthetic",
-        duration_s=600.0,
-        auger_length_m=((0.0, 2.0),),
-        depth_start_m=0.6,
-        rate_of_penetration_mm_s=0.0,
-        rotation_speed_rpm=((0.0, 12.0), (600.0, 30.0)),
-        sensor_position_m=0.3,
-        seed=11,
-    )
-    blocks = list(SignalSynthesizer(scenario).blocks())
-    samples = np.concatenate([b.samples for b in blocks])
-    telemetry = Telemetry.from_rows(b.telemetry for b in blocks)
+    scenario = rpm_ramp(600.0)
+    samples, telemetry = synthesize(scenario)
     rate = scenario.sample_rate_hz
     depth = float(np.nanmedian(telemetry.depth_m))
     truth = observed_modes(state_batch(DrillState(2.0, depth), Condition()), 0.3)

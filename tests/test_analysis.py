@@ -8,8 +8,7 @@ from augerviz.analysis import analyse_window, drill_reading, search_ranges_hz
 from augerviz.faults import CONDITIONS, Condition, DrillState, beam_batch, state_batch
 from augerviz.modes import observed_modes
 from augerviz.recording import Telemetry
-from augerviz.scenarios import Scenario
-from augerviz.synthesis import SignalSynthesizer
+from signal_fixtures import rpm_ramp, synthesize
 
 
 def test_ranges_contain_every_condition() -> None:
@@ -38,21 +37,8 @@ def test_a_ramping_rpm_is_tracked_inside_the_window() -> None:
     """12 → 30 rpm in 3 minutes: the window's mean rpm misses the gear harmonics of most of
     its 2 s telemetry rows and the picker lands on them; notching each rpm run recovers the
     modes the LDV sees (benchmarks/bench_rpm_ramp.py measures the same over 10 minutes)."""
-    sc = Scenario(
-        name="ramp",
-        title="ramp",
-        site="test",
-        duration_s=180.0,
-        auger_length_m=((0.0, 2.0),),
-        depth_start_m=0.6,
-        rate_of_penetration_mm_s=0.0,
-        rotation_speed_rpm=((0.0, 12.0), (180.0, 30.0)),
-        sensor_position_m=0.3,
-        seed=11,
-    )
-    blocks = list(SignalSynthesizer(sc).blocks())
-    samples = np.concatenate([b.samples for b in blocks])
-    telemetry = Telemetry.from_rows(b.telemetry for b in blocks)
+    sc = rpm_ramp(180.0)
+    samples, telemetry = synthesize(sc)
     f_true = observed_modes(state_batch(DrillState(2.0, 0.6), Condition()), 0.3).frequencies_hz
     n, rate = 20_000, sc.sample_rate_hz
     hits = {True: 0, False: 0}
