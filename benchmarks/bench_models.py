@@ -27,6 +27,7 @@ from augerviz.faults import (
     DrillState,
     batch_frequencies_hz,
     beam_batch,
+    frequencies_from_alphas,
     natural_frequencies_hz,
     state_batch,
 )
@@ -150,6 +151,14 @@ def main() -> None:
     fine, _ = scan_roots(wide, 4, Scan(step=0.01, max_step=0.01, band_step=0.025))
     lost = int(np.count_nonzero(~np.isclose(shipped, fine, rtol=1e-8).all(axis=1)))
     print(f"  {n} sets (length 0.5–4 m, κD 0.2–3 MN/m²): {lost} differ")
+
+    print("\n## Independent check: 300-element finite elements on 300 of those sets")
+    exact = frequencies_from_alphas(wide, shipped)
+    worst = 0.0
+    for i in range(300):
+        fe = fe_from_batch(wide, i).frequencies_hz(300, 4)
+        worst = max(worst, float(np.max(np.abs(exact[i] / fe - 1.0))))
+    print(f"  largest relative difference in the first four frequencies: {worst:.1e}")
 
 
 if __name__ == "__main__":
