@@ -18,6 +18,9 @@ from augerviz.json_values import json_number
 
 __all__ = ["register"]
 
+#: Rows solved per vectorised call of ``frequencies --batch``.
+BATCH_CHUNK = 20_000
+
 #: CSV columns of ``--batch``, named like the long flags.
 BATCH_COLUMNS = (
     "length",
@@ -253,13 +256,26 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
             raise InputError(f"{path} line {line}: {exc}") from None
     if not pairs:
         return 0
-    batch = _batch_of(pairs, beam_batch)
-    freqs = batch_frequencies_hz(batch, args.modes)
+    from tqdm import tqdm
+
     out = sys.stdout
-    for i, (state, condition) in enumerate(pairs):
-        record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
-        record.update(_resolved_record(state, condition, batch, i))
-        out.write(json.dumps(record) + "\n")
+    # Every row is validated above, before any output; the solve goes in chunks so a long
+    # sweep streams its lines and shows progress (on a terminal's stderr only).
+    with tqdm(
+        total=len(pairs),
+        unit="set",
+        file=sys.stderr,
+        disable=len(pairs) <= BATCH_CHUNK or not sys.stderr.isatty(),
+    ) as bar:
+        for start in range(0, len(pairs), BATCH_CHUNK):
+            chunk = pairs[start : start + BATCH_CHUNK]
+            batch = _batch_of(chunk, beam_batch)
+            freqs = batch_frequencies_hz(batch, args.modes)
+            for i, (state, condition) in enumerate(chunk):
+                record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
+                record.update(_resolved_record(state, condition, batch, i))
+                out.write(json.dumps(record) + "\n")
+            bar.update(len(chunk))
     return 0
 
 
