@@ -112,6 +112,22 @@ def test_batch_rows_in_order(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     np.testing.assert_allclose(recs[3]["frequencies_hz"], expected, rtol=1e-9)
 
 
+def test_batch_in_chunks_is_the_batch_in_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from augerviz.cli import models
+
+    csv = tmp_path / "sweep.csv"
+    csv.write_text(
+        "length,depth,fault,strength\n1,0.3,,\n2,0.5,jamming,0.6\n1,0.5,binding,0.4\n"
+        "3,1.0,choking,0.5\n2,1.2,hard_material,0.3\n"
+    )
+    args = ("frequencies", "--batch", str(csv), "--json")
+    whole = run(capsys, *args)[1]
+    monkeypatch.setattr(models, "BATCH_CHUNK", 2)
+    assert run(capsys, *args)[1] == whole
+
+
 def test_batch_error_names_the_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     csv = tmp_path / "bad.csv"
     csv.write_text("length,depth\n1,0.3\n1,5\n")
