@@ -22,8 +22,10 @@ class Scan:
     secant through the last two values meets zero far ahead; each foundation resonance gets a
     band uniform in the signed embedded wavenumber ``t = (μα⁴ − D)^¼`` in steps of
     ``band_step``; roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
-    ``alpha_max`` are ``nan``. The defaults lose no mode in 50,000 random sets of all seven
-    conditions against a 16× finer scan (``benchmarks/bench_models.py``).
+    ``alpha_max`` are ``nan``. The settings are empirical, not a proof: a pair of roots closer
+    than the grid with no dip of ``|det G|`` at the grid points would be missed. The defaults
+    lose no mode in seven runs of 50,000 random sets of all seven conditions against a 16×
+    finer scan (``benchmarks/bench_models.py`` runs one; coarser bands did lose pairs).
     """
 
     step: float = 0.16
