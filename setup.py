@@ -11,7 +11,11 @@ setup(
     ext_modules=[
         Extension(
             "augerviz._roots",
-            sources=["src/augerviz/_roots.c", "src/augerviz/_roots_det.c"],
+            sources=[
+                "src/augerviz/_roots.c",
+                "src/augerviz/_roots_det.c",
+                "src/augerviz/_roots_count.c",
+            ],
             depends=["src/augerviz/_roots.h"],
         )
     ],

@@ -46,7 +46,7 @@ def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> floa
 
 def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]
     """Determinant evaluations per parameter set with the shipped scan settings."""
-    return scan_roots(batch, 3)[1] / batch.size
+    return scan_roots(batch, 3).evaluations / batch.size
 
 
 def random_batch(n: int, names: list[str], seed: int = 0):  # type: ignore[no-untyped-def]
@@ -147,8 +147,8 @@ def main() -> None:
         length - rng.uniform(0.0, 1.0, n) * depth,
         kd_n_per_m2=rng.uniform(0.2e6, 3e6, n),
     )
-    shipped, _ = scan_roots(wide, 4)
-    fine, _ = scan_roots(wide, 4, Scan(step=0.01, max_step=0.01, band_step=0.025))
+    shipped = scan_roots(wide, 4).alphas
+    fine = scan_roots(wide, 4, Scan(step=0.01, max_step=0.01, band_step=0.025)).alphas
     lost = int(np.count_nonzero(~np.isclose(shipped, fine, rtol=1e-8).all(axis=1)))
     print(f"  {n} sets (length 0.5–4 m, κD 0.2–3 MN/m²): {lost} differ")
 

@@ -18,7 +18,7 @@ from augerviz.faults import (
     natural_frequencies_hz,
     state_batch,
 )
-from augerviz.roots import compiled_determinant, natural_alphas
+from augerviz.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
 from fe_reference import fe_from_batch
 
 
@@ -128,3 +128,47 @@ def test_roots_past_alpha_max_are_nan() -> None:
     batch = state_batch(DrillState(1.0, 0.3), Condition())
     alphas = natural_alphas(batch, 3, alpha_max=3.5)
     assert np.isfinite(alphas[0, 0]) and np.isnan(alphas[0, 1:]).all()
+
+
+def test_mode_count_is_the_number_of_roots_below() -> None:
+    """The Wittrick–Williams count (no scan) against a fine scan, all seven conditions."""
+    rng = np.random.default_rng(4)
+    n = 300
+    length = rng.uniform(0.5, 4.0, n)
+    depth = rng.uniform(0.0, 1.0, n) * length
+    batch = beam_batch(
+        length,
+        depth,
+        rng.choice(list(CONDITIONS), n),
+        rng.uniform(0.0, 1.0, n),
+        length - rng.uniform(0.0, 1.0, n) * depth,
+        kd_n_per_m2=rng.uniform(0.2e6, 3e6, n),
+    )
+    fine = natural_alphas(batch, 8, step=0.01, max_step=0.01, band_step=0.02)
+    checked = 0
+    for i in range(n):
+        probes = rng.uniform(0.05, fine[i, -1], 6)
+        probes = probes[np.min(np.abs(probes[:, None] / fine[i] - 1.0), axis=1) > 1e-6]
+        count = mode_count(batch.take([i]), probes)
+        known = np.isfinite(count)
+        np.testing.assert_array_equal(count[known], np.searchsorted(fine[i], probes[known]))
+        checked += int(known.sum())
+    assert checked > 0.95 * 6 * n
+
+
+def test_the_count_sends_a_coarse_scan_back_until_it_has_every_root() -> None:
+    """Steps of 2 and a band of 5 miss the jam's close pair; the count notices and the scan
+    is repeated finer."""
+    batch = state_batch(DrillState(1.51, 0.87), Condition("jamming", 0.99, 0.89))
+    fine = natural_alphas(batch, 3, step=0.01, max_step=0.01, band_step=0.02)
+    coarse = scan_roots(batch, 3, Scan(step=2.0, max_step=2.0, band_step=5.0))
+    assert coarse.rescans >= 1
+    np.testing.assert_allclose(coarse.alphas, fine, rtol=1e-9)
+    assert scan_roots(batch, 3).rescans == 0
+
+
+def test_the_count_does_not_guess_on_a_sliver_of_a_segment() -> None:
+    """A segment of 1e-5 L makes the stiffness matrix too ill-conditioned: nan, not a number."""
+    batch = beam_batch(0.9212, 0.9211834, "hard_material", 0.75, kd_n_per_m2=0.95e6)
+    assert np.isnan(mode_count(batch, [5.0])).all()
+    assert np.isfinite(natural_alphas(batch, 3)).all()

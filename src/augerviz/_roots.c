@@ -240,8 +240,8 @@ static void add_root(Roots *r, double lo, double hi, double flo, double fhi) {
     if (r->found < r->n_modes) r->out[r->found++] = brent(r->beam, lo, hi, flo, fhi, r->xtol);
 }
 
-static void beam_roots(Beam *b, int n_modes, double step, double max_step, double band_step,
-                       double alpha_max, double xtol, double *out) {
+static void scan(Beam *b, int n_modes, double step, double max_step, double band_step,
+                 double alpha_max, double xtol, double *out) {
     for (int k = 0; k < n_modes; k++) out[k] = NAN;
     Roots roots = {b, n_modes, 0, xtol, out};
     Grid g;
@@ -285,6 +285,28 @@ static void beam_roots(Beam *b, int n_modes, double step, double max_step, doubl
     }
 }
 
+/* Roots below this relative margin of the last one are counted with it. */
+#define COUNT_MARGIN 1e-7
+#define REFINEMENTS 3
+
+/* The scan, certified by the Wittrick-Williams count: if fewer roots were found below the
+ * last one than the beam has there, the scan is repeated 4, 16 and 64 times finer. */
+static void beam_roots(Beam *b, int n_modes, double step, double max_step, double band_step,
+                       double alpha_max, double xtol, double *out, long *rescans) {
+    for (int level = 0; level <= REFINEMENTS; level++) {
+        scan(b, n_modes, step, max_step, band_step, alpha_max, xtol, out);
+        int found = 0;
+        while (found < n_modes && isfinite(out[found])) found++;
+        const double top = found == n_modes ? out[n_modes - 1] * (1.0 + COUNT_MARGIN) : alpha_max;
+        const long count = mode_count(b, top);
+        if (count < 0 || count <= found) return; /* certified (or the count cannot tell) */
+        *rescans += 1;
+        step *= 0.25;
+        max_step *= 0.25;
+        band_step *= 0.25;
+    }
+}
+
 static int check_rows(Py_buffer *buf, int n_seg, Py_ssize_t *rows) {
     const Py_ssize_t width = 4 * n_seg + 4 + 2 * (n_seg - 1);
     if (n_seg < 1 || n_seg > MAX_SEG) {
@@ -308,7 +330,7 @@ static PyObject *py_natural_alphas(PyObject *self, PyObject *args) {
                           &band_step, &alpha_max, &xtol, &out))
         return NULL;
     Py_ssize_t rows = 0;
-    long evaluations = 0;
+    long evaluations = 0, rescans = 0;
     int ok = check_rows(&params, n_seg, &rows);
     if (ok && (n_modes < 1 || out.len != rows * n_modes * (Py_ssize_t)sizeof(double))) {
         PyErr_SetString(PyExc_ValueError, "out: must hold rows x n_modes doubles");
@@ -327,7 +349,7 @@ static PyObject *py_natural_alphas(PyObject *self, PyObject *args) {
         for (Py_ssize_t r = 0; r < rows; r++) {
             if (beam_from_row(p + r * width, n_seg, &b)) {
                 beam_roots(&b, n_modes, step, max_step, band_step, alpha_max, xtol,
-                           o + r * n_modes);
+                           o + r * n_modes, &rescans);
                 evaluations += b.evaluations;
             } else {
                 for (int k = 0; k < n_modes; k++) o[r * n_modes + k] = NAN;
@@ -338,7 +360,7 @@ static PyObject *py_natural_alphas(PyObject *self, PyObject *args) {
     PyBuffer_Release(&params);
     PyBuffer_Release(&out);
     if (!ok) return NULL;
-    return PyLong_FromLong(evaluations);
+    return Py_BuildValue("(ll)", evaluations, rescans);
 }
 
 static PyObject *py_determinant(PyObject *self, PyObject *args) {
@@ -369,10 +391,42 @@ static PyObject *py_determinant(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+static PyObject *py_mode_count(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer params, alphas, out;
+    int n_seg;
+    if (!PyArg_ParseTuple(args, "y*iy*w*", &params, &n_seg, &alphas, &out)) return NULL;
+    Py_ssize_t rows = 0;
+    int ok = check_rows(&params, n_seg, &rows);
+    const Py_ssize_t n_alpha = alphas.len / (Py_ssize_t)sizeof(double);
+    if (ok && (rows != 1 || out.len != alphas.len)) {
+        PyErr_SetString(PyExc_ValueError, "mode_count: one parameter row, out like alphas");
+        ok = 0;
+    }
+    if (ok) {
+        Beam b;
+        const double *a = (const double *)alphas.buf;
+        double *o = (double *)out.buf;
+        const int valid = beam_from_row((const double *)params.buf, n_seg, &b);
+        for (Py_ssize_t i = 0; i < n_alpha; i++) {
+            const long c = valid ? mode_count(&b, a[i]) : -1;
+            o[i] = c < 0 ? NAN : (double)c;
+        }
+    }
+    PyBuffer_Release(&params);
+    PyBuffer_Release(&alphas);
+    PyBuffer_Release(&out);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"natural_alphas", py_natural_alphas, METH_VARARGS,
      "natural_alphas(params, n_segments, n_modes, step, max_step, band_step, alpha_max, xtol, out): first roots "
-     "of det G(alpha) per parameter row, written to out (nan past alpha_max); returns the number of determinant evaluations."},
+     "of det G(alpha) per parameter row, written to out (nan past alpha_max); returns (determinant evaluations, certified rescans)."},
+    {"mode_count", py_mode_count, METH_VARARGS,
+     "mode_count(params, n_segments, alphas, out): natural frequencies of one parameter row "
+     "below each alpha (Wittrick-Williams), nan where it cannot tell."},
     {"determinant", py_determinant, METH_VARARGS,
      "determinant(params, n_segments, alphas, out): det G(alpha) of one parameter row, "
      "per-beam blocks, columns scaled to unit 2-norm."},

@@ -19,6 +19,7 @@ typedef struct {
     int n_breaks;
     int brk[MAX_SEG];
     double left[MAX_SEG][4][4], right[MAX_SEG][4][4];
+    double Kh, Bh, Kt, Bt, Kj[MAX_SEG], Bj[MAX_SEG]; /* the springs (inf: fixed) */
     long evaluations; /* det G calls, for the benchmarks */
 } Beam;
 
@@ -27,5 +28,11 @@ int beam_from_row(const double *row, int n_seg, Beam *b);
 
 /* det G(alpha) with columns scaled to unit 2-norm; counts the call in b->evaluations. */
 double determinant(Beam *b, double alpha);
+
+/* Transfer matrix of segment s over a length x (a piece of it) at alpha. */
+void segment_transfer(const Beam *b, int s, double x, double alpha, double phi[4][4]);
+
+/* Number of natural frequencies below alpha (Wittrick-Williams); -1 if it cannot tell. */
+long mode_count(const Beam *b, double alpha);
 
 #endif

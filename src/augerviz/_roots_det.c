@@ -58,6 +58,14 @@ int beam_from_row(const double *row, int n_seg, Beam *b) {
     b->tip[1][1] = -wb;
     b->tip[1][2] = -vb;
     const double *kj = r + 4, *bj = r + 4 + (S - 1);
+    b->Kh = r[0];
+    b->Bh = r[1];
+    b->Kt = r[2];
+    b->Bt = r[3];
+    for (int j = 0; j < S - 1; j++) {
+        b->Kj[j] = kj[j];
+        b->Bj[j] = bj[j];
+    }
     for (int j = 0; j < S - 1; j++) {
         if (kj[j] == 0.0 && bj[j] == 0.0) continue;
         const int n = b->n_breaks++;
@@ -250,18 +258,23 @@ static double det_2x2_blocks(const double h[2][4], const double r[2][4]) {
 
 /* One block's conditions carried back to the block's start state: rows (m x 4) times the
  * transfer matrices of segments last .. first, with the plain joints between them. */
-static void carry_rows(Beam *b, int first, int last, double alpha, double rows[][4], int m) {
+void segment_transfer(const Beam *b, int s, double x, double alpha, double phi[4][4]) {
     const double lam = alpha * alpha * alpha * alpha;
+    const double p = b->p[s], q = b->D[s] - b->mu[s] * lam;
+    const double r = b->mu4[s] * alpha; /* (-q)^(1/4) of a free segment */
+    double g[4];
+    if (p == 0.0 && b->D[s] == 0.0 && 2.0 * r * r >= COINCIDENT * (1.0 + r * r))
+        classical(r, x, g); /* the free part, without a square root */
+    else
+        impulse(p, q, x, g);
+    fundamental_from(g, p, q, phi);
+}
+
+static void carry_rows(Beam *b, int first, int last, double alpha, double rows[][4], int m) {
     for (int s = last; s >= first; s--) {
         if (b->x[s] > 0.0) {
-            const double p = b->p[s], q = b->D[s] - b->mu[s] * lam;
-            const double r = b->mu4[s] * alpha; /* (-q)^(1/4) of a free segment */
-            double g[4], phi[4][4];
-            if (p == 0.0 && b->D[s] == 0.0 && 2.0 * r * r >= COINCIDENT * (1.0 + r * r))
-                classical(r, b->x[s], g); /* the free part, without a square root */
-            else
-                impulse(p, q, b->x[s], g);
-            fundamental_from(g, p, q, phi);
+            double phi[4][4];
+            segment_transfer(b, s, b->x[s], alpha, phi);
             rows_times(rows, m, phi);
         }
         if (s > first && b->p[s - 1] != b->p[s]) {

@@ -4,6 +4,7 @@ a per-beam scan compiled in ``_roots.c``."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -11,7 +12,15 @@ from numpy.typing import ArrayLike
 from augerviz import _roots
 from augerviz.beam import BeamBatch, FloatArray
 
-__all__ = ["DEFAULT_SCAN", "Scan", "compiled_determinant", "natural_alphas", "scan_roots"]
+__all__ = [
+    "DEFAULT_SCAN",
+    "Scan",
+    "ScanResult",
+    "compiled_determinant",
+    "mode_count",
+    "natural_alphas",
+    "scan_roots",
+]
 
 
 @dataclass(frozen=True)
@@ -38,11 +47,17 @@ class Scan:
 DEFAULT_SCAN = Scan()
 
 
-def scan_roots(
-    batch: BeamBatch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN
-) -> tuple[FloatArray, int]:
-    """The first ``n_modes`` roots ``α_n`` of ``det G(α) = 0`` of every beam, ``(B, n_modes)``,
-    and the number of determinant evaluations it took.
+class ScanResult(NamedTuple):
+    """The roots ``(B, n_modes)``, the determinant evaluations it took, and how many beams
+    the mode count sent back for a finer scan."""
+
+    alphas: FloatArray
+    evaluations: int
+    rescans: int
+
+
+def scan_roots(batch: BeamBatch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN) -> ScanResult:
+    """The first ``n_modes`` roots ``α_n`` of ``det G(α) = 0`` of every beam, ``(B, n_modes)``.
 
     Per beam, ``det G`` (the matrix of :class:`CharacteristicSystem`, blocks opened only at
     that beam's own springed joints) is scanned upwards in ``α`` (:class:`Scan`). A sign
@@ -53,11 +68,15 @@ def scan_roots(
     (none) or zero to rounding (a double root, reported twice). The scan is sequential per
     beam, so it runs compiled (``_roots.c``; its determinant, ``_roots_det.c``, is that of
     :mod:`augerviz.characteristic`).
+
+    The scan is then certified by :func:`mode_count` just above the last root: if the beam has
+    more natural frequencies there than the scan found, the scan is repeated 4, 16 and 64
+    times finer (``ScanResult.rescans`` counts the beams that needed it).
     """
     if n_modes < 1:
         raise ValueError(f"n_modes = {n_modes}: must be ≥ 1")
     out = np.empty((batch.size, n_modes))
-    evaluations = _roots.natural_alphas(
+    evaluations, rescans = _roots.natural_alphas(
         batch.nondimensional(),
         batch.n_segments,
         n_modes,
@@ -68,13 +87,13 @@ def scan_roots(
         scan.xtol,
         out,
     )
-    return out, int(evaluations)
+    return ScanResult(out, int(evaluations), int(rescans))
 
 
 def natural_alphas(batch: BeamBatch, n_modes: int = 3, **settings: float) -> FloatArray:
     """The first ``n_modes`` roots ``α_n`` of every beam, ``(B, n_modes)``; ``settings`` are
     fields of :class:`Scan`."""
-    return scan_roots(batch, n_modes, Scan(**settings) if settings else DEFAULT_SCAN)[0]
+    return scan_roots(batch, n_modes, Scan(**settings) if settings else DEFAULT_SCAN).alphas
 
 
 def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
@@ -84,4 +103,20 @@ def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     a = np.ascontiguousarray(alpha, dtype=float)
     out = np.empty_like(a)
     _roots.determinant(batch.nondimensional(), batch.n_segments, a, out)
+    return out
+
+
+def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
+    """How many natural frequencies of a one-beam batch lie below each ``α`` (``nan`` where the
+    count cannot tell, e.g. at a root).
+
+    The Wittrick–Williams count (``_roots_count.c``): the negative eigenvalues of the nodal
+    dynamic stiffness matrix of the tube cut into pieces too short to have a clamped–clamped
+    natural frequency below ``α``. It needs no scan, so it certifies one.
+    """
+    if batch.size != 1:
+        raise ValueError(f"batch of {batch.size} beams: one beam expected")
+    a = np.ascontiguousarray(alpha, dtype=float)
+    out = np.empty_like(a)
+    _roots.mode_count(batch.nondimensional(), batch.n_segments, a, out)
     return out
