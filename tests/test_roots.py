@@ -88,8 +88,9 @@ def test_a_pair_inside_one_scan_step_is_found_by_the_dip_search() -> None:
     assert right - left < 0.17  # no grid point between the two roots
     values = compiled_determinant(batch, [left, right])
     assert np.sign(values[0]) == np.sign(values[1])
-    coarse = natural_alphas(batch, 3, step=0.16, max_step=0.16, band_step=100.0)
-    np.testing.assert_allclose(coarse, fine, rtol=1e-9)
+    coarse = scan_roots(batch, 3, Scan(step=0.16, max_step=0.16, band_step=100.0))
+    assert coarse.rescans == 0  # found by the scan itself, not by the count's rescan
+    np.testing.assert_allclose(coarse.alphas, fine, rtol=1e-9)
 
 
 def test_random_sets_of_every_condition_match_finite_elements() -> None:

@@ -31,15 +31,15 @@ class Scan:
     secant through the last two values meets zero far ahead; each foundation resonance gets a
     band uniform in the signed embedded wavenumber ``t = (μα⁴ − D)^¼`` in steps of
     ``band_step``; roots are refined to ``xtol`` (relative above ``α = 1``); roots beyond
-    ``alpha_max`` are ``nan``. The settings are empirical, not a proof: a pair of roots closer
-    than the grid with no dip of ``|det G|`` at the grid points would be missed. The defaults
-    lose no mode in seven runs of 50,000 random sets of all seven conditions against a 16×
-    finer scan (``benchmarks/bench_models.py`` runs one; coarser bands did lose pairs).
+    ``alpha_max`` are ``nan``. The scan alone is not a proof (a pair of roots closer than the
+    grid with no dip of ``|det G|`` at the grid points would be missed); the mode count that
+    follows it is (:func:`scan_roots`). With these defaults about 0.15 % of random beams are
+    sent back for a finer scan, and none of 150,000 loses a mode (``benchmarks/bench_models.py``).
     """
 
-    step: float = 0.16
-    max_step: float = 0.32
-    band_step: float = 0.4
+    step: float = 0.32
+    max_step: float = 0.64
+    band_step: float = 0.8
     alpha_max: float = 40.0
     xtol: float = 1e-10
 
@@ -108,7 +108,7 @@ def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
 
 def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     """How many natural frequencies of a one-beam batch lie below each ``α`` (``nan`` where the
-    count cannot tell, e.g. at a root).
+    count cannot tell: exactly at a root, or with a segment shorter than 1e-3 L).
 
     The Wittrick–Williams count (``_roots_count.c``): the negative eigenvalues of the nodal
     dynamic stiffness matrix of the tube cut into pieces too short to have a clamped–clamped
