@@ -17,6 +17,7 @@ from augerviz.faults import (
     severity_from_spring,
     spring_from_severity,
 )
+from augerviz.tube import PAPER_KD_N_PER_M2
 
 FAULTS = CONDITIONS[1:]
 
@@ -101,3 +102,19 @@ def test_mixed_batch_keeps_row_order() -> None:
 def test_bad_input_is_named(make, message: str) -> None:
     with pytest.raises(InputError, match=message):
         make()
+
+
+def test_the_hard_material_load_never_buckles_the_auger() -> None:
+    """The compressive tip load of the hard-material model stays below buckling: the
+    Wittrick–Williams count finds no mode below α = 0.01 (none unstable) at full severity,
+    for any length and depth, soft soil included."""
+    from augerviz.roots import mode_count
+
+    counts = []
+    for length in np.linspace(0.5, 4.0, 8):
+        for depth in np.linspace(0.0, 0.99, 6) * length:
+            for kd in (0.2e6, PAPER_KD_N_PER_M2):
+                batch = beam_batch(length, depth, "hard_material", 1.0, kd_n_per_m2=kd)
+                counts.append(mode_count(batch, [0.01])[0])
+    assert np.all(np.isfinite(counts))
+    assert not np.any(counts)
