@@ -26,11 +26,11 @@ from augerviz.faults import (
     Condition,
     DrillState,
     batch_frequencies_hz,
-    beam_batch,
     frequencies_from_alphas,
     natural_frequencies_hz,
     state_batch,
 )
+from beam_fixtures import random_beams
 from fe_reference import fe_from_batch
 
 
@@ -47,14 +47,6 @@ def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> floa
 def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]
     """Determinant evaluations per parameter set with the shipped scan settings."""
     return scan_roots(batch, 3).evaluations / batch.size
-
-
-def random_batch(n: int, names: list[str], seed: int = 0):  # type: ignore[no-untyped-def]
-    rng = np.random.default_rng(seed)
-    length = rng.uniform(1.0, 4.0, n)
-    depth = rng.uniform(0.0, 1.0, n) * length
-    location = length - rng.uniform(0.0, 1.0, n) * depth
-    return beam_batch(length, depth, rng.choice(names, n), rng.uniform(0.0, 1.0, n), location)
 
 
 def sweep_command(n: int) -> None:
@@ -102,7 +94,7 @@ def main() -> None:
     print("\n## Batched sweeps (random length 1–4 m, depth, severity, location)")
     n = 20000
     for label, names in (("nominal only", ["nominal"]), ("all seven", list(CONDITIONS))):
-        batch = random_batch(n, names)
+        batch = random_beams(n, 0, length_m=(1.0, 4.0), kd_n_per_m2=None, conditions=tuple(names))
         t0 = time.perf_counter()
         batch_frequencies_hz(batch, 3)
         dt = time.perf_counter() - t0
@@ -136,17 +128,7 @@ def main() -> None:
 
     print("\n## Lost modes: shipped scan vs a 16× finer one (random sets, all seven, 4 modes)")
     n = 50000
-    rng = np.random.default_rng(7)
-    length = rng.uniform(0.5, 4.0, n)
-    depth = rng.uniform(0.0, 1.0, n) * length
-    wide = beam_batch(
-        length,
-        depth,
-        rng.choice(list(CONDITIONS), n),
-        rng.uniform(0.0, 1.0, n),
-        length - rng.uniform(0.0, 1.0, n) * depth,
-        kd_n_per_m2=rng.uniform(0.2e6, 3e6, n),
-    )
+    wide = random_beams(n, seed=7)
     shipped = scan_roots(wide, 4).alphas
     fine = scan_roots(wide, 4, Scan(step=0.01, max_step=0.01, band_step=0.025)).alphas
     lost = int(np.count_nonzero(~np.isclose(shipped, fine, rtol=1e-8).all(axis=1)))

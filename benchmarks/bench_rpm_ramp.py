@@ -17,48 +17,17 @@ import _pin  # first: pins threads before numpy loads
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from augerviz.analysis import analyse_window
-from augerviz.faults import DrillState, Condition, state_batch
-from augerviz.modes import observed_modes
-from signal_fixtures import rpm_ramp, synthesize
-
-WINDOW_S, HOP_S, TOLERANCE = 20.0, 10.0, 0.03
+from signal_fixtures import ramp_hits
 
 
 def main() -> None:
     print(f"machine: {_pin.machine()}")
-    scenario = rpm_ramp(600.0)
-    samples, telemetry = synthesize(scenario)
-    rate = scenario.sample_rate_hz
-    depth = float(np.nanmedian(telemetry.depth_m))
-    truth = observed_modes(state_batch(DrillState(2.0, depth), Condition()), 0.3)
-    f_true = truth.frequencies_hz[0, :2]
-    print(f"observed modes {f_true[0]:.2f} / {f_true[1]:.2f} Hz, depth {depth:.3f} m")
-    n = round(WINDOW_S * rate)
-    starts = np.arange(0.0, scenario.duration_s - WINDOW_S + 1e-9, HOP_S)
     for track in (True, False):
-        hits = [0, 0]
-        for t0 in starts:
-            i0 = round(t0 * rate)
-            w = analyse_window(
-                samples[i0 : i0 + n],
-                rate,
-                float(t0),
-                telemetry,
-                channel_names=scenario.channel_names,
-                sensor_position_m=scenario.sensor_position_m,
-                track_rpm=track,
-            )
-            for k, f in enumerate((w.f1_hz, w.f2_hz)):
-                hits[k] += bool(np.isfinite(f) and abs(f / f_true[k] - 1) <= TOLERANCE)
+        hits = ramp_hits(600.0, track_rpm=track)
         label = "per rpm run (shipped)" if track else "window mean rpm (paper)"
-        print(
-            f"  {label:26s} f1 within 3 %: {hits[0]:2d}/{starts.size}, "
-            f"f2: {hits[1]:2d}/{starts.size}"
-        )
+        f1, f2 = hits.sum(axis=0)
+        print(f"  {label:26s} f1 within 3 %: {f1:2d}/{len(hits)}, f2: {f2:2d}/{len(hits)}")
 
 
 if __name__ == "__main__":

@@ -31,3 +31,34 @@ def synthesize(scenario: Scenario) -> tuple[np.ndarray, Telemetry]:
     blocks = list(SignalSynthesizer(scenario).blocks())
     samples = np.concatenate([b.samples for b in blocks])
     return samples, Telemetry.from_rows(b.telemetry for b in blocks)
+
+
+def ramp_hits(duration_s: float, *, track_rpm: bool, tolerance: float = 0.03) -> np.ndarray:
+    """Peak picking on :func:`rpm_ramp`: for each 20 s window (10 s hop), whether f1 and f2
+    are within ``tolerance`` of the two modes the LDV sees, ``(windows, 2)`` booleans."""
+    from augerviz.analysis import analyse_window
+    from augerviz.faults import Condition, DrillState, state_batch
+    from augerviz.modes import observed_modes
+
+    scenario = rpm_ramp(duration_s)
+    samples, telemetry = synthesize(scenario)
+    rate, n = scenario.sample_rate_hz, round(20.0 * scenario.sample_rate_hz)
+    depth = float(np.nanmedian(telemetry.depth_m))
+    state = DrillState(2.0, depth)
+    seen = observed_modes(state_batch(state, Condition()), scenario.sensor_position_m)
+    f_true = seen.frequencies_hz[0, :2]
+    hits = []
+    for t0 in np.arange(0.0, duration_s - 20.0 + 1e-9, 10.0):
+        i0 = round(t0 * rate)
+        w = analyse_window(
+            samples[i0 : i0 + n],
+            rate,
+            float(t0),
+            telemetry,
+            channel_names=scenario.channel_names,
+            sensor_position_m=scenario.sensor_position_m,
+            track_rpm=track_rpm,
+        )
+        picked = np.array([w.f1_hz, w.f2_hz])
+        hits.append(np.isfinite(picked) & (np.abs(picked / f_true - 1.0) <= tolerance))
+    return np.array(hits)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.analysis import analyse_window, drill_reading, search_ranges_hz
-from augerviz.faults import CONDITIONS, Condition, DrillState, beam_batch, state_batch
+from augerviz.analysis import drill_reading, search_ranges_hz
+from augerviz.faults import CONDITIONS, beam_batch
 from augerviz.modes import observed_modes
 from augerviz.recording import Telemetry
-from signal_fixtures import rpm_ramp, synthesize
+from signal_fixtures import ramp_hits
 
 
 def test_ranges_contain_every_condition() -> None:
@@ -37,24 +37,7 @@ def test_a_ramping_rpm_is_tracked_inside_the_window() -> None:
     """12 → 30 rpm in 3 minutes: the window's mean rpm misses the gear harmonics of most of
     its 2 s telemetry rows and the picker lands on them; notching each rpm run recovers the
     modes the LDV sees (benchmarks/bench_rpm_ramp.py measures the same over 10 minutes)."""
-    sc = rpm_ramp(180.0)
-    samples, telemetry = synthesize(sc)
-    f_true = observed_modes(state_batch(DrillState(2.0, 0.6), Condition()), 0.3).frequencies_hz
-    n, rate = 20_000, sc.sample_rate_hz
-    hits = {True: 0, False: 0}
-    starts = np.arange(0.0, 161.0, 10.0)
-    for track in hits:
-        for t0 in starts:
-            i0 = round(t0 * rate)
-            w = analyse_window(
-                samples[i0 : i0 + n],
-                rate,
-                float(t0),
-                telemetry,
-                channel_names=sc.channel_names,
-                sensor_position_m=0.3,
-                track_rpm=track,
-            )
-            hits[track] += bool(abs(w.f1_hz / f_true[0, 0] - 1) < 0.03)
-    assert hits[True] >= 0.7 * starts.size  # measured 14 of 17; the mean rpm: 2
-    assert hits[False] <= 0.4 * starts.size
+    tracked = ramp_hits(180.0, track_rpm=True)[:, 0]
+    mean = ramp_hits(180.0, track_rpm=False)[:, 0]
+    assert tracked.sum() >= 0.7 * tracked.size  # measured 14 of 17; the mean rpm: 2
+    assert mean.sum() <= 0.4 * mean.size

@@ -19,6 +19,7 @@ from augerviz.faults import (
     state_batch,
 )
 from augerviz.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
+from beam_fixtures import random_beams
 from fe_reference import fe_from_batch
 
 
@@ -133,18 +134,9 @@ def test_roots_past_alpha_max_are_nan() -> None:
 
 def test_mode_count_is_the_number_of_roots_below() -> None:
     """The Wittrick–Williams count (no scan) against a fine scan, all seven conditions."""
-    rng = np.random.default_rng(4)
     n = 300
-    length = rng.uniform(0.5, 4.0, n)
-    depth = rng.uniform(0.0, 1.0, n) * length
-    batch = beam_batch(
-        length,
-        depth,
-        rng.choice(list(CONDITIONS), n),
-        rng.uniform(0.0, 1.0, n),
-        length - rng.uniform(0.0, 1.0, n) * depth,
-        kd_n_per_m2=rng.uniform(0.2e6, 3e6, n),
-    )
+    batch = random_beams(n, seed=4)
+    rng = np.random.default_rng(5)
     fine = natural_alphas(batch, 8, step=0.01, max_step=0.01, band_step=0.02)
     checked = 0
     for i in range(n):

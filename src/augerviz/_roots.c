@@ -363,8 +363,15 @@ static PyObject *py_natural_alphas(PyObject *self, PyObject *args) {
     return Py_BuildValue("(ll)", evaluations, rescans);
 }
 
-static PyObject *py_determinant(PyObject *self, PyObject *args) {
-    (void)self;
+static double determinant_at(Beam *b, double alpha) { return determinant(b, alpha); }
+
+static double count_at(Beam *b, double alpha) {
+    const long c = mode_count(b, alpha);
+    return c < 0 ? NAN : (double)c;
+}
+
+/* f(beam, alpha) of one parameter row at each alpha: (params, n_segments, alphas, out). */
+static PyObject *at_each_alpha(PyObject *args, const char *name, double (*f)(Beam *, double)) {
     Py_buffer params, alphas, out;
     int n_seg;
     if (!PyArg_ParseTuple(args, "y*iy*w*", &params, &n_seg, &alphas, &out)) return NULL;
@@ -372,17 +379,15 @@ static PyObject *py_determinant(PyObject *self, PyObject *args) {
     int ok = check_rows(&params, n_seg, &rows);
     const Py_ssize_t n_alpha = alphas.len / (Py_ssize_t)sizeof(double);
     if (ok && (rows != 1 || out.len != alphas.len)) {
-        PyErr_SetString(PyExc_ValueError, "determinant: one parameter row, out like alphas");
+        PyErr_Format(PyExc_ValueError, "%s: one parameter row, out like alphas", name);
         ok = 0;
     }
     if (ok) {
         Beam b;
         const double *a = (const double *)alphas.buf;
         double *o = (double *)out.buf;
-        if (beam_from_row((const double *)params.buf, n_seg, &b))
-            for (Py_ssize_t i = 0; i < n_alpha; i++) o[i] = determinant(&b, a[i]);
-        else
-            for (Py_ssize_t i = 0; i < n_alpha; i++) o[i] = NAN;
+        const int valid = beam_from_row((const double *)params.buf, n_seg, &b);
+        for (Py_ssize_t i = 0; i < n_alpha; i++) o[i] = valid ? f(&b, a[i]) : NAN;
     }
     PyBuffer_Release(&params);
     PyBuffer_Release(&alphas);
@@ -391,33 +396,14 @@ static PyObject *py_determinant(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+static PyObject *py_determinant(PyObject *self, PyObject *args) {
+    (void)self;
+    return at_each_alpha(args, "determinant", determinant_at);
+}
+
 static PyObject *py_mode_count(PyObject *self, PyObject *args) {
     (void)self;
-    Py_buffer params, alphas, out;
-    int n_seg;
-    if (!PyArg_ParseTuple(args, "y*iy*w*", &params, &n_seg, &alphas, &out)) return NULL;
-    Py_ssize_t rows = 0;
-    int ok = check_rows(&params, n_seg, &rows);
-    const Py_ssize_t n_alpha = alphas.len / (Py_ssize_t)sizeof(double);
-    if (ok && (rows != 1 || out.len != alphas.len)) {
-        PyErr_SetString(PyExc_ValueError, "mode_count: one parameter row, out like alphas");
-        ok = 0;
-    }
-    if (ok) {
-        Beam b;
-        const double *a = (const double *)alphas.buf;
-        double *o = (double *)out.buf;
-        const int valid = beam_from_row((const double *)params.buf, n_seg, &b);
-        for (Py_ssize_t i = 0; i < n_alpha; i++) {
-            const long c = valid ? mode_count(&b, a[i]) : -1;
-            o[i] = c < 0 ? NAN : (double)c;
-        }
-    }
-    PyBuffer_Release(&params);
-    PyBuffer_Release(&alphas);
-    PyBuffer_Release(&out);
-    if (!ok) return NULL;
-    Py_RETURN_NONE;
+    return at_each_alpha(args, "mode_count", count_at);
 }
 
 static PyMethodDef methods[] = {

@@ -3,6 +3,7 @@ a per-beam scan compiled in ``_roots.c``."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -98,12 +99,7 @@ def natural_alphas(batch: BeamBatch, n_modes: int = 3, **settings: float) -> Flo
 
 def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     """``det G(α)`` of a one-beam batch as the compiled root finder sees it (for tests)."""
-    if batch.size != 1:
-        raise ValueError(f"batch of {batch.size} beams: one beam expected")
-    a = np.ascontiguousarray(alpha, dtype=float)
-    out = np.empty_like(a)
-    _roots.determinant(batch.nondimensional(), batch.n_segments, a, out)
-    return out
+    return _at_each_alpha(_roots.determinant, batch, alpha)
 
 
 def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
@@ -114,9 +110,13 @@ def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     dynamic stiffness matrix of the tube cut into pieces too short to have a clamped–clamped
     natural frequency below ``α``. It needs no scan, so it certifies one.
     """
+    return _at_each_alpha(_roots.mode_count, batch, alpha)
+
+
+def _at_each_alpha(kernel: Callable[..., None], batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     if batch.size != 1:
         raise ValueError(f"batch of {batch.size} beams: one beam expected")
     a = np.ascontiguousarray(alpha, dtype=float)
     out = np.empty_like(a)
-    _roots.mode_count(batch.nondimensional(), batch.n_segments, a, out)
+    kernel(batch.nondimensional(), batch.n_segments, a, out)
     return out
