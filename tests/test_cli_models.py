@@ -161,3 +161,16 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"augerviz {__version__}"
+
+
+def test_a_buckling_load_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ("frequencies", "--length", "4", "--depth", "0", "--fault", "hard_material")
+    code, out, err = run(capsys, *args, "--strength", "1", "--load", "20000")
+    assert code == 2 and out == ""
+    assert "load = 20000 N buckles the auger (1 unstable mode)" in err
+    assert len(err.strip().splitlines()) == 1
+    csv = tmp_path / "sweep.csv"
+    csv.write_text("length,depth,fault,strength,load\n1,0.3,,,\n4,0,hard_material,1,50000\n")
+    code, out, err = run(capsys, "frequencies", "--batch", str(csv), "--json")
+    assert code == 2 and out == ""  # nothing printed before the error
+    assert f"{csv} line 3: load = 50000 N buckles the auger (2 unstable modes)" in err

@@ -165,3 +165,14 @@ def test_the_count_does_not_guess_on_a_sliver_of_a_segment() -> None:
     batch = beam_batch(0.9212, 0.9211834, "hard_material", 0.75, kd_n_per_m2=0.95e6)
     assert np.isnan(mode_count(batch, [5.0])).all()
     assert np.isfinite(natural_alphas(batch, 3)).all()
+
+
+def test_a_load_beyond_buckling_is_seen_as_unstable_modes() -> None:
+    """A free-standing 4 m auger under 20 kN of compression has buckled (one mode with
+    ω² < 0, two at 50 kN); 5 kN and the fault model's own loads are stable."""
+    from augerviz.roots import unstable_modes
+
+    loads = [500.0, 5_000.0, 20_000.0, 50_000.0]
+    batch = beam_batch(4.0, 0.0, "hard_material", 1.0, axial_load_n=np.array(loads))
+    np.testing.assert_array_equal(unstable_modes(batch), [0, 0, 1, 2])
+    assert not unstable_modes(beam_batch(2.0, 0.5, "corkscrewing", 1.0)).any()  # tension

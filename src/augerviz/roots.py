@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from augerviz import _roots
 from augerviz.beam import BeamBatch, FloatArray
@@ -21,6 +21,7 @@ __all__ = [
     "mode_count",
     "natural_alphas",
     "scan_roots",
+    "unstable_modes",
 ]
 
 
@@ -120,3 +121,17 @@ def _at_each_alpha(kernel: Callable[..., None], batch: BeamBatch, alpha: ArrayLi
     out = np.empty_like(a)
     kernel(batch.nondimensional(), batch.n_segments, a, out)
     return out
+
+
+def unstable_modes(batch: BeamBatch) -> NDArray[np.int64]:
+    """How many modes of each beam have ω² ≤ 0 (the compressive load buckles it): the mode
+    count just above ``α = 0``. Only beams under compression can have any."""
+    out = np.zeros(batch.size, dtype=np.int64)
+    for i in np.flatnonzero(np.any(batch.segment_compression_n > 0.0, axis=1)):
+        count = mode_count(batch.take([i]), [_UNSTABLE_ALPHA])[0]
+        out[i] = int(count) if np.isfinite(count) else 0
+    return out
+
+
+#: α at which the count tells stable from buckled (ω² = α⁴ EI/(mL⁴): far below any mode).
+_UNSTABLE_ALPHA = 1e-3

@@ -182,6 +182,7 @@ def _frequencies(args: argparse.Namespace) -> int:
         return _frequencies_batch(args)
     state, condition = _parameters(vars(args))
     batch = _batch_of([(state, condition)], beam_batch)
+    _refuse_buckled(batch)
     freqs = batch_frequencies_hz(batch, args.modes)[0]
     if args.json:
         record = {"frequencies_hz": [json_number(f) for f in freqs]}
@@ -191,6 +192,20 @@ def _frequencies(args: argparse.Namespace) -> int:
         for i, f in enumerate(freqs, 1):
             print(f"mode {i}: {f:.3f} Hz")
     return 0
+
+
+def _refuse_buckled(batch: Any, path: Path | None = None, lines: list[int] | None = None) -> None:
+    """One-line error if a beam buckles under its axial load (it has no natural frequencies)."""
+    from augerviz.roots import unstable_modes
+
+    unstable = unstable_modes(batch)
+    for i in map(int, unstable.nonzero()[0]):
+        load = float(batch.segment_compression_n[i].max())
+        where = "" if path is None or lines is None else f"{path} line {lines[i]}: "
+        raise InputError(
+            f"{where}load = {load:g} N buckles the auger ({unstable[i]} unstable mode"
+            f"{'s' if unstable[i] > 1 else ''}): it has no natural frequencies there"
+        )
 
 
 def _batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
@@ -237,7 +252,7 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
         raise InputError(f"{path}: cannot read ({exc.strerror})") from None
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"{path}: not a CSV file ({exc})") from None
-    pairs = []
+    pairs, lines = [], []
     for line, row in enumerate(rows, start=2):
         values: dict[str, Any] = {}
         for key, text in row.items():
@@ -252,12 +267,17 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
                 raise InputError(f"{path} line {line}: {key}: {exc}") from None
         try:
             pairs.append(_parameters(values))
+            lines.append(line)
         except InputError as exc:
             raise InputError(f"{path} line {line}: {exc}") from None
     if not pairs:
         return 0
     from tqdm import tqdm
 
+    starts = range(0, len(pairs), BATCH_CHUNK)
+    batches = [_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
+    for a, batch in zip(starts, batches, strict=True):
+        _refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
     out = sys.stdout
     # Every row is validated above, before any output; the solve goes in chunks so a long
     # sweep streams its lines and shows progress (on a terminal's stderr only).
@@ -267,9 +287,8 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
         file=sys.stderr,
         disable=len(pairs) <= BATCH_CHUNK or not sys.stderr.isatty(),
     ) as bar:
-        for start in range(0, len(pairs), BATCH_CHUNK):
+        for start, batch in zip(starts, batches, strict=True):
             chunk = pairs[start : start + BATCH_CHUNK]
-            batch = _batch_of(chunk, beam_batch)
             freqs = batch_frequencies_hz(batch, args.modes)
             for i, (state, condition) in enumerate(chunk):
                 record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
