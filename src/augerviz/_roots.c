@@ -396,6 +396,33 @@ static PyObject *at_each_alpha(PyObject *args, const char *name, double (*f)(Bea
     Py_RETURN_NONE;
 }
 
+/* Natural frequencies below alphas[r] of each parameter row r: (params, n_seg, alphas, out). */
+static PyObject *py_mode_counts(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer params, alphas, out;
+    int n_seg;
+    if (!PyArg_ParseTuple(args, "y*iy*w*", &params, &n_seg, &alphas, &out)) return NULL;
+    Py_ssize_t rows = 0;
+    int ok = check_rows(&params, n_seg, &rows);
+    if (ok && (alphas.len != rows * (Py_ssize_t)sizeof(double) || out.len != alphas.len)) {
+        PyErr_SetString(PyExc_ValueError, "mode_counts: one alpha and one out per row");
+        ok = 0;
+    }
+    if (ok) {
+        const Py_ssize_t width = 4 * n_seg + 4 + 2 * (n_seg - 1);
+        const double *p = (const double *)params.buf, *a = (const double *)alphas.buf;
+        double *o = (double *)out.buf;
+        Beam b;
+        for (Py_ssize_t r = 0; r < rows; r++)
+            o[r] = beam_from_row(p + r * width, n_seg, &b) ? count_at(&b, a[r]) : NAN;
+    }
+    PyBuffer_Release(&params);
+    PyBuffer_Release(&alphas);
+    PyBuffer_Release(&out);
+    if (!ok) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_determinant(PyObject *self, PyObject *args) {
     (void)self;
     return at_each_alpha(args, "determinant", determinant_at);
@@ -413,6 +440,9 @@ static PyMethodDef methods[] = {
     {"mode_count", py_mode_count, METH_VARARGS,
      "mode_count(params, n_segments, alphas, out): natural frequencies of one parameter row "
      "below each alpha (Wittrick-Williams), nan where it cannot tell."},
+    {"mode_counts", py_mode_counts, METH_VARARGS,
+     "mode_counts(params, n_segments, alphas, out): natural frequencies of each parameter row "
+     "below its own alpha, nan where the count cannot tell."},
     {"determinant", py_determinant, METH_VARARGS,
      "determinant(params, n_segments, alphas, out): det G(alpha) of one parameter row, "
      "per-beam blocks, columns scaled to unit 2-norm."},

@@ -127,9 +127,12 @@ def unstable_modes(batch: BeamBatch) -> NDArray[np.int64]:
     """How many modes of each beam have ω² ≤ 0 (the compressive load buckles it): the mode
     count just above ``α = 0``. Only beams under compression can have any."""
     out = np.zeros(batch.size, dtype=np.int64)
-    for i in np.flatnonzero(np.any(batch.segment_compression_n > 0.0, axis=1)):
-        count = mode_count(batch.take([i]), [_UNSTABLE_ALPHA])[0]
-        out[i] = int(count) if np.isfinite(count) else 0
+    loaded = np.flatnonzero(np.any(batch.segment_compression_n > 0.0, axis=1))
+    if loaded.size:
+        counts = np.empty(loaded.size)
+        alphas = np.full(loaded.size, _UNSTABLE_ALPHA)
+        _roots.mode_counts(batch.take(loaded).nondimensional(), batch.n_segments, alphas, counts)
+        out[loaded] = np.where(np.isfinite(counts), counts, 0.0)
     return out
 
 
