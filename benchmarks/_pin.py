@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import platform
 import sys
+import time
+from collections.abc import Callable
 from datetime import date
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -25,3 +27,14 @@ def machine() -> str:
     except OSError:
         pass
     return f"{cpu}, 1 core pinned, Python {sys.version.split()[0]}, {date.today().isoformat()}"
+
+
+def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> float:
+    """Seconds per call of ``fn``: the best of ``repeat`` runs of ``number`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t0) / number)
+    return min(times)

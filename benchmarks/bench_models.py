@@ -8,13 +8,13 @@ Run: ``.venv/bin/python benchmarks/bench_models.py`` (pins itself to one core).
 from __future__ import annotations
 
 import _pin  # first: pins threads before numpy loads
+from _pin import best_of
 
 import csv
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +32,6 @@ from augerviz.faults import (
 )
 from beam_fixtures import random_beams
 from fe_reference import fe_from_batch
-
-
-def best_of(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
 
 
 def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]

@@ -12,6 +12,7 @@ import time
 from typing import Any
 
 import _pin  # first: one core, OMP_NUM_THREADS=1 before numpy/torch
+from _pin import best_of
 
 # isort: split
 import numpy as np
@@ -22,16 +23,6 @@ from augerviz.inversion import invert
 from augerviz.networks import evaluate, load_networks
 
 WINDOW = (82.6, 112.4, 0.5, 1.0)  # nominal 1 m auger at 0.5 m depth
-
-
-def best_of(fn: Any, repeat: int = 7, number: int = 200) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
 
 
 def inference(bank: Any, joint: Any) -> None:
@@ -76,7 +67,7 @@ def inference(bank: Any, joint: Any) -> None:
     ]
     print("| path | µs per window |\n|---|---:|")
     for name, fn in rows:
-        print(f"| {name} | {best_of(fn) * 1e6:8.1f} |")
+        print(f"| {name} | {best_of(fn, number=200) * 1e6:8.1f} |")
     rng = np.random.default_rng(0)
     n = 10_000
     length = rng.uniform(1, 4, n)
@@ -106,8 +97,8 @@ def versus_inversion(bank: Any, joint: Any, windows: int, fit_kd: bool) -> float
         t_inv = (time.perf_counter() - t0) / len(db)
         p_bank = bank.probabilities_array(f1, f2, depth, length)
         p_joint, s_joint = joint.predict_array(f1, f2, depth, length)
-        t_bank = best_of(lambda: bank.probabilities(*WINDOW))
-        t_joint = best_of(lambda: joint.predict(*WINDOW))
+        t_bank = best_of(lambda: bank.probabilities(*WINDOW), number=200)
+        t_joint = best_of(lambda: joint.predict(*WINDOW), number=200)
         s_inv = np.array([r.fits[CONDITIONS[k]].severity for r, k in zip(fits, c, strict=True)])
         best = np.array([CONDITIONS.index(r.best().condition) for r in fits])
         i = np.arange(len(db))
