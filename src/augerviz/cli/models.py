@@ -196,16 +196,20 @@ def _frequencies(args: argparse.Namespace) -> int:
 
 def _refuse_buckled(batch: Any, path: Path | None = None, lines: list[int] | None = None) -> None:
     """One-line error if a beam buckles under its axial load (it has no natural frequencies)."""
+    import numpy as np
+
     from augerviz.roots import unstable_modes
 
     unstable = unstable_modes(batch)
-    for i in map(int, unstable.nonzero()[0]):
-        load = float(batch.segment_compression_n[i].max())
-        where = "" if path is None or lines is None else f"{path} line {lines[i]}: "
-        raise InputError(
-            f"{where}load = {load:g} N buckles the auger ({unstable[i]} unstable mode"
-            f"{'s' if unstable[i] > 1 else ''}): it has no natural frequencies there"
-        )
+    if not unstable.any():
+        return
+    i = int(np.flatnonzero(unstable)[0])  # the first offending row
+    load = float(batch.segment_compression_n[i].max())
+    where = "" if path is None or lines is None else f"{path} line {lines[i]}: "
+    raise InputError(
+        f"{where}load = {load:g} N buckles the auger ({unstable[i]} unstable mode"
+        f"{'s' if unstable[i] > 1 else ''}): it has no natural frequencies there"
+    )
 
 
 def _batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
