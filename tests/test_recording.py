@@ -645,3 +645,12 @@ def test_a_file_changed_after_validation_is_validated_again(tmp_path: Path) -> N
     # Replaced by a new file (the atomic writers rename over it): a new inode.
     write(tmp_path / "r.h5", ldv=ldv_samples(seed=5))
     assert validate_recording(path).n_samples == 4000
+
+
+def test_the_truth_format_names_the_models_conditions() -> None:
+    """``TRUTH_CONDITIONS`` is frozen in the file format (version 1) and kept apart from the
+    models so that reading a file does not load the solver; the two lists must agree."""
+    from augerviz.faults import CONDITIONS
+    from augerviz.recording import TRUTH_CONDITIONS
+
+    assert TRUTH_CONDITIONS == CONDITIONS
