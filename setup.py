@@ -1,6 +1,7 @@
-"""What pyproject.toml cannot declare stably: the compiled root scan of ``augerviz.roots`` and
+"""What pyproject.toml cannot declare stably: the compiled root scan of ``augerviz.models.roots``
+and
 the trained networks shipped beside the package in a wheel (``share/augerviz/assets``, where
-:func:`augerviz.networks.default_assets_dir` finds them outside a source checkout).
+:func:`augerviz.diagnostics.networks.default_assets_dir` finds them outside a source checkout).
 """
 
 from setuptools import Extension, setup
@@ -10,13 +11,13 @@ NETWORKS = ["assets/networks.npz", "assets/networks_manifest.json"]
 setup(
     ext_modules=[
         Extension(
-            "augerviz._roots",
+            "augerviz.models._roots",
             sources=[
-                "src/augerviz/_roots.c",
-                "src/augerviz/_roots_det.c",
-                "src/augerviz/_roots_count.c",
+                "src/augerviz/models/_roots.c",
+                "src/augerviz/models/_roots_det.c",
+                "src/augerviz/models/_roots_count.c",
             ],
-            depends=["src/augerviz/_roots.h"],
+            depends=["src/augerviz/models/_roots.h"],
         )
     ],
     data_files=[("share/augerviz/assets", NETWORKS)],

@@ -21,7 +21,7 @@ from pathlib import Path
 import _pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from augerviz.explorer import ExplorerApp
+from augerviz.explorer.app import ExplorerApp
 from test_explorer_server import HeadlessClient
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"

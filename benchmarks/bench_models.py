@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from augerviz.roots import Scan, scan_roots
-from augerviz.faults import (
+from augerviz.models.roots import Scan, scan_roots
+from augerviz.models.faults import (
     CONDITIONS,
     Condition,
     DrillState,

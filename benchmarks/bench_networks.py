@@ -17,10 +17,10 @@ from _pin import best_of
 # isort: split
 import numpy as np
 
-from augerviz.database import DatabaseSpec, build_database
-from augerviz.faults import CONDITIONS
-from augerviz.inversion import invert
-from augerviz.networks import evaluate, load_networks
+from augerviz.diagnostics.database import DatabaseSpec, build_database
+from augerviz.diagnostics.inversion import invert
+from augerviz.diagnostics.networks import evaluate, load_networks
+from augerviz.models.faults import CONDITIONS
 
 WINDOW = (82.6, 112.4, 0.5, 1.0)  # nominal 1 m auger at 0.5 m depth
 

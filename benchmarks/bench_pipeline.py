@@ -18,11 +18,11 @@ import tracemalloc
 from dataclasses import replace
 from pathlib import Path
 
-from augerviz.analysis import analyse_window
-from augerviz.pipeline import Pipeline, RecordingSource
-from augerviz.recording import Recording
-from augerviz.scenarios import LIBRARY, FaultEpisode
-from augerviz.simulation import simulate
+from augerviz.signals.analysis import analyse_window
+from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.recording.reader import Recording
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
+from augerviz.simulation.simulation import simulate
 
 
 def peak_rss_mb() -> float:
@@ -95,7 +95,7 @@ def main() -> None:
 
         print("\n## augerviz diagnose (the full loop, networks included)")
         try:
-            from augerviz.networks import load_networks
+            from augerviz.diagnostics.networks import load_networks
 
             networks = load_networks()
         except Exception as exc:  # a benchmark reports, it does not fail

@@ -5,7 +5,7 @@ A nominal 2 m auger, 0.6 m deep, turning from 12 to 30 rpm over 10 minutes (the 
 holds the commanded rpm for each 2 s block, as a telemetry row would report it). Every 20 s
 window (10 s hop) is analysed twice — harmonics notched per run of nearly constant rpm
 (shipped) and at the window's mean rpm (the paper's filter) — and its picked f1, f2 compared
-with the two modes the LDV sees (:func:`augerviz.modes.observed_modes`).
+with the two modes the LDV sees (:func:`augerviz.models.modes.observed_modes`).
 
 Run: ``.venv/bin/python benchmarks/bench_rpm_ramp.py`` (pins itself to one core).
 """

@@ -24,9 +24,9 @@ from collections.abc import Callable  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.signal  # noqa: E402
 
-from augerviz.harmonics import filter_window, gear_mesh_signal  # noqa: E402
-from augerviz.peaks import pick_natural_frequencies  # noqa: E402
-from augerviz.spectrum import averaged_spectrum  # noqa: E402
+from augerviz.signals.harmonics import filter_window, gear_mesh_signal  # noqa: E402
+from augerviz.signals.peaks import pick_natural_frequencies  # noqa: E402
+from augerviz.signals.spectrum import averaged_spectrum  # noqa: E402
 
 WINDOW_S = 20.0
 CHANNELS = 3

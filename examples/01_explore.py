@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from augerviz.explorer import ExplorerApp
+from augerviz.explorer.app import ExplorerApp
 
 
 def main() -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from augerviz.explorer import ExplorerApp
+from augerviz.explorer.app import ExplorerApp
 
 
 def main() -> None:

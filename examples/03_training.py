@@ -13,10 +13,10 @@ import argparse
 
 import numpy as np
 
+from augerviz.diagnostics.networks import load_networks
 from augerviz.errors import InputError
-from augerviz.explorer_quiz import draw_case, explain, run_case
-from augerviz.explorer_quiz_cases import telemetry_table
-from augerviz.networks import load_networks
+from augerviz.explorer.quiz import draw_case, explain, run_case
+from augerviz.explorer.quiz_cases import telemetry_table
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.faults import batch_frequencies_hz, beam_batch
-from augerviz.modes import observed_modes
+from augerviz.models.faults import batch_frequencies_hz, beam_batch
+from augerviz.models.modes import observed_modes
 
 
 def main() -> None:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from augerviz.networks import load_networks
-from augerviz.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.networks import load_networks
+from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 
 DEFAULT = Path(__file__).resolve().parents[1] / "recordings" / "devon2006_jam.h5"
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.beam import BeamBatch
-from augerviz.faults import CONDITIONS, beam_batch
+from augerviz.models.beam import BeamBatch
+from augerviz.models.faults import CONDITIONS, beam_batch
 
 
 def random_beams(

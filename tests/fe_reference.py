@@ -3,7 +3,7 @@
 Hermite cubic Euler–Bernoulli elements with consistent mass, consistent Winkler foundation
 stiffness and consistent geometric stiffness for the axial load; springs added at nodes
 (an infinite spring removes the degree of freedom). Nothing here is shared with
-``augerviz.beam``: it is written from the textbook element matrices.
+``augerviz.models.beam``: it is written from the textbook element matrices.
 """
 
 from __future__ import annotations
@@ -107,7 +107,7 @@ class FEBeam:
 
 
 def fe_from_batch(batch, row: int = 0) -> FEBeam:  # type: ignore[no-untyped-def]
-    """The FE model of one beam of an ``augerviz.beam.BeamBatch`` (segments → zones, head,
+    """The FE model of one beam of an ``augerviz.models.beam.BeamBatch`` (segments → zones, head,
     joint and tip springs → point springs). Reads only the batch's physical fields."""
     length = float(batch.length_m[row])
     edges = np.concatenate([[0.0], np.cumsum(batch.segment_fraction[row])]) * length

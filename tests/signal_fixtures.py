@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.recording import Telemetry
-from augerviz.scenarios import Scenario
-from augerviz.synthesis import SignalSynthesizer
+from augerviz.recording.reader import Telemetry
+from augerviz.simulation.scenarios import Scenario
+from augerviz.simulation.synthesis import SignalSynthesizer
 
 
 def rpm_ramp(duration_s: float) -> Scenario:
@@ -36,9 +36,9 @@ def synthesize(scenario: Scenario) -> tuple[np.ndarray, Telemetry]:
 def ramp_hits(duration_s: float, *, track_rpm: bool, tolerance: float = 0.03) -> np.ndarray:
     """Peak picking on :func:`rpm_ramp`: for each 20 s window (10 s hop), whether f1 and f2
     are within ``tolerance`` of the two modes the LDV sees, ``(windows, 2)`` booleans."""
-    from augerviz.analysis import analyse_window
-    from augerviz.faults import Condition, DrillState, state_batch
-    from augerviz.modes import observed_modes
+    from augerviz.models.faults import Condition, DrillState, state_batch
+    from augerviz.models.modes import observed_modes
+    from augerviz.signals.analysis import analyse_window
 
     scenario = rpm_ramp(duration_s)
     samples, telemetry = synthesize(scenario)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.analysis import drill_reading, search_ranges_hz
-from augerviz.faults import CONDITIONS, beam_batch
-from augerviz.modes import observed_modes
-from augerviz.recording import Telemetry
+from augerviz.models.faults import CONDITIONS, beam_batch
+from augerviz.models.modes import observed_modes
+from augerviz.recording.reader import Telemetry
+from augerviz.signals.analysis import drill_reading, search_ranges_hz
 from signal_fixtures import ramp_hits
 
 

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from augerviz.beam import BeamBatch
-from augerviz.closedform import base_frequencies_hz
-from augerviz.faults import (
+from augerviz.models.beam import BeamBatch
+from augerviz.models.closedform import base_frequencies_hz
+from augerviz.models.faults import (
     Condition,
     DrillState,
     batch_frequencies_hz,
@@ -17,8 +17,8 @@ from augerviz.faults import (
     natural_frequencies_hz,
     state_batch,
 )
-from augerviz.roots import natural_alphas
-from augerviz.tube import DEFAULT_TUBE
+from augerviz.models.roots import natural_alphas
+from augerviz.models.tube import DEFAULT_TUBE
 from fe_reference import FEBeam
 
 EI = DEFAULT_TUBE.flexural_rigidity_nm2
@@ -71,7 +71,7 @@ def test_nominal_model_matches_finite_elements(length: float, depth: float) -> N
 def test_jammed_model_matches_finite_elements(
     length: float, depth: float, strength: float, location: float
 ) -> None:
-    from augerviz.faults import (
+    from augerviz.models.faults import (
         REFERENCE_BETA_NM_PER_RAD,
         REFERENCE_KAPPA_N_PER_M,
         spring_from_severity,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from augerviz.calibration import calibrate, calibrate_supports
-from augerviz.closedform import base_frequencies_hz
-from augerviz.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
+from augerviz.models.calibration import calibrate, calibrate_supports
+from augerviz.models.closedform import base_frequencies_hz
+from augerviz.models.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
 
 
 def test_forward_paper_springs_give_9_and_94_7_hz() -> None:

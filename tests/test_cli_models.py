@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from augerviz.cli import main
-from augerviz.faults import Condition, DrillState, natural_frequencies_hz
+from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

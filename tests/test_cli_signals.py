@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from augerviz.cli import main
-from augerviz.recording import Telemetry, write_recording
-from augerviz.scenarios import LIBRARY
+from augerviz.recording.reader import Telemetry, write_recording
+from augerviz.simulation.scenarios import LIBRARY
 
 SPECTRUM_KEYS = {
     "time_s",

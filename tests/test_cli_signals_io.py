@@ -13,7 +13,7 @@ import pytest
 
 import augerviz.cli
 from augerviz.cli import main
-from augerviz.recording import Telemetry, Truth, write_recording
+from augerviz.recording.reader import Telemetry, Truth, write_recording
 
 MODULE = "augerviz.cli.signals_io"
 
@@ -231,7 +231,8 @@ def test_module_does_not_import_h5py_at_start() -> None:
         "import sys, argparse\n"
         "import augerviz.cli.signals_io as m\n"
         "m.register(argparse.ArgumentParser().add_subparsers())\n"
-        "sys.exit(1 if 'h5py' in sys.modules or 'augerviz.recording' in sys.modules else 0)\n"
+        "bad = 'h5py' in sys.modules or 'augerviz.recording.reader' in sys.modules\n"
+        "sys.exit(1 if bad else 0)\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr

@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
-from augerviz.database import (
+from augerviz.diagnostics.database import (
     COLUMNS,
     DatabaseSpec,
     bank_targets,
@@ -25,14 +25,14 @@ from augerviz.database import (
     write_database,
 )
 from augerviz.errors import InputError
-from augerviz.faults import (
+from augerviz.models.faults import (
     CONDITIONS,
     Condition,
     DrillState,
     natural_frequencies_hz,
     state_batch,
 )
-from augerviz.tube import DEFAULT_TUBE
+from augerviz.models.tube import DEFAULT_TUBE
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from augerviz.diagnosis import UNCONFIRMED_WEIGHT, Diagnostic, decide, fuse
-from augerviz.faults import CONDITIONS
+from augerviz.diagnostics.diagnosis import UNCONFIRMED_WEIGHT, Diagnostic, decide, fuse
+from augerviz.models.faults import CONDITIONS
 
 ZERO = dict.fromkeys(CONDITIONS, 0.0)
 

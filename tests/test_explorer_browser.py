@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from augerviz.colours import FAULT_COLOURS
+from augerviz.explorer.colours import FAULT_COLOURS
 
 CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,9 +78,9 @@ def test_explorer_in_the_browser() -> None:
     is coloured by the diagnosis), then a corrupt upload (error notification)."""
     _need_browser()
     sync_api = pytest.importorskip("playwright.sync_api")
-    from augerviz.explorer import LABELS, ExplorerApp, parse_readout
-    from augerviz.explorer_replay import REPLAY_LABELS as R
-    from augerviz.faults import DrillState, natural_frequencies_hz
+    from augerviz.explorer.app import LABELS, ExplorerApp, parse_readout
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+    from augerviz.models.faults import DrillState, natural_frequencies_hz
 
     started = time.monotonic()
     app = ExplorerApp(port=0, recordings_dir=RECORDINGS).start()

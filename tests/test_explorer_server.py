@@ -23,15 +23,15 @@ import zstandard
 
 viser = pytest.importorskip("viser")
 
-from augerviz.colours import FAULT_COLOURS, NEUTRAL_GREY, segment_colours  # noqa: E402
 from augerviz.errors import InputError  # noqa: E402
-from augerviz.explorer import (  # noqa: E402
+from augerviz.explorer.app import (  # noqa: E402
     LABELS,
     ExplorerApp,
     format_frequency_line,
     parse_readout,
 )
-from augerviz.faults import Condition, DrillState, natural_frequencies_hz  # noqa: E402
+from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY, segment_colours  # noqa: E402
+from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz  # noqa: E402
 
 _CAMERA = {
     "type": "ViewerCameraMessage",
@@ -363,8 +363,8 @@ def _grey_or_not(session: Any) -> bool:
 
 
 def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
-    from augerviz.explorer_replay import REPLAY_LABELS as R
-    from augerviz.explorer_replay import ReplayDriver
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+    from augerviz.explorer.replay import ReplayDriver
 
     with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
         client = HeadlessClient(app.port)
@@ -428,7 +428,7 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
 def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
     tmp_path: Path,
 ) -> None:
-    from augerviz.explorer_replay import REPLAY_LABELS as R
+    from augerviz.explorer.replay import REPLAY_LABELS as R
 
     (tmp_path / "bad.h5").write_text("this is not HDF5\n")
     (tmp_path / JAM).symlink_to(RECORDINGS / JAM)
@@ -479,10 +479,10 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
 
 
 def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -> None:
-    from augerviz.explorer_replay import ReplayDriver
-    from augerviz.explorer_synthetic import SYNTHETIC_LABELS as S
-    from augerviz.explorer_synthetic import SyntheticDriver
-    from augerviz.recording import Recording
+    from augerviz.explorer.replay import ReplayDriver
+    from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
+    from augerviz.explorer.synthetic import SyntheticDriver
+    from augerviz.recording.reader import Recording
 
     with ExplorerApp(port=0, recordings_dir=tmp_path) as app:
         client = HeadlessClient(app.port)
@@ -535,8 +535,8 @@ def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -
 
 
 def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
-    from augerviz.explorer_quiz import QUIZ_LABELS as Q
-    from augerviz.explorer_quiz import TrainingDriver
+    from augerviz.explorer.quiz import QUIZ_LABELS as Q
+    from augerviz.explorer.quiz import TrainingDriver
 
     client = HeadlessClient(app.port)
     try:
@@ -574,7 +574,7 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
 
 
 def test_training_explains_the_giveaway_in_the_runs_numbers() -> None:
-    from augerviz.explorer_quiz import explain, quiz_case, run_case
+    from augerviz.explorer.quiz import explain, quiz_case, run_case
 
     jam = run_case(quiz_case(1, "jamming", 0.9, 1.5, 0.6, location_m=1.3, rpm=20.0, seed=3))
     text = explain(jam)
@@ -587,7 +587,7 @@ def test_training_explains_the_giveaway_in_the_runs_numbers() -> None:
 
 
 def test_serve_recording_is_preselected_and_tabs_start_in_replay(tmp_path: Path) -> None:
-    from augerviz.explorer_replay import ReplayDriver
+    from augerviz.explorer.replay import ReplayDriver
 
     given = RECORDINGS / JAM
     with ExplorerApp(port=0, recording=given, recordings_dir=tmp_path) as app:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from augerviz.errors import InputError
-from augerviz.faults import (
+from augerviz.models.faults import (
     CONDITIONS,
     REFERENCE_KAPPA_N_PER_M,
     Condition,
@@ -17,7 +17,7 @@ from augerviz.faults import (
     severity_from_spring,
     spring_from_severity,
 )
-from augerviz.tube import PAPER_KD_N_PER_M2
+from augerviz.models.tube import PAPER_KD_N_PER_M2
 
 FAULTS = CONDITIONS[1:]
 
@@ -108,7 +108,7 @@ def test_the_hard_material_load_never_buckles_the_auger() -> None:
     """The compressive tip load of the hard-material model stays below buckling: the
     Wittrick–Williams count finds no mode below α = 0.01 (none unstable) at full severity,
     for any length and depth, soft soil included."""
-    from augerviz.roots import mode_count
+    from augerviz.models.roots import mode_count
 
     counts = []
     for length in np.linspace(0.5, 4.0, 8):

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from augerviz.errors import InputError
-from augerviz.harmonics import (
+from augerviz.signals.harmonics import (
     HarmonicFilter,
     filter_window,
     gear_mesh_signal,

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from augerviz.heuristics import apply_heuristics
-from augerviz.limits import TelemetryDiagnosis
+from augerviz.diagnostics.heuristics import apply_heuristics
+from augerviz.diagnostics.limits import TelemetryDiagnosis
 
 TIE = {
     "nominal": 0.3,

@@ -11,7 +11,7 @@ import pytest
 import pyuff
 
 from augerviz.errors import InputError
-from augerviz.importers import (
+from augerviz.recording.importers import (
     ImportOptions,
     import_csv,
     import_uff58,
@@ -19,7 +19,7 @@ from augerviz.importers import (
     read_telemetry_csv,
     read_uff58,
 )
-from augerviz.recording import Recording
+from augerviz.recording.reader import Recording
 
 CONSTANTS = ImportOptions(
     sensor_position_m=0.3, depth_m=0.4, auger_length_m=1.8, rotation_speed_rpm=45.0, site="lab"

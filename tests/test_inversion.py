@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from augerviz.diagnostics.inversion import invert, invert_condition
 from augerviz.errors import InputError
-from augerviz.faults import Condition, DrillState, natural_frequencies_hz
-from augerviz.inversion import invert, invert_condition
+from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 
 STATE = DrillState(1.0, 0.5)
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from augerviz.diagnostics.limits import TelemetryLimits, TelemetryMonitor, load_limits
 from augerviz.errors import InputError
-from augerviz.limits import TelemetryLimits, TelemetryMonitor, load_limits
-from augerviz.recording import TelemetrySample
+from augerviz.recording.reader import TelemetrySample
 
 
 def sample(t: float, **over: float) -> TelemetrySample:

@@ -1,4 +1,4 @@
-"""Geometry of the explorer scene (augerviz.mesh) and the fault colour mapping."""
+"""Geometry of the explorer scene (augerviz.explorer.mesh) and the fault colour mapping."""
 
 from __future__ import annotations
 
@@ -7,18 +7,32 @@ import math
 import numpy as np
 import pytest
 
-from augerviz.colours import (
+from augerviz.errors import InputError
+from augerviz.explorer.colours import (
     FAULT_COLOURS,
     NEUTRAL_GREY,
     fault_profile,
     imposed_probabilities,
     segment_colours,
 )
-from augerviz.errors import InputError
-from augerviz.faults import CONDITIONS
-from augerviz.mesh import FLUTE_PITCH_M, MeshPiece, TubeResolution, auger_mesh, deform, world_z
-from augerviz.rig import bit_marker, ground_pieces, head_piece, jam_marker, ldv_pieces, mast_piece
-from augerviz.tube import DEFAULT_TUBE
+from augerviz.explorer.mesh import (
+    FLUTE_PITCH_M,
+    MeshPiece,
+    TubeResolution,
+    auger_mesh,
+    deform,
+    world_z,
+)
+from augerviz.explorer.rig import (
+    bit_marker,
+    ground_pieces,
+    head_piece,
+    jam_marker,
+    ldv_pieces,
+    mast_piece,
+)
+from augerviz.models.faults import CONDITIONS
+from augerviz.models.tube import DEFAULT_TUBE
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from augerviz.faults import Condition, DrillState, state_batch
-from augerviz.modes import mode_set, mode_values
-from augerviz.roots import natural_alphas
-from augerviz.tube import DEFAULT_TUBE
+from augerviz.models.faults import Condition, DrillState, state_batch
+from augerviz.models.modes import mode_set, mode_values
+from augerviz.models.roots import natural_alphas
+from augerviz.models.tube import DEFAULT_TUBE
 
 EI = DEFAULT_TUBE.flexural_rigidity_nm2
 

@@ -12,15 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from augerviz.database import (
+from augerviz.diagnostics.database import (
     DatabaseSpec,
     bank_targets,
     build_database,
     observed_frequencies_hz,
 )
-from augerviz.errors import InputError
-from augerviz.faults import CONDITIONS, Condition, DrillState, state_batch
-from augerviz.networks import (
+from augerviz.diagnostics.networks import (
     MANIFEST_FILE,
     WEIGHTS_FILE,
     default_assets_dir,
@@ -29,7 +27,9 @@ from augerviz.networks import (
     load_networks,
     save_networks,
 )
-from augerviz.training import TrainingConfig, train_networks, training_manifest
+from augerviz.diagnostics.training import TrainingConfig, train_networks, training_manifest
+from augerviz.errors import InputError
+from augerviz.models.faults import CONDITIONS, Condition, DrillState, state_batch
 
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
@@ -147,9 +147,9 @@ def test_bad_inputs_are_refused(trained) -> None:
 @pytest.mark.parametrize(
     "module",
     [
-        "augerviz.networks",
-        "augerviz.database",
-        "augerviz.inversion",
+        "augerviz.diagnostics.networks",
+        "augerviz.diagnostics.database",
+        "augerviz.diagnostics.inversion",
         "augerviz.cli.diagnostics_train",
     ],
 )
@@ -162,7 +162,7 @@ def test_module_does_not_import_torch(module: str) -> None:
 def test_inference_does_not_import_torch() -> None:
     code = (
         "import sys\n"
-        "from augerviz.networks import load_networks\n"
+        "from augerviz.diagnostics.networks import load_networks\n"
         "bank, joint = load_networks()\n"
         "bank.probabilities(82.6, 112.4, 0.5, 1.0); joint.predict(82.6, 112.4, 0.5, 1.0)\n"
         "sys.exit(1 if 'torch' in sys.modules else 0)\n"
@@ -288,7 +288,7 @@ def test_quick_cli_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
 def test_assets_are_found_in_a_checkout_or_where_a_wheel_installs_them(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from augerviz import networks
+    from augerviz.diagnostics import networks
 
     monkeypatch.delenv("AUGERVIZ_ASSETS", raising=False)
     assert (networks.default_assets_dir() / networks.WEIGHTS_FILE).is_file()  # this checkout

@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from augerviz.errors import InputError
-from augerviz.harmonics import filter_window, gear_mesh_signal
-from augerviz.peaks import PeakPick, pick_natural_frequencies
-from augerviz.spectrum import averaged_spectrum
+from augerviz.signals.harmonics import filter_window, gear_mesh_signal
+from augerviz.signals.peaks import PeakPick, pick_natural_frequencies
+from augerviz.signals.spectrum import averaged_spectrum
 
 BAND_HZ = (2.0, 150.0)
 
@@ -267,7 +267,7 @@ def test_never_crashes_and_orders(
 def test_first_selection_takes_the_lowest_pair_above_the_threshold() -> None:
     """A long, deeply embedded auger: the third mode is stronger at the sensor than the
     second; ``selection="first"`` keeps the second (the models' observed modes)."""
-    from augerviz.peaks import pick_natural_frequencies
+    from augerviz.signals.peaks import pick_natural_frequencies
 
     f = np.arange(0.0, 300.0, 0.25)
     amp = np.full(f.size, 0.01)

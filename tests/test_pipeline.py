@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from augerviz.diagnosis import Diagnostic
-from augerviz.faults import CONDITIONS
-from augerviz.pipeline import Pipeline, RecordingSource, SyntheticSource
-from augerviz.scenarios import LIBRARY, FaultEpisode
-from augerviz.scorecard import score_timeline
-from augerviz.simulation import simulate
-from augerviz.synthesis import SignalSynthesizer
+from augerviz.diagnostics.diagnosis import Diagnostic
+from augerviz.diagnostics.pipeline import Pipeline, RecordingSource, SyntheticSource
+from augerviz.diagnostics.scorecard import score_timeline
+from augerviz.models.faults import CONDITIONS
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
+from augerviz.simulation.simulation import simulate
+from augerviz.simulation.synthesis import SignalSynthesizer
 
 KEYS = {
     "time_s",

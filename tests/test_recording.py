@@ -18,9 +18,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from augerviz import recording_validation, recording_writer
 from augerviz.errors import InputError
-from augerviz.recording import (
+from augerviz.recording import validation as recording_validation
+from augerviz.recording import writer as recording_writer
+from augerviz.recording.reader import (
     TELEMETRY_FIELDS,
     Recording,
     RecordingWriter,
@@ -31,7 +32,7 @@ from augerviz.recording import (
     validate_recording,
     write_recording,
 )
-from augerviz.recording_validation import NanRunCounter
+from augerviz.recording.validation import NanRunCounter
 
 RATE_HZ = 1000.0
 NAMES = ("lateral_x", "lateral_y", "axial")
@@ -618,7 +619,7 @@ def test_reopening_an_unchanged_file_does_not_scan_it_again(
     tmp_path: Path, monkeypatch: Any
 ) -> None:
     """The explorer's replay re-opens its file at every seek: the sample scan runs once."""
-    from augerviz import recording
+    from augerviz.recording import reader as recording
 
     path = write(tmp_path / "r.h5")
     calls: list[str] = []
@@ -650,7 +651,7 @@ def test_a_file_changed_after_validation_is_validated_again(tmp_path: Path) -> N
 def test_the_truth_format_names_the_models_conditions() -> None:
     """``TRUTH_CONDITIONS`` is frozen in the file format (version 1) and kept apart from the
     models so that reading a file does not load the solver; the two lists must agree."""
-    from augerviz.faults import CONDITIONS
-    from augerviz.recording import TRUTH_CONDITIONS
+    from augerviz.models.faults import CONDITIONS
+    from augerviz.recording.reader import TRUTH_CONDITIONS
 
     assert TRUTH_CONDITIONS == CONDITIONS

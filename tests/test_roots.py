@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from augerviz import _roots
-from augerviz.characteristic import characteristic_determinant
-from augerviz.faults import (
+from augerviz.models import _roots
+from augerviz.models.characteristic import characteristic_determinant
+from augerviz.models.faults import (
     CONDITIONS,
     Condition,
     DrillState,
@@ -18,7 +18,7 @@ from augerviz.faults import (
     natural_frequencies_hz,
     state_batch,
 )
-from augerviz.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
+from augerviz.models.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
 from beam_fixtures import random_beams
 from fe_reference import fe_from_batch
 
@@ -170,7 +170,7 @@ def test_the_count_does_not_guess_on_a_sliver_of_a_segment() -> None:
 def test_a_load_beyond_buckling_is_seen_as_unstable_modes() -> None:
     """A free-standing 4 m auger under 20 kN of compression has buckled (one mode with
     ω² < 0, two at 50 kN); 5 kN and the fault model's own loads are stable."""
-    from augerviz.roots import unstable_modes
+    from augerviz.models.roots import unstable_modes
 
     loads = [500.0, 5_000.0, 20_000.0, 50_000.0]
     batch = beam_batch(4.0, 0.0, "hard_material", 1.0, axial_load_n=np.array(loads))

@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from augerviz.rotation import rotation_runs, rpm_per_sample
+from augerviz.signals.rotation import rotation_runs, rpm_per_sample
 
 RATE = 100.0
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from augerviz.errors import InputError
-from augerviz.scenarios import LIBRARY, FaultEpisode, load_scenario
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode, load_scenario
 
 
 def test_library_covers_all_six_faults() -> None:

@@ -6,9 +6,9 @@ import hashlib
 from dataclasses import replace
 from pathlib import Path
 
-from augerviz.recording import Recording
-from augerviz.scenarios import LIBRARY, FaultEpisode
-from augerviz.simulation import simulate
+from augerviz.recording.reader import Recording
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
+from augerviz.simulation.simulation import simulate
 
 SHORT = replace(
     LIBRARY["fault_tour"],

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from augerviz.errors import InputError
-from augerviz.spectrum import (
+from augerviz.signals.spectrum import (
     averaged_spectrum,
     decimate_for_band,
     fill_dropouts,

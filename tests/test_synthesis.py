@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from augerviz.analysis import analyse_window
-from augerviz.faults import Condition, DrillState
-from augerviz.recording import Telemetry
-from augerviz.scenarios import LIBRARY, FaultEpisode, Scenario
-from augerviz.synthesis import (
+from augerviz.models.faults import Condition, DrillState
+from augerviz.recording.reader import Telemetry
+from augerviz.signals.analysis import analyse_window
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode, Scenario
+from augerviz.simulation.synthesis import (
     BLOCK_S,
     DRILL_POWER_W,
     SignalSynthesizer,
@@ -144,7 +144,7 @@ def test_steering_imposes_drill_condition_rpm_and_spot_on_ldv_and_telemetry() ->
         assert (b.condition, b.severity, b.location_m) == ("jamming", 0.9, 2.5)
         assert b.telemetry.depth_m == 1.2 and b.telemetry.auger_length_m == 3.0
         assert b.telemetry.rotation_speed_rpm < 0.3 * 30.0  # the jam stops the rotation
-    from augerviz.modes import mode_set
+    from augerviz.models.modes import mode_set
 
     modes = mode_set(state, jam.condition, len(blocks[0].frequencies_hz))
     np.testing.assert_allclose(blocks[0].frequencies_hz, modes.frequencies_hz)

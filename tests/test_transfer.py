@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from augerviz.transfer import fundamental_matrix
+from augerviz.models.transfer import fundamental_matrix
 
 
 @pytest.mark.parametrize("p", [0.0, 1.3, -2.0])

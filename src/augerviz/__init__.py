@@ -1,22 +1,19 @@
 """augerviz: the dynamics-based structural health monitoring system of a Mars drill auger tube
 as a library, commands (``augerviz …``) and a browser 3D explorer.
 
-The modules, by role (each importable on its own; nothing is imported here, so a command
-pays only for what it uses):
+One subpackage per stage of the data flow, each importing only the stages below it:
 
-- models — :mod:`~augerviz.tube`, :mod:`~augerviz.beam`, :mod:`~augerviz.transfer`,
-  :mod:`~augerviz.characteristic`, :mod:`~augerviz.roots`, :mod:`~augerviz.faults`,
-  :mod:`~augerviz.modes`, :mod:`~augerviz.closedform`, :mod:`~augerviz.calibration`;
-- signals and recordings — :mod:`~augerviz.recording`, :mod:`~augerviz.importers`,
-  :mod:`~augerviz.scenarios`, :mod:`~augerviz.synthesis`, :mod:`~augerviz.simulation`,
-  :mod:`~augerviz.harmonics`, :mod:`~augerviz.rotation`, :mod:`~augerviz.spectrum`,
-  :mod:`~augerviz.peaks`, :mod:`~augerviz.analysis`;
-- diagnostics — :mod:`~augerviz.database`, :mod:`~augerviz.networks`,
-  :mod:`~augerviz.training`, :mod:`~augerviz.inversion`, :mod:`~augerviz.limits`,
-  :mod:`~augerviz.heuristics`, :mod:`~augerviz.diagnosis`, :mod:`~augerviz.pipeline`,
-  :mod:`~augerviz.scorecard`;
-- the explorer — :mod:`~augerviz.explorer` and its ``explorer_*`` parts, :mod:`~augerviz.mesh`,
-  :mod:`~augerviz.rig`, :mod:`~augerviz.colours`.
+- :mod:`augerviz.models` — the structural dynamic models: frequencies and mode shapes of any
+  drill state, nominal or faulty;
+- :mod:`augerviz.recording` — the HDF5 v1 recording format, its reader, writer and importers;
+- :mod:`augerviz.signals` — gear-mesh harmonics, spectra and the natural-frequency picks;
+- :mod:`augerviz.simulation` — synthetic drilling scenarios and their LDV + telemetry;
+- :mod:`augerviz.diagnostics` — networks, heuristics, the telemetry system, the fused
+  decision and the SHM loop;
+- :mod:`augerviz.explorer` — the viser app; :mod:`augerviz.cli` — the commands.
+
+Nothing is imported here, and each stage loads its modules on first use, so a command pays
+only for what it uses.
 """
 
 __version__ = "0.1.0"

@@ -61,10 +61,10 @@ def _print_scorecard(scores: dict[str, Any]) -> None:
 def _diagnose(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from augerviz.limits import load_limits
-    from augerviz.networks import load_networks
-    from augerviz.pipeline import Pipeline, RecordingSource
-    from augerviz.scorecard import score_timeline
+    from augerviz.diagnostics.limits import load_limits
+    from augerviz.diagnostics.networks import load_networks
+    from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+    from augerviz.diagnostics.scorecard import score_timeline
 
     if not (math.isfinite(args.window) and 1.0 <= args.window <= 600.0):
         raise InputError(f"window = {args.window}: must be between 1 and 600 s")

@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _cached(path: Path, spec: Any) -> Any:
     """The database at ``path`` if it was sampled with ``spec`` for the current model."""
-    from augerviz.database import model_constants, read_database, read_model_constants
+    from augerviz.diagnostics.database import model_constants, read_database, read_model_constants
 
     if not path.is_file():
         return None
@@ -68,15 +68,12 @@ def _cached(path: Path, spec: Any) -> Any:
 
 
 def _train(args: argparse.Namespace) -> int:
-    import torch
-
-    from augerviz.database import build_database, write_database
-    from augerviz.networks import default_assets_dir, save_networks
-    from augerviz.training import presets, train_networks, training_manifest
+    from augerviz.diagnostics.database import build_database, write_database
+    from augerviz.diagnostics.networks import default_assets_dir, save_networks
+    from augerviz.diagnostics.training import presets, train_networks, training_manifest
 
     if args.seed < 0:
         raise InputError(f"seed = {args.seed}: must be ≥ 0")
-    torch.set_num_threads(1)
     preset = "quick" if args.quick else "full"
     spec, config = presets(args.seed)[preset]
     out = args.out or (Path("build/networks-quick") if args.quick else default_assets_dir())

@@ -53,7 +53,7 @@ def _serve(args: argparse.Namespace) -> int:
         args.recording = args.recordings / DEFAULT_RECORDING
     if not 0 <= args.port <= 65535:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
-    from augerviz.explorer import ExplorerApp
+    from augerviz.explorer.app import ExplorerApp
 
     app = ExplorerApp(
         args.host, args.port, recording=args.recording, recordings_dir=args.recordings

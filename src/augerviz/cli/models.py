@@ -104,7 +104,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _parameters(values: dict[str, Any]) -> tuple[Any, Any]:
     """``DrillState`` and ``Condition`` from flag-named values (``None`` = default)."""
-    from augerviz.faults import LOCATED_CONDITIONS, Condition, DrillState
+    from augerviz.models.faults import LOCATED_CONDITIONS, Condition, DrillState
 
     fault = values.get("fault")
     if fault is None:
@@ -155,7 +155,7 @@ def _resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[s
     compression = float(batch.segment_compression_n[row, 0])
     strength = condition.severity
     if condition.kz_n_per_m is not None or condition.bz_nm_per_rad is not None:
-        from augerviz.faults import REFERENCE_KAPPA_N_PER_M, severity_from_spring
+        from augerviz.models.faults import REFERENCE_KAPPA_N_PER_M, severity_from_spring
 
         strength = float(severity_from_spring(kz, REFERENCE_KAPPA_N_PER_M))
     return {
@@ -174,7 +174,7 @@ def _resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[s
 
 
 def _frequencies(args: argparse.Namespace) -> int:
-    from augerviz.faults import batch_frequencies_hz, beam_batch
+    from augerviz.models.faults import batch_frequencies_hz, beam_batch
 
     if args.modes < 1 or args.modes > 12:
         raise InputError(f"modes = {args.modes}: must be between 1 and 12")
@@ -198,7 +198,7 @@ def _refuse_buckled(batch: Any, path: Path | None = None, lines: list[int] | Non
     """One-line error if a beam buckles under its axial load (it has no natural frequencies)."""
     import numpy as np
 
-    from augerviz.roots import unstable_modes
+    from augerviz.models.roots import unstable_modes
 
     unstable = unstable_modes(batch)
     if not unstable.any():
@@ -234,7 +234,7 @@ def _batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
 
 
 def _frequencies_batch(args: argparse.Namespace) -> int:
-    from augerviz.faults import batch_frequencies_hz, beam_batch
+    from augerviz.models.faults import batch_frequencies_hz, beam_batch
 
     if not args.json:
         raise InputError("--batch prints JSON lines; add --json")
@@ -303,8 +303,8 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
-    from augerviz.calibration import calibrate
-    from augerviz.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
+    from augerviz.models.calibration import calibrate
+    from augerviz.models.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
 
     cal = calibrate()
     table = [

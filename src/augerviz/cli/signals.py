@@ -60,8 +60,8 @@ def _progress(label: str) -> Any:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from augerviz.scenarios import LIBRARY, load_scenario
-    from augerviz.simulation import simulate
+    from augerviz.simulation.scenarios import LIBRARY, load_scenario
+    from augerviz.simulation.simulation import simulate
 
     if args.all:
         RECORDINGS_DIR.mkdir(exist_ok=True)
@@ -81,8 +81,8 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _spectrum(args: argparse.Namespace) -> int:
-    from augerviz.analysis import analyse_window
-    from augerviz.recording import Recording
+    from augerviz.recording.reader import Recording
+    from augerviz.signals.analysis import analyse_window
 
     if not (math.isfinite(args.window) and args.window > 0):
         raise InputError(f"window = {args.window}: must be > 0 s")

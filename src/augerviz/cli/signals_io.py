@@ -209,7 +209,7 @@ def _print_summary(s: dict[str, Any]) -> None:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from augerviz.recording import Recording
+    from augerviz.recording.reader import Recording
 
     with Recording.open(args.file) as recording:
         summary = _summary(recording)
@@ -224,7 +224,7 @@ def _import(args: argparse.Namespace) -> int:
     import numpy as np
 
     from augerviz.errors import InputError
-    from augerviz.importers import ImportOptions, import_csv, import_uff58
+    from augerviz.recording.importers import ImportOptions, import_csv, import_uff58
 
     options = ImportOptions(
         sensor_position_m=args.sensor_position,

@@ -1,0 +1,111 @@
+"""Diagnostic events and the fused decision (Sec. III.D.4, IV.C).
+
+Every event is one JSON object with a stable schema (other tools script against it):
+
+``time_s``, ``source`` (``signal``, ``telemetry`` or ``fused``), ``depth_m``, ``f1_hz`` and
+``f2_hz`` (null where the source has none), ``probabilities`` (condition → 0–1, one entry per
+condition; for ``signal``, one such mapping per method: ``network`` — the paper's
+per-condition networks, ``joint`` — the calibrated joint classifier, ``filtered`` — the
+networks after the heuristic filter), ``condition`` (the decided one), ``rules`` (which fired)
+and ``degraded`` (true when data gaps or LDV dropout weakened it).
+
+Fusion (every telemetry sample, :func:`fuse`): with the signal system's latest filtered
+probabilities (a result older than one window counts as absent), a fault the telemetry also
+sees is the noisy-OR of both, one it does not see counts at half weight.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+
+from augerviz.json_values import finite_or_none
+from augerviz.models.faults import CONDITIONS
+
+__all__ = ["DECISION_PROBABILITY", "Diagnostic", "decide", "fuse"]
+
+#: A fault whose probability reaches this is the decided condition.
+DECISION_PROBABILITY = 0.5
+#: Weight of a signal-only fault while the telemetry is quiet (a certain signal diagnosis,
+#: p = 1, still decides alone).
+UNCONFIRMED_WEIGHT = 0.5
+SOURCES = ("signal", "telemetry", "fused")
+
+
+def decide(probabilities: dict[str, float], threshold: float = DECISION_PROBABILITY) -> str:
+    """The most probable fault if it reaches ``threshold``, else nominal."""
+    fault = max(CONDITIONS[1:], key=lambda c: probabilities.get(c, 0.0))
+    return fault if probabilities.get(fault, 0.0) >= threshold else "nominal"
+
+
+def fuse(
+    signal: dict[str, float] | None,
+    telemetry: dict[str, float],
+    telemetry_degraded: bool = False,
+) -> dict[str, float]:
+    """The fused fault probabilities (nominal is 1 − the largest).
+
+    A fault the telemetry system sees is corroborated: noisy-OR of both systems (either may
+    see it first; the telemetry one at once). A fault the telemetry does not see is the
+    signal system's alone and, with the telemetry quiet, counts at :data:`UNCONFIRMED_WEIGHT`
+    — the BC system as "an additional heuristic filter for the dynamics-based diagnostics"
+    (Sec. IV.C). With the telemetry degraded (gaps), the signal counts in full.
+    """
+    out = {}
+    for c in CONDITIONS[1:]:
+        s = 0.0 if signal is None else signal.get(c, 0.0)
+        t = telemetry.get(c, 0.0)
+        if t > 0.0:
+            out[c] = 1.0 - (1.0 - s) * (1.0 - t)
+        elif telemetry_degraded:
+            out[c] = s
+        else:
+            out[c] = UNCONFIRMED_WEIGHT * s
+    return {"nominal": 1.0 - max(out.values()), **out}
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One diagnostic event (see the module docstring for the JSON schema)."""
+
+    time_s: float
+    source: str
+    depth_m: float | None
+    f1_hz: float | None
+    f2_hz: float | None
+    probabilities: dict[str, Any]
+    condition: str
+    rules: tuple[str, ...]
+    degraded: bool
+
+    def __post_init__(self) -> None:
+        if self.source not in SOURCES:
+            raise ValueError(f"source {self.source!r} is not one of {SOURCES}")
+
+    def method_probabilities(self, method: str | None = None) -> dict[str, float]:
+        """The flat condition → probability mapping (a signal event's ``method``)."""
+        if self.source == "signal":
+            return self.probabilities[method or "filtered"]
+        return self.probabilities
+
+    def to_dict(self) -> dict[str, Any]:
+        def clean(p: dict[str, Any]) -> dict[str, Any]:
+            return {
+                k: clean(v) if isinstance(v, dict) else round(float(v), 6) for k, v in p.items()
+            }
+
+        return {
+            "time_s": round(float(self.time_s), 6),
+            "source": self.source,
+            "depth_m": finite_or_none(self.depth_m),
+            "f1_hz": finite_or_none(self.f1_hz),
+            "f2_hz": finite_or_none(self.f2_hz),
+            "probabilities": clean(self.probabilities),
+            "condition": self.condition,
+            "rules": list(self.rules),
+            "degraded": bool(self.degraded),
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())

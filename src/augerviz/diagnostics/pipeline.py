@@ -1,0 +1,336 @@
+"""The automation loop of Sec. III.D.4: sources in, diagnostic events out.
+
+A source yields :class:`Chunk` s — a stretch of LDV samples and the telemetry rows in it — from
+a recording being replayed (:class:`RecordingSource`, at any speed or as fast as possible) or
+a live synthetic stream (:class:`SyntheticSource`). The :class:`Pipeline` buffers the LDV and
+every analysis window (default 20 s) runs the signal-based system: harmonic filter, peak
+picking (:mod:`augerviz.signals.analysis`), the per-condition networks and the joint classifier
+(:mod:`augerviz.diagnostics.networks`), the heuristic filter
+(:mod:`augerviz.diagnostics.heuristics`). Every telemetry
+sample (2 s) runs the telemetry system (:mod:`augerviz.diagnostics.limits`) and the fused decision
+(:mod:`augerviz.diagnostics.diagnosis`). Subscribers — the explorer, a drill-executive stand-in
+that logs
+JSON lines, the scorecard — receive every event.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
+from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
+from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, TelemetryMonitor
+from augerviz.models.faults import CONDITIONS
+from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
+from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
+
+__all__ = ["Chunk", "Pipeline", "RecordingSource", "Source", "SyntheticSource"]
+
+FloatArray = NDArray[np.float64]
+_TELEMETRY_FIELDS = tuple(f.name for f in fields(TelemetrySample))
+#: Blocks a live synthetic stream keeps (its truth and model frequencies, ~48 kB each).
+LIVE_BLOCKS_KEPT = 64
+#: A signal result older than this many windows no longer enters the fused decision.
+STALE_WINDOWS = 1.0
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """LDV samples starting at ``start_time_s`` and the telemetry rows of the same span."""
+
+    start_time_s: float
+    samples: FloatArray
+    telemetry: tuple[TelemetrySample, ...]
+
+
+class Source(Protocol):
+    """What the pipeline consumes: the stream's parameters and its chunks."""
+
+    sample_rate_hz: float
+    channel_names: tuple[str, ...]
+    sensor_position_m: float
+    gear_teeth: int
+
+    def chunks(self) -> Iterator[Chunk]: ...
+
+
+class RecordingSource:
+    """Replay a recording in 2 s chunks, streamed window by window from the file."""
+
+    def __init__(self, path: str | Path, chunk_s: float = 2.0, start_s: float | None = None):
+        self.path = Path(path)
+        with Recording.open(self.path) as rec:  # validates once, up front
+            self.info: RecordingInfo = rec.info
+            self.telemetry: Telemetry = rec.telemetry
+            self.truth: Truth | None = rec.truth
+        self.sample_rate_hz = self.info.sample_rate_hz
+        self.channel_names = tuple(self.info.channel_names)
+        self.sensor_position_m = self.info.sensor_position_m
+        self.gear_teeth = self.info.gear_teeth
+        self.chunk_s = chunk_s
+        self.start_s = self.info.start_time_s if start_s is None else start_s
+
+    @property
+    def duration_s(self) -> float:
+        return self.info.duration_s
+
+    def chunks(self) -> Iterator[Chunk]:
+        rate = self.sample_rate_hz
+        step = max(1, round(self.chunk_s * rate))
+        t_tel = self.telemetry.time_s
+        with Recording.open(self.path) as rec:
+            first = max(0, round((self.start_s - self.info.start_time_s) * rate))
+            for i in range(first, self.info.n_samples, step):
+                stop = min(i + step, self.info.n_samples)
+                t0 = self.info.start_time_s + i / rate
+                t1 = self.info.start_time_s + stop / rate
+                if stop == self.info.n_samples:
+                    t1 = math.inf
+                idx = np.flatnonzero((t_tel >= t0) & (t_tel < t1))
+                yield Chunk(
+                    t0, rec.read_samples(i, stop), tuple(self.telemetry.row(int(k)) for k in idx)
+                )
+
+
+class SyntheticSource:
+    """A live synthetic stream: the generator's blocks, optionally steered by a callback
+    returning a :class:`~augerviz.simulation.synthesis.Steering` (the explorer's sliders) for each
+    block."""
+
+    def __init__(
+        self,
+        synthesizer: Any,
+        steer: Callable[[], Any] | None = None,
+        n_blocks: int | None = None,
+        keep_blocks: int | None = None,
+    ):
+        sc = synthesizer.scenario
+        self.synthesizer = synthesizer
+        self.steer = steer
+        self.n_blocks = n_blocks
+        self.sample_rate_hz = sc.sample_rate_hz
+        self.channel_names = tuple(sc.channel_names)
+        self.sensor_position_m = sc.sensor_position_m
+        self.gear_teeth = sc.gear_teeth
+        # A finite stream keeps all its blocks; a live one (hours) only the latest.
+        if keep_blocks is None and n_blocks is None:
+            keep_blocks = LIVE_BLOCKS_KEPT
+        self.blocks: deque[Any] = deque(maxlen=keep_blocks)
+
+    def chunks(self) -> Iterator[Chunk]:
+        i = 0
+        while self.n_blocks is None or i < self.n_blocks:
+            block = self.synthesizer.block(i, self.steer() if self.steer else None)
+            self.blocks.append(block)
+            row = TelemetrySample(*(getattr(block.telemetry, f) for f in _TELEMETRY_FIELDS))
+            yield Chunk(block.start_time_s, block.samples, (row,))
+            i += 1
+
+
+def _uniform(probability: float = 1.0) -> dict[str, float]:
+    return {c: (probability if c == "nominal" else 0.0) for c in CONDITIONS}
+
+
+class Pipeline:
+    """The diagnostic module: feed chunks in time order, subscribers get every event."""
+
+    def __init__(
+        self,
+        *,
+        sample_rate_hz: float,
+        channel_names: tuple[str, ...],
+        sensor_position_m: float,
+        gear_teeth: int = 90,
+        window_s: float = DEFAULT_WINDOW_S,
+        networks: tuple[Any, Any] | None = None,
+        limits: TelemetryLimits | None = None,
+        heuristics: HeuristicRules | None = None,
+        kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+    ) -> None:
+        if not (math.isfinite(window_s) and window_s > 0):
+            raise ValueError(f"window_s = {window_s}: must be > 0")
+        self.rate_hz = sample_rate_hz
+        self.channel_names = channel_names
+        self.sensor_position_m = sensor_position_m
+        self.gear_teeth = gear_teeth
+        self.window_samples = max(16, round(window_s * sample_rate_hz))
+        self.window_s = self.window_samples / sample_rate_hz
+        self.bank, self.joint = networks if networks is not None else (None, None)
+        self.monitor = TelemetryMonitor(limits)
+        self.heuristics = heuristics
+        self.kd = kd_n_per_m2
+        self._subscribers: list[Callable[[Diagnostic], None]] = []
+        self._buffer: list[FloatArray] = []
+        self._buffered = 0
+        self._buffer_start: float | None = None
+        self._rows: list[TelemetrySample] = []
+        self.last_telemetry: TelemetryDiagnosis | None = None
+        self.last_signal: Diagnostic | None = None
+        self.last_analysis: WindowAnalysis | None = None
+
+    @classmethod
+    def for_source(cls, source: Source, **kwargs: Any) -> Pipeline:
+        return cls(
+            sample_rate_hz=source.sample_rate_hz,
+            channel_names=source.channel_names,
+            sensor_position_m=source.sensor_position_m,
+            gear_teeth=source.gear_teeth,
+            **kwargs,
+        )
+
+    def subscribe(self, callback: Callable[[Diagnostic], None]) -> None:
+        self._subscribers.append(callback)
+
+    def _emit(self, event: Diagnostic, out: list[Diagnostic]) -> None:
+        out.append(event)
+        for callback in self._subscribers:
+            callback(event)
+
+    def feed(self, chunk: Chunk) -> list[Diagnostic]:
+        """Process one chunk; returns (and publishes) the events it produced."""
+        out: list[Diagnostic] = []
+        for row in chunk.telemetry:
+            self._telemetry_event(row, out)
+        if chunk.samples.size:
+            if self._buffer_start is None:
+                self._buffer_start = chunk.start_time_s
+            self._buffer.append(np.asarray(chunk.samples, float))
+            self._buffered += chunk.samples.shape[0]
+        while self._buffered >= self.window_samples:
+            data = np.concatenate(self._buffer)
+            window, rest = data[: self.window_samples], data[self.window_samples :]
+            start = float(self._buffer_start)  # type: ignore[arg-type]
+            self._buffer = [rest] if rest.size else []
+            self._buffered = rest.shape[0]
+            self._buffer_start = start + self.window_s
+            self._signal_event(window, start, out)
+        return out
+
+    def _telemetry_table(self) -> Telemetry:
+        return Telemetry.from_rows(self._rows)
+
+    def _telemetry_event(self, row: TelemetrySample, out: list[Diagnostic]) -> None:
+        self._rows.append(row)
+        keep = 4 * self.window_s
+        while len(self._rows) > 2 and self._rows[0].time_s < row.time_s - keep:
+            self._rows.pop(0)
+        diag = self.monitor.update(row)
+        self.last_telemetry = diag
+        self._emit(
+            Diagnostic(
+                row.time_s,
+                "telemetry",
+                row.depth_m,
+                None,
+                None,
+                diag.probabilities,
+                diag.condition,
+                diag.rules,
+                diag.degraded,
+            ),
+            out,
+        )
+        signal = self.last_signal
+        fresh = signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
+        fused = fuse(
+            signal.probabilities["filtered"] if fresh else None,
+            diag.probabilities,
+            diag.degraded,
+        )
+        rules = tuple(f"telemetry:{r}" for r in diag.rules)
+        if fresh:
+            rules += (f"signal:{signal.condition}",)  # type: ignore[union-attr]
+        else:
+            rules += ("signal:none",)
+        degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
+        self._emit(
+            Diagnostic(
+                row.time_s,
+                "fused",
+                row.depth_m,
+                signal.f1_hz if fresh else None,  # type: ignore[union-attr]
+                signal.f2_hz if fresh else None,  # type: ignore[union-attr]
+                fused,
+                decide(fused),
+                rules,
+                degraded,
+            ),
+            out,
+        )
+
+    def _signal_event(self, window: FloatArray, start_s: float, out: list[Diagnostic]) -> None:
+        if not self._rows:
+            return
+        analysis = analyse_window(
+            window,
+            self.rate_hz,
+            start_s,
+            self._telemetry_table(),
+            channel_names=self.channel_names,
+            sensor_position_m=self.sensor_position_m,
+            gear_teeth=self.gear_teeth,
+            kd_n_per_m2=self.kd,
+        )
+        self.last_analysis = analysis
+        r = analysis.reading
+        usable = all(
+            math.isfinite(v) for v in (analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m)
+        )
+        if usable and self.bank is not None:
+            network = self.bank.probabilities(
+                analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m
+            )
+            joint = self.joint.predict(
+                analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m
+            ).probabilities
+        else:
+            network, joint = _uniform(), _uniform()
+        filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
+        rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
+        if not usable:
+            rules += ("no_frequencies",)
+        event = Diagnostic(
+            analysis.time_s,
+            "signal",
+            r.depth_m,
+            analysis.f1_hz,
+            analysis.f2_hz,
+            {"network": network, "joint": joint, "filtered": filtered},
+            decide(filtered),
+            rules,
+            analysis.degraded or not usable,
+        )
+        self.last_signal = event
+        self._emit(event, out)
+
+    def run(
+        self,
+        source: Source,
+        speed: float | None = None,
+        progress: Callable[[float], None] | None = None,
+    ) -> list[Diagnostic]:
+        """Consume a whole source. ``speed``: real-time factor (``None``: as fast as
+        possible); ``progress`` gets each chunk's start time."""
+        events: list[Diagnostic] = []
+        wall0 = time.monotonic()
+        t0: float | None = None
+        for chunk in source.chunks():
+            if speed is not None:
+                t0 = chunk.start_time_s if t0 is None else t0
+                lag = (chunk.start_time_s - t0) / speed - (time.monotonic() - wall0)
+                if lag > 0:
+                    time.sleep(lag)
+            events.extend(self.feed(chunk))
+            if progress is not None:
+                progress(chunk.start_time_s)
+        return events

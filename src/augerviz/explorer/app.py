@@ -1,0 +1,260 @@
+"""The browser explorer: a viser app showing the auger tube, its modes and its frequencies.
+
+Every browser tab is its own :class:`ExplorerSession` with its own GUI (``client.gui``) and
+scene (``client.scene``): two people on one server never move each other's sliders. A
+session's callbacks only read the controls, call the library
+(:func:`~augerviz.models.faults.natural_frequencies_hz`, :func:`~augerviz.models.modes.mode_set`)
+and set
+handle properties; a background thread per session animates the chosen mode shape.
+
+Roles (viser-like split):
+
+- :mod:`augerviz.explorer.controls` — the GUI elements and their values (:class:`Settings`);
+- :mod:`augerviz.explorer.scene` — the 3D scene, the animation thread and its fast path;
+- :mod:`augerviz.explorer.plots` — the uPlot charts and the spectrum / diagnostics hooks;
+- :mod:`augerviz.explorer.session` — one tab (:class:`ExplorerSession`) and the
+  :class:`Driver` extension point;
+- this module — the app (:class:`ExplorerApp`) and the default modes.
+
+Modes. The *Mode* dropdown lists the registered drivers (:func:`default_drivers`), one at a
+time driving the session:
+
+- ``Explore`` (:class:`ExploreDriver`): sliders → models only;
+- ``Synthetic`` (:class:`~augerviz.explorer.synthetic.SyntheticDriver`): a live synthetic
+  LDV + telemetry stream from the sliders through the whole pipeline, savable as a recording;
+- ``Replay`` (:class:`~augerviz.explorer.replay.ReplayDriver`): a recording from
+  ``recordings/`` or uploaded, played through the pipeline (play, pause, speed, seek);
+- ``Training`` (:class:`~augerviz.explorer.quiz.TrainingDriver`): diagnose a hidden scenario.
+
+A driver implements :class:`Driver`; it gets the session
+(:meth:`ExplorerSession.set_fault_colours`, :meth:`ExplorerSession.apply_reading`,
+:meth:`ExplorerSession.notify`, ``session.plots``, ``session.controls``) and a ``tick(dt)``
+from the animation thread. A session creates each driver once, on first use, and keeps it
+(its state — a loaded recording, a quiz score — survives switching modes).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import warnings
+from collections.abc import Mapping
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.errors import InputError
+from augerviz.explorer.controls import (
+    LABELS,
+    READOUT_LINE,
+    Settings,
+    format_frequency_line,
+    parse_readout,
+)
+from augerviz.explorer.mesh import TubeResolution
+from augerviz.explorer.quiz import TrainingDriver
+from augerviz.explorer.replay import ReplayDriver
+from augerviz.explorer.session import (
+    DEFAULT_FRAME_RATE_HZ,
+    Driver,
+    DriverFactory,
+    ExploreDriver,
+    ExplorerSession,
+    ModelView,
+)
+from augerviz.explorer.stream import StreamContext
+from augerviz.explorer.synthetic import SyntheticDriver
+
+__all__ = [
+    "LABELS",
+    "READOUT_LINE",
+    "Driver",
+    "ExploreDriver",
+    "ExplorerApp",
+    "ExplorerSession",
+    "ModelView",
+    "ReplayDriver",
+    "Settings",
+    "StreamContext",
+    "SyntheticDriver",
+    "TrainingDriver",
+    "default_drivers",
+    "format_frequency_line",
+    "parse_readout",
+]
+
+
+def default_drivers(context: StreamContext | None = None) -> dict[str, DriverFactory]:
+    """The four modes, sharing ``context`` (recordings directory, networks)."""
+    ctx = context or StreamContext()
+    return {
+        "Explore": ExploreDriver,
+        "Synthetic": partial(SyntheticDriver, ctx),
+        "Replay": partial(ReplayDriver, ctx),
+        "Training": partial(TrainingDriver, ctx),
+    }
+
+
+class ExplorerApp:
+    """The explorer server. ``start()`` / ``stop()``, or ``serve_forever()`` (Ctrl-C stops).
+
+    ``drivers`` maps *Mode* names to driver factories (default: :func:`default_drivers`,
+    Explore, Synthetic, Replay and Training). ``recordings_dir`` is listed by the Replay mode
+    and receives saved synthetic sessions; ``recording`` (``augerviz serve --recording``) is
+    preselected there and makes Replay the mode a new tab starts in (unless
+    ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
+    trained networks (they load once, on first use, from ``assets/``).
+    """
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        *,
+        recording: str | Path | None = None,
+        drivers: Mapping[str, DriverFactory] | None = None,
+        resolution: TubeResolution | None = None,
+        initial: Settings | None = None,
+        frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+        verbose: bool = False,
+        recordings_dir: str | Path = "recordings",
+        initial_mode: str | None = None,
+        use_networks: bool = True,
+    ) -> None:
+        if recording is not None and not Path(recording).is_file():
+            raise InputError(f"recording {str(recording)!r}: no such file")
+        self.host, self._port = host, port
+        self.recording = None if recording is None else Path(recording)
+        self.context = StreamContext(Path(recordings_dir), self.recording, use_networks)
+        self.drivers: dict[str, DriverFactory] = (
+            default_drivers(self.context) if drivers is None else dict(drivers)
+        )
+        if not self.drivers:
+            raise InputError("drivers: at least one mode is needed")
+        if initial_mode is None and self.recording is not None and "Replay" in self.drivers:
+            initial_mode = "Replay"
+        if initial_mode is not None and initial_mode not in self.drivers:
+            raise InputError(
+                f"mode {initial_mode!r} is unknown; choose one of {', '.join(self.drivers)}"
+            )
+        self.initial_mode = initial_mode
+        self.resolution = resolution
+        self.initial = initial
+        self.frame_rate_hz = frame_rate_hz
+        self.verbose = verbose
+        self.server: Any = None
+        self._sessions: dict[int, ExplorerSession] = {}
+        self._lock = threading.Lock()
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def start(self) -> ExplorerApp:
+        import viser
+
+        if self.server is not None:
+            return self
+        # A session's animation / plot thread may finish one last update while its browser
+        # disconnects; viser warns about each such write, which here is expected.
+        warnings.filterwarnings(
+            "ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning
+        )
+        server = viser.ViserServer(host=self.host, port=self._port, verbose=self.verbose)
+        server.initial_camera.position = (-1.3, -1.7, 0.75)
+        server.initial_camera.look_at = (0.0, 0.0, 0.05)
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(self._disconnect)
+        self.server = server
+        return self
+
+    def stop(self) -> None:
+        with self._lock:
+            sessions = list(self._sessions.values())
+            self._sessions.clear()
+        for session in sessions:
+            session.close()
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+
+    def __enter__(self) -> ExplorerApp:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def serve_forever(self) -> None:
+        """Start, print the URL and serve until Ctrl-C (then stop cleanly and return)."""
+        try:
+            self.start()
+            print(f"augerviz explorer: {self.url}  (Ctrl-C to stop)", flush=True)
+            while True:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            print("augerviz explorer: stopping", flush=True)
+        finally:
+            self.stop()
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port()) if self.server is not None else self._port
+
+    @property
+    def url(self) -> str:
+        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        return f"http://{host}:{self.port}"
+
+    # ------------------------------------------------------------------ sessions
+
+    def _connect(self, client: Any) -> None:
+        client.gui.configure_theme(control_width="large", show_share_button=False)
+        session = ExplorerSession(
+            client,
+            self.drivers,
+            self.resolution,
+            self.initial,
+            self.frame_rate_hz,
+            initial_mode=self.initial_mode,
+        )
+        with self._lock:
+            self._sessions[client.client_id] = session
+
+    def _disconnect(self, client: Any) -> None:
+        with self._lock:
+            session = self._sessions.pop(client.client_id, None)
+        if session is not None:
+            session.close()
+
+    @property
+    def sessions(self) -> dict[int, ExplorerSession]:
+        """Live sessions by viser client id (a copy)."""
+        with self._lock:
+            return dict(self._sessions)
+
+    def session(self, client_id: int) -> ExplorerSession:
+        try:
+            return self.sessions[client_id]
+        except KeyError:
+            raise InputError(f"client {client_id}: no such session") from None
+
+    def wait_for_sessions(self, n: int, timeout: float = 10.0) -> list[ExplorerSession]:
+        """Block until at least ``n`` sessions exist (for tests and benchmarks)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            sessions = self.sessions
+            if len(sessions) >= n:
+                return [sessions[k] for k in sorted(sessions)]
+            time.sleep(0.02)
+        raise TimeoutError(f"{len(self.sessions)} of {n} sessions after {timeout} s")
+
+    def set_fault_colours(
+        self,
+        client_id: int | ExplorerSession,
+        probabilities: Mapping[str, float],
+        location_m: float | None = None,
+    ) -> NDArray[np.uint8]:
+        """Pipeline entry point: colour one session's tube by condition probabilities."""
+        session = client_id if isinstance(client_id, ExplorerSession) else self.session(client_id)
+        return session.set_fault_colours(probabilities, location_m)

@@ -1,0 +1,393 @@
+"""The explorer's *Replay* mode: a recording played through the monitoring pipeline.
+
+The recording comes from ``recordings/`` (the dropdown lists its ``*.h5``; the file given to
+``augerviz serve --recording`` is preselected and opened first) or is uploaded from the
+browser. Play, pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
+pipeline at that time (a new :class:`~augerviz.diagnostics.pipeline.RecordingSource` with
+``start_s``
+and a new :class:`~augerviz.diagnostics.pipeline.Pipeline`). As it plays, the drawn drill follows
+the
+telemetry (depth, auger length, rotation; the modes are recomputed for the drawn tube), the
+tube colours follow the fused probabilities — localised mid-embedded, since a real diagnosis
+does not know where a jam is (the recording's truth location is not used) — and the plots
+show the current window's spectrum and the diagnostics timeline, with the truth if the
+recording has one.
+
+Bad input never stops the server: a file that is not a valid recording (selected or
+uploaded) gives a notification with the reader's one-line error in that browser only.
+Uploads go to a private temporary directory (never into ``recordings/``), are validated
+there and deleted when the session ends; uploads above :data:`MAX_UPLOAD_BYTES` are refused
+as soon as the browser announces them (before they are buffered) and again on arrival.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.errors import InputError
+from augerviz.explorer.stream import (
+    DiagnosisFeed,
+    PlayerDriver,
+    Stream,
+    StreamContext,
+    StreamPlayer,
+)
+from augerviz.explorer.uploads import (
+    MAX_UPLOAD_BYTES,
+    UploadStore,
+    install_upload_guard,
+    refusal,
+)
+
+if TYPE_CHECKING:
+    from augerviz.explorer.session import ExplorerSession
+
+__all__ = ["MAX_UPLOAD_BYTES", "REPLAY_LABELS", "ReplayDriver", "list_recordings"]
+
+#: Labels of the Replay GUI elements (tests find them by these).
+REPLAY_LABELS = {
+    "recording": "Recording",
+    "upload": "Upload recording",
+    "play": "Play",
+    "pause": "Pause",
+    "speed": "Replay speed (×)",
+    "time": "Time (s)",
+}
+_NONE = "(no recordings)"
+
+
+def list_recordings(directory: str | Path) -> list[Path]:
+    """The ``*.h5`` files of ``directory`` (sorted; hidden and temporary files skipped)."""
+    base = Path(directory)
+    if not base.is_dir():
+        return []
+    return sorted(p for p in base.glob("*.h5") if p.is_file() and not p.name.startswith("."))
+
+
+class ReplayDriver(PlayerDriver):
+    """Replay mode of one session (see the module docstring)."""
+
+    def __init__(self, context: StreamContext) -> None:
+        self.context = context
+        self._session: ExplorerSession | None = None
+        self._lock = threading.RLock()
+        self._paths: dict[str, Path] = {}
+        self.uploads = UploadStore()
+        self._player: StreamPlayer | None = None
+        self.source: RecordingSource | None = None
+        self.label: str | None = None
+        self._resume_s: float | None = None
+        self.feed: DiagnosisFeed | None = None
+        self.gui: dict[str, Any] = {}
+        self.guarded = False
+
+    # ------------------------------------------------------------------ Driver
+
+    def start(self, session: ExplorerSession) -> None:
+        self._session = session
+        session.controls.set_layout(follow_drill=True, show_faults=False)
+        if not self.gui:
+            self.feed = DiagnosisFeed(session, follow_reading=True)
+            self._build(session)
+        self.gui["folder"].visible = True
+        self.refresh()
+        if self.source is None:
+            first = self._preselected()
+            if first is not None:
+                self.select(first)
+        elif self._resume_s is not None:
+            self._start_player(self._resume_s, playing=False)
+        self._show_status()
+
+    def stop(self) -> None:
+        with self._lock:
+            player, self._player = self._player, None
+        if player is not None:
+            self._resume_s = player.position_s
+            player.stop()
+        self._hide_folder()
+
+    def close(self) -> None:
+        self.stop()
+        self.uploads.close()
+
+    # ------------------------------------------------------------------ GUI
+
+    def _build(self, session: ExplorerSession) -> None:
+        gui, L = session.client.gui, REPLAY_LABELS
+        with gui.add_folder("Replay", order=session.controls.driver_order) as folder:
+            self.gui["folder"] = folder
+            self.gui["recording"] = gui.add_dropdown(
+                L["recording"],
+                (_NONE,),
+                hint="Recordings (*.h5) in recordings/, and the ones you uploaded.",
+            )
+            self.gui["upload"] = gui.add_upload_button(
+                L["upload"],
+                icon="upload",
+                mime_type=".h5,.hdf5,application/x-hdf5",
+                hint=f"An augerviz recording (HDF5), at most {MAX_UPLOAD_BYTES / 1e6:.0f} MB; "
+                "kept for this browser tab only.",
+            )
+            self.gui["play"] = gui.add_button(L["play"], icon="player-play")
+            self.gui["pause"] = gui.add_button(L["pause"], icon="player-pause", disabled=True)
+            self.gui["speed"] = gui.add_slider(L["speed"], 1.0, 100.0, 1.0, 10.0)
+            self.gui["time"] = gui.add_slider(
+                L["time"], 0.0, 1.0, 1.0, 0.0, hint="Seek: the pipeline restarts here."
+            )
+            self.gui["status"] = gui.add_markdown("")
+        self.gui["recording"].on_update(self._on_choice)
+        self.gui["upload"].on_upload(self._on_upload)
+        self.gui["play"].on_click(lambda _e: self.play())
+        self.gui["pause"].on_click(lambda _e: self.pause())
+        self.gui["speed"].on_update(self._on_speed)
+        self.gui["time"].on_update(self._on_time)
+        self.guarded = install_upload_guard(
+            gui, self.gui["upload"], MAX_UPLOAD_BYTES, self._refuse_size
+        )
+
+    def _on_choice(self, event: Any) -> None:
+        if event.client is not None:  # a user's choice, not ours
+            self.select(str(self.gui["recording"].value))
+
+    def _on_upload(self, _event: Any) -> None:
+        uploaded = self.gui["upload"].value
+        self.upload(uploaded.name, uploaded.content)
+
+    def _on_speed(self, _event: Any) -> None:
+        player = self._player
+        if player is not None:
+            player.speed = float(self.gui["speed"].value)
+        self._show_status()
+
+    def _on_time(self, event: Any) -> None:
+        if event.client is not None:
+            self.seek(float(self.gui["time"].value))
+
+    def _set_quietly(self, name: str, value: Any) -> None:
+        """Set a GUI value; the callbacks ignore it (``event.client is None``)."""
+        self.gui[name].value = value
+
+    # ------------------------------------------------------------------ choosing
+
+    @property
+    def options(self) -> tuple[str, ...]:
+        return tuple(self.gui["recording"].options) if self.gui else ()
+
+    def refresh(self) -> None:
+        """Re-list ``recordings/`` (a saved synthetic session appears), keep the choice."""
+        paths = {p.name: p for p in list_recordings(self.context.recordings_dir)}
+        given = self.context.recording
+        if given is not None and given.resolve() not in {p.resolve() for p in paths.values()}:
+            paths[str(given)] = given
+        paths.update(self.uploads.paths)
+        with self._lock:
+            self._paths = paths
+        if self.gui:
+            current = self.gui["recording"].value
+            self.gui["recording"].options = tuple(paths) or (_NONE,)
+            if self.label in paths and current != self.label:
+                self._set_quietly("recording", self.label)
+
+    def _preselected(self) -> str | None:
+        given = self.context.recording
+        if given is not None:
+            for label, path in self._paths.items():
+                if path.resolve() == given.resolve():
+                    return label
+        return next(iter(self._paths), None)
+
+    def select(self, label: str) -> bool:
+        """Open the recording listed as ``label``; False (and a notification) if it is not
+        a valid recording — the previous one stays loaded."""
+        path = self._paths.get(label)
+        if path is None:
+            self._notify_error("Cannot open recording", f"{label}: not in the list")
+            return False
+        ok = self.open(path, label)
+        if not ok and self.label is not None:
+            self._set_quietly("recording", self.label)
+        return ok
+
+    def open(self, path: Path, label: str, shown: str | None = None) -> bool:
+        """Validate and load ``path`` (paused at its start); errors name it ``shown``."""
+        shown = shown or label
+        try:
+            source = RecordingSource(path)
+        except InputError as exc:
+            self._notify_error("Not a valid recording", str(exc).replace(str(path), shown))
+            return False
+        except Exception as exc:  # the reader should raise InputError; stay up regardless
+            self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
+            return False
+        self.stop_player()
+        with self._lock:
+            self.source, self.label, self._resume_s = source, label, None
+        if self.gui:
+            self._set_quietly("recording", label)
+            start, end = source.info.start_time_s, source.info.end_time_s
+            slider = self.gui["time"]
+            slider.min, slider.max = round(start), max(round(end), round(start) + 1)
+            self._set_quietly("time", float(round(start)))
+        assert self.feed is not None
+        self.feed.truth = self._truth_lookup(source)
+        self.feed.reset()
+        self._apply_first_reading(source)
+        self._start_player(source.info.start_time_s, playing=False)
+        self._show_status()
+        return True
+
+    @staticmethod
+    def _truth_lookup(source: RecordingSource) -> Any:
+        truth = source.truth
+        if truth is None:
+            return None
+
+        def at(time_s: float) -> tuple[str, float] | None:
+            state = truth.at(time_s)
+            return None if state is None else (state.condition, state.severity)
+
+        return at
+
+    def _apply_first_reading(self, source: RecordingSource) -> None:
+        tel = source.telemetry
+        for k in range(len(tel)):
+            row = tel.row(k)
+            values = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
+            if all(math.isfinite(v) for v in values):
+                assert self._session is not None
+                self._session.apply_reading(*values)
+                return
+
+    # ------------------------------------------------------------------ uploads
+
+    def _refuse_size(self, name: str, size: int) -> None:
+        self._notify_error("Upload refused", refusal(name, size))
+
+    def upload(self, name: str, content: bytes) -> bool:
+        """Take an uploaded file: size check, private temporary copy, validation, open."""
+        if len(content) > MAX_UPLOAD_BYTES:
+            self._refuse_size(name, len(content))
+            return False
+        label, path = self.uploads.store(name, content)
+        with self._lock:
+            self._paths[label] = path
+        if not self.open(path, label, shown=Path(name).name or path.name):
+            with self._lock:
+                self._paths.pop(label, None)
+            self.uploads.discard(label)
+            return False
+        self.refresh()
+        return True
+
+    # ------------------------------------------------------------------ playing
+
+    def _open_stream(self, start_s: float) -> Stream:
+        source = self.source
+        if source is None:
+            raise InputError("no recording loaded")
+        src = RecordingSource(source.path, start_s=start_s)
+        return src.chunks(), Pipeline.for_source(src, networks=self.context.networks())
+
+    def _start_player(self, start_s: float, *, playing: bool) -> None:
+        assert self._session is not None
+        speed = float(self.gui["speed"].value) if self.gui else 10.0
+        player = StreamPlayer(
+            self._open_stream,
+            self._on_chunk,
+            self._on_state,
+            speed=speed,
+            start_s=start_s,
+            playing=playing,
+            name=f"augerviz-replay-{self._session.client_id}",
+        )
+        with self._lock:
+            old, self._player = self._player, player
+        if old is not None:
+            old.stop()
+
+    @property
+    def position_s(self) -> float:
+        player = self._player
+        return player.position_s if player is not None else 0.0
+
+    def play(self, speed: float | None = None) -> None:
+        """Play (from the start again once finished); ``speed`` sets the slider."""
+        player = self._player
+        if player is None or self.source is None:
+            self._notify_error("Nothing to play", "choose or upload a recording first")
+            return
+        if speed is not None and self.gui:
+            self.gui["speed"].value = float(min(max(speed, 1.0), 100.0))
+            player.speed = float(self.gui["speed"].value)
+        if player.finished:
+            self.seek(self.source.info.start_time_s)
+        player.play()
+
+    def pause(self) -> None:
+        player = self._player
+        if player is not None:
+            player.pause()
+
+    def seek(self, time_s: float) -> None:
+        """Restart the pipeline at ``time_s`` (clamped to the recording)."""
+        player, source = self._player, self.source
+        if player is None or source is None:
+            return
+        t = min(max(float(time_s), source.info.start_time_s), source.info.end_time_s - 1e-6)
+        player.seek(t)
+
+    def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+        if self.feed is not None and self.feed.handle(chunk, events, pipeline):
+            self._show_status()
+
+    def _on_state(self, state: str, detail: str) -> None:
+        if state == "error":
+            self._notify_error("Replay stopped", detail)
+        if state == "opened" and self.feed is not None and self._player is not None:
+            self.feed.reset(after_s=self._player.position_s, counts=False)
+        if self.feed is not None:
+            self.feed.flush()
+        if self.gui and not (self._session is not None and self._session.closed):
+            player = self._player
+            playing = player is not None and player.playing
+            self.gui["play"].disabled = playing
+            self.gui["pause"].disabled = not playing
+        self._show_status(state)
+
+    # ------------------------------------------------------------------ text
+
+    def _notify_error(self, title: str, body: str) -> None:
+        if self._session is not None:
+            self._session.notify(title, body, error=True)
+
+    def _show_status(self, state: str | None = None) -> None:
+        if not self.gui or (self._session is not None and self._session.closed):
+            return
+        source, player = self.source, self._player
+        if source is None or player is None:
+            self.gui["status"].content = "No recording loaded: choose one or upload a file."
+            return
+        info = source.info
+        pos = player.position_s
+        if abs(float(self.gui["time"].value) - round(pos)) >= 1:
+            self._set_quietly("time", float(round(pos)))
+        what = (
+            "finished"
+            if player.finished
+            else state
+            if state == "error"
+            else ("playing" if player.playing else "paused")
+        )
+        assert self.feed is not None
+        self.gui["status"].content = (
+            f"**{self.label}** — {info.title} ({info.duration_s:.0f} s, "
+            f"{'with' if source.truth is not None else 'no'} truth)  \n"
+            f"t = {pos:.1f} s of {info.end_time_s:.1f} s · {what} at {player.speed:.0f}× · "
+            f"{self.context.networks_note or 'networks not loaded yet'}  \n"
+            + self.feed.summary_markdown()
+        )

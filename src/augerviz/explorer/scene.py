@@ -1,0 +1,287 @@
+"""The explorer's 3D scene for one browser session (``client.scene``).
+
+Scene tree (world ``z`` up, ground surface at ``z = 0``, see :mod:`augerviz.explorer.mesh`)::
+
+    /auger               frame at (0, 0, L − depth): the tube frame, moves with the depth
+      /tube/s00 … s23    tube segments (one colour each, vertices animated)
+      /head              drill head housing and carriage
+      /ldv               frame at the laser spot: three LDV heads and their beams
+      /markers/jam       ring at the fault location L′ (jamming, binding)
+      /markers/bit       ring at the bit (bit inclusion, hard material)
+    /ground/soil, /ground/plug   cut-away ground with the bore hole
+    /rig/mast            the platform's mast
+
+The animation fast path only assigns ``handle.vertices`` of the tube segments.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from contextlib import AbstractContextManager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY
+from augerviz.explorer.controls import Settings
+from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh, deform
+from augerviz.explorer.rig import (
+    bit_marker,
+    ground_pieces,
+    head_piece,
+    jam_marker,
+    ldv_pieces,
+    mast_piece,
+)
+from augerviz.models.tube import DEFAULT_TUBE, AugerTube
+
+__all__ = ["Animator", "SceneLayout", "SessionScene"]
+
+_SOIL = (196, 164, 120)
+_HEAD = (60, 90, 135)
+_MAST = (95, 95, 100)
+_LDV = (40, 40, 45)
+_BEAM = (255, 30, 30)
+
+
+@dataclass(frozen=True)
+class SceneLayout:
+    """Where things are: the few numbers the scene is built from (SI, m from the head)."""
+
+    length_m: float
+    depth_m: float
+    sensor_position_m: float
+
+
+class SessionScene:
+    """Builds and updates one client's scene. Thread-safe: the animation thread calls
+    :meth:`render_frame` while GUI callbacks change the geometry."""
+
+    def __init__(
+        self,
+        scene: Any,
+        atomic: Callable[[], AbstractContextManager[None]],
+        layout: SceneLayout,
+        resolution: TubeResolution | None = None,
+        tube: AugerTube = DEFAULT_TUBE,
+    ) -> None:
+        self._scene = scene
+        self._atomic = atomic
+        self._tube = tube
+        self._resolution = resolution or TubeResolution()
+        self._lock = threading.RLock()
+        self._layout = layout
+        self._tube_handles: list[Any] = []
+        self._shape = np.zeros(0, np.float32)
+        self._colours = np.zeros((0, 3), np.uint8)
+        self._plug: Any = None
+        self.frame_count = 0
+        self.frame_cpu_s = 0.0
+
+        self._frame = scene.add_frame("/auger", show_axes=False)
+        self._head = self._add("/auger/head", head_piece(), _HEAD)
+        self._ldv_frame = scene.add_frame("/auger/ldv", show_axes=False)
+        boxes, beams = ldv_pieces(0.0, tube)
+        for i, box in enumerate(boxes):
+            self._add(f"/auger/ldv/head{i}", box, _LDV)
+        scene.add_line_segments(
+            "/auger/ldv/beams", beams, _BEAM, thickness=0.0015, thickness_units="world"
+        )
+        self._jam = self._add("/auger/markers/jam", jam_marker(tube), FAULT_COLOURS["jamming"])
+        self._bit = self._add(
+            "/auger/markers/bit", bit_marker(tube), FAULT_COLOURS["bit_inclusion"]
+        )
+        self._jam.visible = self._bit.visible = False
+        self._build_length(layout)
+        self._place(layout)
+
+    # ------------------------------------------------------------------ building
+
+    def _add(self, name: str, piece: MeshPiece, colour: tuple[int, int, int], **kw: Any) -> Any:
+        return self._scene.add_mesh_simple(
+            name,
+            piece.vertices.astype(np.float32),
+            piece.faces.astype(np.uint32),
+            color=colour,
+            **kw,
+        )
+
+    def _build_length(self, layout: SceneLayout) -> None:
+        """Tube, mast and soil for the auger length (the slow path)."""
+        mesh = auger_mesh(layout.length_m, self._tube, self._resolution)
+        rest = mesh.rest_vertices.astype(np.float32)
+        with self._lock:
+            for h in self._tube_handles:
+                h.remove()
+            colours = self._colours if len(self._colours) == mesh.n_segments else None
+            self._mesh: AugerMesh = mesh
+            self._rest = rest
+            self._z = mesh.z_of_vertex
+            self._slices = [mesh.segment_slice(i) for i in range(mesh.n_segments)]
+            self._shape = np.zeros(mesh.vertex_count, np.float32)
+            self._tube_handles = [
+                self._scene.add_mesh_simple(
+                    f"/auger/tube/s{i:02d}",
+                    rest[sl],
+                    mesh.segment_faces[i].astype(np.uint32),
+                    color=NEUTRAL_GREY if colours is None else tuple(int(c) for c in colours[i]),
+                    cast_shadow=False,
+                    receive_shadow=False,
+                )
+                for i, sl in enumerate(self._slices)
+            ]
+            if colours is None:
+                self._colours = np.tile(np.asarray(NEUTRAL_GREY, np.uint8), (mesh.n_segments, 1))
+        self._add("/rig/mast", mast_piece(layout.length_m), _MAST)
+        soil = ground_pieces(layout.depth_m, layout.length_m, self._tube)["soil"]
+        self._add("/ground/soil", soil, _SOIL, flat_shading=True)
+        self._bit.position = (0.0, 0.0, -layout.length_m)
+
+    def _place(self, layout: SceneLayout) -> None:
+        """Depth and LDV spot (the fast path: positions and the small plug)."""
+        self._frame.position = (0.0, 0.0, layout.length_m - layout.depth_m)
+        self._ldv_frame.position = (0.0, 0.0, -layout.sensor_position_m)
+        plug = ground_pieces(layout.depth_m, layout.length_m, self._tube).get("plug")
+        if self._plug is not None:
+            self._plug.remove()
+            self._plug = None
+        if plug is not None:  # the uncut soil below the bit
+            self._plug = self._add("/ground/plug", plug, _SOIL, flat_shading=True)
+
+    def set_layout(self, layout: SceneLayout) -> None:
+        """Move / rebuild what changed."""
+        with self._lock:
+            old, self._layout = self._layout, layout
+        if layout.length_m != old.length_m:
+            self._build_length(layout)
+        if layout != old:
+            self._place(layout)
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def mesh(self) -> AugerMesh:
+        return self._mesh
+
+    @property
+    def segment_centres_m(self) -> NDArray[np.float64]:
+        return self._mesh.segment_centres_m
+
+    @property
+    def segment_colours(self) -> NDArray[np.uint8]:
+        """Current RGB of each tube segment, ``(N, 3)``."""
+        with self._lock:
+            return self._colours.copy()
+
+    def set_segment_colours(self, colours: ArrayLike) -> None:
+        c = np.asarray(colours, np.uint8)
+        with self._lock:
+            if c.shape != (len(self._tube_handles), 3):
+                raise ValueError(
+                    f"colours of shape {c.shape} for {len(self._tube_handles)} segments"
+                )
+            for handle, rgb in zip(self._tube_handles, c, strict=True):
+                handle.color = (int(rgb[0]), int(rgb[1]), int(rgb[2]))
+            self._colours = c.copy()
+
+    def set_markers(self, condition_name: str, location_m: float | None) -> None:
+        """Show the ring of the imposed fault's location."""
+        self._jam.visible = location_m is not None
+        if location_m is not None:
+            self._jam.position = (0.0, 0.0, -float(location_m))
+            self._jam.color = FAULT_COLOURS[condition_name]
+        self._bit.visible = condition_name in ("bit_inclusion", "hard_material")
+        if self._bit.visible:
+            self._bit.color = FAULT_COLOURS[condition_name]
+
+    def set_mode_shape(self, z_m: ArrayLike, shape: ArrayLike) -> None:
+        """The drawn mode: ``shape`` (max-normalised) sampled at ``z_m``, interpolated at
+        every vertex's model coordinate."""
+        with self._lock:
+            self._shape = np.interp(self._z, np.asarray(z_m, float), np.asarray(shape, float))
+            self._shape = self._shape.astype(np.float32)
+
+    # ------------------------------------------------------------------ animation
+
+    def render_frame(self, displacement_m: float, angle_rad: float) -> None:
+        """One animation frame: vertices rotated by ``angle_rad`` and moved by
+        ``displacement_m × shape(z)``; assigns only the segments' vertex buffers."""
+        t0 = time.thread_time()
+        with self._lock:
+            vertices = deform(
+                self._rest, self._z, np.float32(displacement_m) * self._shape, angle_rad=angle_rad
+            )
+            with self._atomic():
+                for handle, sl in zip(self._tube_handles, self._slices, strict=True):
+                    handle.vertices = vertices[sl]
+        self.frame_cpu_s += time.thread_time() - t0
+        self.frame_count += 1
+
+
+class Animator:
+    """A session's animation thread: at ``frame_rate_hz`` it calls ``tick(dt)`` (the mode's
+    driver) and, while *Animate* is on, draws a frame of the chosen mode shape at
+    ``amplitude × sin(phase)``, the phase advancing at the (slowed-down) display speed and
+    the tube turning at the set rpm (*Animate* off: the drawing stands still).
+    ``display()`` returns the current :class:`~augerviz.explorer.controls.Settings`."""
+
+    def __init__(
+        self,
+        scene: SessionScene,
+        display: Callable[[], Settings],
+        tick: Callable[[float], None],
+        frame_rate_hz: float,
+        name: str = "augerviz-anim",
+    ) -> None:
+        self._scene = scene
+        self._display = display
+        self._tick = tick
+        self._period = 1.0 / frame_rate_hz
+        self._redraw = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def redraw(self) -> None:
+        """Draw one frame even if nothing moves (after a model change)."""
+        self._redraw.set()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        phase = angle = 0.0
+        last = next_t = time.perf_counter()
+        failures = 0
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            dt, last = now - last, now
+            try:
+                self._tick(dt)
+                d = self._display()
+                moving = d.animate and d.amplitude_m > 0
+                turning = d.animate and d.rpm > 0
+                if moving:
+                    phase = (phase + 2.0 * math.pi * d.speed_hz * dt) % (2.0 * math.pi)
+                if turning:
+                    angle = (angle + 2.0 * math.pi * d.rpm / 60.0 * dt) % (2.0 * math.pi)
+                if moving or turning or self._redraw.is_set():
+                    self._redraw.clear()
+                    amp = d.amplitude_m * math.sin(phase) if moving else 0.0
+                    self._scene.render_frame(amp, angle)
+                failures = 0
+            except Exception:  # e.g. a disconnect racing the frame; give up after a few
+                failures += 1
+                if failures > 10:
+                    return
+            next_t += self._period
+            delay = next_t - time.perf_counter()
+            if delay < -self._period:  # fell behind: don't try to catch up
+                next_t = time.perf_counter()
+            self._stop.wait(max(delay, 0.0))

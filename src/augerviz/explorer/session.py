@@ -1,0 +1,336 @@
+"""One browser tab of the explorer: its controls, scene, plots, model and animation thread,
+and the :class:`Driver` extension point the *Mode* dropdown switches between (see
+:mod:`augerviz.explorer.app` for the roles and the modes)."""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.errors import InputError
+from augerviz.explorer.colours import imposed_probabilities, segment_colours
+from augerviz.explorer.controls import (
+    Controls,
+    Settings,
+    readout_markdown,
+)
+from augerviz.explorer.mesh import TubeResolution
+from augerviz.explorer.plots import PlotPanel
+from augerviz.explorer.scene import Animator, SceneLayout, SessionScene
+from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
+from augerviz.models.modes import ModeSet, mode_set
+
+__all__ = [
+    "DEFAULT_FRAME_RATE_HZ",
+    "Driver",
+    "DriverFactory",
+    "ExploreDriver",
+    "ExplorerSession",
+    "ModelView",
+]
+
+
+DEFAULT_FRAME_RATE_HZ = 40.0
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """What the library said about the current settings."""
+
+    settings: Settings
+    state: DrillState
+    condition: Condition
+    frequencies_hz: NDArray[np.float64]
+    nominal_hz: NDArray[np.float64]
+    modes: ModeSet
+    observability: NDArray[np.float64]
+
+    def readout_markdown(self) -> str:
+        return readout_markdown(
+            self.settings, self.frequencies_hz, self.nominal_hz, self.observability
+        )
+
+
+class Driver(Protocol):
+    """What drives a session in one *Mode* (Explore, later Synthetic / Replay / Training).
+
+    ``start`` is called when the mode is chosen, ``stop`` when another is (or the browser
+    leaves), ``tick(dt)`` from the session's animation thread at the frame rate, and
+    ``on_model_changed(view)`` from the GUI thread after every model recompute.
+    """
+
+    def start(self, session: ExplorerSession) -> None: ...
+
+    def stop(self) -> None: ...
+
+    def tick(self, dt: float) -> None: ...
+
+    def on_model_changed(self, view: ModelView) -> None: ...
+
+
+class ExploreDriver:
+    """Explore mode: the user sets everything; the tube is coloured where the *imposed*
+    condition acts, at its severity (a picture of the input, not a diagnosis)."""
+
+    def __init__(self) -> None:
+        self._session: ExplorerSession | None = None
+
+    def start(self, session: ExplorerSession) -> None:
+        self._session = session
+        session.controls.set_layout(follow_drill=False, show_faults=True)
+        if session.view is not None:
+            self.on_model_changed(session.view)
+
+    def stop(self) -> None:
+        self._session = None
+
+    def tick(self, dt: float) -> None:
+        return None
+
+    def on_model_changed(self, view: ModelView) -> None:
+        session = self._session
+        if session is None:
+            return
+        s = view.settings
+        session.set_fault_colours(
+            imposed_probabilities(s.condition_name, s.fault_severity), s.fault_location_m
+        )
+
+
+DriverFactory = Callable[[], Driver]
+
+
+class ExplorerSession:
+    """One browser tab: its controls, scene, plots, model and animation thread."""
+
+    def __init__(
+        self,
+        client: Any,
+        drivers: Mapping[str, DriverFactory],
+        resolution: TubeResolution | None = None,
+        initial: Settings | None = None,
+        frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+        *,
+        initial_mode: str | None = None,
+    ) -> None:
+        self.client = client
+        self.client_id: int = client.client_id
+        self._drivers = dict(drivers)
+        self._model_lock = threading.RLock()
+        self._count_lock = threading.Lock()
+        self._requested = self._done = 0
+        self._physics_key: tuple[DrillState, Condition] | None = None
+        self._plot_key: tuple[Any, ...] | None = None
+        self.view: ModelView | None = None
+        self.model_version = 0
+        self.error: str | None = None
+        self._driver: Driver | None = None
+        self._instances: dict[str, Driver] = {}
+        self._driver_lock = threading.Lock()
+        self._switch_lock = threading.RLock()
+        self._closed = threading.Event()
+        mode = initial_mode if initial_mode in self._drivers else next(iter(self._drivers))
+
+        self.controls = Controls(
+            client.gui,
+            tuple(self._drivers),
+            self.request_update,
+            self.set_driver,
+            initial,
+            initial_mode=mode,
+        )
+        s = self.controls.settings()
+        self._display = s
+        self.scene = SessionScene(
+            client.scene, client.atomic, self._layout(s), resolution=resolution
+        )
+        self.plots = PlotPanel(client.gui)
+        self.animator = Animator(
+            self.scene,
+            lambda: self._display,
+            self._tick,
+            frame_rate_hz,
+            name=f"augerviz-anim-{self.client_id}",
+        )
+        self.request_update()
+        self.set_driver(mode)
+
+    # ------------------------------------------------------------------ model
+
+    @staticmethod
+    def _layout(s: Settings) -> SceneLayout:
+        return SceneLayout(s.length_m, s.depth_m, min(s.sensor_position_m, s.surface_m))
+
+    def request_update(self) -> None:
+        """Recompute from the controls (coalesced: concurrent requests run once, with the
+        newest values)."""
+        with self._count_lock:
+            self._requested += 1
+        with self._model_lock:
+            with self._count_lock:
+                if self._requested == self._done:
+                    return
+                target = self._requested
+            self._recompute()
+            with self._count_lock:
+                self._done = target
+
+    def _recompute(self) -> None:
+        if self._closed.is_set():  # the browser has gone
+            return
+        s = self.controls.settings()
+        try:
+            state, condition = s.drill_state(), s.condition()
+            key = (state, condition)
+            if key != self._physics_key or self.view is None:
+                freqs = natural_frequencies_hz(state, condition, 3)
+                nominal = natural_frequencies_hz(state, None, 3)
+                modes = mode_set(state, condition, 3)
+            else:
+                freqs, nominal, modes = (
+                    self.view.frequencies_hz,
+                    self.view.nominal_hz,
+                    self.view.modes,
+                )
+            observed = modes.observability(min(s.sensor_position_m, s.surface_m))
+        except InputError as exc:
+            self.error = str(exc)
+            self.controls.readout.content = f"**Input:** {exc}"
+            return
+        self.error = None
+        self._physics_key = key
+        view = ModelView(s, state, condition, freqs, nominal, modes, observed)
+        self.scene.set_layout(self._layout(s))
+        self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
+        self.scene.set_markers(s.condition_name, s.fault_location_m)
+        self.view, self._display = view, s
+        self.model_version += 1
+        self.controls.readout.content = view.readout_markdown()
+        with self._driver_lock:
+            driver = self._driver
+        if driver is not None:
+            driver.on_model_changed(view)
+        plot_key = (
+            s.length_m,
+            s.depth_m,
+            s.kd_n_per_m2,
+            s.ks_n_per_m,
+            s.bs_nm_per_rad,
+            tuple(np.round(freqs, 6)),
+        )
+        if plot_key != self._plot_key:
+            self._plot_key = plot_key
+            self.plots.update(s, freqs)
+        self.animator.redraw()
+
+    @property
+    def closed(self) -> bool:
+        """The browser has gone (background threads stop writing to it)."""
+        return self._closed.is_set()
+
+    @property
+    def readout_text(self) -> str:
+        """The frequency readout as shown (markdown source)."""
+        return str(self.controls.readout.content)
+
+    # ------------------------------------------------------------------ colours & modes
+
+    def set_fault_colours(
+        self, probabilities: Mapping[str, float], location_m: float | None = None
+    ) -> NDArray[np.uint8]:
+        """Colour the tube segments by condition probabilities, localised where each fault
+        acts (:func:`augerviz.explorer.colours.segment_colours`); ``location_m`` is ``L′`` (m from
+        the head) for jamming / binding. Returns the segment colours."""
+        view = self.view
+        s = view.settings if view is not None else self.controls.settings()
+        colours = segment_colours(
+            self.scene.segment_centres_m,
+            probabilities,
+            length_m=s.length_m,
+            depth_m=s.depth_m,
+            location_m=location_m,
+        )
+        self.scene.set_segment_colours(colours)
+        return colours
+
+    def set_driver(self, name: str) -> None:
+        """Switch the session's mode to the driver registered as ``name`` (created on first
+        use, then kept: switching back resumes it)."""
+        if name not in self._drivers:
+            raise InputError(f"mode {name!r} is unknown; choose one of {', '.join(self._drivers)}")
+        with self._switch_lock:
+            if self._closed.is_set():
+                return
+            with self._driver_lock:
+                old, self._driver = self._driver, None
+            if old is not None:
+                old.stop()
+            new = self._instances.get(name)
+            if new is None:
+                new = self._instances[name] = self._drivers[name]()
+            if self.controls.mode.value != name:
+                with self.controls.quiet():
+                    self.controls.mode.value = name
+            try:
+                new.start(self)
+            except Exception as exc:  # a failing mode must not take the session down
+                self.notify(f"{name} mode failed", f"{type(exc).__name__}: {exc}", error=True)
+                return
+            with self._driver_lock:
+                self._driver = new
+
+    @property
+    def driver(self) -> Driver | None:
+        """The driver of the current mode."""
+        with self._driver_lock:
+            return self._driver
+
+    def apply_reading(self, length_m: float, depth_m: float, rpm: float, **kw: bool) -> None:
+        """Set the drawn drill from a telemetry reading (length, depth, rotation speed) and
+        recompute the model (modes of the drawn tube); ``nominal=True`` also clears the
+        imposed condition."""
+        self.controls.apply_reading(length_m, depth_m, rpm, **kw)
+        self.request_update()
+
+    def notify(self, title: str, body: str, *, error: bool = False) -> None:
+        """A notification in this session's browser (errors stay until closed)."""
+        with contextlib.suppress(Exception):  # the browser has gone
+            self.client.add_notification(
+                title,
+                body,
+                with_close_button=True,
+                auto_close_seconds=None if error else 8.0,
+                color="red" if error else "blue",
+            )
+
+    # ------------------------------------------------------------------ animation
+
+    def _tick(self, dt: float) -> None:
+        with self._driver_lock:
+            driver = self._driver
+        if driver is not None:
+            driver.tick(dt)
+
+    def animation_stats(self) -> tuple[int, float]:
+        """``(frames drawn, server CPU seconds spent drawing them)``."""
+        return self.scene.frame_count, self.scene.frame_cpu_s
+
+    def close(self) -> None:
+        self._closed.set()
+        self.animator.stop()
+        with self._switch_lock:
+            with self._driver_lock:
+                driver, self._driver = self._driver, None
+            if driver is not None:
+                driver.stop()
+            for instance in self._instances.values():
+                closer = getattr(instance, "close", None)
+                if closer is not None:
+                    closer()
+        self.plots.close()

@@ -1,0 +1,378 @@
+"""Streams through the monitoring pipeline, for the explorer's Synthetic and Replay modes.
+
+- :class:`StreamContext` — what the app shares with every session: the ``recordings/``
+  directory, the recording given on the command line, the networks (loaded once; the pipeline
+  runs without them when they are missing), and a lock for saving recordings.
+- :class:`StreamPlayer` — a background thread that takes a source's chunks and feeds them to a
+  :class:`~augerviz.diagnostics.pipeline.Pipeline` at ``speed`` × real time (a chunk is fed once the
+  playback clock passes its end), with play / pause / speed / seek. A seek reopens the stream
+  at the new time (a new source and a new pipeline, from ``open_stream``).
+- :class:`DiagnosisFeed` — routes a pipeline's output to one session: the diagnostics timeline,
+  the current window's spectrum, the tube colours (fused probabilities) and, for a recording,
+  the drill reading (depth, auger length, rotation) that the drawn model follows. GUI updates
+  are batched (at most every ``interval_s``), so a 100× replay costs the browser little.
+
+Nothing here computes physics: the pipeline does, the session draws.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from augerviz.diagnostics.diagnosis import Diagnostic
+from augerviz.diagnostics.pipeline import Chunk, Pipeline
+from augerviz.errors import InputError
+
+__all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer"]
+
+Stream = tuple[Iterator[Chunk], Pipeline]
+#: Truth lookup: time → ``(condition, severity)`` or ``None``.
+TruthAt = Callable[[float], tuple[str, float] | None]
+
+
+@dataclass
+class StreamContext:
+    """Shared by every session of an app (thread-safe)."""
+
+    recordings_dir: Path = Path("recordings")
+    recording: Path | None = None
+    use_networks: bool = True
+    save_lock: threading.Lock = field(default_factory=threading.Lock)
+    _lock: threading.Lock = field(default_factory=threading.Lock)
+    _networks: tuple[Any, Any] | None = None
+    _loaded: bool = False
+    networks_note: str = ""
+
+    def networks(self) -> tuple[Any, Any] | None:
+        """``(bank, joint)`` from ``assets/`` once, or ``None`` (then :attr:`networks_note`
+        says why, and the signal system runs without networks: nominal probabilities)."""
+        with self._lock:
+            if not self._loaded:
+                self._loaded = True
+                if self.use_networks:
+                    from augerviz.diagnostics.networks import load_networks
+
+                    try:
+                        self._networks = load_networks()
+                        self.networks_note = "networks loaded"
+                    except InputError as exc:
+                        self.networks_note = f"networks unavailable ({exc})"
+                else:
+                    self.networks_note = "networks off"
+            return self._networks
+
+
+class StreamPlayer:
+    """Feeds chunks to a pipeline on its own thread at ``speed`` × real time.
+
+    ``open_stream(start_s)`` returns ``(chunks, pipeline)`` starting at ``start_s``;
+    ``on_chunk(chunk, events, pipeline)`` gets each fed chunk and the events it produced;
+    ``on_state(state, detail)`` gets ``"opened"``, ``"playing"``, ``"paused"``,
+    ``"finished"`` and ``"error"`` (``detail``: the message). All callbacks run on the
+    player's thread.
+    """
+
+    def __init__(
+        self,
+        open_stream: Callable[[float], Stream],
+        on_chunk: Callable[[Chunk, list[Diagnostic], Pipeline], None],
+        on_state: Callable[[str, str], None] | None = None,
+        *,
+        speed: float = 1.0,
+        start_s: float = 0.0,
+        playing: bool = False,
+        name: str = "augerviz-stream",
+    ) -> None:
+        self._open = open_stream
+        self._on_chunk = on_chunk
+        self._on_state = on_state or (lambda _s, _d: None)
+        self._cv = threading.Condition()
+        self._speed = float(speed)
+        self._playing = playing
+        self._seek: float | None = float(start_s)
+        self._stop = False
+        self.position_s = float(start_s)
+        self.finished = False
+        self.chunks_fed = 0
+        #: The chunk taken from the stream but not fed when the player stopped.
+        self.pending: Chunk | None = None
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------ control
+
+    @property
+    def speed(self) -> float:
+        return self._speed
+
+    @speed.setter
+    def speed(self, value: float) -> None:
+        with self._cv:
+            self._speed = max(float(value), 1e-3)
+            self._cv.notify_all()
+
+    @property
+    def playing(self) -> bool:
+        return self._playing
+
+    def play(self) -> None:
+        with self._cv:
+            self._playing = True
+            self._cv.notify_all()
+        self._on_state("playing", "")
+
+    def pause(self) -> None:
+        with self._cv:
+            self._playing = False
+            self._cv.notify_all()
+        self._on_state("paused", "")
+
+    def seek(self, time_s: float) -> None:
+        """Restart the stream at ``time_s`` (coalesced: the newest request wins)."""
+        with self._cv:
+            self._seek = float(time_s)
+            self._cv.notify_all()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        with self._cv:
+            self._stop = True
+            self._cv.notify_all()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+
+    def _wait(self, seconds: float) -> None:
+        with self._cv:
+            if not self._stop and self._seek is None:
+                self._cv.wait(max(seconds, 0.0))
+
+    # ------------------------------------------------------------------ thread
+
+    def _reopen(self, start_s: float) -> Stream | None:
+        try:
+            stream = self._open(start_s)
+        except Exception as exc:  # InputError: the file changed or vanished
+            with self._cv:
+                self._playing = False
+            self._on_state("error", str(exc))
+            return None
+        self.position_s, self.finished = start_s, False
+        self._on_state("opened", "")
+        return stream
+
+    def _run(self) -> None:
+        stream: Stream | None = None
+        chunk: Chunk | None = None
+        clock = self.position_s
+        last = time.perf_counter()
+        while True:
+            with self._cv:
+                if self._stop:
+                    self.pending = chunk
+                    return
+                seek, self._seek = self._seek, None
+                playing, speed = self._playing, self._speed
+            now = time.perf_counter()
+            dt, last = now - last, now
+            if seek is not None:
+                stream, chunk, clock = self._reopen(seek), None, seek
+                continue
+            if stream is None or not playing or self.finished:
+                self._wait(0.1)
+                continue
+            clock += dt * speed
+            if chunk is None:
+                chunk = next(stream[0], None)
+                if chunk is None:
+                    self.finished = True
+                    with self._cv:
+                        self._playing = False
+                    self._on_state("finished", "")
+                    continue
+            duration = chunk.samples.shape[0] / stream[1].rate_hz
+            end = chunk.start_time_s + duration
+            if clock < end:
+                self._wait(min(0.05, (end - clock) / speed))
+                continue
+            try:
+                events = stream[1].feed(chunk)
+            except Exception as exc:  # a bug or unforeseen data: pause, keep serving
+                with self._cv:
+                    self._playing = False
+                self._on_state("error", f"pipeline failed at {chunk.start_time_s:.1f} s: {exc}")
+                chunk = None
+                continue
+            self.position_s, self.chunks_fed = end, self.chunks_fed + 1
+            # After a stall (a window's analysis), catch up at most half a second of wall.
+            clock = min(clock, end + max(duration, 0.5 * speed))
+            self._on_chunk(chunk, events, stream[1])
+            chunk = None
+
+
+def _finite(*values: float) -> bool:
+    return all(v is not None and math.isfinite(v) for v in values)
+
+
+class DiagnosisFeed:
+    """Publishes one stream's pipeline output to a session, batched.
+
+    ``truth(t)`` gives the known truth for the timeline (a synthetic recording's, or what a
+    synthetic session imposed); ``location()`` the ``L′`` the tube colours are localised at
+    (``None``: mid-embedded; a real diagnosis does not know where a jam is);
+    ``follow_reading``: the drawn drill follows the telemetry (depth, length, rpm).
+    """
+
+    def __init__(
+        self,
+        session: Any,
+        *,
+        truth: TruthAt | None = None,
+        location: Callable[[], float | None] = lambda: None,
+        follow_reading: bool = False,
+        interval_s: float = 0.15,
+    ) -> None:
+        self._session = session
+        self.truth = truth
+        self._location = location
+        self._follow = follow_reading
+        self._interval = interval_s
+        self._lock = threading.RLock()
+        self.counts: Counter[str] = Counter()
+        self.latest: dict[str, Diagnostic] = {}
+        self._analysis: Any = None
+        self._previous: Any = None
+        self._shown_analysis: Any = None
+        self._reading: tuple[float, float, float] | None = None
+        self._applied: tuple[float, float, float] | None = None
+        self._last_flush = 0.0
+        self._dirty = False
+
+    @property
+    def total(self) -> int:
+        """Diagnostic events received since the last :meth:`reset`."""
+        return sum(self.counts.values())
+
+    def reset(self, after_s: float | None = None, *, counts: bool = True) -> None:
+        """Forget the stream (``after_s``: keep the timeline before a seek time)."""
+        with self._lock:
+            if counts:
+                self.counts.clear()
+            self.latest = {
+                k: e for k, e in self.latest.items() if after_s is not None and e.time_s < after_s
+            }
+            self._analysis = self._previous = self._shown_analysis = None
+            self._reading = None
+        self._session.plots.clear_diagnosis(after_s)
+
+    def handle(self, chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> bool:
+        """Take one chunk's events; returns True if the GUI was updated now."""
+        with self._lock:
+            for event in events:
+                self.counts[event.source] += 1
+                self.latest[event.source] = event
+                truth = self.truth(event.time_s) if self.truth is not None else None
+                self._session.plots.push_diagnosis(
+                    event.time_s, event.method_probabilities(), event.source, truth, send=False
+                )
+            analysis = pipeline.last_analysis
+            if analysis is not None and analysis is not self._analysis:
+                self._previous, self._analysis = self._analysis, analysis
+            for row in chunk.telemetry:
+                if _finite(row.auger_length_m, row.depth_m, row.rotation_speed_rpm):
+                    self._reading = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
+            self._dirty = True
+            if time.perf_counter() - self._last_flush < self._interval:
+                return False
+        self.flush()
+        return True
+
+    def flush(self) -> None:
+        """Draw everything pending: timeline, spectrum, colours, drill reading."""
+        if self._session.closed:
+            return
+        with self._lock:
+            self._last_flush = time.perf_counter()
+            if not self._dirty:
+                return
+            self._dirty = False
+            plots = self._session.plots
+            plots.flush_diagnosis()
+            if self._analysis is not None and self._analysis is not self._shown_analysis:
+                self._shown_analysis = self._analysis
+                plots.show_analysis(self._analysis, self._previous)
+            reading = self._reading
+        if self._follow and reading is not None:
+            self._apply_reading(reading)
+        self.apply_colours()
+
+    def _apply_reading(self, reading: tuple[float, float, float]) -> None:
+        length, depth, rpm = reading
+        key = (round(round(length / 0.05) * 0.05, 2), round(depth, 2), round(rpm * 2.0) / 2.0)
+        if key != self._applied:
+            self._applied = key
+            self._session.apply_reading(*key)
+
+    def apply_colours(self) -> None:
+        """Colour the tube by the latest fused probabilities (grey before any)."""
+        with self._lock:
+            fused = self.latest.get("fused")
+        probabilities = fused.probabilities if fused is not None else {"nominal": 1.0}
+        self._session.set_fault_colours(probabilities, self._location())
+
+    def summary_markdown(self) -> str:
+        """The latest decision of each system and the event counter."""
+        with self._lock:
+            latest, counts = dict(self.latest), Counter(self.counts)
+        parts = []
+        for source in ("fused", "telemetry", "signal"):
+            event = latest.get(source)
+            if event is None:
+                continue
+            p = event.method_probabilities().get(event.condition, 0.0)
+            text = f"{source}: **{event.condition.replace('_', ' ')}** ({p:.2f})"
+            if source == "signal" and _finite(event.f1_hz, event.f2_hz):
+                text += f", f1 = {event.f1_hz:.1f} Hz, f2 = {event.f2_hz:.1f} Hz"
+            parts.append(text)
+        total = sum(counts.values())
+        return (
+            (" · ".join(parts) or "no diagnosis yet")
+            + f"  \nDiagnostics received: {total} (signal {counts['signal']}, telemetry "
+            f"{counts['telemetry']}, fused {counts['fused']})"
+        )
+
+
+class PlayerDriver:
+    """What the Replay and Synthetic drivers share: a :class:`StreamPlayer` feeding one
+    session through a :class:`DiagnosisFeed`, and a GUI folder shown while active."""
+
+    _player: StreamPlayer | None
+    _lock: Any
+    feed: DiagnosisFeed | None
+    gui: dict[str, Any]
+
+    def stop_player(self) -> None:
+        with self._lock:
+            player, self._player = self._player, None
+        if player is not None:
+            player.stop()
+
+    @property
+    def player(self) -> StreamPlayer | None:
+        return self._player
+
+    def tick(self, dt: float) -> None:
+        return None
+
+    def on_model_changed(self, view: Any) -> None:
+        if self.feed is not None and self._player is not None:
+            self.feed.apply_colours()
+
+    def _hide_folder(self) -> None:
+        if self.gui:
+            self.gui["folder"].visible = False

@@ -1,0 +1,238 @@
+"""The explorer's *Synthetic* mode: a live LDV + telemetry stream from the sliders.
+
+Every 2 s of wall time (÷ the speed-up) the synthetic generator
+(:class:`~augerviz.simulation.synthesis.SignalSynthesizer`, via
+:class:`~augerviz.diagnostics.pipeline.SyntheticSource`) produces one block from the session's
+current
+sliders — auger length, depth, κD, the imposed condition, the rotation speed as the
+commanded rpm — and the whole monitoring pipeline runs on it (harmonic filter, peak picking,
+networks, heuristic filter, telemetry system, fusion): probabilities → tube colours, the
+spectrum and the diagnostics timeline, in real time. A slider change acts on the next block.
+
+*Save session as recording* writes what was streamed (the last :data:`MAX_SAVED_S` seconds:
+LDV, telemetry, and truth rows of what was imposed) atomically into ``recordings/`` under a
+timestamped name (:class:`~augerviz.recording.reader.RecordingWriter`); it then appears in the
+Replay list, so an instructor can craft scenarios by hand.
+
+The generator is steered by :class:`~augerviz.explorer.steering.SteeredSynthesizer` (its
+telemetry follows the sliders too) and the session is kept by
+:class:`~augerviz.explorer.steering.SessionRecorder`.
+"""
+
+from __future__ import annotations
+
+import threading
+from itertools import chain
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
+from augerviz.errors import InputError
+from augerviz.explorer.steering import (
+    MAX_SAVED_S,
+    SessionRecorder,
+    SteeredSynthesizer,
+    session_scenario,
+)
+from augerviz.explorer.stream import (
+    DiagnosisFeed,
+    PlayerDriver,
+    Stream,
+    StreamContext,
+    StreamPlayer,
+)
+
+if TYPE_CHECKING:
+    from augerviz.explorer.session import ExplorerSession
+
+__all__ = [
+    "MAX_SAVED_S",
+    "SYNTHETIC_LABELS",
+    "SessionRecorder",
+    "SteeredSynthesizer",
+    "SyntheticDriver",
+    "session_scenario",
+]
+
+SYNTHETIC_LABELS = {
+    "speed": "Stream speed (×)",
+    "run": "Run",
+    "hold": "Hold",
+    "restart": "Restart stream",
+    "save": "Save session as recording",
+}
+
+
+class SyntheticDriver(PlayerDriver):
+    """Synthetic mode of one session (see the module docstring)."""
+
+    def __init__(self, context: StreamContext) -> None:
+        self.context = context
+        self._session: ExplorerSession | None = None
+        self._lock = threading.Lock()
+        self._player: StreamPlayer | None = None
+        self.recorder: SessionRecorder | None = None
+        self.source: SyntheticSource | None = None
+        self.feed: DiagnosisFeed | None = None
+        self.gui: dict[str, Any] = {}
+        self.last_saved: Path | None = None
+        self._stream: Stream | None = None
+        self._resume_s = 0.0
+
+    # ------------------------------------------------------------------ Driver
+
+    def start(self, session: ExplorerSession) -> None:
+        self._session = session
+        session.controls.set_layout(follow_drill=False, show_faults=True)
+        if not self.gui:
+            self.feed = DiagnosisFeed(
+                session,
+                location=lambda: session.controls.settings().fault_location_m,
+            )
+            self._build(session)
+        self.gui["folder"].visible = True
+        if self._stream is None:
+            self.restart()
+        else:  # back from another mode: the same stream goes on
+            self._start_player(self._resume_s)
+
+    def stop(self) -> None:
+        with self._lock:
+            player, self._player = self._player, None
+        if player is not None:
+            player.stop()
+            self._resume_s = player.position_s
+            if self._stream is not None and player.pending is not None:
+                self._stream = (chain([player.pending], self._stream[0]), self._stream[1])
+        self._hide_folder()
+
+    # ------------------------------------------------------------------ GUI
+
+    def _build(self, session: ExplorerSession) -> None:
+        gui, L = session.client.gui, SYNTHETIC_LABELS
+        with gui.add_folder("Synthetic stream", order=session.controls.driver_order) as folder:
+            self.gui["folder"] = folder
+            self.gui["speed"] = gui.add_slider(
+                L["speed"], 1.0, 20.0, 1.0, 1.0, hint="1×: one 2 s block per 2 s of wall time."
+            )
+            self.gui["run"] = gui.add_button(L["run"], icon="player-play", disabled=True)
+            self.gui["hold"] = gui.add_button(L["hold"], icon="player-pause")
+            self.gui["restart"] = gui.add_button(
+                L["restart"], icon="refresh", hint="A new stream from the sliders, from t = 0."
+            )
+            self.gui["save"] = gui.add_button(
+                L["save"],
+                icon="device-floppy",
+                hint="Writes the stream so far (LDV, telemetry, truth of what you imposed) "
+                "into recordings/ for Replay.",
+            )
+            self.gui["status"] = gui.add_markdown("")
+        self.gui["speed"].on_update(self._on_speed)
+        self.gui["run"].on_click(lambda _e: self._run(True))
+        self.gui["hold"].on_click(lambda _e: self._run(False))
+        self.gui["save"].on_click(lambda _e: self.save())
+        self.gui["restart"].on_click(lambda _e: self.restart())
+
+    def _on_speed(self, _event: Any) -> None:
+        if self._player is not None:
+            self._player.speed = float(self.gui["speed"].value)
+
+    def _run(self, running: bool) -> None:
+        player = self._player
+        if player is None:
+            return
+        player.play() if running else player.pause()
+        self.gui["run"].disabled = running
+        self.gui["hold"].disabled = not running
+
+    # ------------------------------------------------------------------ stream
+
+    def restart(self) -> None:
+        """A fresh stream from the current sliders (time restarts at 0, the kept session
+        is dropped)."""
+        session = self._session
+        assert session is not None and self.feed is not None
+        self.stop_player()
+        base = session_scenario(session.controls.settings())
+        self.recorder = SessionRecorder(base)
+        self.feed.truth = self.recorder.truth_at
+        self.feed.reset()
+        self._stream = None
+        self._start_player(0.0)
+
+    def _start_player(self, start_s: float) -> None:
+        session = self._session
+        assert session is not None
+        player = StreamPlayer(
+            self._open_stream,
+            self._on_chunk,
+            self._on_state,
+            speed=float(self.gui["speed"].value),
+            start_s=start_s,
+            playing=True,
+            name=f"augerviz-synthetic-{session.client_id}",
+        )
+        with self._lock:
+            self._player = player
+        self.gui["run"].disabled, self.gui["hold"].disabled = True, False
+
+    def _open_stream(self, _start_s: float) -> Stream:
+        """The session's stream, created on first use (the generator and pipeline keep
+        their state across mode switches)."""
+        session, recorder = self._session, self.recorder
+        assert session is not None and recorder is not None
+        if self._stream is None:
+            synth = SteeredSynthesizer(recorder.scenario, session.controls.settings, recorder.add)
+            self.source = source = SyntheticSource(synth, steer=synth.steer)
+            pipeline = Pipeline.for_source(source, networks=self.context.networks())
+            self._stream = (source.chunks(), pipeline)
+        return self._stream
+
+    def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+        if self.source is not None:
+            self.source.blocks.clear()  # the recorder keeps what is needed
+        if self.feed is not None and self.feed.handle(chunk, events, pipeline):
+            self._show_status()
+
+    def _on_state(self, state: str, detail: str) -> None:
+        if state == "error" and self._session is not None:
+            self._session.notify("Synthetic stream stopped", detail, error=True)
+        if self.feed is not None:
+            self.feed.flush()
+        self._show_status()
+
+    def save(self) -> Path | None:
+        """Save the session so far into ``recordings/``; notifies the browser either way."""
+        session, recorder = self._session, self.recorder
+        if session is None or recorder is None:
+            return None
+        try:
+            path = recorder.save(self.context.recordings_dir, self.context.save_lock)
+        except InputError as exc:
+            session.notify("Session not saved", str(exc), error=True)
+            return None
+        self.last_saved = path
+        session.notify(
+            "Session saved", f"{path} ({recorder.duration_s:.0f} s); it is now in Replay's list"
+        )
+        return path
+
+    def _show_status(self) -> None:
+        session, player, recorder = self._session, self._player, self.recorder
+        if not self.gui or session is None or session.closed or player is None or recorder is None:
+            return
+        s = session.controls.settings()
+        what = "nominal drilling" if s.condition_name == "nominal" else s.condition_name
+        if s.condition_name != "nominal":
+            what = f"{what.replace('_', ' ')}, s = {s.fault_severity:.2f}"
+            if s.fault_location_m is not None:
+                what += f" at L′ = {s.fault_location_m:.2f} m"
+        assert self.feed is not None
+        self.gui["status"].content = (
+            f"t = {player.position_s:.0f} s · imposed now: **{what}** · "
+            f"{'running' if player.playing else 'held'} at {player.speed:.0f}× · LDV spot "
+            f"{recorder.scenario.sensor_position_m:.2f} m (fixed per stream) · "
+            f"{self.context.networks_note or 'networks not loaded yet'}  \n"
+            + self.feed.summary_markdown()
+            + f"  \nKept for saving: {recorder.duration_s:.0f} s"
+        )

@@ -1,0 +1,45 @@
+"""The HDF5 v1 recording format and the ways into it.
+
+Takes LDV samples, telemetry rows and (for synthetic runs) the truth; hands on validated
+windows of LDV and telemetry to the signal path, whether written here, imported from CSV or
+Universal File Format 58.
+
+The names below are loaded on first use, so importing one module of this stage does not
+import the others (nor their dependencies)."""
+
+from augerviz.exports import lazy_exports
+
+_EXPORTS = {
+    "DEFAULT_TIME_TOLERANCE": "importers",
+    "ImportOptions": "importers",
+    "LdvSignals": "importers",
+    "import_csv": "importers",
+    "import_uff58": "importers",
+    "read_ldv_csv": "importers",
+    "read_telemetry_csv": "importers",
+    "read_uff58": "importers",
+    "Recording": "reader",
+    "validate_recording": "reader",
+    "DEFAULT_GEAR_TEETH": "types",
+    "FORMAT_NAME": "types",
+    "FORMAT_VERSION": "types",
+    "LdvWindow": "types",
+    "MAX_REPORTED_RUNS": "types",
+    "NanGaps": "types",
+    "RecordingInfo": "types",
+    "TELEMETRY_FIELDS": "types",
+    "TRUTH_CONDITIONS": "types",
+    "Telemetry": "types",
+    "TelemetrySample": "types",
+    "Truth": "types",
+    "TruthState": "types",
+    "NanRunCounter": "validation",
+    "load_header": "validation",
+    "scan_block_rows": "validation",
+    "LDV_CHUNK_ROWS": "writer",
+    "RecordingWriter": "writer",
+    "write_recording": "writer",
+}
+
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -1,0 +1,301 @@
+"""Validation of an open ``augerviz.recording`` HDF5 file (format in
+:mod:`augerviz.recording.reader`).
+
+:func:`load_header` checks the whole file — root attributes, ``/ldv/velocity`` (its shape, dtype
+and attributes, then every sample, streamed in blocks, for Inf and NaN dropouts), the
+``/telemetry`` table and the optional ``/truth`` table — and returns the summary with the
+(small) telemetry and truth tables. Problems raise :class:`~augerviz.errors.InputError` with a
+one-line message that names the dataset but not the file:
+:class:`augerviz.recording.reader.Recording`
+prefixes the path.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import h5py
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.errors import InputError
+from augerviz.recording.types import (
+    DEFAULT_GEAR_TEETH,
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    MAX_REPORTED_RUNS,
+    TELEMETRY_FIELDS,
+    NanGaps,
+    RecordingInfo,
+    Telemetry,
+    Truth,
+    check_increasing,
+    check_no_inf,
+)
+
+__all__ = ["NanRunCounter", "load_header", "scan_block_rows"]
+
+VELOCITY = "/ldv/velocity"
+_ROOT = "the root group"
+_SCAN_VALUES = 1 << 21  # values per block when streaming the samples (16 MB as float64)
+
+
+class NanRunCounter:
+    """Counts NaN values and runs of rows holding a NaN, fed block by block (runs crossing a
+    block boundary are merged); keeps the first :data:`MAX_REPORTED_RUNS` runs as index pairs
+    ``[start, stop)``."""
+
+    def __init__(self) -> None:
+        self.nan_values = 0
+        self.run_count = 0
+        self.runs: list[tuple[int, int]] = []
+        self._open: int | None = None
+        self._end = 0
+
+    def feed(self, row_has_nan: NDArray[np.bool_], offset: int, nan_values: int) -> None:
+        n = int(row_has_nan.size)
+        self.nan_values += nan_values
+        self._end = offset + n
+        if n == 0:
+            return
+        edges = np.diff(np.concatenate(([False], row_has_nan, [False])).astype(np.int8))
+        starts = np.flatnonzero(edges == 1) + offset
+        stops = np.flatnonzero(edges == -1) + offset
+        if self._open is not None:
+            if row_has_nan[0]:
+                starts[0] = self._open
+            else:
+                self._emit(np.array([self._open]), np.array([offset]))
+            self._open = None
+        if stops.size and stops[-1] == offset + n:
+            self._open = int(starts[-1])
+            starts, stops = starts[:-1], stops[:-1]
+        self._emit(starts, stops)
+
+    def _emit(self, starts: NDArray[np.intp], stops: NDArray[np.intp]) -> None:
+        self.run_count += int(starts.size)
+        room = MAX_REPORTED_RUNS - len(self.runs)
+        if room > 0:
+            self.runs.extend(zip(starts[:room].tolist(), stops[:room].tolist(), strict=True))
+
+    def finish(self) -> None:
+        if self._open is not None:
+            self._emit(np.array([self._open]), np.array([self._end]))
+            self._open = None
+
+
+def _attr(obj: h5py.HLObject, name: str, where: str, default: Any = None) -> Any:
+    if name in obj.attrs:
+        value = obj.attrs[name]
+        if isinstance(value, np.ndarray) and value.shape in ((), (1,)):
+            value = value.reshape(()).item()
+        return value
+    if default is None:
+        raise InputError(f"missing attribute '{name}' on {where}")
+    return default
+
+
+def _shown(value: Any) -> str:
+    return repr(value) if isinstance(value, str | bytes) else str(value)
+
+
+def _text(value: Any, what: str) -> str:
+    if isinstance(value, bytes | np.bytes_):
+        try:
+            return bytes(value).decode("utf-8")
+        except UnicodeDecodeError:
+            raise InputError(f"{what} is not UTF-8 text") from None
+    if isinstance(value, str):
+        return value
+    raise InputError(f"{what} must be a string, got {_shown(value)}")
+
+
+def _number(value: Any, what: str) -> float:
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.number):
+        raise InputError(f"{what} must be a number, got {_shown(value)}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InputError(f"{what} must be finite, got {number}")
+    return number
+
+
+def _root(f: h5py.File) -> tuple[str, str, int]:
+    fmt = _text(_attr(f, "format", _ROOT), "root attribute 'format'")
+    if fmt != FORMAT_NAME:
+        raise InputError(f"root attribute 'format' is {fmt!r}, expected {FORMAT_NAME!r}")
+    version = _number(_attr(f, "format_version", _ROOT), "root attribute 'format_version'")
+    if version != FORMAT_VERSION:
+        raise InputError(
+            f"unsupported format_version {version:g} (this reader supports {FORMAT_VERSION})"
+        )
+    title = _text(_attr(f, "title", _ROOT), "root attribute 'title'")
+    site = _text(_attr(f, "site", _ROOT), "root attribute 'site'")
+    teeth = _number(
+        _attr(f, "gear_teeth", _ROOT, DEFAULT_GEAR_TEETH), "root attribute 'gear_teeth'"
+    )
+    if teeth != int(teeth) or teeth < 1:
+        raise InputError(f"root attribute 'gear_teeth' must be a positive integer, got {teeth:g}")
+    return title, site, int(teeth)
+
+
+def _dataset(f: h5py.File, name: str) -> h5py.Dataset:
+    obj = f.get(name)
+    if obj is None:
+        raise InputError(f"missing dataset {name}")
+    if not isinstance(obj, h5py.Dataset):
+        raise InputError(f"{name} is not a dataset")
+    return obj
+
+
+def _require_float(ds: h5py.Dataset) -> None:
+    if ds.dtype.kind != "f" or ds.dtype.itemsize not in (4, 8):
+        raise InputError(f"{ds.name} has dtype {ds.dtype}, expected float32 or float64")
+
+
+def _channel_names(ds: h5py.Dataset, n_channels: int) -> tuple[str, ...]:
+    raw = ds.attrs.get("channel_names")
+    if raw is None:
+        raise InputError(f"missing attribute 'channel_names' on {VELOCITY}")
+    items = [raw] if isinstance(raw, str | bytes) else list(np.asarray(raw).reshape(-1))
+    names = tuple(_text(v, f"{VELOCITY} channel name") for v in items)
+    if len(names) != n_channels:
+        raise InputError(
+            f"{VELOCITY} has {n_channels} channel(s) but 'channel_names' lists {len(names)}"
+        )
+    if len(set(names)) != len(names) or not all(names):
+        raise InputError(f"{VELOCITY} channel_names must be distinct and non-empty: {names}")
+    return names
+
+
+def scan_block_rows(ds: h5py.Dataset) -> int:
+    """Rows per streaming block: about :data:`_SCAN_VALUES` values, whole chunks."""
+    rows = max(1, _SCAN_VALUES // max(1, ds.shape[1]))
+    if ds.chunks:
+        rows = max(1, rows // ds.chunks[0]) * ds.chunks[0]
+    return rows
+
+
+def _scan_velocity(ds: h5py.Dataset, rate_hz: float, start_s: float) -> NanGaps:
+    counter = NanRunCounter()
+    step = scan_block_rows(ds)
+    for lo in range(0, ds.shape[0], step):
+        block = ds[lo : lo + step]
+        finite = np.isfinite(block)
+        if finite.all():
+            counter.feed(np.zeros(block.shape[0], dtype=bool), lo, 0)
+            continue
+        inf = np.argwhere(np.isinf(block))
+        if inf.size:
+            row, col = (int(v) for v in inf[0])
+            raise InputError(
+                f"{VELOCITY} contains Inf (sample {lo + row}, channel {col}, "
+                f"t = {start_s + (lo + row) / rate_hz:.6g} s)"
+            )
+        nan = ~finite
+        counter.feed(nan.any(axis=1), lo, int(nan.sum()))
+    counter.finish()
+    runs = tuple((start_s + a / rate_hz, start_s + b / rate_hz) for a, b in counter.runs)
+    return NanGaps(counter.nan_values, counter.run_count, runs)
+
+
+def _gaps(column: NDArray[np.float64], time_s: NDArray[np.float64]) -> NanGaps:
+    counter = NanRunCounter()
+    nan = np.isnan(column)
+    counter.feed(nan, 0, int(nan.sum()))
+    counter.finish()
+    last = time_s.size - 1
+    runs = tuple((float(time_s[a]), float(time_s[min(b, last)])) for a, b in counter.runs)
+    return NanGaps(counter.nan_values, counter.run_count, runs)
+
+
+def _vector(f: h5py.File, name: str, rows: int | None) -> NDArray[np.float64]:
+    ds = _dataset(f, name)
+    if ds.ndim != 1:
+        raise InputError(f"{name} must be 1-D, got shape {ds.shape}")
+    if rows is not None and ds.shape[0] != rows:
+        raise InputError(f"{name} has {ds.shape[0]} rows, expected {rows} (as time_s)")
+    _require_float(ds)
+    return np.asarray(ds[()], dtype=np.float64)
+
+
+def _telemetry(f: h5py.File) -> tuple[Telemetry, dict[str, NanGaps]]:
+    time_s = _vector(f, "/telemetry/time_s", None)
+    if time_s.size == 0:
+        raise InputError("/telemetry/time_s has zero rows")
+    check_increasing("/telemetry/time_s", time_s)
+    columns = {"time_s": time_s}
+    gaps: dict[str, NanGaps] = {}
+    for name in TELEMETRY_FIELDS:
+        column = _vector(f, f"/telemetry/{name}", time_s.size)
+        check_no_inf(f"/telemetry/{name}", column)
+        columns[name] = column
+        gaps[name] = _gaps(column, time_s)
+    return Telemetry.from_columns(columns), gaps
+
+
+def _truth(f: h5py.File) -> Truth | None:
+    if "truth" not in f:
+        return None
+    time_s = _vector(f, "/truth/time_s", None)
+    check_increasing("/truth/time_s", time_s)
+    severity = _vector(f, "/truth/severity", time_s.size)
+    location = _vector(f, "/truth/location_m", time_s.size)
+    ds = _dataset(f, "/truth/condition")
+    if h5py.check_string_dtype(ds.dtype) is None or ds.ndim != 1:
+        raise InputError(f"/truth/condition must be a 1-D string dataset, got {ds.dtype}")
+    if ds.shape[0] != time_s.size:
+        raise InputError(f"/truth/condition has {ds.shape[0]} rows, expected {time_s.size}")
+    try:
+        condition = tuple(str(c) for c in ds.asstr()[()])
+    except UnicodeDecodeError:
+        raise InputError("/truth/condition is not UTF-8 text") from None
+    try:
+        return Truth(time_s=time_s, condition=condition, severity=severity, location_m=location)
+    except InputError as exc:
+        # "truth severity 2.0 at index 3 …" → "/truth/severity 2.0 at index 3 …"
+        raise InputError(str(exc).replace("truth ", "/truth/", 1)) from None
+
+
+def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Truth | None]:
+    """Validate everything in ``f``; return the summary, the telemetry and the truth (or None).
+
+    Raises :class:`InputError` (message without the path) on the first problem found;
+    h5py's ``OSError`` for unreadable data propagates.
+    """
+    title, site, gear_teeth = _root(f)
+    ds = _dataset(f, VELOCITY)
+    if ds.ndim != 2 or ds.shape[1] < 1:
+        raise InputError(f"{VELOCITY} must be 2-D (samples, channels ≥ 1), got shape {ds.shape}")
+    _require_float(ds)
+    if ds.shape[0] == 0:
+        raise InputError(f"{VELOCITY} has zero samples")
+    rate_hz = _number(_attr(ds, "sample_rate_hz", VELOCITY), f"{VELOCITY} sample_rate_hz")
+    if rate_hz <= 0.0:
+        raise InputError(f"{VELOCITY} sample_rate_hz must be > 0, got {rate_hz:g}")
+    names = _channel_names(ds, ds.shape[1])
+    where = f"{VELOCITY} sensor_position_m"
+    position_m = _number(_attr(ds, "sensor_position_m", VELOCITY), where)
+    if position_m < 0.0:
+        raise InputError(f"{where} must be ≥ 0 (a distance from the head), got {position_m:g}")
+    start_s = _number(_attr(ds, "start_time_s", VELOCITY, 0.0), f"{VELOCITY} start_time_s")
+    telemetry, telemetry_gaps = _telemetry(f)
+    truth = _truth(f)
+    dropouts = _scan_velocity(ds, rate_hz, start_s)
+    info = RecordingInfo(
+        path=path,
+        title=title,
+        site=site,
+        gear_teeth=gear_teeth,
+        sample_rate_hz=rate_hz,
+        channel_names=names,
+        sensor_position_m=position_m,
+        start_time_s=start_s,
+        n_samples=int(ds.shape[0]),
+        ldv_dtype=str(ds.dtype),
+        telemetry_rows=len(telemetry),
+        truth_rows=None if truth is None else len(truth),
+        ldv_dropouts=dropouts,
+        telemetry_gaps=telemetry_gaps,
+    )
+    return info, telemetry, truth

@@ -1,0 +1,53 @@
+"""Processing of measured signals: gear-mesh harmonics, spectra, natural-frequency picks.
+
+Takes an LDV window with the telemetry rpm and depth; hands on the first two natural
+frequencies the laser sees, with the rule that chose them.
+
+The names below are loaded on first use, so importing one module of this stage does not
+import the others (nor their dependencies)."""
+
+from augerviz.exports import lazy_exports
+
+_EXPORTS = {
+    "DEFAULT_WINDOW_S": "analysis",
+    "DrillReading": "analysis",
+    "WindowAnalysis": "analysis",
+    "analyse_window": "analysis",
+    "drill_reading": "analysis",
+    "search_ranges_hz": "analysis",
+    "DEFAULT_GEAR_TEETH": "harmonics",
+    "DEFAULT_HALF_WIDTH_HZ": "harmonics",
+    "DEFAULT_MAX_FREQUENCY_HZ": "harmonics",
+    "DEFAULT_RIPPLE_DB": "harmonics",
+    "FILTER_ORDER": "harmonics",
+    "FilteredWindow": "harmonics",
+    "HarmonicFilter": "harmonics",
+    "MAX_HARMONICS": "harmonics",
+    "NotchPlan": "harmonics",
+    "filter_window": "harmonics",
+    "gear_mesh_signal": "harmonics",
+    "mesh_frequency_hz": "harmonics",
+    "mesh_harmonics_hz": "harmonics",
+    "notch_sos": "harmonics",
+    "remove_harmonics": "harmonics",
+    "DEFAULT_THRESHOLD_FRACTION": "peaks",
+    "ModePick": "peaks",
+    "PeakPick": "peaks",
+    "pick_natural_frequencies": "peaks",
+    "MIN_RUN_S": "rotation",
+    "RotationRun": "rotation",
+    "rotation_runs": "rotation",
+    "rpm_per_sample": "rotation",
+    "DEFAULT_OVERLAP": "spectrum",
+    "DEFAULT_RESOLUTION_HZ": "spectrum",
+    "Spectrum": "spectrum",
+    "averaged_spectrum": "spectrum",
+    "combine_amplitudes": "spectrum",
+    "decimate_for_band": "spectrum",
+    "fill_dropouts": "spectrum",
+    "select_channels": "spectrum",
+    "zero_phase_filter": "spectrum",
+}
+
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
