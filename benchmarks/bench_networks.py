@@ -18,8 +18,9 @@ from _pin import best_of
 import numpy as np
 
 from augerviz.diagnostics.database import DatabaseSpec, build_database
+from augerviz.diagnostics.evaluation import evaluate
 from augerviz.diagnostics.inversion import invert
-from augerviz.diagnostics.networks import evaluate, load_networks
+from augerviz.diagnostics.networks import load_networks
 from augerviz.models.faults import CONDITIONS
 
 WINDOW = (82.6, 112.4, 0.5, 1.0)  # nominal 1 m auger at 0.5 m depth

@@ -18,12 +18,11 @@ from augerviz.diagnostics.database import (
     model_constants,
     nominal_reference_table,
     observed_frequencies_hz,
-    read_database,
     sample_parameters,
     sensor_positions_m,
     split_rows,
-    write_database,
 )
+from augerviz.diagnostics.database_file import read_database, write_database
 from augerviz.errors import InputError
 from augerviz.models.faults import (
     CONDITIONS,

@@ -14,12 +14,11 @@ from augerviz.errors import InputError
 from augerviz.recording.importers import (
     ImportOptions,
     import_csv,
-    import_uff58,
     read_ldv_csv,
     read_telemetry_csv,
-    read_uff58,
 )
 from augerviz.recording.reader import Recording
+from augerviz.recording.uff58 import import_uff58, read_uff58
 
 CONSTANTS = ImportOptions(
     sensor_position_m=0.3, depth_m=0.4, auger_length_m=1.8, rotation_speed_rpm=45.0, site="lab"

@@ -18,11 +18,11 @@ from augerviz.diagnostics.database import (
     build_database,
     observed_frequencies_hz,
 )
+from augerviz.diagnostics.evaluation import evaluate
 from augerviz.diagnostics.networks import (
     MANIFEST_FILE,
     WEIGHTS_FILE,
     default_assets_dir,
-    evaluate,
     load_manifest,
     load_networks,
     save_networks,

@@ -54,7 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _cached(path: Path, spec: Any) -> Any:
     """The database at ``path`` if it was sampled with ``spec`` for the current model."""
-    from augerviz.diagnostics.database import model_constants, read_database, read_model_constants
+    from augerviz.diagnostics.database import model_constants
+    from augerviz.diagnostics.database_file import read_database, read_model_constants
 
     if not path.is_file():
         return None
@@ -68,7 +69,8 @@ def _cached(path: Path, spec: Any) -> Any:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from augerviz.diagnostics.database import build_database, write_database
+    from augerviz.diagnostics.database import build_database
+    from augerviz.diagnostics.database_file import write_database
     from augerviz.diagnostics.networks import default_assets_dir, save_networks
     from augerviz.diagnostics.training import presets, train_networks, training_manifest
 

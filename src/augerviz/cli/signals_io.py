@@ -224,7 +224,8 @@ def _import(args: argparse.Namespace) -> int:
     import numpy as np
 
     from augerviz.errors import InputError
-    from augerviz.recording.importers import ImportOptions, import_csv, import_uff58
+    from augerviz.recording.importers import ImportOptions, import_csv
+    from augerviz.recording.uff58 import import_uff58
 
     options = ImportOptions(
         sensor_position_m=args.sensor_position,

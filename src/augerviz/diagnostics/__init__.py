@@ -9,6 +9,8 @@ import the others (nor their dependencies)."""
 from augerviz.exports import lazy_exports
 
 _EXPORTS = {
+    "evaluate": "evaluation",
+    "expected_calibration_error": "evaluation",
     "COLUMNS": "database",
     "Database": "database",
     "DatabaseSpec": "database",
@@ -19,12 +21,12 @@ _EXPORTS = {
     "model_constants": "database",
     "nominal_reference_table": "database",
     "observed_frequencies_hz": "database",
-    "read_database": "database",
-    "read_model_constants": "database",
+    "read_database": "database_file",
+    "read_model_constants": "database_file",
     "sample_parameters": "database",
     "sensor_positions_m": "database",
     "split_rows": "database",
-    "write_database": "database",
+    "write_database": "database_file",
     "DECISION_PROBABILITY": "diagnosis",
     "Diagnostic": "diagnosis",
     "decide": "diagnosis",
@@ -49,8 +51,6 @@ _EXPORTS = {
     "WEIGHTS_FILE": "networks",
     "check_manifest": "networks",
     "default_assets_dir": "networks",
-    "evaluate": "networks",
-    "expected_calibration_error": "networks",
     "load_manifest": "networks",
     "load_networks": "networks",
     "save_networks": "networks",

@@ -15,13 +15,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.diagnostics.database import Database, DatabaseSpec, bank_targets, joint_labels
+from augerviz.diagnostics.evaluation import evaluate
 from augerviz.diagnostics.networks import (
     FEATURES,
     FeatureMap,
     JointClassifier,
     NetworkBank,
     StackedMLP,
-    evaluate,
 )
 from augerviz.models.faults import CONDITIONS
 

@@ -47,13 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
-from augerviz.explorer.controls import (
-    LABELS,
-    READOUT_LINE,
-    Settings,
-    format_frequency_line,
-    parse_readout,
-)
+from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.quiz import TrainingDriver
 from augerviz.explorer.replay import ReplayDriver
@@ -65,6 +59,7 @@ from augerviz.explorer.session import (
     ExplorerSession,
     ModelView,
 )
+from augerviz.explorer.settings import READOUT_LINE, Settings, format_frequency_line, parse_readout
 from augerviz.explorer.stream import StreamContext
 from augerviz.explorer.synthetic import SyntheticDriver
 

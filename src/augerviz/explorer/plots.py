@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.explorer.controls import Settings
+from augerviz.explorer.settings import Settings
 from augerviz.explorer.timeline import DiagnosisTimeline, SpectrumView
 from augerviz.models.faults import batch_frequencies_hz, beam_batch
 from augerviz.models.measurements import TABLE1

@@ -28,7 +28,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY
-from augerviz.explorer.controls import Settings
 from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh, deform
 from augerviz.explorer.rig import (
     bit_marker,
@@ -38,6 +37,7 @@ from augerviz.explorer.rig import (
     ldv_pieces,
     mast_piece,
 )
+from augerviz.explorer.settings import Settings
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = ["Animator", "SceneLayout", "SessionScene"]

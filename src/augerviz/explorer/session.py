@@ -15,14 +15,11 @@ from numpy.typing import NDArray
 
 from augerviz.errors import InputError
 from augerviz.explorer.colours import imposed_probabilities, segment_colours
-from augerviz.explorer.controls import (
-    Controls,
-    Settings,
-    readout_markdown,
-)
+from augerviz.explorer.controls import Controls
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
 from augerviz.explorer.scene import Animator, SceneLayout, SessionScene
+from augerviz.explorer.settings import Settings, readout_markdown
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from augerviz.errors import InputError
-from augerviz.explorer.controls import Settings
+from augerviz.explorer.settings import Settings
 from augerviz.recording.reader import RecordingWriter, Telemetry
 from augerviz.simulation.scenarios import Scenario
 from augerviz.simulation.synthesis import (
