@@ -9,10 +9,8 @@ harmonic frequency" (the harmonic filter of Sec. III.D.1 removes a mode sitting 
 
 Implementation choices:
 
-- Peaks are local maxima of the (filtered, averaged) amplitude spectrum (``find_peaks``): the
-  edge of a search range that cuts a slope is not a peak. The frequency is refined by a parabola
-  through the log-amplitudes of the three bins (exact for a Gaussian-shaped peak, close for the
-  Hann-smoothed resonance), clamped to ±½ bin.
+- Peaks are local maxima of the (filtered, averaged) amplitude spectrum, refined to sub-bin
+  frequency (:mod:`augerviz.signals.local_maxima`).
 - "Most probable" = highest. Search ranges may overlap, so the two modes are chosen jointly:
   the pair ``f1 < f2`` (at least ``min_separation_hz`` apart, default 1.5 bins) with the largest
   summed amplitude; for disjoint ranges that is the highest peak of each. Without such a pair
@@ -46,14 +44,16 @@ maximum was a notch shoulder and was dropped), ``best_candidate_f1``/``_f2``,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
 from augerviz.signals.harmonics import DEFAULT_HALF_WIDTH_HZ
+from augerviz.signals.local_maxima import Peak as _Peak
+from augerviz.signals.local_maxima import interpolated_peaks as _interpolated_peaks
+from augerviz.signals.local_maxima import peaks_in_range as _in_range
+from augerviz.signals.local_maxima import refine_peak as _refine
 from augerviz.signals.spectrum import combine_amplitudes
 
 __all__ = ["DEFAULT_THRESHOLD_FRACTION", "ModePick", "PeakPick", "pick_natural_frequencies"]
@@ -62,10 +62,6 @@ FloatArray = NDArray[np.float64]
 
 #: The paper's 30 % rule (Sec. III.D.2).
 DEFAULT_THRESHOLD_FRACTION = 0.30
-#: At most this many candidates per range enter the joint pairing (O(k²)).
-_MAX_CANDIDATES = 32
-#: Half-span (bins) of the least-squares peak fit.
-_MAX_FIT_BINS = 6
 
 
 @dataclass(frozen=True)
@@ -105,77 +101,6 @@ class PeakPick:
     def chosen_by(self) -> tuple[str, str]:
         """Per mode, the rule that chose it (see :class:`ModePick`)."""
         return (self.modes[0].chosen_by, self.modes[1].chosen_by)
-
-
-class _Peak(NamedTuple):
-    frequency_hz: float
-    amplitude: float
-    index: int = -1  # spectrum bin of the local maximum; -1 for a harmonic or NaN pick
-
-
-def _interpolated_peaks(
-    freq: FloatArray, amp: FloatArray, band: NDArray[np.bool_]
-) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
-    """Local maxima inside ``band``: 3-bin log-parabolic frequency and amplitude, and bin."""
-    idx = np.flatnonzero(band)
-    k = np.empty(0, dtype=np.intp)
-    if idx.size >= 3:
-        first, last = idx[0], idx[-1]  # the band is an interval of a sorted axis
-        local, _ = scipy.signal.find_peaks(amp[first : last + 1])
-        k = local + first
-    if k.size == 0:
-        return np.empty(0), np.empty(0), k
-    left, mid, right = amp[k - 1], amp[k], amp[k + 1]
-    positive = (left > 0.0) & (right > 0.0)
-    # log-amplitudes where possible (a Hann-smoothed peak is near-Gaussian), else linear.
-    a = np.where(positive, np.log(np.where(positive, left, 1.0)), left)
-    b = np.where(positive, np.log(np.where(positive, mid, 1.0)), mid)
-    c = np.where(positive, np.log(np.where(positive, right, 1.0)), right)
-    curvature = a - 2.0 * b + c
-    safe = np.where(curvature < 0.0, curvature, -1.0)
-    delta = np.where(curvature < 0.0, np.clip(0.5 * (a - c) / safe, -0.5, 0.5), 0.0)
-    top = b - 0.25 * (a - c) * delta
-    f_peak = freq[k] + delta * 0.5 * (freq[k + 1] - freq[k - 1])
-    a_peak = np.where(positive, np.exp(top), top)
-    return f_peak, a_peak, k
-
-
-def _in_range(
-    peaks: tuple[FloatArray, FloatArray, NDArray[np.intp]], lo: float, hi: float
-) -> list[_Peak]:
-    f_peak, a_peak, bins = peaks
-    sel = np.flatnonzero((f_peak >= lo) & (f_peak <= hi))
-    order = sel[np.argsort(-a_peak[sel], kind="stable")][:_MAX_CANDIDATES]
-    return [_Peak(float(f_peak[i]), float(a_peak[i]), int(bins[i])) for i in order]
-
-
-def _refine(freq: FloatArray, amp: FloatArray, peak: _Peak) -> _Peak:
-    """Least-squares log-parabola over the peak's half-power bins (≤ ±6 bins).
-
-    The 3-bin parabola uses the three noisiest-possible samples of a Welch estimate; a
-    resonance spans several bins (half-power width 2ζf, 2.2 Hz at 111.8 Hz, ζ = 0.01), and
-    fitting all of them cut the frequency error of the synthetic tests by ≈ 10–25 % RMS.
-    Falls back to the 3-bin result when the fit is not a maximum.
-    """
-    k = peak.index
-    floor = amp[k] / np.sqrt(2.0)
-    lo = k - 1
-    while lo > 0 and k - lo < _MAX_FIT_BINS and amp[lo - 1] >= floor:
-        lo -= 1
-    hi = k + 1
-    while hi < amp.size - 1 and hi - k < _MAX_FIT_BINS and amp[hi + 1] >= floor:
-        hi += 1
-    if hi - lo < 3 or np.any(amp[lo : hi + 1] <= 0.0):  # three bins: the 3-bin result stands
-        return peak
-    x = freq[lo : hi + 1] - freq[k]
-    c2, c1, c0 = np.polyfit(x, np.log(amp[lo : hi + 1]), 2)
-    if c2 >= 0.0:
-        return peak
-    # Within one bin of the local maximum: farther, the fit is following a skirt (a notch edge,
-    # a neighbour), not the peak.
-    step = 0.5 * (freq[min(k + 1, freq.size - 1)] - freq[max(k - 1, 0)])
-    vertex = float(np.clip(-c1 / (2.0 * c2), max(x[0], -step), min(x[-1], step)))
-    return _Peak(float(freq[k] + vertex), float(np.exp(c0 + vertex * (c1 + c2 * vertex))), k)
 
 
 def _first_pair(
