@@ -34,8 +34,8 @@ def synthesize(scenario: Scenario) -> tuple[np.ndarray, Telemetry]:
 
 
 def ramp_hits(duration_s: float, *, track_rpm: bool, tolerance: float = 0.03) -> np.ndarray:
-    """Peak picking on :func:`rpm_ramp`: for each 20 s window (10 s hop), whether f1 and f2
-    are within ``tolerance`` of the two modes the LDV sees, ``(windows, 2)`` booleans."""
+    """The paper's peak picking on :func:`rpm_ramp`: for each 20 s window (10 s hop), whether
+    f1 and f2 are within ``tolerance`` of the two modes the LDV sees, ``(windows, 2)`` booleans."""
     from augerviz.models.faults import Condition, DrillState, state_batch
     from augerviz.models.modes import observed_modes
     from augerviz.signals.analysis import analyse_window
@@ -58,6 +58,7 @@ def ramp_hits(duration_s: float, *, track_rpm: bool, tolerance: float = 0.03) ->
             channel_names=scenario.channel_names,
             sensor_position_m=scenario.sensor_position_m,
             track_rpm=track_rpm,
+            method="paper",  # the paper's notch filter, tracked per rpm run or not
         )
         picked = np.array([w.f1_hz, w.f2_hz])
         hits.append(np.isfinite(picked) & (np.abs(picked / f_true - 1.0) <= tolerance))

@@ -93,3 +93,26 @@ def test_bad_inputs(
     ):
         code, _, err = run(capsys, *args)
         assert code == 2 and len(err.strip().splitlines()) == 1, (args, err)
+
+
+@pytest.mark.parametrize("method", ["paper", "oma"])
+def test_spectrum_method_flag(
+    short_recording: Path, capsys: pytest.CaptureFixture[str], method: str
+) -> None:
+    code, out, _ = run(
+        capsys, "spectrum", str(short_recording), "--at", "20", "--json", "--method", method
+    )
+    assert code == 0
+    rec = json.loads(out)
+    assert set(rec) >= SPECTRUM_KEYS | {"method", "damping_ratios", "uncertainty_hz"}
+    assert rec["method"] == method
+    if method == "paper":
+        assert rec["damping_ratios"] == [None, None]
+
+
+def test_method_is_listed_in_help(capsys: pytest.CaptureFixture[str]) -> None:
+    for command in ("spectrum", "diagnose"):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        out, _ = capsys.readouterr()
+        assert "--method" in out and "oma" in out and "paper" in out

@@ -24,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window", type=float, default=20.0, help="analysis window, s (default 20)")
     p.add_argument("--limits", type=Path, help="JSON file overriding the telemetry limits")
     p.add_argument("--networks", type=Path, help="directory of trained networks (assets/)")
+    p.add_argument(
+        "--method",
+        choices=("oma", "paper"),
+        default="oma",
+        help="frequency identification: oma (default) or paper (the 30 %% rule), as in spectrum",
+    )
     p.set_defaults(handler=_diagnose)
 
 
@@ -71,7 +77,9 @@ def _diagnose(args: argparse.Namespace) -> int:
     limits = load_limits(args.limits)
     networks = load_networks(args.networks)
     source = RecordingSource(args.file)
-    pipeline = Pipeline.for_source(source, window_s=args.window, networks=networks, limits=limits)
+    pipeline = Pipeline.for_source(
+        source, window_s=args.window, networks=networks, limits=limits, method=args.method
+    )
     out = sys.stdout
     if args.json:
         pipeline.subscribe(lambda e: out.write(e.to_json() + "\n"))

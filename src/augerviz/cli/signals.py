@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "simulate",
         help="synthesise a recording from a scenario (library name or scenario.json)",
         description="Synthesise LDV + telemetry for a drilling scenario. Library: "
-        "devon2006_jam, jpl2007_blind, devon2008_campaign, fault_tour.",
+        "devon2006_jam, jpl2007_blind, devon2008_campaign, fault_tour, independent_tour.",
     )
     s.add_argument("scenario", nargs="?", help="library scenario name or scenario.json")
     s.add_argument("-o", "--output", type=Path, help="output recording (.h5)")
@@ -43,6 +43,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--at", type=float, required=True, help="window centre, s")
     p.add_argument("--window", type=float, default=20.0, help="window length, s (default 20)")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument(
+        "--method",
+        choices=("oma", "paper"),
+        default="oma",
+        help="identification: oma (default: harmonics subtracted, channels combined by FDD, "
+        "resonance fits ranked by the condition prior) or paper (Eq. 12 notches and the 30 %% "
+        "/ nearest-harmonic rule, Sec. III.D.2)",
+    )
     p.set_defaults(handler=_spectrum)
 
 
@@ -107,6 +115,7 @@ def _spectrum(args: argparse.Namespace) -> int:
             channel_names=info.channel_names,
             sensor_position_m=info.sensor_position_m,
             gear_teeth=info.gear_teeth,
+            method=args.method,
         )
     record = {
         "time_s": result.time_s,
@@ -119,9 +128,13 @@ def _spectrum(args: argparse.Namespace) -> int:
         "f2_hz": result.f2_hz,
         "rules": list(result.rules),
         "degraded": result.degraded,
+        "method": result.method,
+        "damping_ratios": list(result.damping_ratios),
+        "uncertainty_hz": list(result.uncertainty_hz),
     }
     if args.json:
-        print(json.dumps(json_clean(record)))
+        # Per value: a window without data has f1, f2 null (not NaN, which is not JSON).
+        print(json.dumps({k: json_clean(v) for k, v in record.items()}))
         return 0
     print(f"window {result.start_time_s:.1f}–{result.start_time_s + result.duration_s:.1f} s")
     print(
@@ -133,6 +146,9 @@ def _spectrum(args: argparse.Namespace) -> int:
     print(f"  harmonics removed ({len(result.harmonics_hz)}): {shown}{more} Hz")
     (a, b), (c, d) = result.search_ranges_hz
     print(f"  search ranges: f1 {a:.1f}–{b:.1f} Hz, f2 {c:.1f}–{d:.1f} Hz")
-    print(f"  f1 = {result.f1_hz:.2f} Hz, f2 = {result.f2_hz:.2f} Hz")
+    f1, f2 = (
+        f"{v:.2f} Hz" if math.isfinite(v) else "— (none)" for v in (result.f1_hz, result.f2_hz)
+    )
+    print(f"  f1 = {f1}, f2 = {f2}  [{result.method}]")
     print(f"  rules: {', '.join(result.rules)}{'  (degraded)' if result.degraded else ''}")
     return 0

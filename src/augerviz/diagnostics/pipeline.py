@@ -33,6 +33,7 @@ from augerviz.models.faults import CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
 from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
+from augerviz.signals.identification import DEFAULT_METHOD
 
 __all__ = ["Chunk", "Pipeline", "RecordingSource", "Source", "SyntheticSource"]
 
@@ -156,6 +157,7 @@ class Pipeline:
         limits: TelemetryLimits | None = None,
         heuristics: HeuristicRules | None = None,
         kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+        method: str = DEFAULT_METHOD,
     ) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             raise ValueError(f"window_s = {window_s}: must be > 0")
@@ -169,6 +171,7 @@ class Pipeline:
         self.monitor = TelemetryMonitor(limits)
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
+        self.method = method
         self._subscribers: list[Callable[[Diagnostic], None]] = []
         self._buffer: list[FloatArray] = []
         self._buffered = 0
@@ -280,6 +283,8 @@ class Pipeline:
             sensor_position_m=self.sensor_position_m,
             gear_teeth=self.gear_teeth,
             kd_n_per_m2=self.kd,
+            method=self.method,
+            previous=self.last_analysis,
         )
         self.last_analysis = analysis
         r = analysis.reading

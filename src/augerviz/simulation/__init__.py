@@ -14,6 +14,8 @@ _EXPORTS = {
     "Scenario": "scenarios",
     "load_scenario": "scenarios",
     "simulate": "simulation",
+    "IndependentWindow": "spectral_models",
+    "random_window": "spectral_models",
     "truth_of": "simulation",
     "BLOCK_S": "synthesis",
     "Block": "synthesis",

@@ -7,8 +7,11 @@ loadable from JSON (same field names), validated with one clear error per proble
 
 The shipped library (:data:`LIBRARY`) reproduces the paper's field tests (Sec. IV):
 ``devon2006_jam``, ``jpl2007_blind``, ``devon2008_campaign`` and ``fault_tour`` (all six
-faults). Sample rate and durations keep ``recordings/`` under 25 MB: 1 kHz, 3 channels,
-float32 with the mantissa rounded to 16 bits (far below the noise), 4–10 minutes each.
+faults), and ``independent_tour`` (all six faults written by the second spectral model,
+:mod:`augerviz.simulation.spectral_models`, so that tests and benchmarks do not all come from
+the generator the methods were tuned on). Sample rate and durations keep ``recordings/``
+under 25 MB: 1 kHz, 3 channels, float32 with the mantissa rounded to 16 bits (far below the
+noise), 4–10 minutes each.
 """
 
 from __future__ import annotations
@@ -79,6 +82,9 @@ class Scenario:
     telemetry_gaps_s: tuple[tuple[float, float], ...] = field(default=())
     #: LDV dropouts ``(start_s, stop_s)``: samples inside are NaN.
     ldv_dropouts_s: tuple[tuple[float, float], ...] = field(default=())
+    #: ``"generator"`` (our frequency-domain synthesis) or ``"independent"`` (the second
+    #: spectral model, :mod:`augerviz.simulation.spectral_models`).
+    spectral_model: str = "generator"
 
     def __post_init__(self) -> None:
         def bad(problem: str) -> InputError:
@@ -93,6 +99,10 @@ class Scenario:
         for name, value in positive:
             if not (math.isfinite(value) and value > 0):
                 raise bad(f"{name} = {value!r} must be a finite number > 0")
+        if self.spectral_model not in ("generator", "independent"):
+            raise bad(
+                f"spectral_model = {self.spectral_model!r} must be 'generator' or 'independent'"
+            )
         if not self.auger_length_m or any(length <= 0 for _, length in self.auger_length_m):
             raise bad("auger_length_m needs (time_s, length_m) steps with length > 0")
         if not self.rotation_speed_rpm or any(r < 0 for _, r in self.rotation_speed_rpm):
@@ -272,7 +282,30 @@ def _library() -> dict[str, Scenario]:
         sensor_position_m=0.25,
         seed=42,
     )
-    return {s.name: s for s in (jam, jpl, campaign, tour)}
+    independent = Scenario(
+        name="independent_tour",
+        title="All six faults by the independent spectral model (tests, benchmarks)",
+        site="synthetic (second spectral model)",
+        duration_s=600.0,
+        auger_length_m=((0.0, 2.0),),
+        depth_start_m=0.6,
+        rate_of_penetration_mm_s=0.3,
+        rotation_speed_rpm=((0.0, 24.0), (300.0, 24.0), (330.0, 30.0)),
+        episodes=(
+            FaultEpisode("binding", onset_s=40.0, duration_s=60.0, severity=0.8, location_m=1.6),
+            FaultEpisode("choking", onset_s=130.0, duration_s=70.0, severity=0.8, ramp_s=20.0),
+            FaultEpisode("bit_inclusion", onset_s=230.0, duration_s=60.0, severity=0.9),
+            FaultEpisode("jamming", onset_s=320.0, duration_s=60.0, severity=0.8, location_m=1.5),
+            FaultEpisode(
+                "hard_material", onset_s=410.0, duration_s=70.0, severity=0.8, ramp_s=15.0
+            ),
+            FaultEpisode("corkscrewing", onset_s=510.0, duration_s=60.0, severity=0.9),
+        ),
+        sensor_position_m=0.3,
+        seed=909,
+        spectral_model="independent",
+    )
+    return {s.name: s for s in (jam, jpl, campaign, tour, independent)}
 
 
 #: The shipped scenario library, rebuilt into ``recordings/`` by ``augerviz simulate --all``.

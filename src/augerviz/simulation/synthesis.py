@@ -31,6 +31,7 @@ from augerviz.models.faults import Condition, DrillState
 from augerviz.models.modes import mode_set
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.simulation.scenarios import Scenario
+from augerviz.simulation.spectral_models import IndependentLDV
 
 __all__ = [
     "BLOCK_S",
@@ -142,6 +143,16 @@ class SignalSynthesizer:
         self._mesh_phase = 0.0
         self._depth_m = scenario.depth_start_m
         self._choke_torque = 0.0
+        self._independent: IndependentLDV | None = None
+        if scenario.spectral_model == "independent":
+            self._independent = IndependentLDV(
+                scenario.seed if seed is None else seed,
+                n_ch,
+                self.rate_hz,
+                scenario.gear_teeth,
+                modal_velocity_m_per_s=scenario.modal_velocity_m_per_s,
+                noise_velocity_m_per_s=scenario.noise_velocity_m_per_s,
+            )
 
     # -- telemetry ----------------------------------------------------------------
     def _telemetry(
@@ -252,14 +263,19 @@ class SignalSynthesizer:
             cond = Condition(condition, severity, location)
         modes = mode_set(state, cond, N_MODES)
         obs = modes.observability(sensor_m)
-        seg = self._modal_segment(modes.frequencies_hz, obs)
         n = self.block_samples
-        windowed = seg * self._window[:, None]
-        lateral = self._tail + windowed[:n]
-        self._tail = windowed[n:]
         t = t0 + np.arange(n) / self.rate_hz
-        samples = lateral + self._gear(t, np.full(n, row.rotation_speed_rpm))
-        samples += sc.noise_velocity_m_per_s * self.rng.standard_normal(samples.shape)
+        if self._independent is not None:
+            samples = self._independent.block(
+                t, modes.frequencies_hz, obs, float(row.rotation_speed_rpm)
+            )
+        else:
+            seg = self._modal_segment(modes.frequencies_hz, obs)
+            windowed = seg * self._window[:, None]
+            lateral = self._tail + windowed[:n]
+            self._tail = windowed[n:]
+            samples = lateral + self._gear(t, np.full(n, row.rotation_speed_rpm))
+            samples += sc.noise_velocity_m_per_s * self.rng.standard_normal(samples.shape)
         for start, stop in sc.ldv_dropouts_s:
             samples[(t >= start) & (t < stop)] = np.nan
         if any(start <= t0 < stop for start, stop in sc.telemetry_gaps_s):

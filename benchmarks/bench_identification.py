@@ -1,0 +1,231 @@
+# ruff: noqa: I001  (the thread pin must be imported before numpy)
+"""Frequency identification on randomised windows of both spectral models: the paper's picker,
+a pyOMA2 FDD reference and the default (``oma``), side by side.
+
+Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL]`` (default 160 per
+model, 320 windows; pins itself to one core and one BLAS thread). Needs the benchmark extra for
+the reference: ``pip install -e ".[bench]"`` (pyOMA2, PyPI ``pyoma-2``); without it the
+reference column is skipped.
+
+A window is a hit when f1 and f2 are both within 1.5 Hz of the truth (or within 2 % above
+75 Hz). The truth is the first two modes the laser sees (:func:`observed_modes`; for the
+independent model with its ±2 % model error applied). CPU time per window is
+``time.process_time`` around the identification alone (the windows are synthesised outside
+it; the condition prior is cached per 5 cm of depth and warmed first, as in a recording).
+
+The reference: least-squares subtraction of the gear-mesh harmonics at the telemetry rpm (no
+refinement, :func:`~augerviz.signals.order_tracking.subtract_orders` with ``refine=False``),
+then pyOMA2's cross-spectral density (``SD_est``, Welch, 4 s Hann segments), singular values
+(``SD_svalsvec``) and FDD peak picking (``FDD_mpe``, ±1 Hz), the peaks searched as the highest
+first singular value in the ranges ``augerviz spectrum --method paper`` prints.
+"""
+
+from __future__ import annotations
+
+import _pin
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
+from augerviz.models.faults import state_batch
+from augerviz.models.modes import observed_modes
+from augerviz.recording.reader import Telemetry
+from augerviz.signals.analysis import analyse_window, search_ranges_hz
+from augerviz.signals.mode_prior import mode_prior
+from augerviz.signals.order_tracking import subtract_orders
+from augerviz.signals.rotation import rpm_per_sample
+from augerviz.signals.spectrum import decimate_for_band, fill_dropouts, select_channels
+from augerviz.simulation.scenarios import FaultEpisode, Scenario
+from augerviz.simulation.spectral_models import random_window
+from augerviz.simulation.synthesis import SignalSynthesizer
+
+try:  # the benchmark extra
+    import logging
+
+    from pyoma2.functions import fdd as pyoma_fdd
+
+    logging.getLogger("pyoma2").setLevel(logging.WARNING)
+except ImportError:  # pragma: no cover - reported in the output
+    pyoma_fdd = None
+
+
+@dataclass(frozen=True)
+class Case:
+    samples: np.ndarray
+    rate: float
+    telemetry: Telemetry
+    names: tuple[str, ...]
+    sensor: float
+    truth: np.ndarray
+    model: str
+
+
+def generator_case(rng: np.random.Generator) -> Case:
+    """A window of our own generator: a random auger, depth, condition, rpm, channel count."""
+    while True:
+        length = float(rng.choice([1.0, 1.5, 2.0, 2.5, 3.0, 3.75]))
+        depth = float(rng.uniform(0.05, min(0.8 * length, 2.8)))
+        sensor = float(rng.uniform(0.15, 0.35))
+        name = "nominal" if rng.random() < 0.5 else str(rng.choice(CONDITIONS[1:]))
+        sev = 0.0 if name == "nominal" else float(rng.uniform(0.3, 0.95))
+        loc = (length - depth) + float(rng.uniform(0.05, 0.95)) * depth
+        cond = Condition(name, sev, loc if name in LOCATED_CONDITIONS else None)
+        state = DrillState(length, depth)
+        seen = observed_modes(state_batch(state, cond), sensor).observed_hz[0, :2]
+        if np.all(np.isfinite(seen)) and seen[1] < 400.0:
+            break
+    channels = int(rng.integers(1, 4))
+    names = ("lateral_x", "lateral_y", "axial")[:channels]
+    rate = float(rng.choice([1000.0, 2000.0, 5000.0]))
+    rpm = float(np.exp(rng.uniform(math.log(5.0), math.log(45.0))))
+    episodes = ()
+    if name != "nominal":
+        episodes = (
+            FaultEpisode(
+                name, 0.0, 30.0, sev, location_m=loc if name in LOCATED_CONDITIONS else None
+            ),
+        )
+    sc = Scenario(
+        name="bench",
+        title="bench",
+        site="synthetic",
+        duration_s=24.0,
+        auger_length_m=((0.0, length),),
+        depth_start_m=depth,
+        rate_of_penetration_mm_s=0.0,
+        rotation_speed_rpm=((0.0, rpm),),
+        episodes=episodes,
+        sensor_position_m=sensor,
+        sample_rate_hz=rate,
+        channel_names=names,
+        seed=int(rng.integers(0, 2**31)),
+    )
+    blocks = list(SignalSynthesizer(sc).blocks())
+    x = np.concatenate([b.samples for b in blocks])
+    tel = Telemetry.from_rows(b.telemetry for b in blocks)
+    i0 = round(2.0 * rate)
+    # The generator's jam slows the drill itself; the truth follows its telemetry-free model.
+    return Case(x[i0 : i0 + round(20 * rate)], rate, tel, names, sensor, seen, "generator")
+
+
+def independent_case(rng: np.random.Generator) -> Case:
+    w = random_window(rng)
+    return Case(
+        w.samples,
+        w.sample_rate_hz,
+        w.telemetry,
+        w.channel_names,
+        w.sensor_position_m,
+        np.array(w.f_true_hz),
+        "independent",
+    )
+
+
+def reference_fdd(case: Case, start_s: float) -> tuple[float, float]:
+    """LS harmonic subtraction + pyOMA2 FDD, peaks in the paper's printed ranges."""
+    tel = case.telemetry
+    depth = float(np.nanmean(tel.depth_m))
+    length = float(np.nanmean(tel.auger_length_m))
+    r1, r2 = search_ranges_hz(length, depth, case.sensor)
+    top = min(r2[1] * 1.05, 0.45 * case.rate)
+    x, _ = fill_dropouts(case.samples)
+    x, rate, q = decimate_for_band(x, case.rate, top)
+    rpm = rpm_per_sample(
+        tel.time_s, tel.rotation_speed_rpm, start_s, case.samples.shape[0], case.rate
+    )
+    x = subtract_orders(x, rate, rpm[::q][: x.shape[0]], 90, top, refine=False).samples
+    x = x[:, list(select_channels(case.names, x.shape[1]))]
+    y = x.T
+    freq, sy = pyoma_fdd.SD_est(y, y, 1.0 / rate, nxseg=round(4.0 * rate), method="per")
+    sval, svec = pyoma_fdd.SD_svalsvec(sy)
+    s1 = sval[0, 0, :]
+    picks = []
+    for lo, hi in (r1, r2):
+        sel = (freq >= lo) & (freq <= min(hi, top))
+        if picks:
+            sel &= freq > picks[0] + 1.0
+        picks.append(float(freq[sel][np.argmax(s1[sel])]) if sel.any() else math.nan)
+    if not all(math.isfinite(p) for p in picks):
+        return (picks[0], picks[1])
+    if sval.shape[0] < 2:  # FDD_mpe needs two channels; one channel: the same ±1 Hz peak
+        return (picks[0], picks[1])
+    fn, _ = pyoma_fdd.FDD_mpe(sval, svec, freq, picks, DF=1.0)
+    return (float(fn[0]), float(fn[1]))
+
+
+def hit(f: tuple[float, float], truth: np.ndarray) -> bool:
+    tol = np.maximum(1.5, np.where(truth > 75.0, 0.02 * truth, 0.0))
+    return bool(np.all(np.abs(np.array(f) - truth) <= tol))
+
+
+def main() -> None:
+    per_model = int(sys.argv[1]) if len(sys.argv) > 1 else 160
+    print(f"machine: {_pin.machine()}")
+    rng = np.random.default_rng(2026)
+    methods = ["paper", "oma"] + (["pyoma2 FDD"] if pyoma_fdd is not None else [])
+    if pyoma_fdd is None:
+        print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
+    rows: list[tuple[str, int, dict[str, bool], dict[str, float]]] = []
+    for model, make in (("generator", generator_case), ("independent", independent_case)):
+        for i in range(per_model):
+            case = make(rng)
+            tel = case.telemetry
+            mode_prior(  # warm the per-depth cache, as a recording does after its first window
+                float(np.nanmean(tel.auger_length_m)), float(np.nanmean(tel.depth_m)), case.sensor
+            )
+            start = 2.0 if model == "generator" else 0.0
+            hits: dict[str, bool] = {}
+            cpu: dict[str, float] = {}
+            for m in methods:
+                t0 = time.process_time()
+                if m == "pyoma2 FDD":
+                    f = reference_fdd(case, start)
+                else:
+                    a = analyse_window(
+                        case.samples,
+                        case.rate,
+                        start,
+                        tel,
+                        channel_names=case.names,
+                        sensor_position_m=case.sensor,
+                        method=m,
+                    )
+                    f = (a.f1_hz, a.f2_hz)
+                cpu[m] = time.process_time() - t0
+                hits[m] = hit(f, case.truth)
+            rows.append((model, case.samples.shape[1], hits, cpu))
+            if (i + 1) % 40 == 0:
+                print(f"  {model}: {i + 1}/{per_model}", file=sys.stderr, flush=True)
+    print(f"\n{len(rows)} windows (20 s each), hit = f1 and f2 within 1.5 Hz (2 % above 75 Hz)\n")
+    print(
+        f"| {'method':12s} | {'generator':>10s} | {'independent':>11s} | {'all':>6s} "
+        f"| {'CPU ms/window':>13s} | {'3-ch ms':>10s} |"
+    )
+    print(f"|{'-' * 14}|{'-' * 12}:|{'-' * 12}:|{'-' * 7}:|{'-' * 14}:|{'-' * 11}:|")
+    for m in methods:
+        share = {}
+        for model in ("generator", "independent"):
+            sel = [r for r in rows if r[0] == model]
+            share[model] = np.mean([r[2][m] for r in sel])
+        total = np.mean([r[2][m] for r in rows])
+        cpu_all = np.mean([r[3][m] for r in rows]) * 1e3
+        three = [r[3][m] for r in rows if r[1] == 3]
+        cpu3 = np.mean(three) * 1e3 if three else math.nan
+        print(
+            f"| {m:12s} | {share['generator']:10.1%} | {share['independent']:11.1%} "
+            f"| {total:6.1%} | {cpu_all:13.1f} | {cpu3:10.1f} |"
+        )
+    print(
+        "\nCPU: time.process_time per window, one core, one BLAS thread; the machine is shared "
+        "with other jobs, so these are upper bounds. '3-ch' = mean over the 3-channel windows "
+        "(1–10 kHz)."
+    )
+
+
+if __name__ == "__main__":
+    main()

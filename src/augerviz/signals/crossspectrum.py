@@ -1,0 +1,109 @@
+"""Cross-spectral matrix of the LDV channels and its first singular value (FDD).
+
+Frequency-domain decomposition (Brincker et al., operational modal analysis): with several
+channels seeing the same modes, the Welch cross-spectral matrix ``G(f) = E[X(f) X(f)ᴴ]`` near
+a mode is dominated by one rank-one term, the mode shape times its modal response; its first
+singular value ``s₁(f)`` is the modal response of whichever mode dominates at ``f``, with the
+channels' noise averaged away. The paper's three LDVs (Sec. IV.B) "increase the accuracy"; FDD
+is the standard way to let them. Each channel is first divided by its median PSD in the band
+(≈ its noise floor), so a channel with a higher gain does not dominate and a channel that sees a
+mode with a higher signal-to-noise ratio does.
+
+Hann segments, 50 % overlap, as :func:`augerviz.signals.spectrum.averaged_spectrum`; ``s₁`` is
+a PSD in units of the normalised channels (dimensionless per hertz).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+from numpy.lib.stride_tricks import sliding_window_view
+from numpy.typing import ArrayLike, NDArray
+
+from augerviz.errors import InputError
+from augerviz.signals.spectrum import DEFAULT_OVERLAP, DEFAULT_RESOLUTION_HZ
+
+__all__ = ["CrossSpectrum", "cross_spectrum"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class CrossSpectrum:
+    """Welch cross-spectral matrix of a window (channels normalised, module doc).
+
+    ``psd``: the per-channel auto-spectra before normalisation, ``(bins, channels)`` in
+    (signal unit)²/Hz; ``singular_values``: ``(bins, channels)``, descending, of the normalised
+    matrix; ``first`` = ``singular_values[:, 0]``.
+    """
+
+    frequency_hz: FloatArray
+    psd: FloatArray
+    singular_values: FloatArray
+    resolution_hz: float
+    n_segments: int
+    channels: tuple[int, ...]
+
+    @property
+    def first(self) -> FloatArray:
+        return self.singular_values[:, 0]
+
+
+def cross_spectrum(
+    samples: ArrayLike,
+    sample_rate_hz: float,
+    *,
+    channels: tuple[int, ...] | None = None,
+    resolution_hz: float = DEFAULT_RESOLUTION_HZ,
+    overlap: float = DEFAULT_OVERLAP,
+    band_hz: tuple[float, float] | None = None,
+) -> CrossSpectrum:
+    """Cross-spectral matrix and singular values of ``samples`` ``(n, channels)`` (no NaN).
+
+    ``channels``: the columns combined (default all); ``band_hz``: where the median PSD that
+    normalises each channel is taken (default every bin above 0 Hz).
+    """
+    x = np.asarray(samples, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.ndim != 2 or x.shape[0] < 4:
+        raise InputError(f"samples must be (n ≥ 4, channels), got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError("samples must be free of NaN/Inf (fill the dropout first)")
+    rate = float(sample_rate_hz)
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(f"sample_rate_hz must be finite and > 0, got {sample_rate_hz}")
+    chosen = tuple(range(x.shape[1])) if channels is None else tuple(channels)
+    n = x.shape[0]
+    nperseg = min(n, int(np.ceil(rate / resolution_hz)))
+    step = max(1, nperseg - round(overlap * nperseg))
+    window = scipy.signal.get_window("hann", nperseg)
+    segments = sliding_window_view(x, nperseg, axis=0)[::step]  # (k, channels, nperseg)
+    segments = segments - segments.mean(axis=2, keepdims=True)
+    spectra = np.fft.rfft(segments * window, axis=2)  # (k, channels, bins)
+    scale = 2.0 / (rate * float(window @ window))
+    frequency = np.fft.rfftfreq(nperseg, 1.0 / rate)
+    psd = scale * np.mean(np.abs(spectra) ** 2, axis=0).T  # (bins, channels)
+    lo, hi = (0.0, rate / 2.0) if band_hz is None else band_hz
+    in_band = (frequency > lo) & (frequency <= hi)
+    if not in_band.any():
+        in_band = frequency > 0.0
+    sub = spectra[:, list(chosen), :]
+    floor = np.median(psd[in_band][:, list(chosen)], axis=0)
+    weight = 1.0 / np.sqrt(np.where(floor > 0.0, floor, 1.0))
+    sub = sub * weight[None, :, None]
+    if len(chosen) == 1:
+        values = scale * np.mean(np.abs(sub[:, 0, :]) ** 2, axis=0)[:, None]
+    else:
+        matrix = scale * np.einsum("kif,kjf->fij", sub, sub.conj()) / sub.shape[0]
+        values = np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen
+    return CrossSpectrum(
+        frequency_hz=frequency,
+        psd=psd,
+        singular_values=np.maximum(values, 0.0),
+        resolution_hz=rate / nperseg,
+        n_segments=segments.shape[0],
+        channels=chosen,
+    )

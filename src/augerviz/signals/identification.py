@@ -1,0 +1,302 @@
+"""Operational modal identification of the first two observed modes (the default method).
+
+Beyond the paper's picker (:mod:`augerviz.signals.peaks`, kept as ``method="paper"``), per
+window:
+
+1. Dropout interpolated, decimated to ≥ 4× the top of the band
+   (:func:`~augerviz.signals.spectrum.decimate_for_band`).
+2. The gear-mesh harmonics of Eq. (11) *subtracted*, their phase tracked from the telemetry rpm
+   and refined on the signal (:mod:`augerviz.signals.order_tracking`): no notches, so a mode
+   next to a harmonic keeps its peak and a wandering speed leaves no skirts.
+3. The lateral channels combined through their cross-spectral matrix, first singular value
+   ``s₁(f)`` (:mod:`augerviz.signals.crossspectrum`, frequency-domain decomposition).
+4. Candidates: local maxima of ``ln s₁`` with a prominence of ≥ 4.5 dB (a dip that deep
+   separates two resonances; noise splitting one resonance does not) and ≥ 6 dB over the local
+   noise floor (a running 30th percentile over ±15 Hz: below a broad, heavily damped or
+   drifting mode too), not a fraction of the global maximum — a mode at 5 % of the strongest
+   peak is still a mode.
+5. A resonance fitted to each (:mod:`augerviz.signals.resonance`): sub-bin frequency, damping
+   ratio, standard error; candidates inside the half-power band of a stronger one are the same
+   resonance.
+6. The pair ``f1 < f2`` (either may be unseen) maximising
+   ``ln p(f1, f2 | depth) + ½ (ln SNR₁ + ln SNR₂) + ln prior from the previous window``:
+   ``p`` the ranked condition prior (:mod:`augerviz.signals.mode_prior`, nominal with the κD
+   uncertainty first); the previous window's modes, when given, as
+   ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz`` (frequencies drift
+   slowly; a fault onset is a jump the evidence must pay for).
+7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
+   subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
+   (``no_candidate_f1``/``_f2``).
+
+Rule names: ``resonance_f1``/``_f2``, ``merged_flanks`` (a candidate was a flank of a stronger
+resonance), ``spectral_line`` (a candidate narrower than the resolution: a line, not a mode),
+``nearest_harmonic_f1``/``_f2``, ``no_candidate_f1``/``_f2``, ``no_harmonics``
+(rotation stopped or unknown), ``previous_window_prior``, ``no_data`` (no finite sample).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.ndimage
+import scipy.signal
+from numpy.typing import ArrayLike, NDArray
+
+from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
+from augerviz.signals.mode_prior import ModePrior
+from augerviz.signals.order_tracking import OrderTrack, subtract_orders
+from augerviz.signals.resonance import Resonance, fit_resonance
+from augerviz.signals.spectrum import decimate_for_band, fill_dropouts, select_channels
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "METHODS",
+    "ModalIdentification",
+    "ModeEstimate",
+    "identify_modes",
+    "modal_band_hz",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: The identification methods: ``"oma"`` (this module, the default) and ``"paper"``.
+METHODS = ("oma", "paper")
+DEFAULT_METHOD = "oma"
+_PROMINENCE = math.log(10 ** (3.0 / 10))
+_MIN_SNR = 10 ** (4.0 / 10)
+_FLOOR_HALF_WIDTH_HZ = 15.0
+_FLOOR_PERCENTILE = 30
+_MAX_CANDIDATES = 8
+_EVIDENCE_WEIGHT = 0.5
+_MIN_SEPARATION_HZ = 1.0
+_NOTCH_EVIDENCE_HZ = 1.5
+_LINE_WIDTH_BINS = 1.2
+_LINE_ZETA = 0.005
+
+
+@dataclass(frozen=True)
+class ModeEstimate:
+    """One identified mode: frequency ± ``frequency_sd_hz`` (NaN if unseen), damping ratio,
+    SNR over the local floor, and how it was chosen (``"resonance"``, ``"nearest_harmonic"``,
+    ``"none"``)."""
+
+    frequency_hz: float
+    damping_ratio: float
+    frequency_sd_hz: float
+    snr: float
+    chosen_by: str
+
+
+@dataclass(frozen=True, eq=False)
+class ModalIdentification:
+    """The default method's result for one window (module doc)."""
+
+    modes: tuple[ModeEstimate, ModeEstimate]
+    candidates: tuple[Resonance, ...]
+    rules: tuple[str, ...]
+    cross: CrossSpectrum | None
+    raw: CrossSpectrum | None
+    track: OrderTrack | None
+    band_hz: tuple[float, float]
+    likely_condition: str
+
+    @property
+    def f1_hz(self) -> float:
+        return self.modes[0].frequency_hz
+
+    @property
+    def f2_hz(self) -> float:
+        return self.modes[1].frequency_hz
+
+
+def modal_band_hz(prior: ModePrior, sample_rate_hz: float) -> tuple[float, float]:
+    """Band searched: below the lowest f1 of the prior, up to its highest f2 but not beyond
+    2.5× the nominal top (a rigid jam far up costs a faster rate for every window)."""
+    (lo1, _), (_, hi2) = prior.envelope_hz
+    nominal_hi2 = prior.nominal_ranges_hz[1][1]
+    top = min(hi2 * 1.05, max(2.5 * nominal_hi2, 60.0)) if math.isfinite(nominal_hi2) else hi2
+    top = min(top, 0.45 * sample_rate_hz)
+    return (max(0.5 * lo1, 1.0), top)
+
+
+def _none(rule: str, band: tuple[float, float]) -> ModalIdentification:
+    unseen = ModeEstimate(math.nan, math.nan, math.nan, math.nan, "none")
+    return ModalIdentification((unseen, unseen), (), (rule,), None, None, None, band, "")
+
+
+def _candidates(
+    cs: CrossSpectrum,
+    band: tuple[float, float],
+    harmonics_hz: FloatArray,
+    prior: ModePrior,
+    rules: list[str],
+) -> list[Resonance]:
+    f = cs.frequency_hz
+    s = cs.first
+    inside = np.flatnonzero((f >= band[0]) & (f <= band[1]) & (s > 0))
+    if inside.size < 8:
+        return []
+    a, b = inside[0], inside[-1] + 1
+    ls = np.log(np.maximum(s[a:b], 1e-300))
+    size = max(5, 2 * round(_FLOOR_HALF_WIDTH_HZ / cs.resolution_hz) + 1)
+    floor = scipy.ndimage.percentile_filter(ls, _FLOOR_PERCENTILE, size=size, mode="nearest")
+    peaks, _ = scipy.signal.find_peaks(ls, prominence=_PROMINENCE)
+    snr = np.exp(ls[peaks] - floor[peaks])
+    keep = snr >= _MIN_SNR
+    peaks, snr = peaks[keep], snr[keep]
+    # Fit first where the evidence and the prior together point (the cap bounds the cost).
+    rank = _EVIDENCE_WEIGHT * np.log(snr) + prior.log_marginal(f[a + peaks])
+    order = np.argsort(-rank)[:_MAX_CANDIDATES]
+    df = cs.resolution_hz
+    fits: list[Resonance] = []
+    for i in order:
+        k = int(peaks[i])
+        fit = fit_resonance(
+            f[a:b],
+            s[a:b],
+            float(f[a + k]),
+            float(np.exp(floor[k])),
+            exclude_hz=harmonics_hz,
+            exclude_width_hz=1.01 * df,
+        )
+        width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
+        if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
+            # Narrower than the analysis resolves: a spectral line (a harmonic's sideband,
+            # electrical pickup), not a damped mode.
+            if "spectral_line" not in rules:
+                rules.append("spectral_line")
+            continue
+        # The evidence is the detected peak over the local floor, not the fit's own floor.
+        fit = dataclasses.replace(fit, snr=float(snr[i]))
+        same = any(
+            abs(fit.frequency_hz - g.frequency_hz)
+            < max(2.0 * g.damping_ratio * g.frequency_hz, width_hz, 2.0 * df)
+            for g in fits
+        )
+        if same:
+            if "merged_flanks" not in rules:
+                rules.append("merged_flanks")
+            continue
+        fits.append(fit)
+    return fits
+
+
+def _choose(
+    fits: list[Resonance],
+    prior: ModePrior,
+    previous_hz: tuple[float, float] | None,
+) -> tuple[int, int]:
+    """Indices of the (f1, f2) candidates, −1 for unseen (module doc, step 6)."""
+    f = np.array([r.frequency_hz for r in fits] + [math.nan])
+    ev = np.array([math.log(max(r.snr, 1.0)) for r in fits] + [0.0])
+    i, j = np.meshgrid(np.arange(f.size), np.arange(f.size), indexing="ij")
+    a, b = f[i], f[j]
+    valid = (i != j) | (i == f.size - 1)
+    valid &= ~(np.isfinite(a) & np.isfinite(b) & (b - a < _MIN_SEPARATION_HZ))
+    score = prior.log_density(a, b) + _EVIDENCE_WEIGHT * (ev[i] + ev[j])
+    if previous_hz is not None:
+        for cand, prev in ((a, previous_hz[0]), (b, previous_hz[1])):
+            if math.isfinite(prev):
+                sd = 0.02 * prev + 0.5
+                g = np.exp(-0.5 * ((cand - prev) / sd) ** 2)
+                score = score + np.log(0.3 + 0.7 * np.nan_to_num(g, nan=0.0))
+    score = np.where(valid, score, -np.inf)
+    bi, bj = np.unravel_index(int(np.argmax(score)), score.shape)
+    last = f.size - 1
+    return (int(bi) if bi != last else -1, int(bj) if bj != last else -1)
+
+
+def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
+    """Where the prior expects the unseen mode ``slot`` given the other one (best row)."""
+    mus = prior.f2_hz if slot == 0 else prior.f1_hz
+    target = prior.f1_hz if slot == 0 else prior.f2_hz
+    w = prior.weights.copy()
+    if math.isfinite(other_hz):
+        sd = 0.03 * mus + 0.3
+        w = w * np.exp(-0.5 * ((other_hz - mus) / sd) ** 2)
+    w = np.where(np.isfinite(target), w, 0.0)
+    return float(target[int(np.argmax(w))]) if w.max() > 0 else math.nan
+
+
+def identify_modes(
+    samples: ArrayLike,
+    sample_rate_hz: float,
+    rotation_speed_rpm: float | ArrayLike,
+    prior: ModePrior,
+    *,
+    gear_teeth: int = 90,
+    channel_names: Sequence[str] | None = None,
+    previous_hz: tuple[float, float] | None = None,
+) -> ModalIdentification:
+    """The first two observed modes of one window by the default method (module doc).
+
+    ``samples`` ``(n, channels)`` at ``sample_rate_hz`` (NaN: dropout);
+    ``rotation_speed_rpm`` a scalar or one value per sample; ``prior`` the ranked condition
+    prior at this depth (:func:`~augerviz.signals.mode_prior.mode_prior`); ``previous_hz`` the
+    previous window's ``(f1, f2)`` (NaN entries are ignored).
+    """
+    x = np.asarray(samples, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[:, None]
+    band = modal_band_hz(prior, sample_rate_hz)
+    chosen = select_channels(channel_names, x.shape[1])
+    if x.shape[0] < 16 or not np.isfinite(x[:, list(chosen)]).any():
+        return _none("no_data", band)
+    filled, _ = fill_dropouts(x)
+    xd, rate, q = decimate_for_band(filled, sample_rate_hz, band[1])
+    rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
+    rpm_d = rpm[::q][: xd.shape[0]] if rpm.ndim == 1 and rpm.size == x.shape[0] else rpm
+    track = subtract_orders(xd, rate, rpm_d, gear_teeth, band[1] * 1.1)
+    rules: list[str] = []
+    if track.harmonics_hz.size == 0:
+        rules.append("no_harmonics")
+    cs = cross_spectrum(track.samples, rate, channels=chosen, band_hz=band)
+    raw = cross_spectrum(xd, rate, channels=chosen, band_hz=band)
+    fits = _candidates(cs, band, track.harmonics_hz, prior, rules)
+    prev = None
+    if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
+        prev = previous_hz
+        rules.append("previous_window_prior")
+    i1, i2 = _choose(fits, prior, prev)
+    modes: list[ModeEstimate] = []
+    for slot, idx in enumerate((i1, i2)):
+        if idx >= 0:
+            r = fits[idx]
+            modes.append(
+                ModeEstimate(r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance")
+            )
+            rules.append(f"resonance_f{slot + 1}")
+        else:
+            modes.append(ModeEstimate(math.nan, math.nan, math.nan, math.nan, "none"))
+    for slot in (0, 1):
+        if modes[slot].chosen_by != "none":
+            continue
+        other = modes[1 - slot].frequency_hz
+        expected = _expected_hz(prior, slot, other)
+        h = track.harmonics_hz
+        near = h[np.abs(h - expected) <= _NOTCH_EVIDENCE_HZ] if h.size else h
+        if near.size and math.isfinite(expected):
+            fh = float(near[np.argmin(np.abs(near - expected))])
+            modes[slot] = ModeEstimate(fh, math.nan, math.nan, math.nan, "nearest_harmonic")
+            rules.append(f"nearest_harmonic_f{slot + 1}")
+        else:
+            rules.append(f"no_candidate_f{slot + 1}")
+    likely = (
+        prior.most_likely_condition(modes[0].frequency_hz, modes[1].frequency_hz)
+        if all(math.isfinite(m.frequency_hz) for m in modes)
+        else ""
+    )
+    return ModalIdentification(
+        modes=(modes[0], modes[1]),
+        candidates=tuple(fits),
+        rules=tuple(rules),
+        cross=cs,
+        raw=raw,
+        track=track,
+        band_hz=band,
+        likely_condition=likely,
+    )

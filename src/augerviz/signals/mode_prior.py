@@ -1,0 +1,180 @@
+"""Where the first two observed modes are likely to be, condition by condition, at a depth.
+
+The paper searches one range per mode "based on the current drill depth and developed
+structural dynamic models" (Sec. III.D.2); taken as the envelope over every condition up to a
+rigid jam (:func:`augerviz.signals.analysis.search_ranges_hz`) it spans, for f2 on a 1 m auger at
+the surface, 89–518 Hz, overlapping the f1 range. Here the same models give a *ranked* prior:
+the observed ``(f1, f2)`` pairs (:func:`augerviz.models.modes.observed_modes`) of
+
+- nominal drilling over the κD uncertainty (κD × 0.6–1.4, the training database's range), half
+  of the prior mass, and
+- each of the six faults at severities 0.25–1 (and three locations for binding and jamming),
+  the other half shared equally among the faults,
+
+each pair blurred by a model uncertainty ``σ = 3 % · f + 0.3 Hz``, plus a 5 % uniform floor over
+the envelope (a state between the grid rows is not impossible). :meth:`ModePrior.log_density`
+scores a candidate pair; :attr:`ModePrior.nominal_ranges_hz` are the informative ranges (the
+nominal pairs ± 3 σ) that ``spectrum`` prints; :meth:`ModePrior.condition_ranges_hz` the
+ranges per condition, nominal first.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
+from augerviz.models.modes import observed_modes
+from augerviz.models.tube import PAPER_KD_N_PER_M2
+
+__all__ = ["ModePrior", "mode_prior"]
+
+FloatArray = NDArray[np.float64]
+Ranges = tuple[tuple[float, float], tuple[float, float]]
+
+_NOMINAL_KD = (0.6, 0.8, 1.0, 1.2, 1.4)
+_FAULT_KD = (0.6, 1.0, 1.4)
+_SEVERITIES = (0.25, 0.5, 0.75, 1.0)
+_LOCATIONS = (0.05, 0.5, 0.95)
+_NOMINAL_MASS = 0.5
+_UNIFORM_MASS = 0.05
+_REL_SD = 0.03
+_ABS_SD_HZ = 0.3
+_GRID_M = 0.05
+_UNSEEN_DENSITY = 1e-5
+
+
+@dataclass(frozen=True, eq=False)
+class ModePrior:
+    """Prior rows: ``conditions[r]``, ``weights[r]`` (sum 1 − uniform mass), observed modes
+    ``f1_hz[r]``, ``f2_hz[r]`` (NaN: not seen), and the envelope ``((lo₁, hi₁), (lo₂, hi₂))``."""
+
+    conditions: tuple[str, ...]
+    weights: FloatArray
+    f1_hz: FloatArray
+    f2_hz: FloatArray
+    envelope_hz: Ranges
+
+    @property
+    def nominal_ranges_hz(self) -> Ranges:
+        """Ranges of the nominal rows ± 3 σ (the informative search ranges)."""
+        return self.condition_ranges_hz()["nominal"]
+
+    def condition_ranges_hz(self) -> dict[str, Ranges]:
+        """Per condition (nominal first, then by prior mass), its rows' ranges ± 3 σ."""
+        out: dict[str, Ranges] = {}
+        names = np.array(self.conditions)
+        for name in dict.fromkeys(self.conditions):
+            rows = names == name
+            pair = []
+            for column in (self.f1_hz[rows], self.f2_hz[rows]):
+                f = column[np.isfinite(column)]
+                if not f.size:
+                    pair.append((math.nan, math.nan))
+                    continue
+                lo, hi = float(f.min()), float(f.max())
+                pair.append(
+                    (max(lo - 3 * _sd(lo), 0.0), hi + 3 * _sd(hi)),
+                )
+            out[name] = (pair[0], pair[1])
+        return out
+
+    def log_density(self, f1_hz: FloatArray, f2_hz: FloatArray) -> FloatArray:
+        """``ln p(f1, f2)`` for arrays of candidate pairs (a NaN entry: that mode unseen, a
+        factor of 10⁻⁵ /Hz — below the uniform floor, so any genuine peak is preferred)."""
+        a = np.asarray(f1_hz, dtype=np.float64)[..., None]
+        b = np.asarray(f2_hz, dtype=np.float64)[..., None]
+        terms = []
+        for cand, mu in ((a, self.f1_hz), (b, self.f2_hz)):
+            sd = _sd(mu)
+            g = np.exp(-0.5 * ((cand - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
+            g = np.where(np.isfinite(mu), g, 0.0)
+            g = np.where(np.isnan(cand), _UNSEEN_DENSITY, g)
+            terms.append(g)
+        mix = (self.weights * terms[0] * terms[1]).sum(axis=-1)
+        (lo1, hi1), (lo2, hi2) = self.envelope_hz
+        uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
+        return np.log(mix + uniform)
+
+    def log_marginal(self, frequency_hz: FloatArray) -> FloatArray:
+        """``ln`` of the larger of the two modes' marginal densities at ``frequency_hz``."""
+        f = np.asarray(frequency_hz, dtype=np.float64)[..., None]
+        best = None
+        for mu in (self.f1_hz, self.f2_hz):
+            sd = _sd(mu)
+            g = np.exp(-0.5 * ((f - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
+            g = (self.weights * np.where(np.isfinite(mu), g, 0.0)).sum(axis=-1)
+            best = g if best is None else np.maximum(best, g)
+        (lo1, hi1), (lo2, hi2) = self.envelope_hz
+        uniform = _UNIFORM_MASS / max(max(hi1, hi2) - min(lo1, lo2), 1e-9)
+        return np.log(best + uniform)
+
+    def most_likely_condition(self, f1_hz: float, f2_hz: float) -> str:
+        """The condition whose rows explain the pair best (posterior mass)."""
+        names = np.array(self.conditions)
+        a, b = np.array([f1_hz]), np.array([f2_hz])
+        best, best_mass = "nominal", -1.0
+        for name in dict.fromkeys(self.conditions):
+            rows = names == name
+            sub = ModePrior(
+                self.conditions, self.weights * rows, self.f1_hz, self.f2_hz, self.envelope_hz
+            )
+            mass = float(np.exp(sub.log_density(a, b))[0])
+            if mass > best_mass:
+                best, best_mass = name, mass
+        return best
+
+
+def _sd(f: FloatArray | float) -> FloatArray:
+    return _REL_SD * np.asarray(f) + _ABS_SD_HZ
+
+
+@functools.lru_cache(maxsize=1024)
+def _prior_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
+    length, depth, sensor, kd = length_cm / 100, depth_cm / 100, sensor_cm / 100, kd_kilo * 1e3
+    rows: list[tuple[str, float, float, float]] = []
+    weights: list[float] = []
+    per_fault = (1.0 - _NOMINAL_MASS) / (len(CONDITIONS) - 1)
+    for name in CONDITIONS:
+        if name == "nominal":
+            block = [(name, 0.0, math.nan, kd * s) for s in _NOMINAL_KD]
+            mass = _NOMINAL_MASS
+        else:
+            fractions = _LOCATIONS if name in LOCATED_CONDITIONS else (math.nan,)
+            at = [length - depth + f * depth if math.isfinite(f) else math.nan for f in fractions]
+            block = [(name, s, x, kd * k) for s in _SEVERITIES for x in at for k in _FAULT_KD]
+            mass = per_fault
+        rows.extend(block)
+        weights.extend([mass / len(block)] * len(block))
+    names, sev, loc, kds = zip(*rows, strict=True)
+    batch = beam_batch(length, depth, list(names), sev, loc, kd_n_per_m2=kds)
+    seen = observed_modes(batch, sensor).observed_hz
+    f1, f2 = np.array(seen[:, 0], dtype=float), np.array(seen[:, 1], dtype=float)
+    w = np.array(weights) * (1.0 - _UNIFORM_MASS)
+    env = []
+    for f in (f1, f2):
+        finite = f[np.isfinite(f)]
+        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 2.0)
+        env.append((max(lo - 3 * float(_sd(lo)), 0.0), hi + 3 * float(_sd(hi))))
+    for a in (w, f1, f2):
+        a.flags.writeable = False
+    return ModePrior(tuple(names), w, f1, f2, (env[0], env[1]))
+
+
+def mode_prior(
+    length_m: float,
+    depth_m: float,
+    sensor_position_m: float,
+    kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+) -> ModePrior:
+    """The ranked prior at this auger length, depth and LDV spot (cached on a 5 cm grid)."""
+    length = max(_GRID_M, round(length_m / _GRID_M) * _GRID_M)
+    depth = min(max(round(depth_m / _GRID_M) * _GRID_M, 0.0), length)
+    sensor = min(max(sensor_position_m, 0.0), length - depth)
+    return _prior_cached(
+        round(length * 100), round(depth * 100), round(sensor * 100), round(kd_n_per_m2 / 1e3)
+    )

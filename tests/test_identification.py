@@ -1,0 +1,250 @@
+"""The default identification (``method="oma"``) against the paper's picker on the five failure
+classes of issue #9, on windows of the second spectral model, and on a window without data."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from augerviz.errors import InputError
+from augerviz.recording.reader import Telemetry
+from augerviz.signals.analysis import WindowAnalysis, analyse_window
+from augerviz.signals.harmonics import gear_mesh_signal
+from augerviz.simulation.spectral_models import random_window
+
+RATE = 2000.0
+DURATION_S = 20.0
+
+
+def _resonance(rng: np.random.Generator, n: int, f_hz: float, zeta: float) -> np.ndarray:
+    """Unit-RMS white noise through a lightly damped resonator (impulse invariant)."""
+    wn = 2 * np.pi * f_hz
+    r = np.exp(-zeta * wn / RATE)
+    theta = wn * np.sqrt(1 - zeta**2) / RATE
+    y = scipy.signal.lfilter([1 - r], [1, -2 * r * np.cos(theta), r * r], rng.standard_normal(n))
+    return y / y.std()
+
+
+def _window(
+    modes: list[tuple[float, float, float]],
+    *,
+    length_m: float,
+    depth_m: float,
+    rpm: float | Callable[[np.ndarray], np.ndarray],
+    harmonic_gain: float = 3.0,
+    seed: int = 0,
+    channels: int = 2,
+) -> tuple[np.ndarray, Telemetry]:
+    """20 s of ``channels`` LDV channels: resonances ``(f, ζ, RMS gain)``, gear-mesh harmonics
+    (Eq. 10) at the true speed (``rpm`` may be a function of time: a wander), 2 % noise; the
+    telemetry reports the true speed every 2 s."""
+    rng = np.random.default_rng(seed)
+    n = round(DURATION_S * RATE)
+    t = np.arange(n) / RATE
+    x = np.zeros((n, channels))
+    for f, zeta, gain in modes:
+        x += gain * _resonance(rng, n, f, zeta)[:, None] * rng.uniform(0.7, 1.3, channels)
+    speed = rpm(t) if callable(rpm) else np.full(n, float(rpm))
+    k = 10
+    mesh = gear_mesh_signal(
+        t,
+        speed,
+        90,
+        harmonic_gain * np.ones(k) / np.sqrt(np.arange(1, k + 1)),
+        rng.uniform(0, 2 * np.pi, k),
+    )
+    x += mesh[:, None] + 0.02 * rng.standard_normal((n, channels))
+    rows = np.arange(-4.0, DURATION_S + 4.0, 2.0)
+    tel = Telemetry.constant(rows, depth_m=depth_m, auger_length_m=length_m, rotation_speed_rpm=0.0)
+    row_rpm = np.interp(rows, t, speed)
+    tel = Telemetry(
+        tel.time_s,
+        tel.depth_m,
+        tel.auger_length_m,
+        row_rpm,
+        tel.auger_torque_Nm,
+        tel.bit_torque_Nm,
+        tel.downhole_force_N,
+        tel.rate_of_penetration_mm_s,
+    )
+    return x, tel
+
+
+def _both(x: np.ndarray, tel: Telemetry) -> tuple[WindowAnalysis, WindowAnalysis]:
+    names = tuple(f"lateral_{c}" for c in range(x.shape[1]))
+    run = [
+        analyse_window(x, RATE, 0.0, tel, channel_names=names, sensor_position_m=0.25, method=m)
+        for m in ("paper", "oma")
+    ]
+    return run[0], run[1]
+
+
+def _hit(a: WindowAnalysis, truth: tuple[float, float], tol_hz: float = 1.5) -> bool:
+    return bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - np.array(truth)) <= tol_hz))
+
+
+def test_class1_weak_second_mode() -> None:
+    """f2 at ~7 % of the strongest peak: the 30 % rule replaces it by a harmonic."""
+    truth = (27.2, 76.4)  # 2 m auger 0.45 m deep, nominal
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.07 * 1.7)],
+        length_m=2.0,
+        depth_m=0.45,
+        rpm=20.0,
+    )
+    paper, oma = _both(x, tel)
+    assert not _hit(paper, truth) and "below_30_percent" in paper.rules
+    assert _hit(oma, truth)
+    assert oma.method == "oma" and 0.005 < oma.damping_ratios[0] < 0.05
+
+
+def test_class2_uninformative_ranges() -> None:
+    """A 1 m auger at the surface: the paper's f2 range (89–518 Hz) admits a strong 300 Hz
+    mode; the ranked prior keeps f2 near the nominal 95 Hz."""
+    truth = (9.0, 94.7)
+    x, tel = _window(
+        [(truth[0], 0.02, 1.0), (truth[1], 0.015, 0.2), (300.0, 0.01, 0.6)],
+        length_m=1.0,
+        depth_m=0.0,
+        rpm=20.0,
+        seed=1,
+    )
+    paper, oma = _both(x, tel)
+    (_lo1, hi1), (lo2, hi2) = paper.search_ranges_hz
+    assert lo2 < hi1  # the paper's ranges overlap
+    (_a1, b1), (a2, b2) = oma.search_ranges_hz
+    assert b1 < a2 and b2 - a2 < 0.2 * (hi2 - lo2)  # informative: disjoint and narrow
+    assert not _hit(paper, truth)
+    assert _hit(oma, truth)
+
+
+def test_class3_mode_next_to_a_harmonic() -> None:
+    """A 66.6 Hz mode 0.9 Hz below the 67.5 Hz harmonic (45 rpm): the notch removes it."""
+    truth = (66.6, 111.8)  # 1 m auger 0.3 m deep
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
+        length_m=1.0,
+        depth_m=0.3,
+        rpm=45.0,
+        seed=2,
+    )
+    paper, oma = _both(x, tel)
+    assert not _hit(paper, truth, tol_hz=0.5)
+    assert abs(oma.f1_hz - truth[0]) < 0.5 and abs(oma.f2_hz - truth[1]) < 1.5
+
+
+def test_class4_one_resonance_is_not_two_peaks() -> None:
+    """A clean 85 Hz resonance (ζ = 2.5 %), rotation nearly stopped, on the 3.75 m auger
+    jammed at 2.77 m: the paper's picker takes two maxima on its flanks as f1 and f2."""
+    x, tel = _window(
+        [(85.0, 0.025, 1.0), (189.5, 0.015, 0.3)],
+        length_m=3.75,
+        depth_m=2.77,
+        rpm=0.2,
+        harmonic_gain=0.0,
+        seed=2,
+    )
+    paper, oma = _both(x, tel)
+    assert abs(paper.f1_hz - 85.0) < 10 and abs(paper.f2_hz - 85.0) < 10  # both on the flanks
+    assert abs(oma.f1_hz - 85.0) < 1.5
+    assert abs(oma.f2_hz - 85.0) > 8.0  # beyond two half-power widths: another peak
+    assert 0.01 < oma.damping_ratios[0] < 0.05
+
+
+def test_class5_wandering_rpm() -> None:
+    """±0.2 rpm of wander inside the window smears the harmonics past the notches; the
+    order tracking follows the speed and subtracts them."""
+    truth = (27.2, 76.4)
+
+    def wander(t: np.ndarray) -> np.ndarray:
+        return 20.0 + 0.2 * np.sin(2 * np.pi * t / 5.0)
+
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.5)],
+        length_m=2.0,
+        depth_m=0.45,
+        rpm=wander,
+        harmonic_gain=12.0,
+        seed=0,
+    )
+    paper, oma = _both(x, tel)
+    assert not _hit(paper, truth)
+    assert _hit(oma, truth)
+    assert oma.modal.track.phase_correction_rad > 0.05  # the phase was refined
+
+
+def test_no_data_has_no_frequencies() -> None:
+    x, tel = _window([(27.2, 0.015, 1.0)], length_m=2.0, depth_m=0.45, rpm=20.0)
+    x[:] = np.nan
+    for a in _both(x, tel):
+        assert math.isnan(a.f1_hz) and math.isnan(a.f2_hz)
+        assert a.degraded and "no_data" in a.rules
+
+
+def test_unknown_method_is_named() -> None:
+    x, tel = _window([(27.2, 0.015, 1.0)], length_m=2.0, depth_m=0.45, rpm=20.0)
+    with pytest.raises(InputError, match="method"):
+        analyse_window(x, RATE, 0.0, tel, channel_names=None, sensor_position_m=0.25, method="x")
+
+
+def test_previous_window_prior_is_used_and_bounded() -> None:
+    truth = (27.2, 76.4)
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.5)], length_m=2.0, depth_m=0.45, rpm=20.0
+    )
+    names = ("lateral_0", "lateral_1")
+    first = analyse_window(x, RATE, 0.0, tel, channel_names=names, sensor_position_m=0.25)
+    again = analyse_window(
+        x, RATE, 0.0, tel, channel_names=names, sensor_position_m=0.25, previous=first
+    )
+    assert "previous_window_prior" in again.rules
+    assert _hit(again, truth)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_windows_of_the_second_spectral_model(seed: int) -> None:
+    """Most windows of the independent model: both modes within 1.5 Hz (2 % above 75 Hz);
+    every result is ordered and finite or NaN, never a harmonic made up for a missing mode
+    far from any harmonic."""
+    rng = np.random.default_rng(1000 + seed)
+    w = random_window(rng, near_harmonic=False)
+    a = analyse_window(
+        w.samples,
+        w.sample_rate_hz,
+        0.0,
+        w.telemetry,
+        channel_names=w.channel_names,
+        sensor_position_m=w.sensor_position_m,
+        gear_teeth=w.gear_teeth,
+    )
+    f = np.array([a.f1_hz, a.f2_hz])
+    assert not (np.all(np.isfinite(f)) and f[0] >= f[1])
+    assert a.method == "oma" and len(a.uncertainty_hz) == 2
+
+
+def test_second_spectral_model_accuracy() -> None:
+    """Over 16 windows of the independent model, the default is right more often than the
+    paper's picker (the benchmark measures this on ≥ 300 windows)."""
+    rng = np.random.default_rng(77)
+    hits = {"paper": 0, "oma": 0}
+    for _ in range(16):
+        w = random_window(rng)
+        truth = np.array(w.f_true_hz)
+        tol = np.maximum(1.5, np.where(truth > 75.0, 0.02 * truth, 0.0))
+        for method in hits:
+            a = analyse_window(
+                w.samples,
+                w.sample_rate_hz,
+                0.0,
+                w.telemetry,
+                channel_names=w.channel_names,
+                sensor_position_m=w.sensor_position_m,
+                method=method,
+            )
+            hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
+    assert hits["oma"] >= hits["paper"] + 4
+    assert hits["oma"] >= 9

@@ -1,0 +1,75 @@
+"""Synchronous subtraction of the gear-mesh harmonics (order tracking)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from augerviz.errors import InputError
+from augerviz.signals.harmonics import gear_mesh_signal
+from augerviz.signals.order_tracking import mesh_phase_rad, subtract_orders
+
+RATE = 1200.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    rpm=st.floats(5.0, 60.0),
+    amplitude=st.floats(1e-6, 1e3),
+    phases=st.lists(st.floats(0.0, 2 * np.pi), min_size=6, max_size=6),
+)
+def test_a_pure_harmonic_series_is_removed(rpm: float, amplitude: float, phases: list) -> None:
+    """Any amplitude, any phases, at the telemetry's speed: nothing of the series is left."""
+    n = round(10 * RATE)
+    t = np.arange(n) / RATE
+    x = gear_mesh_signal(t, rpm, 90, amplitude / np.arange(1, 7), np.array(phases))
+    top = 0.45 * RATE
+    track = subtract_orders(x, RATE, rpm, 90, top)
+    kept = track.harmonics_hz.size
+    # Harmonics above the band are not subtracted; compare the in-band part only.
+    inband = gear_mesh_signal(
+        t, rpm, 90, amplitude / np.arange(1, 7) * (np.arange(1, 7) <= kept), np.array(phases)
+    )
+    assert np.std(track.samples[:, 0] - (x - inband)) <= 1e-3 * np.std(x)
+
+
+def test_a_wandering_speed_is_tracked() -> None:
+    """±0.3 rpm of wander the telemetry does not report (it holds a 0.5 % wrong constant)."""
+    rng = np.random.default_rng(3)
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    true_rpm = 20.0 + 0.3 * np.sin(2 * np.pi * t / 8.0)
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    x = sum(np.cos(k * phase + rng.uniform(0, 6)) for k in range(1, 6))
+    noise = 0.01 * rng.standard_normal(n)
+    fixed = subtract_orders(x + noise, RATE, 20.1, 90, 400.0, refine=False)
+    tracked = subtract_orders(x + noise, RATE, 20.1, 90, 400.0)
+    assert np.std(tracked.samples[:, 0] - noise) < 0.2 * np.std(fixed.samples[:, 0] - noise)
+    assert tracked.phase_correction_rad > 1.0
+
+
+def test_a_mode_next_to_a_harmonic_survives() -> None:
+    """A 66.6 Hz tone 0.9 Hz from the 67.5 Hz harmonic keeps ≥ 95 % of its amplitude."""
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    mode = np.sin(2 * np.pi * 66.6 * t)
+    x = mode + gear_mesh_signal(t, 45.0, 90, np.array([3.0, 2.0]), np.array([0.3, 1.0]))
+    out = subtract_orders(x, RATE, 45.0, 90, 300.0).samples[:, 0]
+    assert abs(np.std(out) / np.std(mode) - 1.0) < 0.05
+
+
+def test_stopped_drill_and_bad_input() -> None:
+    x = np.random.default_rng(0).standard_normal((2000, 2))
+    track = subtract_orders(x, RATE, 0.0, 90, 300.0)
+    assert track.harmonics_hz.size == 0 and np.array_equal(track.samples, x)
+    assert subtract_orders(x, RATE, np.nan, 90, 300.0).harmonics_hz.size == 0
+    x[5, 0] = np.nan
+    with pytest.raises(InputError, match="NaN"):
+        subtract_orders(x, RATE, 20.0, 90, 300.0)
+
+
+def test_mesh_phase_integrates_eq_11() -> None:
+    phase = mesh_phase_rad(np.full(1201, 20.0), 1201, RATE, 90)
+    assert phase[-1] == pytest.approx(2 * np.pi * 30.0 * 1.0)
