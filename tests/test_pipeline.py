@@ -28,6 +28,8 @@ KEYS = {
     "rules",
     "degraded",
 }
+#: Keys a signal event adds (never in place of the ones above).
+SIGNAL_KEYS = {"signal_status", "anomaly", "signal_confidence", "signal_alternatives"}
 SHORT = replace(
     LIBRARY["fault_tour"],
     duration_s=100.0,
@@ -48,10 +50,10 @@ def test_event_schema_is_stable(events) -> None:
     evs, _ = events
     for e in evs:
         rec = json.loads(e.to_json())
-        assert set(rec) == KEYS
+        assert set(rec) == (KEYS | SIGNAL_KEYS if e.source == "signal" else KEYS)
         probs = rec["probabilities"]
         flat = (
-            [probs[m] for m in ("network", "joint", "filtered")]
+            [probs[m] for m in ("network", "joint", "filtered", "likelihood")]
             if e.source == "signal"
             else [probs]
         )
@@ -60,6 +62,10 @@ def test_event_schema_is_stable(events) -> None:
             assert all(0.0 <= v <= 1.0 for v in p.values())
         if e.source != "signal":
             assert rec["f1_hz"] is None or e.source == "fused"
+        else:
+            assert rec["signal_status"] in ("nominal", "anomalous", "no_data")
+            assert (rec["anomaly"] is None) == (rec["signal_status"] == "no_data")
+            assert 0.0 <= rec["signal_confidence"] <= 1.0
 
 
 def test_cadence(events) -> None:
@@ -94,3 +100,34 @@ def test_live_synthetic_stream() -> None:
     source = SyntheticSource(SignalSynthesizer(SHORT), n_blocks=12)
     evs = Pipeline.for_source(source).run(source)
     assert [e.source for e in evs].count("signal") == 1
+
+
+def test_a_window_without_frequencies_gives_no_signal_fault(monkeypatch, events) -> None:
+    """No picks (NaN: all-NaN LDV, no peak): the signal source says "no data" — no fault, no
+    anomaly, zero confidence — and the persistence filter carries its state."""
+    import augerviz.diagnostics.pipeline as pipeline_module
+
+    real = pipeline_module.analyse_window
+
+    def no_peaks(*args, **kwargs):
+        analysis = real(*args, **kwargs)
+        pick = replace(analysis.pick, f1_hz=float("nan"), f2_hz=float("nan"))
+        return replace(analysis, pick=pick)
+
+    monkeypatch.setattr(pipeline_module, "analyse_window", no_peaks)
+    _, source = events
+    signal = [e for e in Pipeline.for_source(source).run(source) if e.source == "signal"]
+    assert signal
+    for e in signal:
+        rec = json.loads(e.to_json())
+        assert rec["signal_status"] == "no_data" and rec["anomaly"] is None
+        assert rec["condition"] == "nominal" and "no_frequencies" in rec["rules"]
+        assert rec["signal_confidence"] == 0.0 and rec["degraded"]
+
+
+def test_signal_source_flags_the_jam_and_not_the_nominal_windows(events) -> None:
+    evs, source = events
+    scores = score_timeline(evs, source.truth, 100.0, 20.0)
+    assert scores["anomaly"].detected["jamming"]
+    assert scores["anomaly"].delay_s["jamming"] <= 40.0
+    assert scores["signal"].false_positive_rate <= 0.05

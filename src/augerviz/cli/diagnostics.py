@@ -90,10 +90,16 @@ def _diagnose(args: argparse.Namespace) -> int:
                     else "   —  "
                 )
                 flag = " (degraded)" if e.degraded else ""
+                anomaly = (
+                    "no data"
+                    if e.anomaly is None
+                    else f"anomaly {e.anomaly['probability']:4.0%}, "
+                    f"confidence {e.signal_confidence:.2f}"
+                )
                 out.write(
                     f"{e.time_s:8.1f} s  depth {e.depth_m:5.2f} m  f1 {f1} f2 {f2} Hz  "
-                    f"signal: {e.condition:13s} [{_fmt_probs(e.probabilities['filtered'])}]"
-                    f"{flag}\n"
+                    f"signal: {e.condition:13s} [{_fmt_probs(e.probabilities['filtered'])}] "
+                    f"({anomaly}){flag}\n"
                 )
             elif e.source == "telemetry" and e.condition != "nominal":
                 out.write(f"{e.time_s:8.1f} s  telemetry: {e.condition} ({', '.join(e.rules)})\n")

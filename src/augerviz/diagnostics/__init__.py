@@ -9,6 +9,17 @@ import the others (nor their dependencies)."""
 from augerviz.exports import lazy_exports
 
 _EXPORTS = {
+    "AnomalyModel": "anomaly",
+    "PickNoise": "anomaly",
+    "SignalAssessment": "anomaly",
+    "assess_picks": "anomaly",
+    "assess_window": "anomaly",
+    "finite_picks": "anomaly",
+    "nominal_shift": "anomaly",
+    "pick_likelihood": "anomaly",
+    "ConditionCloud": "model_cloud",
+    "condition_cloud": "model_cloud",
+    "PersistenceFilter": "persistence",
     "evaluate": "evaluation",
     "expected_calibration_error": "evaluation",
     "COLUMNS": "database",

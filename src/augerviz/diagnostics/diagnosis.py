@@ -9,6 +9,19 @@ per-condition networks, ``joint`` — the calibrated joint classifier, ``filtere
 networks after the heuristic filter), ``condition`` (the decided one), ``rules`` (which fired)
 and ``degraded`` (true when data gaps or LDV dropout weakened it).
 
+A ``signal`` event adds (:mod:`augerviz.diagnostics.anomaly`,
+:mod:`augerviz.diagnostics.persistence`): a fourth method in ``probabilities``,
+``likelihood`` — the fault models' likelihood of the picks (beyond the paper);
+``signal_status`` — ``nominal``, ``anomalous`` or ``no_data`` (no two frequencies: the signal
+says nothing); ``anomaly`` — ``probability`` (over windows, the persistence filter),
+``window_probability`` (this window alone), ``likelihood_ratio``, ``nominal_shift`` (the picks'
+relative distance from the nominal band over the κD range), ``kd_factor`` (the κD that fits
+best ÷ the calibrated one), or null without data; ``signal_confidence`` — how well the two
+frequencies single out the decided condition (0–1; about 1/3 where, say, hard material,
+corkscrewing and nominal shift the modes alike) and ``signal_alternatives`` — the conditions
+that explain the picks at least half as well. The signal event's ``condition`` is a fault
+only when the window is anomalous (then the likelihood method's most probable fault).
+
 Fusion (every telemetry sample, :func:`fuse`): with the signal system's latest filtered
 probabilities (a result older than one window counts as absent), a fault the telemetry also
 sees is the noisy-OR of both, one it does not see counts at half weight.
@@ -31,6 +44,7 @@ DECISION_PROBABILITY = 0.5
 #: p = 1, still decides alone).
 UNCONFIRMED_WEIGHT = 0.5
 SOURCES = ("signal", "telemetry", "fused")
+SIGNAL_STATUSES = ("nominal", "anomalous", "no_data")
 
 
 def decide(probabilities: dict[str, float], threshold: float = DECISION_PROBABILITY) -> str:
@@ -78,10 +92,19 @@ class Diagnostic:
     condition: str
     rules: tuple[str, ...]
     degraded: bool
+    #: Signal events only (module docstring).
+    signal_status: str | None = None
+    anomaly: dict[str, float] | None = None
+    signal_confidence: float | None = None
+    signal_alternatives: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise ValueError(f"source {self.source!r} is not one of {SOURCES}")
+        if self.signal_status is not None and self.signal_status not in SIGNAL_STATUSES:
+            raise ValueError(
+                f"signal status {self.signal_status!r} is not one of {SIGNAL_STATUSES}"
+            )
 
     def method_probabilities(self, method: str | None = None) -> dict[str, float]:
         """The flat condition → probability mapping (a signal event's ``method``)."""
@@ -95,7 +118,7 @@ class Diagnostic:
                 k: clean(v) if isinstance(v, dict) else round(float(v), 6) for k, v in p.items()
             }
 
-        return {
+        out = {
             "time_s": round(float(self.time_s), 6),
             "source": self.source,
             "depth_m": finite_or_none(self.depth_m),
@@ -106,6 +129,18 @@ class Diagnostic:
             "rules": list(self.rules),
             "degraded": bool(self.degraded),
         }
+        if self.source == "signal":
+            out["signal_status"] = self.signal_status
+            out["anomaly"] = (
+                None
+                if self.anomaly is None
+                else {k: finite_or_none(round(float(v), 6)) for k, v in self.anomaly.items()}
+            )
+            out["signal_confidence"] = finite_or_none(
+                None if self.signal_confidence is None else round(float(self.signal_confidence), 6)
+            )
+            out["signal_alternatives"] = list(self.signal_alternatives)
+        return out
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict())

@@ -4,9 +4,12 @@ A source yields :class:`Chunk` s — a stretch of LDV samples and the telemetry 
 a recording being replayed (:class:`RecordingSource`, at any speed or as fast as possible) or
 a live synthetic stream (:class:`SyntheticSource`). The :class:`Pipeline` buffers the LDV and
 every analysis window (default 20 s) runs the signal-based system: harmonic filter, peak
-picking (:mod:`augerviz.signals.analysis`), the per-condition networks and the joint classifier
-(:mod:`augerviz.diagnostics.networks`), the heuristic filter
-(:mod:`augerviz.diagnostics.heuristics`). Every telemetry
+picking (:mod:`augerviz.signals.analysis`), the anomaly test against nominal drilling and the
+fault models' likelihood (:mod:`augerviz.diagnostics.anomaly`) with the persistence filter over
+windows (:mod:`augerviz.diagnostics.persistence`), the per-condition networks and the joint
+classifier (:mod:`augerviz.diagnostics.networks`), the heuristic filter
+(:mod:`augerviz.diagnostics.heuristics`). The signal event decides a fault only where the
+window is anomalous. Every telemetry
 sample (2 s) runs the telemetry system (:mod:`augerviz.diagnostics.limits`) and the fused decision
 (:mod:`augerviz.diagnostics.diagnosis`). Subscribers — the explorer, a drill-executive stand-in
 that logs
@@ -26,9 +29,11 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
 from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
 from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, TelemetryMonitor
+from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.models.faults import CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
@@ -42,6 +47,8 @@ _TELEMETRY_FIELDS = tuple(f.name for f in fields(TelemetrySample))
 LIVE_BLOCKS_KEPT = 64
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
+#: A likelihood ratio is reported up to this (beyond, the window is simply anomalous).
+MAX_LIKELIHOOD_RATIO = 1e12
 
 
 @dataclass(frozen=True)
@@ -156,6 +163,8 @@ class Pipeline:
         limits: TelemetryLimits | None = None,
         heuristics: HeuristicRules | None = None,
         kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+        anomaly: AnomalyModel | None = None,
+        persistence: PersistenceFilter | None = None,
     ) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             raise ValueError(f"window_s = {window_s}: must be > 0")
@@ -169,6 +178,8 @@ class Pipeline:
         self.monitor = TelemetryMonitor(limits)
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
+        self.anomaly = anomaly or AnomalyModel()
+        self.persistence = persistence or PersistenceFilter()
         self._subscribers: list[Callable[[Diagnostic], None]] = []
         self._buffer: list[FloatArray] = []
         self._buffered = 0
@@ -283,32 +294,64 @@ class Pipeline:
         )
         self.last_analysis = analysis
         r = analysis.reading
-        usable = all(
-            math.isfinite(v) for v in (analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m)
-        )
-        if usable and self.bank is not None:
-            network = self.bank.probabilities(
-                analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m
+        f1, f2 = analysis.f1_hz, analysis.f2_hz
+        state = (r.depth_m, r.auger_length_m)
+        usable = finite_picks(f1, f2) and all(math.isfinite(v) for v in state)
+        assessment = None
+        if usable:
+            assessment = assess_window(
+                f1,
+                f2,
+                depth_m=r.depth_m,
+                length_m=r.auger_length_m,
+                sensor_position_m=self.sensor_position_m,
+                kd_n_per_m2=self.kd,
+                rules=analysis.rules,
+                model=self.anomaly,
             )
-            joint = self.joint.predict(
-                analysis.f1_hz, analysis.f2_hz, r.depth_m, r.auger_length_m
-            ).probabilities
+        if assessment is not None and self.bank is not None:
+            network = self.bank.probabilities(f1, f2, r.depth_m, r.auger_length_m)
+            joint = self.joint.predict(f1, f2, r.depth_m, r.auger_length_m).probabilities
         else:
             network, joint = _uniform(), _uniform()
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
         rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
-        if not usable:
+        ratio = None if assessment is None else assessment.likelihood_ratio
+        p_anomalous = self.persistence.update(ratio)
+        if assessment is None:
             rules += ("no_frequencies",)
+            status, anomaly, likelihood, condition = "no_data", None, _uniform(), "nominal"
+            confidence, alternatives = 0.0, ()
+        else:
+            anomalous = p_anomalous >= self.anomaly.threshold
+            status = "anomalous" if anomalous else "nominal"
+            likelihood = assessment.probabilities
+            faults = assessment.fault_probabilities
+            condition = max(faults, key=faults.__getitem__) if anomalous else "nominal"
+            confidence, alternatives = assessment.confidence_of(condition)
+            anomaly = {
+                "probability": p_anomalous,
+                "window_probability": assessment.window_probability,
+                "likelihood_ratio": min(assessment.likelihood_ratio, MAX_LIKELIHOOD_RATIO),
+                "nominal_shift": assessment.nominal_shift,
+                "kd_factor": assessment.kd_factor,
+            }
+            if alternatives:
+                rules += (f"ambiguous:{condition}~{'/'.join(alternatives)}",)
         event = Diagnostic(
             analysis.time_s,
             "signal",
             r.depth_m,
-            analysis.f1_hz,
-            analysis.f2_hz,
-            {"network": network, "joint": joint, "filtered": filtered},
-            decide(filtered),
+            f1,
+            f2,
+            {"network": network, "joint": joint, "filtered": filtered, "likelihood": likelihood},
+            condition,
             rules,
             analysis.degraded or not usable,
+            signal_status=status,
+            anomaly=anomaly,
+            signal_confidence=confidence,
+            signal_alternatives=alternatives,
         )
         self.last_signal = event
         self._emit(event, out)

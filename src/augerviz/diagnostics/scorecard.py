@@ -1,8 +1,11 @@
 """Scoring a diagnostics timeline against a recording's truth.
 
 Per method — the paper's per-condition networks (``network``), the same after the heuristic
-filter (``filtered``), the joint classifier (``joint``), the telemetry system (``telemetry``)
-and the fused decision (``fused``):
+filter (``filtered``), the joint classifier (``joint``), the telemetry system (``telemetry``),
+the fused decision (``fused``), the fault models' likelihood (``likelihood``), the signal
+source's own decision (``signal``: a fault only where the window is anomalous) and the
+anomaly test itself (``anomaly``: a window flagged anomalous detects whichever fault holds;
+its confusion matrix has the columns ``nominal`` and ``anomalous``):
 
 - detection of each fault episode: some event of the method, timed between the onset and
   the episode's end plus one analysis window, decides that fault; the delay is from the
@@ -25,7 +28,8 @@ from augerviz.recording.reader import Truth
 
 __all__ = ["METHODS", "MethodScore", "score_timeline"]
 
-METHODS = ("network", "filtered", "joint", "telemetry", "fused")
+METHODS = ("network", "filtered", "joint", "telemetry", "fused", "likelihood", "signal", "anomaly")
+_SIGNAL_METHODS = ("network", "filtered", "joint", "likelihood", "signal", "anomaly")
 
 
 @dataclass(frozen=True)
@@ -50,8 +54,13 @@ class MethodScore:
 def _decisions(events: Sequence[Diagnostic], method: str) -> list[tuple[float, str]]:
     out = []
     for e in events:
-        if method in ("network", "filtered", "joint") and e.source == "signal":
-            out.append((e.time_s, decide(e.probabilities[method])))
+        if e.source == "signal" and method == "anomaly":
+            out.append((e.time_s, "anomalous" if e.signal_status == "anomalous" else "nominal"))
+        elif e.source == "signal" and method == "signal":
+            out.append((e.time_s, e.condition))
+        elif e.source == "signal" and method in _SIGNAL_METHODS:
+            if method in e.probabilities:
+                out.append((e.time_s, decide(e.probabilities[method])))
         elif method == e.source:
             out.append((e.time_s, e.condition))
     return out
@@ -67,16 +76,15 @@ def score_timeline(
         decisions = _decisions(events, method)
         # The span an event speaks for: a signal event its window; a telemetry or fused event
         # the last window (a fault cleared less than a window ago is not nominal drilling).
-        if method in ("network", "filtered", "joint"):
+        if method in _SIGNAL_METHODS:
             before, after = 0.5 * window_s, 0.5 * window_s
         else:
             before, after = window_s, 0.0
         detected: dict[str, bool] = {}
         delay: dict[str, float | None] = {}
         for start, stop, state in episodes:
-            hits = [
-                t for t, c in decisions if start <= t <= stop + window_s and c == state.condition
-            ]
+            wanted = "anomalous" if method == "anomaly" else state.condition
+            hits = [t for t, c in decisions if start <= t <= stop + window_s and c == wanted]
             key = state.condition
             first = min(hits) - start if hits else None
             if key in detected:  # a fault that occurs twice: detected if every time
@@ -86,7 +94,8 @@ def score_timeline(
             else:
                 detected[key] = bool(hits)
                 delay[key] = first
-        confusion = {c: dict.fromkeys(CONDITIONS, 0) for c in CONDITIONS}
+        columns = ("nominal", "anomalous") if method == "anomaly" else CONDITIONS
+        confusion = {c: dict.fromkeys(columns, 0) for c in CONDITIONS}
         nominal = false = 0
         for t, decided in decisions:
             state = truth.at(t)
