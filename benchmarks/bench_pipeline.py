@@ -103,12 +103,13 @@ def main() -> None:
             networks = None
         source = RecordingSource(path)
         pipeline = Pipeline.for_source(source, networks=networks)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         events = pipeline.run(source)
-        dt = time.perf_counter() - t0
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
         print(
-            f"  {len(events)} events in {dt:.1f} s → {3600 / dt:.0f}× faster than real time "
-            f"(goal ≥ 300×)"
+            f"  {len(events)} events in {dt:.1f} s wall, {cpu:.1f} s CPU → {3600 / dt:.0f}× "
+            f"(wall) / {3600 / cpu:.0f}× (CPU) faster than real time (goal ≥ 300×; under load "
+            f"the CPU figure is the one to compare)"
         )
     sys.stdout.flush()
 

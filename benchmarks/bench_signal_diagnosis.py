@@ -113,7 +113,8 @@ def library(networks: object) -> bool:
         ok &= scores["fused"].false_positive_rate <= 0.05
         print(
             f"  {'fault':14s} {'sev':>4s} {'shift':>6s} {'band':>6s} {'anomaly':>8s} "
-            f"{'signal':>7s} {'likelihood':>10s} {'filtered':>9s} {'fused':>6s}  named (signal)"
+            f"{'signal':>7s} {'likelihood':>10s} {'filtered':>9s} {'fused':>6s}  "
+            "named: signal / networks"
         )
         for ep in episode_shifts(source, pipe.window_s):
             c = str(ep["condition"])
@@ -132,6 +133,10 @@ def library(networks: object) -> bool:
                 and e.signal_status == "anomalous"
             ]
             named = sum(e.condition == c for e in inside)
+            faults = CONDITIONS[1:]
+            by_nets = sum(
+                max(faults, key=e.probabilities["filtered"].__getitem__) == c for e in inside
+            )
             mark = ""
             if qualifies:
                 hit = delay is not None and delay <= 2 * pipe.window_s
@@ -141,7 +146,7 @@ def library(networks: object) -> bool:
                 f"  {c:14s} {ep['severity']:4.2f} {100 * ep['shift']:5.1f}% "  # type: ignore[operator]
                 f"{100 * ep['band_shift']:5.1f}% {cell('anomaly'):>8s} {cell('signal'):>7s} "  # type: ignore[operator]
                 f"{cell('likelihood'):>10s} {cell('filtered'):>9s} {cell('fused'):>6s}  "
-                f"{named}/{len(inside)}{mark}"
+                f"{named}/{len(inside)} / {by_nets}/{len(inside)}{mark}"
             )
             rows.append((name, c, qualifies, delay))
         fused_all = all(scores["fused"].detected.values())
