@@ -347,7 +347,7 @@ class Pipeline:
             {"network": network, "joint": joint, "filtered": filtered, "likelihood": likelihood},
             condition,
             rules,
-            analysis.degraded or not usable,
+            not usable or analysis.degraded,  # no picks first: a picker may give None
             signal_status=status,
             anomaly=anomaly,
             signal_confidence=confidence,
