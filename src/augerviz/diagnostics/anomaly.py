@@ -104,7 +104,8 @@ class AnomalyModel:
     noise: PickNoise = field(default_factory=PickNoise)
     prior_anomalous: float = 0.2
     unknown_share: float = 0.2
-    #: The window probability (A1) at which a window alone counts as anomalous.
+    #: The anomaly probability at which a window counts as anomalous (the pipeline applies it
+    #: to the persistence filter's probability; the benchmarks also to (A1) alone).
     threshold: float = 0.5
 
 
@@ -168,13 +169,12 @@ def pick_likelihood(
     inside = (band_log_hz[0] <= log_picks) & (log_picks <= band_log_hz[1])
     wrong = np.where(inside, 1.0 / width, 0.0)
     single = np.prod((1.0 - eps) * gauss + eps * wrong, axis=1)
-    c1, (s1, s2) = centres[:, 0], (sigma[:, 0], sigma[:, 0])
+    # Both split picks sit on the first mode's resonance: its σ widens both boxes.
+    c1, s1 = centres[:, 0], sigma[:, 0]
     d = noise.split_width
     x1, x2 = log_picks
-    in_split = (
-        (x1 >= c1 - d - s1) & (x1 <= c1 + s1) & (x2 >= c1 - s2) & (x2 <= c1 + d + s2) & (x2 > x1)
-    )
-    split = np.where(in_split, 1.0 / ((d + 2.0 * s1) * (d + 2.0 * s2)), 0.0)
+    in_split = (x1 >= c1 - d - s1) & (x1 <= c1 + s1) & (x2 >= c1 - s1) & (x2 <= c1 + d + s1)
+    split = np.where(in_split & (x2 > x1), 1.0 / (d + 2.0 * s1) ** 2, 0.0)
     return (1.0 - noise.split_probability) * single + noise.split_probability * split
 
 
