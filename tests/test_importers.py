@@ -96,7 +96,7 @@ def test_csv_semicolons_scale_and_float64(tmp_path: Path) -> None:
 
 
 def test_csv_with_telemetry_file(tmp_path: Path) -> None:
-    src = write_csv(tmp_path / "l.csv", np.arange(50) / 100.0, signals(50, 2), "time_s,a,b")
+    src = write_csv(tmp_path / "l.csv", np.arange(500) / 1000.0, signals(500, 2), "time_s,a,b")
     tel = tmp_path / "t.csv"
     tel.write_text(
         "time_s,depth_m,auger_torque_Nm,downhole_force_N,motor_current_A\n"

@@ -32,7 +32,12 @@ from augerviz.recording.reader import (
     validate_recording,
     write_recording,
 )
-from augerviz.recording.validation import NanRunCounter
+from augerviz.recording.validation import (
+    MAX_AUGER_LENGTH_M,
+    MAX_SAMPLE_RATE_HZ,
+    MIN_SAMPLE_RATE_HZ,
+    NanRunCounter,
+)
 
 RATE_HZ = 1000.0
 NAMES = ("lateral_x", "lateral_y", "axial")
@@ -423,10 +428,15 @@ def test_file_from_another_tool(tmp_path: Path) -> None:
         )
         v = f.create_dataset("ldv/velocity", data=np.zeros((10, 1)))
         v.attrs.update(
-            {"sample_rate_hz": 100, "channel_names": np.array([b"axial"]), "sensor_position_m": 0.1}
+            {
+                "sample_rate_hz": 1000,
+                "channel_names": np.array([b"axial"]),
+                "sensor_position_m": 0.1,
+            }
         )
         for name in ("time_s", *TELEMETRY_FIELDS):
             f.create_dataset(f"telemetry/{name}", data=np.array([0.0], dtype=np.float32))
+        f["telemetry/auger_length_m"][0] = 1.0
     info = validate_recording(path)
     assert (info.gear_teeth, info.start_time_s, info.channel_names) == (90, 0.0, ("axial",))
 
@@ -579,12 +589,18 @@ def recordings(draw: st.DrawFn) -> dict[str, Any]:
     for name in TELEMETRY_FIELDS:
         values = st.floats(-1e6, 1e6) | st.just(math.nan)
         columns[name] = draw(hnp.arrays(np.float64, rows, elements=values))
+    # The drill must be physical (0 < length ≤ 100 m, 0 ≤ depth ≤ length, sensor on the auger).
+    length = st.floats(0.01, MAX_AUGER_LENGTH_M) | st.just(math.nan)
+    columns["auger_length_m"] = draw(hnp.arrays(np.float64, rows, elements=length))
+    fraction = draw(hnp.arrays(np.float64, rows, elements=st.floats(0.0, 1.0)))
+    columns["depth_m"] = fraction * columns["auger_length_m"]
+    shortest = float(np.nanmin(columns["auger_length_m"], initial=10.0))
     return {
         "ldv": ldv,
         "ldv_dtype": np.float64 if use64 else np.float32,
-        "sample_rate_hz": draw(st.floats(1e-3, 1e6)),
+        "sample_rate_hz": draw(st.floats(MIN_SAMPLE_RATE_HZ, MAX_SAMPLE_RATE_HZ)),
         "channel_names": [f"ch{i}" for i in range(channels)],
-        "sensor_position_m": draw(st.floats(0.0, 10.0)),
+        "sensor_position_m": draw(st.floats(0.0, shortest)),
         "start_time_s": t0,
         "telemetry": Telemetry.from_columns(columns),
         "truth": None,
@@ -625,7 +641,7 @@ def test_reopening_an_unchanged_file_does_not_scan_it_again(
     calls: list[str] = []
     real = recording.load_header
     monkeypatch.setattr(
-        recording, "load_header", lambda f, label: calls.append(label) or real(f, label)
+        recording, "load_header", lambda f, label, **kw: calls.append(label) or real(f, label, **kw)
     )
     first = validate_recording(path)
     again = validate_recording(str(path))

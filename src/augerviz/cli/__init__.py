@@ -8,7 +8,10 @@ modules import their heavy dependencies (viser, torch, h5py) inside the handlers
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -45,15 +48,59 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _say(command: str, message: str) -> None:
+    """One line on stderr (which may itself be closed: then nothing)."""
+    with contextlib.suppress(OSError, ValueError):
+        print(f"augerviz {command}: {' '.join(message.split())}", file=sys.stderr, flush=True)
+
+
+def _quiet_stdout() -> None:
+    """Flush stdout; if it is closed or full, point it at /dev/null so that the interpreter's
+    own flush at exit does not print a traceback."""
     try:
-        return int(args.handler(args) or 0)
+        sys.stdout.flush()
+    except (OSError, ValueError):
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command. Bad input, a full disk or an unwritable output: one line, exit 2. A
+    closed stdout (``| head``) is a consumer that has seen enough: exit 0, silently. SIGINT /
+    SIGTERM: one line, exit 130 / 143, the old output file left as it was."""
+    from augerviz.cli.interrupts import Interrupted, handled
+
+    command = "command"
+    try:
+        with handled():
+            args = build_parser().parse_args(argv)
+            command = args.command
+            rc = int(args.handler(args) or 0)
+            sys.stdout.flush()
+            return rc
     except InputError as exc:
-        print(f"augerviz {args.command}: error: {exc}", file=sys.stderr)
+        _say(command, f"error: {exc}")
         return 2
-    except KeyboardInterrupt:
-        return 130
+    except (Interrupted, KeyboardInterrupt) as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        _say(command, f"interrupted ({signal.Signals(signum).name})")
+        _quiet_stdout()
+        return 128 + signum
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 0
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename else ""
+        _say(command, f"error: {exc.strerror or exc}{where}")
+        _quiet_stdout()
+        return 2
+    except MemoryError:
+        _say(command, "error: out of memory (an input is too large for this machine)")
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from augerviz.cli.interrupts import checkpoint, deferred
 from augerviz.errors import InputError
 from augerviz.json_values import json_number
 
@@ -37,6 +38,50 @@ BATCH_COLUMNS = (
 )
 
 
+#: Auger lengths the tube model answers for, m: the tube is ~5 cm across, so shorter is not a
+#: beam, and the recordings' validation stops at 100 m (recording.validation).
+LENGTH_RANGE_M = (0.1, 100.0)
+#: Winkler moduli the root scan resolves, N/m²: at 1e12 the soil already clamps the tube (f1
+#: within 1.2 % of 1e13), and beyond ~3e13 the scan loses the roots (1.7 Hz instead of 209).
+KD_RANGE_N_PER_M2 = (0.0, 1e12)
+
+
+def _check_ranges(values: dict[str, Any]) -> None:
+    """Refuse a length or κD outside what the model resolves (message names the range)."""
+    length = values.get("length")
+    if length is not None and not LENGTH_RANGE_M[0] <= length <= LENGTH_RANGE_M[1]:
+        lo, hi = LENGTH_RANGE_M
+        raise InputError(f"length = {length:g} m: must be between {lo:g} and {hi:g} m")
+    kd = values.get("kd")
+    if kd is not None and not KD_RANGE_N_PER_M2[0] <= kd <= KD_RANGE_N_PER_M2[1]:
+        lo, hi = KD_RANGE_N_PER_M2
+        raise InputError(
+            f"kd = {kd:g} N/m²: must be between {lo:g} and {hi:g} N/m² (beyond it the soil "
+            "clamps the tube and the model's root scan is unreliable)"
+        )
+    for name in ("depth", "strength", "location", "load"):
+        value = values.get(name)
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"{name} = {value:g}: must be finite")
+
+
+def _refuse_non_finite(
+    freqs: Any, path: Path | None = None, lines: list[int] | None = None
+) -> None:
+    """Never answer with a non-finite frequency: name the first row and mode that has one."""
+    import numpy as np
+
+    bad = np.argwhere(~np.isfinite(freqs))
+    if not bad.size:
+        return
+    row, mode = (int(v) for v in bad[0])
+    where = "" if path is None or lines is None else f"{path} line {lines[row]}: "
+    raise InputError(
+        f"{where}the model has no finite frequency for mode {mode + 1} with these parameters "
+        "(outside the range it resolves)"
+    )
+
+
 def _number(text: str) -> float:
     try:
         value = float(text)
@@ -54,9 +99,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Natural frequencies (Hz) of the auger tube model. Locations are metres "
         "from the drill head (z = 0 at the head, z = L at the bit).",
     )
-    p.add_argument("--length", type=_number, default=1.0, help="auger length L, m (default 1)")
+    p.add_argument(
+        "--length", type=_number, default=1.0, help="auger length L, 0.1–100 m (default 1)"
+    )
     p.add_argument("--depth", type=_number, default=0.0, help="drill depth, m (default 0)")
-    p.add_argument("--kd", type=_number, help="Winkler foundation modulus κD, N/m² (1333e3)")
+    p.add_argument("--kd", type=_number, help="Winkler foundation modulus κD, 0–1e12 N/m² (1333e3)")
     p.add_argument("--ks", type=_number, help="head translational spring κs, N/m (712e3)")
     p.add_argument("--bs", type=_number, help="head rotational spring βs, N·m/rad (4706)")
     p.add_argument(
@@ -106,6 +153,7 @@ def _parameters(values: dict[str, Any]) -> tuple[Any, Any]:
     """``DrillState`` and ``Condition`` from flag-named values (``None`` = default)."""
     from augerviz.models.faults import LOCATED_CONDITIONS, Condition, DrillState
 
+    _check_ranges(values)
     fault = values.get("fault")
     if fault is None:
         fault = (
@@ -174,6 +222,8 @@ def _resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[s
 
 
 def _frequencies(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from augerviz.models.faults import batch_frequencies_hz, beam_batch
 
     if args.modes < 1 or args.modes > 12:
@@ -183,7 +233,10 @@ def _frequencies(args: argparse.Namespace) -> int:
     state, condition = _parameters(vars(args))
     batch = _batch_of([(state, condition)], beam_batch)
     _refuse_buckled(batch)
-    freqs = batch_frequencies_hz(batch, args.modes)[0]
+    with np.errstate(all="ignore"):  # overflow → non-finite, refused just below
+        freqs = batch_frequencies_hz(batch, args.modes)
+    _refuse_non_finite(freqs)
+    freqs = freqs[0]
     if args.json:
         record = {"frequencies_hz": [json_number(f) for f in freqs]}
         record.update(_resolved_record(state, condition, batch, 0))
@@ -233,72 +286,116 @@ def _batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
     )
 
 
+def _read_batch_csv(path: Path) -> tuple[list[dict[str, str]], list[int]]:
+    """Rows of a ``--batch`` CSV (non-empty cells by column) and each row's line number.
+
+    UTF-8 with or without a BOM; blank lines skipped; every row must have the header's fields,
+    and the header distinct known column names."""
+    rows: list[dict[str, str]] = []
+    lines: list[int] = []
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            header: list[str] | None = None
+            for row in reader:
+                if not row or not "".join(row).strip():
+                    continue
+                if header is None:
+                    header = [h.strip() for h in row]
+                    _check_batch_header(path, header)
+                    continue
+                if len(row) != len(header):
+                    raise InputError(
+                        f"{path} line {reader.line_num}: {len(row)} fields, the header has "
+                        f"{len(header)}"
+                    )
+                rows.append({k: v.strip() for k, v in zip(header, row, strict=True) if k})
+                lines.append(reader.line_num)
+                if len(rows) % 4096 == 0:
+                    checkpoint()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"{path}: not a CSV file ({exc})") from None
+    if header is None:
+        raise InputError(f"{path}: empty CSV, expected a header row")
+    return rows, lines
+
+
+def _check_batch_header(path: Path, header: list[str]) -> None:
+    named = [h for h in header if h]
+    unknown = sorted(set(named) - set(BATCH_COLUMNS))
+    if unknown:
+        raise InputError(
+            f"{path}: unknown column(s) {', '.join(unknown)}; expected " + ", ".join(BATCH_COLUMNS)
+        )
+    repeated = sorted({h for h in named if named.count(h) > 1})
+    if repeated:
+        raise InputError(f"{path}: column(s) {', '.join(repeated)} appear more than once")
+    if not named:
+        raise InputError(f"{path}: empty CSV, expected a header row")
+
+
 def _frequencies_batch(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from augerviz.models.faults import batch_frequencies_hz, beam_batch
 
     if not args.json:
         raise InputError("--batch prints JSON lines; add --json")
     path: Path = args.batch
-    try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            reader = csv.DictReader(fh)
-            header = [h.strip() for h in (reader.fieldnames or [])]
-            unknown = sorted(set(header) - set(BATCH_COLUMNS))
-            if not header:
-                raise InputError(f"{path}: empty CSV, expected a header row")
-            if unknown:
-                raise InputError(
-                    f"{path}: unknown column(s) {', '.join(unknown)}; expected "
-                    + ", ".join(BATCH_COLUMNS)
-                )
-            rows = [{k.strip(): (v or "").strip() for k, v in r.items() if k} for r in reader]
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(f"{path}: not a CSV file ({exc})") from None
-    pairs, lines = [], []
-    for line, row in enumerate(rows, start=2):
-        values: dict[str, Any] = {}
-        for key, text in row.items():
-            if text == "":
-                continue
-            if key == "fault":
-                values[key] = text
-                continue
+    with deferred():  # Ctrl-C stops at the next chunk (cli.interrupts)
+        rows, row_lines = _read_batch_csv(path)
+        pairs, lines = [], []
+        for line, row in zip(row_lines, rows, strict=True):
+            values: dict[str, Any] = {}
+            for key, text in row.items():
+                if text == "":
+                    continue
+                if key == "fault":
+                    values[key] = text
+                    continue
+                try:
+                    values[key] = _number(text)
+                except argparse.ArgumentTypeError as exc:
+                    raise InputError(f"{path} line {line}: {key}: {exc}") from None
             try:
-                values[key] = _number(text)
-            except argparse.ArgumentTypeError as exc:
-                raise InputError(f"{path} line {line}: {key}: {exc}") from None
-        try:
-            pairs.append(_parameters(values))
-            lines.append(line)
-        except InputError as exc:
-            raise InputError(f"{path} line {line}: {exc}") from None
-    if not pairs:
-        return 0
-    from tqdm import tqdm
+                pairs.append(_parameters(values))
+                lines.append(line)
+            except InputError as exc:
+                raise InputError(f"{path} line {line}: {exc}") from None
+        if not pairs:
+            return 0
+        from tqdm import tqdm
 
-    starts = range(0, len(pairs), BATCH_CHUNK)
-    batches = [_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
-    for a, batch in zip(starts, batches, strict=True):
-        _refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
-    out = sys.stdout
-    # Every row is validated above, before any output; the solve goes in chunks so a long
-    # sweep streams its lines and shows progress (on a terminal's stderr only).
-    with tqdm(
-        total=len(pairs),
-        unit="set",
-        file=sys.stderr,
-        disable=len(pairs) <= BATCH_CHUNK or not sys.stderr.isatty(),
-    ) as bar:
-        for start, batch in zip(starts, batches, strict=True):
+        starts = range(0, len(pairs), BATCH_CHUNK)
+        batches = [_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
+        for a, batch in zip(starts, batches, strict=True):
+            _refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
+        # Every row is solved and checked before any output (a non-finite answer is an error
+        # naming its line); the solve goes in chunks, with progress on a terminal's stderr.
+        solved = []
+        with tqdm(
+            total=len(pairs),
+            unit="set",
+            file=sys.stderr,
+            disable=len(pairs) <= BATCH_CHUNK or not sys.stderr.isatty(),
+        ) as bar:
+            for a, batch in zip(starts, batches, strict=True):
+                checkpoint()
+                with np.errstate(all="ignore"):
+                    freqs = batch_frequencies_hz(batch, args.modes)
+                _refuse_non_finite(freqs, path, lines[a : a + BATCH_CHUNK])
+                solved.append(freqs)
+                bar.update(freqs.shape[0])
+        out = sys.stdout
+        for start, batch, freqs in zip(starts, batches, solved, strict=True):
+            checkpoint()
             chunk = pairs[start : start + BATCH_CHUNK]
-            freqs = batch_frequencies_hz(batch, args.modes)
             for i, (state, condition) in enumerate(chunk):
                 record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
                 record.update(_resolved_record(state, condition, batch, i))
                 out.write(json.dumps(record) + "\n")
-            bar.update(len(chunk))
     return 0
 
 

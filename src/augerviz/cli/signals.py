@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from augerviz.cli.interrupts import checkpoint, deferred, staged
 from augerviz.errors import InputError
 from augerviz.json_values import json_clean
 
@@ -27,7 +28,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("scenario", nargs="?", help="library scenario name or scenario.json")
     s.add_argument("-o", "--output", type=Path, help="output recording (.h5)")
-    s.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
+    s.add_argument(
+        "--seed", type=_seed, help="random seed, 0 … 2**64 - 1 (default: the scenario's)"
+    )
     s.add_argument(
         "--all",
         action="store_true",
@@ -46,12 +49,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=_spectrum)
 
 
+def _seed(text: str) -> int:
+    from augerviz.simulation.scenarios import check_seed
+
+    try:
+        return check_seed(int(text))
+    except ValueError as exc:  # InputError is a ValueError: its message, or int()'s
+        raise argparse.ArgumentTypeError(
+            str(exc) if "2**64" in str(exc) else f"{text!r} is not an integer"
+        ) from None
+
+
 def _progress(label: str) -> Any:
     from tqdm import tqdm
 
     bar = tqdm(total=0, desc=label, unit="block", disable=not sys.stderr.isatty(), leave=False)
 
     def update(done: int, total: int) -> None:
+        checkpoint()
         bar.total = total
         bar.n = done
         bar.refresh()
@@ -70,13 +85,15 @@ def _simulate(args: argparse.Namespace) -> int:
         if args.scenario is None or args.output is None:
             raise InputError("give SCENARIO and -o OUT.h5 (or --all)")
         jobs = [(load_scenario(args.scenario), args.output)]
-    for scenario, out in jobs:
-        update, bar = _progress(scenario.name)
-        try:
-            path = simulate(scenario, out, seed=args.seed, progress=update)
-        finally:
-            bar.close()
-        print(f"{path}: {scenario.title} ({scenario.duration_s:g} s)")
+    with deferred():  # a signal stops at the next block; the old file stays (cli.interrupts)
+        for scenario, out in jobs:
+            update, bar = _progress(scenario.name)
+            try:
+                with staged(Path(out)) as stage:
+                    simulate(scenario, stage, seed=args.seed, progress=update)
+            finally:
+                bar.close()
+            print(f"{out}: {scenario.title} ({scenario.duration_s:g} s)")
     return 0
 
 

@@ -24,7 +24,8 @@ Root attributes
     ``severity`` (0–1), ``location_m`` (NaN where not applicable); each row holds from its
     time until the next row's.
 
-:meth:`Recording.open` validates all of it — every LDV sample too, streamed in blocks — and
+:meth:`Recording.open` validates all of it — every LDV sample too, streamed in blocks, after
+checking that the file stores what it declares (:mod:`augerviz.recording.storage`) — and
 rejects a bad file with one :class:`~augerviz.errors.InputError` line ``"<path>: <problem>"``.
 NaN gaps are tolerated and reported (:attr:`RecordingInfo.ldv_dropouts`,
 :attr:`RecordingInfo.telemetry_gaps`, :attr:`LdvWindow.has_dropout`). Only telemetry and truth
@@ -49,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
+from augerviz.recording.storage import MAX_LDV_VALUES
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
     FORMAT_NAME,
@@ -63,7 +65,7 @@ from augerviz.recording.types import (
     Truth,
     TruthState,
 )
-from augerviz.recording.validation import VELOCITY, load_header
+from augerviz.recording.validation import VELOCITY, StopCheck, load_header
 from augerviz.recording.writer import RecordingWriter, write_recording
 
 __all__ = [
@@ -104,16 +106,22 @@ def _identity(target: Path) -> tuple[int, int, int, int] | None:
     return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
 
 
-def _header(file: h5py.File, label: str, key: tuple[int, int, int, int] | None) -> _Header:
+def _header(
+    file: h5py.File,
+    label: str,
+    key: tuple[int, int, int, int] | None,
+    should_stop: StopCheck | None,
+    max_values: int,
+) -> _Header:
     """:func:`load_header`, or the cached header of the same unchanged file."""
     with _VALIDATED_LOCK:
         cached = _VALIDATED.get(key) if key is not None else None
         if cached is not None:
             _VALIDATED.move_to_end(key)
-    if cached is not None:
+    if cached is not None and cached[0].n_samples * cached[0].n_channels <= max_values:
         info, telemetry, truth = cached
         return replace(info, path=label), telemetry, truth
-    header = load_header(file, label)
+    header = load_header(file, label, should_stop=should_stop, max_values=max_values)
     if key is not None:
         with _VALIDATED_LOCK:
             _VALIDATED[key] = header
@@ -139,11 +147,20 @@ class Recording:
         self.truth = truth
 
     @classmethod
-    def open(cls, path: str | os.PathLike[str]) -> Recording:
+    def open(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        should_stop: StopCheck | None = None,
+        max_values: int = MAX_LDV_VALUES,
+    ) -> Recording:
         """Open and validate ``path``; raise :class:`InputError` ``"<path>: <problem>"``.
 
         A file already validated in this process and unchanged since (same device, inode,
-        size and modification time) is not scanned again."""
+        size and modification time) is not scanned again. ``should_stop`` (called between
+        blocks of the scan) and ``max_values`` bound the work: see
+        :func:`~augerviz.recording.validation.load_header`; a stop raises
+        :class:`~augerviz.recording.storage.ValidationCancelled`."""
         label = os.fspath(path)
         target = Path(path)
         if not target.exists():
@@ -166,11 +183,11 @@ class Recording:
         # The cache is only trusted if the file did not change while it was being opened.
         key = before if before is not None and _identity(target) == before else None
         try:
-            info, telemetry, truth = _header(file, label, key)
+            info, telemetry, truth = _header(file, label, key, should_stop, max_values)
             return cls(file, info, telemetry, truth)
         except InputError as exc:
             file.close()
-            raise InputError(f"{label}: {exc}") from None
+            raise type(exc)(f"{label}: {exc}") from None
         except (OSError, KeyError, RuntimeError, ValueError) as exc:
             file.close()
             raise InputError(
@@ -291,7 +308,12 @@ class Recording:
                 return
 
 
-def validate_recording(path: str | os.PathLike[str]) -> RecordingInfo:
+def validate_recording(
+    path: str | os.PathLike[str],
+    *,
+    should_stop: StopCheck | None = None,
+    max_values: int = MAX_LDV_VALUES,
+) -> RecordingInfo:
     """Validate ``path`` fully and return its summary (raises :class:`InputError`)."""
-    with Recording.open(path) as recording:
+    with Recording.open(path, should_stop=should_stop, max_values=max_values) as recording:
         return recording.info

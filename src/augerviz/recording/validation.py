@@ -3,16 +3,19 @@
 
 :func:`load_header` checks the whole file — root attributes, ``/ldv/velocity`` (its shape, dtype
 and attributes, then every sample, streamed in blocks, for Inf and NaN dropouts), the
-``/telemetry`` table and the optional ``/truth`` table — and returns the summary with the
-(small) telemetry and truth tables. Problems raise :class:`~augerviz.errors.InputError` with a
-one-line message that names the dataset but not the file:
-:class:`augerviz.recording.reader.Recording`
-prefixes the path.
+``/telemetry`` table (the drill it describes must be physical: an auger length > 0, a depth
+within the auger, the sensor on it) and the optional ``/truth`` table — and returns the summary
+with the (small) telemetry and truth tables. What a dataset declares is checked against what it
+stores before anything is read (:mod:`augerviz.recording.storage`), so the work is bounded by
+the file's size; the scan can be stopped between blocks (``should_stop``). Problems raise
+:class:`~augerviz.errors.InputError` with a one-line message that names the dataset but not
+the file: :class:`augerviz.recording.reader.Recording` prefixes the path.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import h5py
@@ -20,6 +23,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
+from augerviz.recording.storage import (
+    MAX_CHANNELS,
+    MAX_LDV_VALUES,
+    MAX_TABLE_ROWS,
+    ValidationCancelled,
+    check_attribute_size,
+    check_link,
+    check_stored,
+)
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
     FORMAT_NAME,
@@ -34,11 +46,48 @@ from augerviz.recording.types import (
     check_no_inf,
 )
 
-__all__ = ["NanRunCounter", "load_header", "scan_block_rows"]
+__all__ = [
+    "ANALYSIS_BAND_HZ",
+    "MAX_AUGER_LENGTH_M",
+    "MAX_SAMPLE_RATE_HZ",
+    "MIN_SAMPLE_RATE_HZ",
+    "NanRunCounter",
+    "check_sample_rate",
+    "load_header",
+    "scan_block_rows",
+]
 
 VELOCITY = "/ldv/velocity"
 _ROOT = "the root group"
+#: The band every analysis window needs (signals.analysis: from 1 Hz up to at least 60 Hz,
+#: the first two bending modes, kept below 0.45 × the sample rate for the filters' roll-off).
+ANALYSIS_BAND_HZ = (1.0, 60.0)
+_BAND_FRACTION_OF_RATE = 0.45
+#: Slowest sample rate that holds :data:`ANALYSIS_BAND_HZ` (133.3 Hz).
+MIN_SAMPLE_RATE_HZ = ANALYSIS_BAND_HZ[1] / _BAND_FRACTION_OF_RATE
+#: Fastest sample rate accepted: an LDV needs no more, and a 20 s window of 3 channels at
+#: 1 MHz is already 480 MB as float64.
+MAX_SAMPLE_RATE_HZ = 1e6
+#: Longest auger (drill string) accepted, m: the paper's rigs reach 3.75 m.
+MAX_AUGER_LENGTH_M = 100.0
+
 _SCAN_VALUES = 1 << 21  # values per block when streaming the samples (16 MB as float64)
+
+StopCheck = Callable[[], bool]
+
+
+def check_sample_rate(rate_hz: float, what: str) -> None:
+    """Refuse a sample rate that cannot hold the analysis band, or is beyond any LDV."""
+    if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+        raise InputError(f"{what} must be > 0, got {rate_hz:g}")
+    if rate_hz < MIN_SAMPLE_RATE_HZ:
+        lo, hi = ANALYSIS_BAND_HZ
+        raise InputError(
+            f"{what} = {rate_hz:g} Hz cannot hold the analysis band {lo:g}–{hi:g} Hz (the first "
+            f"bending modes): it needs at least {MIN_SAMPLE_RATE_HZ:.4g} Hz"
+        )
+    if rate_hz > MAX_SAMPLE_RATE_HZ:
+        raise InputError(f"{what} = {rate_hz:g} Hz is above {MAX_SAMPLE_RATE_HZ:g} Hz (1 MHz)")
 
 
 class NanRunCounter:
@@ -87,6 +136,7 @@ class NanRunCounter:
 
 def _attr(obj: h5py.HLObject, name: str, where: str, default: Any = None) -> Any:
     if name in obj.attrs:
+        check_attribute_size(obj, name, where)
         value = obj.attrs[name]
         if isinstance(value, np.ndarray) and value.shape in ((), (1,)):
             value = value.reshape(()).item()
@@ -140,6 +190,7 @@ def _root(f: h5py.File) -> tuple[str, str, int]:
 
 
 def _dataset(f: h5py.File, name: str) -> h5py.Dataset:
+    check_link(f, name)
     obj = f.get(name)
     if obj is None:
         raise InputError(f"missing dataset {name}")
@@ -154,9 +205,10 @@ def _require_float(ds: h5py.Dataset) -> None:
 
 
 def _channel_names(ds: h5py.Dataset, n_channels: int) -> tuple[str, ...]:
-    raw = ds.attrs.get("channel_names")
-    if raw is None:
+    if "channel_names" not in ds.attrs:
         raise InputError(f"missing attribute 'channel_names' on {VELOCITY}")
+    check_attribute_size(ds, "channel_names", VELOCITY)
+    raw = ds.attrs["channel_names"]
     items = [raw] if isinstance(raw, str | bytes) else list(np.asarray(raw).reshape(-1))
     names = tuple(_text(v, f"{VELOCITY} channel name") for v in items)
     if len(names) != n_channels:
@@ -176,11 +228,20 @@ def scan_block_rows(ds: h5py.Dataset) -> int:
     return rows
 
 
-def _scan_velocity(ds: h5py.Dataset, rate_hz: float, start_s: float) -> NanGaps:
+def _read_block(ds: h5py.Dataset, start: int, stop: int) -> NDArray[np.floating]:
+    """One streamed block of the scan (the unit of its work; tests count the calls)."""
+    return ds[start:stop]
+
+
+def _scan_velocity(
+    ds: h5py.Dataset, rate_hz: float, start_s: float, should_stop: StopCheck | None
+) -> NanGaps:
     counter = NanRunCounter()
     step = scan_block_rows(ds)
     for lo in range(0, ds.shape[0], step):
-        block = ds[lo : lo + step]
+        if should_stop is not None and should_stop():
+            raise ValidationCancelled(f"validation stopped at sample {lo} of {ds.shape[0]}")
+        block = _read_block(ds, lo, lo + step)
         finite = np.isfinite(block)
         if finite.all():
             counter.feed(np.zeros(block.shape[0], dtype=bool), lo, 0)
@@ -216,6 +277,7 @@ def _vector(f: h5py.File, name: str, rows: int | None) -> NDArray[np.float64]:
     if rows is not None and ds.shape[0] != rows:
         raise InputError(f"{name} has {ds.shape[0]} rows, expected {rows} (as time_s)")
     _require_float(ds)
+    check_stored(ds, MAX_TABLE_ROWS)
     return np.asarray(ds[()], dtype=np.float64)
 
 
@@ -246,6 +308,7 @@ def _truth(f: h5py.File) -> Truth | None:
         raise InputError(f"/truth/condition must be a 1-D string dataset, got {ds.dtype}")
     if ds.shape[0] != time_s.size:
         raise InputError(f"/truth/condition has {ds.shape[0]} rows, expected {time_s.size}")
+    check_stored(ds, MAX_TABLE_ROWS)
     try:
         condition = tuple(str(c) for c in ds.asstr()[()])
     except UnicodeDecodeError:
@@ -257,9 +320,47 @@ def _truth(f: h5py.File) -> Truth | None:
         raise InputError(str(exc).replace("truth ", "/truth/", 1)) from None
 
 
-def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Truth | None]:
+def _check_drill(telemetry: Telemetry, position_m: float) -> None:
+    """The drill the telemetry describes is physical: 0 < auger length ≤
+    :data:`MAX_AUGER_LENGTH_M`, 0 ≤ depth ≤ auger length, the sensor on the auger (NaN rows,
+    missing samples, are skipped)."""
+    time_s, length, depth = telemetry.time_s, telemetry.auger_length_m, telemetry.depth_m
+    with np.errstate(invalid="ignore"):
+        bad_length = np.flatnonzero((length <= 0.0) | (length > MAX_AUGER_LENGTH_M))
+        bad_depth = np.flatnonzero((depth < 0.0) | (depth > length))
+    if bad_length.size:
+        i = int(bad_length[0])
+        raise InputError(
+            f"/telemetry/auger_length_m = {length[i]:g} m at t = {time_s[i]:g} s (row {i}) "
+            f"must be > 0 and ≤ {MAX_AUGER_LENGTH_M:g} m"
+        )
+    if bad_depth.size:
+        i = int(bad_depth[0])
+        raise InputError(
+            f"/telemetry/depth_m = {depth[i]:g} m at t = {time_s[i]:g} s (row {i}) must be "
+            f"between 0 and the auger length ({length[i]:g} m)"
+        )
+    known = length[~np.isnan(length)]
+    if known.size and position_m > known.min():
+        i = int(np.nanargmin(length))
+        raise InputError(
+            f"{VELOCITY} sensor_position_m = {position_m:g} m is beyond the auger "
+            f"(/telemetry/auger_length_m = {length[i]:g} m at t = {time_s[i]:g} s)"
+        )
+
+
+def load_header(
+    f: h5py.File,
+    path: str,
+    *,
+    should_stop: StopCheck | None = None,
+    max_values: int = MAX_LDV_VALUES,
+) -> tuple[RecordingInfo, Telemetry, Truth | None]:
     """Validate everything in ``f``; return the summary, the telemetry and the truth (or None).
 
+    ``should_stop`` is called between blocks of the LDV scan; when it returns True the scan
+    raises :class:`~augerviz.recording.storage.ValidationCancelled`. ``max_values`` caps the
+    LDV values (samples × channels) the file may declare (a server can lower it).
     Raises :class:`InputError` (message without the path) on the first problem found;
     h5py's ``OSError`` for unreadable data propagates.
     """
@@ -267,12 +368,14 @@ def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Trut
     ds = _dataset(f, VELOCITY)
     if ds.ndim != 2 or ds.shape[1] < 1:
         raise InputError(f"{VELOCITY} must be 2-D (samples, channels ≥ 1), got shape {ds.shape}")
+    if ds.shape[1] > MAX_CHANNELS:
+        raise InputError(f"{VELOCITY} has {ds.shape[1]} channels, at most {MAX_CHANNELS}")
     _require_float(ds)
     if ds.shape[0] == 0:
         raise InputError(f"{VELOCITY} has zero samples")
+    check_stored(ds, max_values)
     rate_hz = _number(_attr(ds, "sample_rate_hz", VELOCITY), f"{VELOCITY} sample_rate_hz")
-    if rate_hz <= 0.0:
-        raise InputError(f"{VELOCITY} sample_rate_hz must be > 0, got {rate_hz:g}")
+    check_sample_rate(rate_hz, f"{VELOCITY} sample_rate_hz")
     names = _channel_names(ds, ds.shape[1])
     where = f"{VELOCITY} sensor_position_m"
     position_m = _number(_attr(ds, "sensor_position_m", VELOCITY), where)
@@ -280,8 +383,9 @@ def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Trut
         raise InputError(f"{where} must be ≥ 0 (a distance from the head), got {position_m:g}")
     start_s = _number(_attr(ds, "start_time_s", VELOCITY, 0.0), f"{VELOCITY} start_time_s")
     telemetry, telemetry_gaps = _telemetry(f)
+    _check_drill(telemetry, position_m)
     truth = _truth(f)
-    dropouts = _scan_velocity(ds, rate_hz, start_s)
+    dropouts = _scan_velocity(ds, rate_hz, start_s, should_stop)
     info = RecordingInfo(
         path=path,
         title=title,

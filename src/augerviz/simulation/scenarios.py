@@ -24,8 +24,33 @@ from typing import Any
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.recording.storage import MAX_CHANNELS
+from augerviz.recording.validation import check_sample_rate
 
-__all__ = ["LIBRARY", "FaultEpisode", "Scenario", "load_scenario"]
+__all__ = [
+    "LIBRARY",
+    "MAX_DURATION_S",
+    "MAX_SEED",
+    "MAX_SYNTHESIS_RATE_HZ",
+    "FaultEpisode",
+    "Scenario",
+    "check_seed",
+    "load_scenario",
+]
+
+#: Longest scenario: one day (3 channels at 1 kHz: 1 GB of float32).
+MAX_DURATION_S = 86_400.0
+#: Fastest synthetic sample rate: a 2 s block of 3 channels at 100 kHz is ~5 MB per array.
+MAX_SYNTHESIS_RATE_HZ = 100_000.0
+#: Largest seed (numpy's generators take any integer in 0 … 2⁶⁴ − 1).
+MAX_SEED = 2**64 - 1
+
+
+def check_seed(seed: object, what: str = "seed") -> int:
+    """``seed`` as an int in ``0 … MAX_SEED`` (else :class:`InputError`)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{what} = {seed!r} must be an integer between 0 and 2**64 - 1")
+    return seed
 
 
 @dataclass(frozen=True)
@@ -93,6 +118,22 @@ class Scenario:
         for name, value in positive:
             if not (math.isfinite(value) and value > 0):
                 raise bad(f"{name} = {value!r} must be a finite number > 0")
+        if self.duration_s > MAX_DURATION_S:
+            raise bad(
+                f"duration_s = {self.duration_s:g} s is longer than one day ({MAX_DURATION_S:g} s)"
+            )
+        if self.sample_rate_hz > MAX_SYNTHESIS_RATE_HZ:
+            raise bad(
+                f"sample_rate_hz = {self.sample_rate_hz:g} Hz is above the synthesiser's "
+                f"{MAX_SYNTHESIS_RATE_HZ:g} Hz"
+            )
+        try:
+            check_sample_rate(self.sample_rate_hz, "sample_rate_hz")
+            check_seed(self.seed)
+        except InputError as exc:
+            raise bad(str(exc)) from None
+        if not 1 <= len(self.channel_names) <= MAX_CHANNELS:
+            raise bad(f"channel_names must list 1 to {MAX_CHANNELS} channels")
         if not self.auger_length_m or any(length <= 0 for _, length in self.auger_length_m):
             raise bad("auger_length_m needs (time_s, length_m) steps with length > 0")
         if not self.rotation_speed_rpm or any(r < 0 for _, r in self.rotation_speed_rpm):
