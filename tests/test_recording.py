@@ -21,6 +21,7 @@ from hypothesis.extra import numpy as hnp
 from augerviz.errors import InputError
 from augerviz.recording import validation as recording_validation
 from augerviz.recording import writer as recording_writer
+from augerviz.recording.bounds import MAX_AUGER_LENGTH_M, MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ
 from augerviz.recording.reader import (
     TELEMETRY_FIELDS,
     Recording,
@@ -32,12 +33,7 @@ from augerviz.recording.reader import (
     validate_recording,
     write_recording,
 )
-from augerviz.recording.validation import (
-    MAX_AUGER_LENGTH_M,
-    MAX_SAMPLE_RATE_HZ,
-    MIN_SAMPLE_RATE_HZ,
-    NanRunCounter,
-)
+from augerviz.recording.validation import NanRunCounter
 
 RATE_HZ = 1000.0
 NAMES = ("lateral_x", "lateral_y", "axial")

@@ -74,7 +74,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     SIGTERM: one line, exit 130 / 143, the old output file left as it was."""
     from augerviz.cli.interrupts import Interrupted, handled
 
-    command = "command"
+    words = sys.argv[1:] if argv is None else list(argv)
+    command = next((w for w in words if not w.startswith("-")), "")  # named before parsing
     try:
         with handled():
             args = build_parser().parse_args(argv)

@@ -221,8 +221,11 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _import(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     import numpy as np
 
+    from augerviz.cli.interrupts import checkpoint, deferred, staged
     from augerviz.errors import InputError
     from augerviz.recording.importers import ImportOptions, import_csv
     from augerviz.recording.uff58 import import_uff58
@@ -240,19 +243,24 @@ def _import(args: argparse.Namespace) -> int:
     )
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise InputError(f"{args.output}: the output would overwrite the input")
-    if args.format == "csv":
-        if args.channels is not None:
-            raise InputError("--channels is for uff58; a CSV names its channels in its header")
-        info = import_csv(args.input, args.output, options, velocity_scale=args.velocity_scale)
-    else:
-        names = None if args.channels is None else [n.strip() for n in args.channels.split(",")]
-        info = import_uff58(
-            args.input,
-            args.output,
-            options,
-            channel_names=names,
-            velocity_scale=args.velocity_scale,
-        )
+    if args.format == "csv" and args.channels is not None:
+        raise InputError("--channels is for uff58; a CSV names its channels in its header")
+    names = None if args.channels is None else [n.strip() for n in args.channels.split(",")]
+    # A signal stops at the next chunk; the output is published only when complete.
+    with deferred(), staged(Path(args.output)) as stage:
+        if args.format == "csv":
+            info = import_csv(
+                args.input,
+                stage,
+                options,
+                velocity_scale=args.velocity_scale,
+                progress=lambda done, total: checkpoint(),
+            )
+        else:
+            info = import_uff58(
+                args.input, stage, options, channel_names=names, velocity_scale=args.velocity_scale
+            )
+    info = replace(info, path=str(args.output))
     if args.json:
         record = {
             "path": info.path,

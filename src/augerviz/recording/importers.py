@@ -36,17 +36,17 @@ Universal File Format dataset 58 (:mod:`augerviz.recording.uff58`), ASCII or bin
     ±Y → ``lateral_y``, ±Z → ``axial`` (a negative direction is negated to the + axis),
     others ``node<N>_dir<D>``; repeated names get ``_2``, ``_3`` … (or pass ``channel_names``).
 
-Everything is loaded into memory, then written with
-:func:`augerviz.recording.reader.write_recording`.
+A CSV import is streamed (:func:`import_csv`: memory grows by 8 bytes a row, the time stamps);
+a UFF file is read whole by ``pyuff``. Nothing is written before the whole input is checked:
+every cell, the sample rate (it must hold the analysis band), the drill state.
 Bad input raises :class:`~augerviz.errors.InputError` ``"<file>: <problem>"``.
 """
 
 from __future__ import annotations
 
-import csv
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -55,14 +55,16 @@ import numpy as np
 from numpy.typing import DTypeLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.recording.bounds import check_drill, check_sample_rate
+from augerviz.recording.csv_table import csv_chunks, csv_header, read_csv_table
 from augerviz.recording.reader import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
     RecordingInfo,
     Telemetry,
     validate_recording,
-    write_recording,
 )
+from augerviz.recording.writer import LDV_CHUNK_ROWS, RecordingWriter
 
 __all__ = [
     "DEFAULT_TIME_TOLERANCE",
@@ -95,66 +97,22 @@ def _check_scale(path: PathLike, velocity_scale: float) -> None:
         )
 
 
-def _read_csv_table(path: PathLike) -> tuple[list[str], NDArray[np.float64], list[int]]:
-    """Header names, ``(rows, columns)`` values (empty/``nan`` → NaN) and each row's line."""
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as handle:
-            first = handle.readline()
-            while first and (not first.strip() or first.lstrip().startswith("#")):
-                first = handle.readline()
-            delimiter = ","
-            if "," not in first:
-                delimiter = ";" if ";" in first else ("\t" if "\t" in first else ",")
-            handle.seek(0)
-            reader = csv.reader(handle, delimiter=delimiter)
-            header: list[str] | None = None
-            rows: list[list[float]] = []
-            lines: list[int] = []
-            for row in reader:
-                if not row or not "".join(row).strip() or row[0].lstrip().startswith("#"):
-                    continue
-                if header is None:
-                    header = [cell.strip() for cell in row]
-                    continue
-                if len(row) != len(header):
-                    raise InputError(
-                        f"{path}: line {reader.line_num} has {len(row)} fields, "
-                        f"the header has {len(header)}"
-                    )
-                rows.append([_cell(path, reader.line_num, header[i], c) for i, c in enumerate(row)])
-                lines.append(reader.line_num)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(f"{path}: cannot read CSV ({' '.join(str(exc).split())})") from None
-    if header is None:
-        raise InputError(f"{path}: no header line")
-    if len(set(header)) != len(header) or not all(header):
-        raise InputError(f"{path}: header columns must be distinct and non-empty: {header}")
-    if not rows:
-        raise InputError(f"{path}: no data rows")
-    return header, np.array(rows, dtype=np.float64), lines
-
-
-def _cell(path: PathLike, line: int, column: str, text: str) -> float:
-    text = text.strip()
-    if not text or text.lower() == "nan":
-        return math.nan
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(
-            f"{path}: line {line}, column {column!r}: {text!r} is not a number"
-        ) from None
-    if math.isinf(value):
-        raise InputError(f"{path}: line {line}, column {column!r}: {text!r} is not finite")
-    return value
+def _time_index(path: PathLike, header: list[str]) -> int:
+    if "time_s" not in header:
+        raise InputError(f"{path}: no 'time_s' column (header: {', '.join(header)})")
+    return header.index("time_s")
 
 
 def _time_column(
-    path: PathLike, header: list[str], values: NDArray[np.float64], lines: list[int]
+    path: PathLike, header: list[str], values: NDArray[np.float64], lines: Sequence[int]
 ) -> NDArray[np.float64]:
-    if "time_s" not in header:
-        raise InputError(f"{path}: no 'time_s' column (header: {', '.join(header)})")
-    time_s = values[:, header.index("time_s")]
+    return _checked_time(path, values[:, _time_index(path, header)], lines)
+
+
+def _checked_time(
+    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int]
+) -> NDArray[np.float64]:
+    """``time_s`` if every stamp is given and they strictly increase (else the line named)."""
     missing = np.flatnonzero(np.isnan(time_s))
     if missing.size:
         raise InputError(f"{path}: line {lines[missing[0]]}: time_s is empty")
@@ -189,7 +147,17 @@ def _uniform_rate(
             f"{path}: time is not uniformly sampled ({where}: step {float(steps[i - 1]):.6g} s, "
             f"typical {typical:.6g} s; tolerance {tolerance:g} of a step)"
         )
-    rate = (time_s.size - 1) / (time_s[-1] - time_s[0])
+    span = float(time_s[-1] - time_s[0])
+    if not (math.isfinite(span) and span > 0.0):
+        raise InputError(
+            f"{path}: time does not advance ({float(time_s[0])!r} to {float(time_s[-1])!r} s), "
+            "so it gives no sample rate"
+        )
+    rate = (time_s.size - 1) / span
+    if not math.isfinite(rate):
+        raise InputError(
+            f"{path}: time steps of {span / (time_s.size - 1):g} s give no sample rate"
+        )
     deviation = np.abs(_grid_deviation(time_s, rate))
     whole = float(round(rate))
     if whole > 0:  # whole hertz if it explains the stamps as well as their own rounding does
@@ -212,7 +180,7 @@ def read_ldv_csv(
 ) -> LdvSignals:
     """Read an LDV CSV export (layout in the module docstring)."""
     _check_scale(path, velocity_scale)
-    header, values, lines = _read_csv_table(path)
+    header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
     rate = _uniform_rate(path, time_s, lines, time_tolerance)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
@@ -228,7 +196,7 @@ def read_ldv_csv(
 
 def read_telemetry_csv(path: PathLike, *, defaults: dict[str, float] | None = None) -> Telemetry:
     """Read a telemetry CSV; absent columns take ``defaults[name]`` or NaN."""
-    header, values, lines = _read_csv_table(path)
+    header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
     known = [name for name in TELEMETRY_FIELDS if name in header]
     if not known:
@@ -265,6 +233,14 @@ class ImportOptions:
 
     def telemetry(self, signals: LdvSignals, source: PathLike) -> Telemetry:
         """The telemetry CSV, or constant rows at the first and last LDV sample."""
+        return self.telemetry_for(
+            signals.samples.shape[0], signals.start_time_s, signals.sample_rate_hz, source
+        )
+
+    def telemetry_for(
+        self, n_samples: int, start_time_s: float, sample_rate_hz: float, source: PathLike
+    ) -> Telemetry:
+        """:meth:`telemetry` for ``n_samples`` LDV samples from ``start_time_s``."""
         constants = {
             "depth_m": self.depth_m,
             "auger_length_m": self.auger_length_m,
@@ -282,26 +258,52 @@ class ImportOptions:
                 f"{source}: no telemetry file, so {', '.join(missing)} must be given "
                 "(the drill state during the measurement)"
             )
-        n = signals.samples.shape[0]
-        last_s = signals.start_time_s + (n - 1) / signals.sample_rate_hz
-        times = [signals.start_time_s] if n == 1 else [signals.start_time_s, last_s]
+        n = n_samples
+        last_s = start_time_s + (n - 1) / sample_rate_hz
+        times = [start_time_s] if n == 1 else [start_time_s, last_s]
         return Telemetry.constant(times, **given)  # type: ignore[arg-type]
 
-    def write(self, signals: LdvSignals, source: PathLike, output_path: PathLike) -> RecordingInfo:
-        """Write ``signals`` read from ``source`` as a recording; return its summary."""
-        write_recording(
+    def check(self, sample_rate_hz: float, telemetry: Telemetry, source: PathLike) -> None:
+        """What the reader would refuse, refused before anything is written: a sample rate
+        that cannot hold the analysis band, an unphysical drill, the sensor off the auger."""
+        try:
+            check_sample_rate(sample_rate_hz, "sample rate")
+            check_drill(telemetry, self.sensor_position_m)
+        except InputError as exc:
+            raise InputError(f"{source}: {exc}") from None
+
+    def writer(
+        self,
+        output_path: PathLike,
+        source: PathLike,
+        rate_hz: float,
+        names: Sequence[str],
+        t0: float,
+    ) -> RecordingWriter:
+        """A :class:`RecordingWriter` for a recording imported from ``source``."""
+        return RecordingWriter(
             output_path,
-            ldv=signals.samples,
-            sample_rate_hz=signals.sample_rate_hz,
-            channel_names=signals.channel_names,
+            sample_rate_hz=rate_hz,
+            channel_names=names,
             sensor_position_m=self.sensor_position_m,
-            telemetry=self.telemetry(signals, source),
             title=Path(source).stem if self.title is None else self.title,
             site=self.site,
             gear_teeth=self.gear_teeth,
-            start_time_s=signals.start_time_s,
+            start_time_s=t0,
             ldv_dtype=self.ldv_dtype,
         )
+
+    def write(self, signals: LdvSignals, source: PathLike, output_path: PathLike) -> RecordingInfo:
+        """Write ``signals`` read from ``source`` as a recording; return its summary."""
+        telemetry = self.telemetry(signals, source)
+        self.check(signals.sample_rate_hz, telemetry, source)
+        rate, names, t0 = signals.sample_rate_hz, signals.channel_names, signals.start_time_s
+        with self.writer(output_path, source, rate, names, t0) as writer:
+            step = 16 * LDV_CHUNK_ROWS
+            for lo in range(0, signals.samples.shape[0], step):
+                writer.append_ldv(signals.samples[lo : lo + step])
+            writer.append_telemetry(telemetry)
+            writer.close()
         return validate_recording(output_path)
 
 
@@ -312,8 +314,42 @@ def import_csv(
     *,
     velocity_scale: float = 1.0,
     time_tolerance: float = DEFAULT_TIME_TOLERANCE,
+    progress: Callable[[int, int], None] | None = None,
 ) -> RecordingInfo:
     """Convert an LDV CSV (and ``options.telemetry_csv``) to a recording at ``output_path``;
-    returns the written file's summary."""
-    signals = read_ldv_csv(csv_path, velocity_scale=velocity_scale, time_tolerance=time_tolerance)
-    return options.write(signals, csv_path, output_path)
+    returns the written file's summary.
+
+    Streamed in two passes of :data:`~augerviz.recording.csv_table.CHUNK_ROWS` rows: the
+    first checks every cell and keeps only the time stamps (8 bytes a row) for the rate, the
+    second appends the velocities to the file. ``progress(rows_done, 2 × rows)`` is called
+    after each chunk (the command line stops there on Ctrl-C)."""
+    _check_scale(csv_path, velocity_scale)
+    header = csv_header(csv_path)
+    t = _time_index(csv_path, header)
+    channels = [i for i, name in enumerate(header) if name != "time_s"]
+    if not channels:
+        raise InputError(f"{csv_path}: no LDV channel column besides time_s")
+    times, lines = [], []
+    for chunk in csv_chunks(csv_path):
+        times.append(chunk.values[:, t].copy())
+        lines.append(chunk.lines)
+        if progress is not None:
+            progress(sum(x.size for x in times), 0)
+    line_of = np.concatenate(lines)
+    time_s = _checked_time(csv_path, np.concatenate(times), line_of)
+    del times, lines
+    rate = _uniform_rate(csv_path, time_s, line_of, time_tolerance)
+    n, t0 = time_s.size, float(time_s[0])
+    telemetry = options.telemetry_for(n, t0, rate, csv_path)
+    options.check(rate, telemetry, csv_path)
+    names = tuple(header[i] for i in channels)
+    with options.writer(output_path, csv_path, rate, names, t0) as writer:
+        for chunk in csv_chunks(csv_path):
+            writer.append_ldv(chunk.values[:, channels] * velocity_scale)
+            if progress is not None:
+                progress(n + writer.n_samples, 2 * n)
+        if writer.n_samples != n:
+            raise InputError(f"{csv_path}: the file changed while it was being imported")
+        writer.append_telemetry(telemetry)
+        writer.close()
+    return validate_recording(output_path)

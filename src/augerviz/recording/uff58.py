@@ -65,6 +65,42 @@ def _unique(names: list[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
+_TAG = b"    -1"  # opens and closes every universal-file dataset
+
+
+def _tags(data: bytes) -> list[int]:
+    """Offsets of the dataset delimiters, found as ``pyuff`` finds them (a ``    -1`` tag
+    ending its line, or padded with blanks to column 80)."""
+    found, at = [], data.find(_TAG)
+    while at != -1:
+        end = at + len(_TAG)
+        if end == len(data) or data[end] in (10, 13) or data[end : at + 80] == b" " * (80 - 6):
+            found.append(at)
+        at = data.find(_TAG, at + 1)
+    return found
+
+
+def _check_complete(path: PathLike, data: bytes) -> None:
+    """Refuse a truncated file: ``pyuff`` silently drops a dataset without its closing tag,
+    so a file cut short would import with its last channels missing."""
+    tags = _tags(data)
+    complete = len(tags) // 2
+    tail_start = tags[-1] + len(_TAG) if tags else 0
+    if len(tags) % 2 == 1:
+        header = data[tags[-1] : tags[-1] + 400].splitlines()
+        kind = header[1][:6].decode("ascii", "replace").strip() if len(header) > 1 else "?"
+        raise InputError(
+            f"{path}: truncated: dataset {complete + 1} (type {kind}, at byte {tags[-1]}) ends "
+            f"without its closing '-1' line after {len(data) - tags[-1]} bytes; its channel "
+            f"and any after it are lost ({complete} complete dataset(s) before it)"
+        )
+    if tags and data[tail_start:].strip():
+        raise InputError(
+            f"{path}: {len(data) - tail_start} bytes after the last complete dataset are not "
+            "a dataset (truncated or corrupt)"
+        )
+
+
 def read_uff58(
     path: PathLike,
     *,
@@ -77,9 +113,15 @@ def read_uff58(
         raise InputError(f"{path}: no such file")
     _check_scale(path, velocity_scale)
     try:
-        import pyuff  # optional dependency, for this format only
+        import pyuff  # a dependency of augerviz, imported for this format only
     except ImportError:
-        raise InputError(f"{path}: reading UFF files needs the 'pyuff' package") from None
+        raise InputError(
+            f"{path}: reading UFF files needs the 'pyuff' package (pip install pyuff)"
+        ) from None
+    try:
+        _check_complete(path, Path(path).read_bytes())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
     try:
         datasets = pyuff.UFF(os.fspath(path)).read_sets()
     except Exception as exc:  # pyuff raises bare Exception and others on bad input

@@ -24,8 +24,8 @@ from typing import Any
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.recording.bounds import check_sample_rate
 from augerviz.recording.storage import MAX_CHANNELS
-from augerviz.recording.validation import check_sample_rate
 
 __all__ = [
     "LIBRARY",
