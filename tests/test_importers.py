@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -242,3 +243,51 @@ def test_bad_uff58_is_named(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="no such file"):
         read_uff58(tmp_path / "absent.uff")
     assert not (tmp_path / "g.h5").exists()
+
+
+@pytest.mark.parametrize("binary", [0, 1])
+def test_a_truncated_uff58_is_refused_naming_the_lost_dataset(tmp_path: Path, binary: int) -> None:
+    x = np.arange(2048) / 2000.0
+    values = np.random.default_rng(3).normal(size=(x.size, 3))
+    whole = write_uff(
+        tmp_path / "whole.uff",
+        [uff_function(values[:, i], x, i + 1, binary=binary) for i in range(3)],
+    )
+    data = whole.read_bytes()
+    cut = tmp_path / "cut.uff"
+    cut.write_bytes(data[: len(data) // 2])  # the second of three channels cut short
+    with pytest.raises(InputError, match=r"cut\.uff: truncated: dataset 2 \(type 58, at byte"):
+        import_uff58(cut, tmp_path / "c.h5", CONSTANTS)
+    assert not (tmp_path / "c.h5").exists()
+    junk = tmp_path / "junk.uff"
+    junk.write_bytes(data + b"    58\n garbage")
+    with pytest.raises(
+        InputError, match=r"bytes after the last complete dataset are not a dataset"
+    ):
+        read_uff58(junk)
+    assert read_uff58(whole).samples.shape == (2048, 3)
+
+
+def test_a_uff58_time_axis_that_does_not_advance_is_refused(tmp_path: Path) -> None:
+    zero = write_uff(
+        tmp_path / "zero.uff", [uff_function(np.ones(64), np.zeros(64), 1, abscissa_inc=0.0)]
+    )
+    with pytest.raises(InputError, match=r"zero\.uff: time does not advance \(0.0 to 0.0 s\)"):
+        import_uff58(zero, tmp_path / "z.h5", CONSTANTS)
+    fast = write_uff(tmp_path / "fast.uff", [uff_function(np.ones(64), np.arange(64) * 1e-12, 1)])
+    with pytest.raises(InputError, match=r"fast\.uff: sample rate = 1e\+12 Hz is above"):
+        import_uff58(fast, tmp_path / "f.h5", CONSTANTS)
+    assert not (tmp_path / "z.h5").exists() and not (tmp_path / "f.h5").exists()
+
+
+def test_pyuff_is_a_runtime_dependency_and_its_absence_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import tomllib
+
+    project = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert any(d.startswith("pyuff") for d in project["project"]["dependencies"])
+    src = write_uff(tmp_path / "a.uff", [uff_function(np.ones(64), np.arange(64) / 1e3, 1)])
+    monkeypatch.setitem(sys.modules, "pyuff", None)  # as if not installed
+    with pytest.raises(InputError, match=r"a\.uff: reading UFF files needs the 'pyuff' package"):
+        read_uff58(src)
