@@ -179,6 +179,8 @@ def test_explorer_in_the_browser() -> None:
                     files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
                 )
                 page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=20_000)
+                page.wait_for_timeout(1000)  # viser's own toast would stay 4 s: it is removed
+                assert page.get_by_text("File uploaded successfully.").count() == 0
                 assert replay.label == JAM  # the loaded recording stays
             finally:
                 browser.close()

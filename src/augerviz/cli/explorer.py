@@ -38,6 +38,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
+    p.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="ORIGIN",
+        help="also accept browser pages from ORIGIN (e.g. https://proxy.example.org); "
+        "repeatable (default: only the server's own http://HOST:PORT)",
+    )
+    p.add_argument(
+        "--token",
+        default="auto",
+        metavar="auto|none|VALUE",
+        help="access token, printed in the URL (?token=...) and required to connect; "
+        "auto (default): a random one unless --host is a loopback address",
+    )
     p.set_defaults(handler=_serve)
 
 
@@ -53,10 +68,17 @@ def _serve(args: argparse.Namespace) -> int:
         args.recording = args.recordings / DEFAULT_RECORDING
     if not 0 <= args.port <= 65535:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
+    from augerviz.explorer.access import AccessGuard, resolve_token
     from augerviz.explorer.app import ExplorerApp
 
+    token = resolve_token(args.token, args.host)
+    access = AccessGuard(args.host, args.port, args.allow_origin, token)
     app = ExplorerApp(
-        args.host, args.port, recording=args.recording, recordings_dir=args.recordings
+        args.host,
+        args.port,
+        recording=args.recording,
+        recordings_dir=args.recordings,
+        access=access,
     )
-    app.serve_forever()  # prints the URL; returns after Ctrl-C
+    app.serve_forever()  # prints the URL; returns after Ctrl-C (raises InputError: bad host)
     return 0

@@ -10,6 +10,13 @@ from augerviz.exports import lazy_exports
 _EXPORTS = {
     "ExplorerApp": "app",
     "default_drivers": "app",
+    "AccessGuard": "access",
+    "guarding": "access",
+    "is_loopback": "access",
+    "normalise_origin": "access",
+    "resolve_token": "access",
+    "check_bindable": "binding",
+    "resolve_host": "binding",
     "FAULT_COLOURS": "colours",
     "NEUTRAL_GREY": "colours",
     "fault_profile": "colours",
@@ -85,8 +92,14 @@ _EXPORTS = {
     "spectrum_note": "timeline",
     "MAX_UPLOAD_BYTES": "uploads",
     "UPLOAD_PREFIX": "uploads",
+    "UploadGuard": "uploads",
     "UploadStore": "uploads",
+    "connection_closer": "uploads",
     "install_upload_guard": "uploads",
+    "CheckBudget": "upload_check",
+    "UploadChecker": "upload_check",
+    "check_declared_sizes": "upload_check",
+    "run_check": "upload_check",
     "refusal": "uploads",
 }
 

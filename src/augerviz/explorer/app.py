@@ -47,6 +47,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
+from augerviz.explorer.access import AccessGuard, guarding
+from augerviz.explorer.binding import check_bindable
 from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.quiz import TrainingDriver
@@ -101,7 +103,9 @@ class ExplorerApp:
     and receives saved synthetic sessions; ``recording`` (``augerviz serve --recording``) is
     preselected there and makes Replay the mode a new tab starts in (unless
     ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
-    trained networks (they load once, on first use, from ``assets/``).
+    trained networks (they load once, on first use, from ``assets/``). ``access`` is the
+    websocket's Origin / token check (default: the server's own origin, no token; see
+    :mod:`augerviz.explorer.access`).
     """
 
     def __init__(
@@ -118,6 +122,7 @@ class ExplorerApp:
         recordings_dir: str | Path = "recordings",
         initial_mode: str | None = None,
         use_networks: bool = True,
+        access: AccessGuard | None = None,
     ) -> None:
         if recording is not None and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
@@ -141,6 +146,7 @@ class ExplorerApp:
         self.frame_rate_hz = frame_rate_hz
         self.verbose = verbose
         self.server: Any = None
+        self.access = access if access is not None else AccessGuard(host, port)
         self._sessions: dict[int, ExplorerSession] = {}
         self._lock = threading.Lock()
 
@@ -156,7 +162,13 @@ class ExplorerApp:
         warnings.filterwarnings(
             "ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning
         )
-        server = viser.ViserServer(host=self.host, port=self._port, verbose=self.verbose)
+        check_bindable(self.host, self._port)  # one line, not viser's retries on a bad host
+        with guarding(self.access):
+            server = viser.ViserServer(host=self.host, port=self._port, verbose=self.verbose)
+        self.access.port = int(server.get_port())
+        if not self.access.installed:  # fail closed if viser stops using websockets' serve
+            server.stop()
+            raise InputError("viser: cannot install the origin check on this viser version")
         server.initial_camera.position = (-1.3, -1.7, 0.75)
         server.initial_camera.look_at = (0.0, 0.0, 0.05)
         server.on_client_connect(self._connect)
@@ -184,6 +196,8 @@ class ExplorerApp:
         """Start, print the URL and serve until Ctrl-C (then stop cleanly and return)."""
         try:
             self.start()
+            if self._port not in (0, self.port):
+                print(f"augerviz explorer: port {self._port} was taken, serving on {self.port}")
             print(f"augerviz explorer: {self.url}  (Ctrl-C to stop)", flush=True)
             while True:
                 time.sleep(0.5)
@@ -199,7 +213,9 @@ class ExplorerApp:
     @property
     def url(self) -> str:
         host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
-        return f"http://{host}:{self.port}"
+        host = f"[{host}]" if ":" in host and not host.startswith("[") else host
+        token = self.access.token
+        return f"http://{host}:{self.port}" + ("" if token is None else f"/?token={token}")
 
     # ------------------------------------------------------------------ sessions
 

@@ -17,7 +17,10 @@ Bad input never stops the server: a file that is not a valid recording (selected
 uploaded) gives a notification with the reader's one-line error in that browser only.
 Uploads go to a private temporary directory (never into ``recordings/``), are validated
 there and deleted when the session ends; uploads above :data:`MAX_UPLOAD_BYTES` are refused
-as soon as the browser announces them (before they are buffered) and again on arrival.
+as soon as the browser announces them (before they are buffered) and again on arrival. An
+upload is checked in a separate process within a budget
+(:mod:`augerviz.explorer.upload_check`), off viser's threads, one at a time per session: a
+new upload cancels the check of the previous one, and closing the tab cancels it.
 """
 
 from __future__ import annotations
@@ -36,9 +39,12 @@ from augerviz.explorer.stream import (
     StreamContext,
     StreamPlayer,
 )
+from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import (
     MAX_UPLOAD_BYTES,
+    UploadGuard,
     UploadStore,
+    connection_closer,
     install_upload_guard,
     refusal,
 )
@@ -77,13 +83,15 @@ class ReplayDriver(PlayerDriver):
         self._lock = threading.RLock()
         self._paths: dict[str, Path] = {}
         self.uploads = UploadStore()
+        self.checker = UploadChecker()
+        self._pending: str | None = None  # label of the upload being checked
         self._player: StreamPlayer | None = None
         self.source: RecordingSource | None = None
         self.label: str | None = None
         self._resume_s: float | None = None
         self.feed: DiagnosisFeed | None = None
         self.gui: dict[str, Any] = {}
-        self.guarded = False
+        self.guarded: UploadGuard | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -112,6 +120,7 @@ class ReplayDriver(PlayerDriver):
         self._hide_folder()
 
     def close(self) -> None:
+        self.checker.cancel()
         self.stop()
         self.uploads.close()
 
@@ -147,7 +156,11 @@ class ReplayDriver(PlayerDriver):
         self.gui["speed"].on_update(self._on_speed)
         self.gui["time"].on_update(self._on_time)
         self.guarded = install_upload_guard(
-            gui, self.gui["upload"], MAX_UPLOAD_BYTES, self._refuse_size
+            gui,
+            self.gui["upload"],
+            MAX_UPLOAD_BYTES,
+            self._refuse_size,
+            connection_closer(session.client),
         )
 
     def _on_choice(self, event: Any) -> None:
@@ -268,21 +281,48 @@ class ReplayDriver(PlayerDriver):
     def _refuse_size(self, name: str, size: int) -> None:
         self._notify_error("Upload refused", refusal(name, size))
 
-    def upload(self, name: str, content: bytes) -> bool:
-        """Take an uploaded file: size check, private temporary copy, validation, open."""
+    def upload(self, name: str, content: bytes) -> threading.Thread | None:
+        """Take an uploaded file: size check, private temporary copy, then in the background
+        a budgeted check (:mod:`~augerviz.explorer.upload_check`) and the opening. Returns
+        the check's thread (None if refused at once); a later upload cancels it."""
         if len(content) > MAX_UPLOAD_BYTES:
-            self._refuse_size(name, len(content))
-            return False
+            self._refuse_upload("Upload refused", refusal(name, len(content)))
+            return None
         label, path = self.uploads.store(name, content)
+        shown = Path(name).name or path.name
+        with self._lock:
+            previous, self._pending = self._pending, label
+        if previous is not None:  # its check is cancelled below
+            self.uploads.discard(previous)
+        return self.checker.submit(path, lambda reason: self._checked(label, path, shown, reason))
+
+    def _checked(self, label: str, path: Path, shown: str, reason: str | None) -> None:
+        with self._lock:
+            if self._pending == label:
+                self._pending = None
+        if reason is not None:
+            self.uploads.discard(label)
+            budget = not reason.startswith(str(path))
+            self._refuse_upload(
+                "Upload refused" if budget else "Not a valid recording",
+                f"{shown}: {reason}" if budget else reason.replace(str(path), shown),
+            )
+            return
         with self._lock:
             self._paths[label] = path
-        if not self.open(path, label, shown=Path(name).name or path.name):
+        if not self.open(path, label, shown=shown):
             with self._lock:
                 self._paths.pop(label, None)
             self.uploads.discard(label)
-            return False
+            if self.guarded is not None:
+                self.guarded.hide_toast()
+            return
         self.refresh()
-        return True
+
+    def _refuse_upload(self, title: str, body: str) -> None:
+        if self.guarded is not None:
+            self.guarded.hide_toast()  # not viser's "File uploaded successfully."
+        self._notify_error(title, body)
 
     # ------------------------------------------------------------------ playing
 

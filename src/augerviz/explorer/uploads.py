@@ -3,20 +3,33 @@
 An uploaded file is written to a private temporary directory of its session (never into
 ``recordings/``, never over another file), validated there by the Replay driver, and deleted
 with the session. :func:`install_upload_guard` refuses a file above :data:`MAX_UPLOAD_BYTES`
-as soon as the browser announces it, before viser buffers any of it in memory.
+as soon as the browser announces it, before viser buffers any of it in memory, and drops a
+client that sends more bytes than it announced (or than the limit): the limit holds on the
+bytes actually received. The check of an uploaded file runs in a separate process within a
+budget (:mod:`augerviz.explorer.upload_check`).
 """
 
 from __future__ import annotations
 
+import asyncio
 import re
 import shutil
+import sys
 import tempfile
 import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MAX_UPLOAD_BYTES", "UPLOAD_PREFIX", "UploadStore", "install_upload_guard", "refusal"]
+__all__ = [
+    "MAX_UPLOAD_BYTES",
+    "UPLOAD_PREFIX",
+    "UploadGuard",
+    "UploadStore",
+    "connection_closer",
+    "install_upload_guard",
+    "refusal",
+]
 
 #: Largest accepted upload (bytes): 200 MB, about 2 h of 1 kHz × 3-channel float32 LDV.
 MAX_UPLOAD_BYTES = 200_000_000
@@ -36,40 +49,163 @@ def _safe_name(name: str) -> str:
     return stem[:80]
 
 
-def install_upload_guard(
-    gui: Any, button: Any, limit: int, refuse: Callable[[str, int], None]
-) -> bool:
-    """Refuse an upload above ``limit`` bytes when the browser announces it, before viser
-    buffers its parts (``refuse(filename, size)`` is called). Uses viser internals; returns
-    False (and the size is then only checked on arrival) if they are not there."""
-    interface = getattr(gui, "_websock_interface", None)
-    states = getattr(gui, "_current_file_upload_states", None)
-    uuid = getattr(getattr(button, "_impl", None), "uuid", None)
-    try:
-        from viser._messages import FileTransferPartAck, FileTransferStartUpload
-    except ImportError:
-        return False
-    if interface is None or not isinstance(states, dict) or uuid is None:
-        return False
+class UploadGuard:
+    """Byte limits of one upload button, on what is announced and on what actually arrives.
 
-    def on_start(_client_id: Any, message: Any) -> None:
-        if message.source_component_uuid != uuid or message.size_bytes <= limit:
+    viser buffers the parts of an upload in memory until the announced part count is
+    reached, whatever their size. A transfer announced above the limit is refused when it
+    is announced (its parts are then dropped on arrival); a transfer whose received bytes
+    exceed what it announced, or the limit, is dropped and its client disconnected
+    (``drop``), freeing what was buffered. Counters: ``received_bytes`` (all parts seen),
+    ``buffered_bytes`` (parts of transfers still in flight), ``dropped`` (transfers
+    dropped for sending too much).
+    """
+
+    def __init__(
+        self,
+        interface: Any,
+        states: dict[str, Any],
+        uuid: str,
+        *,
+        limit: int,
+        refuse: Callable[[str, int], None],
+        drop: Callable[[], None] | None = None,
+    ) -> None:
+        self._interface, self._states, self._uuid = interface, states, uuid
+        self.limit = limit
+        self._refuse, self._drop = refuse, drop
+        self._lock = threading.Lock()
+        self._received: dict[str, int] = {}
+        self._announced: dict[str, tuple[str, int]] = {}
+        self.received_bytes = 0
+        self.dropped = 0
+        self.last_transfer: str | None = None
+
+    @property
+    def buffered_bytes(self) -> int:
+        """Bytes of this button's transfers that viser still holds in memory."""
+        with self._lock:
+            for transfer in [t for t in self._received if t not in self._states]:
+                self._received.pop(transfer)
+                self._announced.pop(transfer, None)
+            return sum(self._received.values())
+
+    def hide_toast(self, transfer: str | None = None) -> None:
+        """Remove viser's own upload notification ("File uploaded successfully.") of
+        ``transfer`` (default: the last one), for an upload that is refused."""
+        from viser._messages import RemoveNotificationMessage
+
+        transfer = transfer or self.last_transfer
+        if transfer is not None:
+            # The browser names it so (viser's UploadButton.tsx).
+            self._interface.queue_message(RemoveNotificationMessage(uuid=f"upload-{transfer}"))
+
+    def on_start(self, _client_id: Any, message: Any) -> None:
+        if message.source_component_uuid != self._uuid:
             return
-        states.pop(message.transfer_uuid, None)  # its parts are now dropped on arrival
-        # End the browser's progress bar (nothing more is acknowledged).
-        size = message.size_bytes
-        interface.queue_message(
+        self.last_transfer = message.transfer_uuid
+        size = int(message.size_bytes)
+        if size <= self.limit:
+            with self._lock:
+                self._received[message.transfer_uuid] = 0
+                self._announced[message.transfer_uuid] = (message.filename, max(size, 0))
+            return
+        from viser._messages import FileTransferPartAck
+
+        self._states.pop(message.transfer_uuid, None)  # its parts are now dropped on arrival
+        # End the browser's progress bar (nothing more is acknowledged), without its toast.
+        self._interface.queue_message(
             FileTransferPartAck(
-                source_component_uuid=uuid,
+                source_component_uuid=self._uuid,
                 transfer_uuid=message.transfer_uuid,
                 transferred_bytes=size,
                 total_bytes=size,
             )
         )
-        refuse(message.filename, message.size_bytes)
+        self.hide_toast(message.transfer_uuid)
+        self._refuse(message.filename, size)
 
-    interface.register_handler(FileTransferStartUpload, on_start)
-    return True
+    def on_part(self, client_id: Any, message: Any) -> None:
+        # Runs after viser's own handler has buffered the part (or ignored it).
+        if message.source_component_uuid != self._uuid:
+            return
+        transfer = message.transfer_uuid
+        with self._lock:
+            if transfer not in self._received:
+                return  # refused, finished or unknown: viser did not buffer it
+            self.received_bytes += len(message.content)
+            if transfer not in self._states:  # complete (or purged): nothing buffered
+                self._received.pop(transfer)
+                self._announced.pop(transfer, None)
+                return
+            self._received[transfer] += len(message.content)
+            name, announced = self._announced[transfer]
+            over = self._received[transfer] > min(announced, self.limit)
+            over = over or sum(self._received.values()) > self.limit
+            if not over:
+                return
+            self._states.pop(transfer, None)  # frees the buffered parts
+            self._received.pop(transfer)
+            self._announced.pop(transfer)
+            self.dropped += 1
+        print(
+            f"augerviz explorer: client {client_id} sent more than the {_mb(announced)} it "
+            f"announced for {name!r} (limit {_mb(self.limit)}); upload dropped, "
+            "connection closed",
+            file=sys.stderr,
+            flush=True,
+        )
+        if self._drop is not None:
+            self._drop()
+
+
+def _mb(size: int) -> str:
+    return f"{size / 1e6:.1f} MB"
+
+
+def connection_closer(client: Any) -> Callable[[], None] | None:
+    """A callable closing ``client``'s websocket (viser internals; None if absent)."""
+    server = getattr(getattr(client, "_viser_server", None), "_websock_server", None)
+    live = getattr(server, "_live_connections", None)
+    loop = getattr(server, "_background_event_loop", None)
+    if not isinstance(live, dict) or loop is None:
+        return None
+
+    def close() -> None:
+        connection = live.get(client.client_id)
+        if connection is not None and not loop.is_closed():
+            asyncio.run_coroutine_threadsafe(
+                connection.close(1009, "upload larger than announced"), loop
+            )
+
+    return close
+
+
+def install_upload_guard(
+    gui: Any,
+    button: Any,
+    limit: int,
+    refuse: Callable[[str, int], None],
+    drop: Callable[[], None] | None = None,
+) -> UploadGuard | None:
+    """Put an :class:`UploadGuard` on ``button``: an upload announced above ``limit`` bytes
+    is refused when the browser announces it, before viser buffers its parts
+    (``refuse(filename, size)`` is called); one sending more than it announced is dropped
+    (``drop()`` then closes the connection). Uses viser internals; returns None (and the
+    size is then only checked on arrival) if they are not there."""
+    interface = getattr(gui, "_websock_interface", None)
+    states = getattr(gui, "_current_file_upload_states", None)
+    uuid = getattr(getattr(button, "_impl", None), "uuid", None)
+    try:
+        from viser._messages import FileTransferPart, FileTransferStartUpload
+    except ImportError:
+        return None
+    if interface is None or not isinstance(states, dict) or uuid is None:
+        return None
+    guard = UploadGuard(interface, states, uuid, limit=limit, refuse=refuse, drop=drop)
+    interface.register_handler(FileTransferStartUpload, guard.on_start)
+    interface.register_handler(FileTransferPart, guard.on_part)
+    return guard
 
 
 class UploadStore:
