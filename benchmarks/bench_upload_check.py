@@ -20,15 +20,15 @@ import sys
 import tempfile
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from augerviz.explorer.upload_check import DEFAULT_BUDGET, run_check
-from augerviz.recording.reader import Recording
 from augerviz.recording.types import Telemetry
 from augerviz.recording.writer import write_recording
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+sys.path.insert(0, str(RECORDINGS.parent / "tests"))
+from upload_fixtures import declared_huge  # noqa: E402
 
 
 def _children_cpu_s() -> float:
@@ -64,34 +64,11 @@ def _hour_long(path: Path) -> Path:
     )
 
 
-def _declared_huge(path: Path) -> Path:
-    with Recording.open(RECORDINGS / "devon2006_jam.h5") as rec:
-        info, telemetry, ldv = rec.info, rec.telemetry, rec.read_samples(0, 1000)
-    write_recording(
-        path,
-        ldv=ldv,
-        sample_rate_hz=info.sample_rate_hz,
-        channel_names=info.channel_names,
-        sensor_position_m=info.sensor_position_m,
-        telemetry=telemetry,
-        title="declared huge",
-        site="nowhere",
-    )
-    with h5py.File(path, "r+") as f:
-        attrs = dict(f["/ldv/velocity"].attrs)
-        del f["/ldv/velocity"]
-        ds = f.create_dataset(
-            "/ldv/velocity", (10**12, 3), "f4", maxshape=(None, 3), chunks=(4096, 3)
-        )
-        ds.attrs.update(attrs)
-    return path
-
-
 def main() -> int:
     print(f"machine: {_pin.machine()}; budget: {DEFAULT_BUDGET}")
     with tempfile.TemporaryDirectory() as tmp:
         files = sorted(RECORDINGS.glob("*.h5"))
-        files += [_hour_long(Path(tmp) / "hour.h5"), _declared_huge(Path(tmp) / "huge.h5")]
+        files += [_hour_long(Path(tmp) / "hour.h5"), declared_huge(Path(tmp) / "huge.h5")]
         print("| file | size | checker CPU (s) | verdict |\n|---|---|---|---|")
         worst = 0.0
         for path in files:

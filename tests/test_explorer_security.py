@@ -39,6 +39,7 @@ from augerviz.explorer.upload_check import (  # noqa: E402
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard  # noqa: E402
 from test_explorer_server import HeadlessClient, _wait  # noqa: E402
+from upload_fixtures import declared_huge  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
@@ -199,37 +200,8 @@ def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
 # ---------------------------------------------------------------- uploads
 
 
-def _declared_huge(path: Path) -> Path:
-    """A valid small recording whose /ldv/velocity is replaced by a chunked dataset
-    declaring 10¹² × 3 samples, never written."""
-    from augerviz.recording.reader import Recording
-    from augerviz.recording.writer import write_recording
-
-    with Recording.open(RECORDINGS / JAM) as rec:
-        info, telemetry = rec.info, rec.telemetry
-        ldv = rec.read_samples(0, 1000)
-    write_recording(
-        path,
-        ldv=ldv,
-        sample_rate_hz=info.sample_rate_hz,
-        channel_names=info.channel_names,
-        sensor_position_m=info.sensor_position_m,
-        telemetry=telemetry,
-        title="declared huge",
-        site="nowhere",
-    )
-    with h5py.File(path, "r+") as f:
-        attrs = dict(f["/ldv/velocity"].attrs)
-        del f["/ldv/velocity"]
-        ds = f.create_dataset(
-            "/ldv/velocity", shape=(10**12, 3), maxshape=(None, 3), chunks=(4096, 3), dtype="f4"
-        )
-        ds.attrs.update(attrs)
-    return path
-
-
 def test_declared_sizes_are_checked_against_what_is_stored(tmp_path: Path) -> None:
-    huge = _declared_huge(tmp_path / "huge.h5")
+    huge = declared_huge(tmp_path / "huge.h5")
     assert huge.stat().st_size < 2_000_000
     with h5py.File(huge, "r") as f, pytest.raises(InputError, match="never written"):
         check_declared_sizes(f)
@@ -296,7 +268,7 @@ def _replay_client(app: ExplorerApp) -> tuple[HeadlessClient, Any]:
 
 
 def test_a_declared_huge_upload_is_refused_and_others_are_answered(tmp_path: Path) -> None:
-    huge = _declared_huge(tmp_path / "huge.h5").read_bytes()
+    huge = declared_huge(tmp_path / "huge.h5").read_bytes()
     with ExplorerApp(port=0, recordings_dir=tmp_path / "none", use_networks=False) as app:
         a, sa = _replay_client(app)
         b, sb = _new_session(app)
