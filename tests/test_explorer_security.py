@@ -489,3 +489,19 @@ def test_serve_prints_the_token_url_and_applies_the_access_options() -> None:
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_an_upload_checked_in_another_mode_opens_on_return(tmp_path: Path) -> None:
+    with ExplorerApp(port=0, recordings_dir=tmp_path, use_networks=False) as app:
+        a, session = _replay_client(app)
+        replay = session.driver
+        try:
+            replay.stop()  # as when the user picks another mode while the check runs
+            thread = replay.upload("mine.h5", (RECORDINGS / JAM).read_bytes())
+            assert thread is not None
+            thread.join(60)
+            assert replay.source is None and "uploaded: mine.h5" in replay.uploads.paths
+            replay.start(session)
+            assert replay.label == "uploaded: mine.h5" and replay.source is not None
+        finally:
+            a.close()

@@ -199,6 +199,9 @@ class ExplorerApp:
             if self._port not in (0, self.port):
                 print(f"augerviz explorer: port {self._port} was taken, serving on {self.port}")
             print(f"augerviz explorer: {self.url}  (Ctrl-C to stop)", flush=True)
+            if self.host in ("0.0.0.0", "", "::"):  # e.g. a class: say what students open
+                rest = self.url.rsplit(":", 1)[1]
+                print(f"augerviz explorer: other machines: http://<this machine's address>:{rest}")
             while True:
                 time.sleep(0.5)
         except KeyboardInterrupt:
@@ -212,7 +215,7 @@ class ExplorerApp:
 
     @property
     def url(self) -> str:
-        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        host = {"0.0.0.0": "127.0.0.1", "": "127.0.0.1", "::": "::1"}.get(self.host, self.host)
         host = f"[{host}]" if ":" in host and not host.startswith("[") else host
         token = self.access.token
         return f"http://{host}:{self.port}" + ("" if token is None else f"/?token={token}")

@@ -85,6 +85,8 @@ class ReplayDriver(PlayerDriver):
         self.uploads = UploadStore()
         self.checker = UploadChecker()
         self._pending: str | None = None  # label of the upload being checked
+        self._ready: str | None = None  # a checked upload, to open when Replay is back
+        self._active = False
         self._player: StreamPlayer | None = None
         self.source: RecordingSource | None = None
         self.label: str | None = None
@@ -102,8 +104,12 @@ class ReplayDriver(PlayerDriver):
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
         self.gui["folder"].visible = True
+        self._active = True
         self.refresh()
-        if self.source is None:
+        ready, self._ready = self._ready, None
+        if ready is not None and ready in self._paths and self.select(ready):
+            pass  # the upload checked while another mode was shown
+        elif self.source is None:
             first = self._preselected()
             if first is not None:
                 self.select(first)
@@ -112,6 +118,7 @@ class ReplayDriver(PlayerDriver):
         self._show_status()
 
     def stop(self) -> None:
+        self._active = False
         with self._lock:
             player, self._player = self._player, None
         if player is not None:
@@ -310,6 +317,9 @@ class ReplayDriver(PlayerDriver):
             return
         with self._lock:
             self._paths[label] = path
+        if not self._active:  # the user switched modes during the check: open it on return
+            self._ready = label
+            return
         if not self.open(path, label, shown=shown):
             with self._lock:
                 self._paths.pop(label, None)
