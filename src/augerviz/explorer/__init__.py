@@ -93,6 +93,7 @@ _EXPORTS = {
     "MAX_UPLOAD_BYTES": "uploads",
     "UPLOAD_PREFIX": "uploads",
     "UploadGuard": "uploads",
+    "UploadIntake": "uploads",
     "UploadStore": "uploads",
     "connection_closer": "uploads",
     "install_upload_guard": "uploads",

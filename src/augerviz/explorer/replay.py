@@ -17,10 +17,8 @@ Bad input never stops the server: a file that is not a valid recording (selected
 uploaded) gives a notification with the reader's one-line error in that browser only.
 Uploads go to a private temporary directory (never into ``recordings/``), are validated
 there and deleted when the session ends; uploads above :data:`MAX_UPLOAD_BYTES` are refused
-as soon as the browser announces them (before they are buffered) and again on arrival. An
-upload is checked in a separate process within a budget
-(:mod:`augerviz.explorer.upload_check`), off viser's threads, one at a time per session: a
-new upload cancels the check of the previous one, and closing the tab cancels it.
+as soon as the browser announces them (before they are buffered) and again on arrival; each
+is checked in a separate process within a budget (:class:`UploadIntake`), off viser's threads.
 """
 
 from __future__ import annotations
@@ -40,14 +38,7 @@ from augerviz.explorer.stream import (
     StreamPlayer,
 )
 from augerviz.explorer.upload_check import UploadChecker
-from augerviz.explorer.uploads import (
-    MAX_UPLOAD_BYTES,
-    UploadGuard,
-    UploadStore,
-    connection_closer,
-    install_upload_guard,
-    refusal,
-)
+from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard, UploadIntake, UploadStore
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession
@@ -82,9 +73,7 @@ class ReplayDriver(PlayerDriver):
         self._session: ExplorerSession | None = None
         self._lock = threading.RLock()
         self._paths: dict[str, Path] = {}
-        self.uploads = UploadStore()
-        self.checker = UploadChecker()
-        self._pending: str | None = None  # label of the upload being checked
+        self.intake = UploadIntake(self._accept_upload, self._notify_error)
         self._ready: str | None = None  # a checked upload, to open when Replay is back
         self._active = False
         self._player: StreamPlayer | None = None
@@ -93,7 +82,19 @@ class ReplayDriver(PlayerDriver):
         self._resume_s: float | None = None
         self.feed: DiagnosisFeed | None = None
         self.gui: dict[str, Any] = {}
-        self.guarded: UploadGuard | None = None
+
+    @property
+    def uploads(self) -> UploadStore:
+        return self.intake.store
+
+    @property
+    def checker(self) -> UploadChecker:
+        return self.intake.checker
+
+    @property
+    def guarded(self) -> UploadGuard | None:
+        """The byte limits on the upload button (None: viser internals missing)."""
+        return self.intake.guard
 
     # ------------------------------------------------------------------ Driver
 
@@ -127,9 +128,8 @@ class ReplayDriver(PlayerDriver):
         self._hide_folder()
 
     def close(self) -> None:
-        self.checker.cancel()
+        self.intake.close()
         self.stop()
-        self.uploads.close()
 
     # ------------------------------------------------------------------ GUI
 
@@ -157,26 +157,15 @@ class ReplayDriver(PlayerDriver):
             )
             self.gui["status"] = gui.add_markdown("")
         self.gui["recording"].on_update(self._on_choice)
-        self.gui["upload"].on_upload(self._on_upload)
         self.gui["play"].on_click(lambda _e: self.play())
         self.gui["pause"].on_click(lambda _e: self.pause())
         self.gui["speed"].on_update(self._on_speed)
         self.gui["time"].on_update(self._on_time)
-        self.guarded = install_upload_guard(
-            gui,
-            self.gui["upload"],
-            MAX_UPLOAD_BYTES,
-            self._refuse_size,
-            connection_closer(session.client),
-        )
+        self.intake.install(session.client, self.gui["upload"])
 
     def _on_choice(self, event: Any) -> None:
         if event.client is not None:  # a user's choice, not ours
             self.select(str(self.gui["recording"].value))
-
-    def _on_upload(self, _event: Any) -> None:
-        uploaded = self.gui["upload"].value
-        self.upload(uploaded.name, uploaded.content)
 
     def _on_speed(self, _event: Any) -> None:
         player = self._player
@@ -285,54 +274,23 @@ class ReplayDriver(PlayerDriver):
 
     # ------------------------------------------------------------------ uploads
 
-    def _refuse_size(self, name: str, size: int) -> None:
-        self._notify_error("Upload refused", refusal(name, size))
-
     def upload(self, name: str, content: bytes) -> threading.Thread | None:
-        """Take an uploaded file: size check, private temporary copy, then in the background
-        a budgeted check (:mod:`~augerviz.explorer.upload_check`) and the opening. Returns
-        the check's thread (None if refused at once); a later upload cancels it."""
-        if len(content) > MAX_UPLOAD_BYTES:
-            self._refuse_upload("Upload refused", refusal(name, len(content)))
-            return None
-        label, path = self.uploads.store(name, content)
-        shown = Path(name).name or path.name
-        with self._lock:
-            previous, self._pending = self._pending, label
-        if previous is not None:  # its check is cancelled below
-            self.uploads.discard(previous)
-        return self.checker.submit(path, lambda reason: self._checked(label, path, shown, reason))
+        """Take an uploaded file (:meth:`UploadIntake.take`): size check, private copy, then
+        in the background a budgeted check and the opening; returns the check's thread."""
+        return self.intake.take(name, content)
 
-    def _checked(self, label: str, path: Path, shown: str, reason: str | None) -> None:
-        with self._lock:
-            if self._pending == label:
-                self._pending = None
-        if reason is not None:
-            self.uploads.discard(label)
-            budget = not reason.startswith(str(path))
-            self._refuse_upload(
-                "Upload refused" if budget else "Not a valid recording",
-                f"{shown}: {reason}" if budget else reason.replace(str(path), shown),
-            )
-            return
+    def _accept_upload(self, label: str, path: Path, shown: str) -> bool:
         with self._lock:
             self._paths[label] = path
         if not self._active:  # the user switched modes during the check: open it on return
             self._ready = label
-            return
+            return True
         if not self.open(path, label, shown=shown):
             with self._lock:
                 self._paths.pop(label, None)
-            self.uploads.discard(label)
-            if self.guarded is not None:
-                self.guarded.hide_toast()
-            return
+            return False
         self.refresh()
-
-    def _refuse_upload(self, title: str, body: str) -> None:
-        if self.guarded is not None:
-            self.guarded.hide_toast()  # not viser's "File uploaded successfully."
-        self._notify_error(title, body)
+        return True
 
     # ------------------------------------------------------------------ playing
 

@@ -25,6 +25,7 @@ __all__ = [
     "MAX_UPLOAD_BYTES",
     "UPLOAD_PREFIX",
     "UploadGuard",
+    "UploadIntake",
     "UploadStore",
     "connection_closer",
     "install_upload_guard",
@@ -245,3 +246,88 @@ class UploadStore:
             self.paths.clear()
         if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+class UploadIntake:
+    """One session's path from an upload button to an opened recording: the byte limits
+    (:class:`UploadGuard`), the private copy (:class:`UploadStore`), the budgeted check in a
+    separate process (:class:`~augerviz.explorer.upload_check.UploadChecker`, off viser's
+    threads; a new upload cancels the previous check), then ``accept(label, path, shown)``
+    (False: not opened). Refusals go to ``notify(title, body)``, without viser's own
+    "File uploaded successfully." toast."""
+
+    def __init__(
+        self,
+        accept: Callable[[str, Path, str], bool],
+        notify: Callable[[str, str], None],
+    ) -> None:
+        from augerviz.explorer.upload_check import UploadChecker
+
+        self._accept, self._notify = accept, notify
+        self.store = UploadStore()
+        self.checker = UploadChecker()
+        self.guard: UploadGuard | None = None
+        self._pending: str | None = None  # label of the upload being checked
+        self._lock = threading.Lock()
+
+    def install(self, client: Any, button: Any) -> None:
+        """Take the uploads of ``button`` (an upload button of ``client.gui``)."""
+        self.guard = install_upload_guard(
+            client.gui,
+            button,
+            MAX_UPLOAD_BYTES,
+            lambda name, size: self._notify("Upload refused", refusal(name, size)),
+            connection_closer(client),
+        )
+
+        def on_upload(_event: Any) -> None:
+            uploaded = button.value
+            self.take(uploaded.name, uploaded.content)
+
+        button.on_upload(on_upload)
+
+    def take(self, name: str, content: bytes) -> threading.Thread | None:
+        """Size check and private copy now; the check and ``accept`` in the returned thread
+        (None: refused at once)."""
+        if len(content) > MAX_UPLOAD_BYTES:
+            self._refuse("Upload refused", refusal(name, len(content)))
+            return None
+        label, path = self.store.store(name, content)
+        shown = Path(name).name or path.name
+        transfer = None if self.guard is None else self.guard.last_transfer
+        with self._lock:
+            previous, self._pending = self._pending, label
+        if previous is not None:  # its check is cancelled by the submit
+            self.store.discard(previous)
+        return self.checker.submit(
+            path, lambda reason: self._checked(label, path, shown, transfer, reason)
+        )
+
+    def _checked(
+        self, label: str, path: Path, shown: str, transfer: str | None, reason: str | None
+    ) -> None:
+        with self._lock:
+            if self._pending == label:
+                self._pending = None
+        if reason is None and self._accept(label, path, shown):
+            return
+        self.store.discard(label)
+        if self.guard is not None:
+            self.guard.hide_toast(transfer)  # not viser's "File uploaded successfully."
+        if reason is None:  # not opened: accept said why
+            return
+        budget = not reason.startswith(str(path))  # the checker's own limits, not the reader
+        self._notify(
+            "Upload refused" if budget else "Not a valid recording",
+            f"{shown}: {reason}" if budget else reason.replace(str(path), shown),
+        )
+
+    def _refuse(self, title: str, body: str) -> None:
+        if self.guard is not None:
+            self.guard.hide_toast()  # not viser's "File uploaded successfully."
+        self._notify(title, body)
+
+    def close(self) -> None:
+        """Cancel the running check and delete every upload of the session."""
+        self.checker.cancel()
+        self.store.close()
