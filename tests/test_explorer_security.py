@@ -279,6 +279,7 @@ def test_a_declared_huge_upload_is_refused_and_others_are_answered(tmp_path: Pat
             title, body = a.wait_for_notification("never written", timeout=30.0)
             assert title == "Not a valid recording" and body.startswith("huge.h5: /ldv/velocity")
             assert sa.driver.source is None and not sa.driver.uploads.paths
+            assert sa.driver.gui["upload"].value.content == b""  # its bytes are not kept
         finally:
             a.close()
             b.close()

@@ -280,8 +280,13 @@ class UploadIntake:
             connection_closer(client),
         )
 
+        impl = getattr(button, "_impl", None)
+        empty = None if impl is None else impl.value  # viser's initial UploadedFile("", b"")
+
         def on_upload(_event: Any) -> None:
             uploaded = button.value
+            if impl is not None:  # else viser keeps the last upload's bytes for the session
+                impl.value = empty
             self.take(uploaded.name, uploaded.content)
 
         button.on_upload(on_upload)
