@@ -17,7 +17,8 @@ Bad input never stops the server: a file that is not a valid recording (selected
 uploaded) gives a notification with the reader's one-line error in that browser only.
 Uploads go to a private temporary directory (never into ``recordings/``), are validated
 there and deleted when the session ends; uploads above :data:`MAX_UPLOAD_BYTES` are refused
-as soon as the browser announces them (before they are buffered) and again on arrival.
+as soon as the browser announces them (before they are buffered) and again on arrival; each
+is checked in a separate process within a budget (:class:`UploadIntake`), off viser's threads.
 """
 
 from __future__ import annotations
@@ -36,12 +37,8 @@ from augerviz.explorer.stream import (
     StreamContext,
     StreamPlayer,
 )
-from augerviz.explorer.uploads import (
-    MAX_UPLOAD_BYTES,
-    UploadStore,
-    install_upload_guard,
-    refusal,
-)
+from augerviz.explorer.upload_check import UploadChecker
+from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard, UploadIntake, UploadStore
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession
@@ -76,14 +73,28 @@ class ReplayDriver(PlayerDriver):
         self._session: ExplorerSession | None = None
         self._lock = threading.RLock()
         self._paths: dict[str, Path] = {}
-        self.uploads = UploadStore()
+        self.intake = UploadIntake(self._accept_upload, self._notify_error)
+        self._ready: str | None = None  # a checked upload, to open when Replay is back
+        self._active = False
         self._player: StreamPlayer | None = None
         self.source: RecordingSource | None = None
         self.label: str | None = None
         self._resume_s: float | None = None
         self.feed: DiagnosisFeed | None = None
         self.gui: dict[str, Any] = {}
-        self.guarded = False
+
+    @property
+    def uploads(self) -> UploadStore:
+        return self.intake.store
+
+    @property
+    def checker(self) -> UploadChecker:
+        return self.intake.checker
+
+    @property
+    def guarded(self) -> UploadGuard | None:
+        """The byte limits on the upload button (None: viser internals missing)."""
+        return self.intake.guard
 
     # ------------------------------------------------------------------ Driver
 
@@ -94,8 +105,12 @@ class ReplayDriver(PlayerDriver):
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
         self.gui["folder"].visible = True
+        self._active = True
         self.refresh()
-        if self.source is None:
+        ready, self._ready = self._ready, None
+        if ready is not None and ready in self._paths and self.select(ready):
+            pass  # the upload checked while another mode was shown
+        elif self.source is None:
             first = self._preselected()
             if first is not None:
                 self.select(first)
@@ -104,6 +119,7 @@ class ReplayDriver(PlayerDriver):
         self._show_status()
 
     def stop(self) -> None:
+        self._active = False
         with self._lock:
             player, self._player = self._player, None
         if player is not None:
@@ -112,8 +128,8 @@ class ReplayDriver(PlayerDriver):
         self._hide_folder()
 
     def close(self) -> None:
+        self.intake.close()
         self.stop()
-        self.uploads.close()
 
     # ------------------------------------------------------------------ GUI
 
@@ -141,22 +157,15 @@ class ReplayDriver(PlayerDriver):
             )
             self.gui["status"] = gui.add_markdown("")
         self.gui["recording"].on_update(self._on_choice)
-        self.gui["upload"].on_upload(self._on_upload)
         self.gui["play"].on_click(lambda _e: self.play())
         self.gui["pause"].on_click(lambda _e: self.pause())
         self.gui["speed"].on_update(self._on_speed)
         self.gui["time"].on_update(self._on_time)
-        self.guarded = install_upload_guard(
-            gui, self.gui["upload"], MAX_UPLOAD_BYTES, self._refuse_size
-        )
+        self.intake.install(session.client, self.gui["upload"])
 
     def _on_choice(self, event: Any) -> None:
         if event.client is not None:  # a user's choice, not ours
             self.select(str(self.gui["recording"].value))
-
-    def _on_upload(self, _event: Any) -> None:
-        uploaded = self.gui["upload"].value
-        self.upload(uploaded.name, uploaded.content)
 
     def _on_speed(self, _event: Any) -> None:
         player = self._player
@@ -265,21 +274,20 @@ class ReplayDriver(PlayerDriver):
 
     # ------------------------------------------------------------------ uploads
 
-    def _refuse_size(self, name: str, size: int) -> None:
-        self._notify_error("Upload refused", refusal(name, size))
+    def upload(self, name: str, content: bytes) -> threading.Thread | None:
+        """Take an uploaded file (:meth:`UploadIntake.take`): size check, private copy, then
+        in the background a budgeted check and the opening; returns the check's thread."""
+        return self.intake.take(name, content)
 
-    def upload(self, name: str, content: bytes) -> bool:
-        """Take an uploaded file: size check, private temporary copy, validation, open."""
-        if len(content) > MAX_UPLOAD_BYTES:
-            self._refuse_size(name, len(content))
-            return False
-        label, path = self.uploads.store(name, content)
+    def _accept_upload(self, label: str, path: Path, shown: str) -> bool:
         with self._lock:
             self._paths[label] = path
-        if not self.open(path, label, shown=Path(name).name or path.name):
+        if not self._active:  # the user switched modes during the check: open it on return
+            self._ready = label
+            return True
+        if not self.open(path, label, shown=shown):
             with self._lock:
                 self._paths.pop(label, None)
-            self.uploads.discard(label)
             return False
         self.refresh()
         return True
