@@ -229,6 +229,8 @@ def test_the_budget_stops_a_check(monkeypatch: pytest.MonkeyPatch, tmp_path: Pat
     )
     _sleeping_checker(monkeypatch, burn)
     assert "more than 1 s of CPU" in str(run_check(path, CheckBudget(cpu_s=1, wall_s=60)))
+    monkeypatch.setattr(upload_check, "checker_argv", lambda _p, _b: [str(path / "missing")])
+    assert str(run_check(path)).startswith("cannot start the upload checker")
 
 
 def test_at_most_two_checks_run_at_once(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:

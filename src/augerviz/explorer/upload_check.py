@@ -137,7 +137,7 @@ def run_check(
     started: Callable[[subprocess.Popen[str]], None] | None = None,
 ) -> str | None:
     """Check ``path`` in a child process: None if it is a valid recording, else the one-line
-    reason. Returns None-or-reason; raises nothing. ``cancelled`` stops it (the child is
+    reason; raises nothing. ``cancelled`` stops it (the child is
     killed; the result is then ``"cancelled"``); ``started`` gets the child process."""
     cancelled = cancelled or threading.Event()
     while not _SLOTS.acquire(timeout=0.1):
@@ -145,14 +145,17 @@ def run_check(
             return "cancelled"
     try:
         env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        proc = subprocess.Popen(
-            checker_argv(path, budget),
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            env=env,
-        )
+        try:
+            proc = subprocess.Popen(
+                checker_argv(path, budget),
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+                env=env,
+            )
+        except OSError as exc:  # e.g. out of processes: refuse rather than check in-process
+            return f"cannot start the upload checker ({exc.strerror or exc})"
         if started is not None:
             started(proc)
         waited = 0.0
