@@ -6,7 +6,7 @@ imports it in a fresh process per mode and reads the child's peak RSS and CPU ti
 ``os.wait4``:
 
 - ``streamed``: :func:`augerviz.recording.importers.import_csv` (shipped: two chunked passes,
-  memory grows by the time stamps, 8 bytes a row);
+  memory holds the time stamps and their line numbers, 12 bytes a row);
 - ``in memory``: :func:`read_ldv_csv` then :meth:`ImportOptions.write` (the whole table as
   one array, as the UFF import still does).
 

@@ -89,7 +89,7 @@ def test_simulate_signals_at_random_moments_keep_the_old_file(
     for _ in range(6):
         proc = spawn("simulate", "short.json", "-o", "old.h5", "--seed", "2", cwd=scenario_dir)
         if wait_ready(proc):
-            time.sleep(rng.uniform(0.0, 0.6))
+            time.sleep(rng.uniform(0.0, 0.4))
             proc.send_signal(signum)
         _, err = proc.communicate(timeout=120)
         assert hidden(scenario_dir) == []

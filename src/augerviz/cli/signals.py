@@ -53,11 +53,13 @@ def _seed(text: str) -> int:
     from augerviz.simulation.scenarios import check_seed
 
     try:
-        return check_seed(int(text))
-    except ValueError as exc:  # InputError is a ValueError: its message, or int()'s
-        raise argparse.ArgumentTypeError(
-            str(exc) if "2**64" in str(exc) else f"{text!r} is not an integer"
-        ) from None
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    try:
+        return check_seed(value)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _progress(label: str) -> Any:

@@ -36,7 +36,8 @@ Universal File Format dataset 58 (:mod:`augerviz.recording.uff58`), ASCII or bin
     ±Y → ``lateral_y``, ±Z → ``axial`` (a negative direction is negated to the + axis),
     others ``node<N>_dir<D>``; repeated names get ``_2``, ``_3`` … (or pass ``channel_names``).
 
-A CSV import is streamed (:func:`import_csv`: memory grows by 8 bytes a row, the time stamps);
+A CSV import is streamed (:func:`import_csv`: memory holds the time stamps, 12 bytes a row
+with their line numbers, and a few arrays of that size while the rate is checked);
 a UFF file is read whole by ``pyuff``. Nothing is written before the whole input is checked:
 every cell, the sample rate (it must hold the analysis band), the drill state.
 Bad input raises :class:`~augerviz.errors.InputError` ``"<file>: <problem>"``.
@@ -320,24 +321,27 @@ def import_csv(
     returns the written file's summary.
 
     Streamed in two passes of :data:`~augerviz.recording.csv_table.CHUNK_ROWS` rows: the
-    first checks every cell and keeps only the time stamps (8 bytes a row) for the rate, the
-    second appends the velocities to the file. ``progress(rows_done, 2 × rows)`` is called
-    after each chunk (the command line stops there on Ctrl-C)."""
+    first checks every cell and keeps only the time stamps (and their lines: 12 bytes a row) for
+    the rate, the second appends the velocities to the file. ``progress(rows_done, 2 × rows)``
+    is called after each chunk (the command line stops there on Ctrl-C)."""
     _check_scale(csv_path, velocity_scale)
     header = csv_header(csv_path)
     t = _time_index(csv_path, header)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
     if not channels:
         raise InputError(f"{csv_path}: no LDV channel column besides time_s")
-    times, lines = [], []
+    times, lines, done = [], [], 0
     for chunk in csv_chunks(csv_path):
         times.append(chunk.values[:, t].copy())
-        lines.append(chunk.lines)
+        lines.append(chunk.lines.astype(np.int32))  # half the memory; 2³¹ lines is 100 GB
+        done += chunk.lines.size
         if progress is not None:
-            progress(sum(x.size for x in times), 0)
+            progress(done, 0)
+    time_s = np.concatenate(times)
+    del times
     line_of = np.concatenate(lines)
-    time_s = _checked_time(csv_path, np.concatenate(times), line_of)
-    del times, lines
+    del lines
+    time_s = _checked_time(csv_path, time_s, line_of)
     rate = _uniform_rate(csv_path, time_s, line_of, time_tolerance)
     n, t0 = time_s.size, float(time_s[0])
     telemetry = options.telemetry_for(n, t0, rate, csv_path)
