@@ -24,6 +24,8 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from augerviz.errors import InputError
+
 __all__ = ["Interrupted", "checkpoint", "deferred", "handled", "staged"]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -115,6 +117,10 @@ def staged(path: Path) -> Iterator[Path]:
     """A hidden path beside ``path`` to write to; moved onto ``path`` at the end unless a
     signal is pending (then :class:`Interrupted`, and ``path`` is left as it was). The staged
     file is removed in every case."""
+    if not path.parent.is_dir():  # named here: the writer would name the hidden sibling
+        raise InputError(f"{path}: the directory {path.parent} does not exist")
+    if path.is_dir():
+        raise InputError(f"{path}: is a directory")
     stage = path.with_name(f".{path.name}.{secrets.token_hex(4)}.staged")
     try:
         yield stage

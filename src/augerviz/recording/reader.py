@@ -187,7 +187,7 @@ class Recording:
             return cls(file, info, telemetry, truth)
         except InputError as exc:
             file.close()
-            raise type(exc)(f"{label}: {exc}") from None
+            raise type(exc)(f"{label}: {_one_line(exc)}") from None
         except (OSError, KeyError, RuntimeError, ValueError) as exc:
             file.close()
             raise InputError(

@@ -113,7 +113,9 @@ def _attr(obj: h5py.HLObject, name: str, where: str, default: Any = None) -> Any
 
 
 def _shown(value: Any) -> str:
-    return repr(value) if isinstance(value, str | bytes) else str(value)
+    """``value`` on one short line (an array attribute prints over several)."""
+    text = repr(value) if isinstance(value, str | bytes) else " ".join(str(value).split())
+    return text if len(text) <= 80 else text[:77] + "…"
 
 
 def _text(value: Any, what: str) -> str:
