@@ -31,10 +31,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--recordings",
         type=Path,
-        default=Path("recordings"),
+        default=None,
         metavar="DIR",
         help="directory listed by the Replay mode and receiving saved synthetic sessions "
-        "(default: recordings)",
+        "(default: the bundled library, or $AUGERVIZ_RECORDINGS; sessions then go to "
+        "$AUGERVIZ_SESSIONS or ~/.local/share/augerviz/sessions)",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
@@ -49,8 +50,11 @@ DEFAULT_RECORDING = "devon2006_jam.h5"
 def _serve(args: argparse.Namespace) -> int:
     if args.recording is not None and not args.recording.is_file():
         raise InputError(f"recording {str(args.recording)!r}: no such file")
-    if args.recording is None and (args.recordings / DEFAULT_RECORDING).is_file():
-        args.recording = args.recordings / DEFAULT_RECORDING
+    from augerviz.recording.library import default_recordings_dir
+
+    library = default_recordings_dir() if args.recordings is None else args.recordings
+    if args.recording is None and (library / DEFAULT_RECORDING).is_file():
+        args.recording = library / DEFAULT_RECORDING
     if not 0 <= args.port <= 65535:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
     from augerviz.explorer.app import ExplorerApp

@@ -50,7 +50,7 @@ from augerviz.errors import InputError
 from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.quiz import TrainingDriver
-from augerviz.explorer.replay import ReplayDriver
+from augerviz.explorer.replay import ReplayDriver, list_recordings
 from augerviz.explorer.session import (
     DEFAULT_FRAME_RATE_HZ,
     Driver,
@@ -62,6 +62,11 @@ from augerviz.explorer.session import (
 from augerviz.explorer.settings import READOUT_LINE, Settings, format_frequency_line, parse_readout
 from augerviz.explorer.stream import StreamContext
 from augerviz.explorer.synthetic import SyntheticDriver
+from augerviz.recording.library import (
+    RECORDINGS_ENV,
+    default_recordings_dir,
+    default_sessions_dir,
+)
 
 __all__ = [
     "LABELS",
@@ -98,7 +103,11 @@ class ExplorerApp:
 
     ``drivers`` maps *Mode* names to driver factories (default: :func:`default_drivers`,
     Explore, Synthetic, Replay and Training). ``recordings_dir`` is listed by the Replay mode
-    and receives saved synthetic sessions; ``recording`` (``augerviz serve --recording``) is
+    (default: the bundled library, :func:`~augerviz.recording.library.default_recordings_dir`,
+    wherever the server runs); saved synthetic sessions go to ``sessions_dir`` (default:
+    ``recordings_dir`` when one is given, else
+    :func:`~augerviz.recording.library.default_sessions_dir`), which Replay lists too;
+    ``recording`` (``augerviz serve --recording``) is
     preselected there and makes Replay the mode a new tab starts in (unless
     ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
     trained networks (they load once, on first use, from ``assets/``).
@@ -115,15 +124,24 @@ class ExplorerApp:
         initial: Settings | None = None,
         frame_rate_hz: float = DEFAULT_FRAME_RATE_HZ,
         verbose: bool = False,
-        recordings_dir: str | Path = "recordings",
+        recordings_dir: str | Path | None = None,
         initial_mode: str | None = None,
         use_networks: bool = True,
+        sessions_dir: str | Path | None = None,
     ) -> None:
         if recording is not None and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
         self.host, self._port = host, port
         self.recording = None if recording is None else Path(recording)
-        self.context = StreamContext(Path(recordings_dir), self.recording, use_networks)
+        if recordings_dir is None:
+            library = default_recordings_dir()
+            saved = default_sessions_dir() if sessions_dir is None else Path(sessions_dir)
+        else:
+            library = Path(recordings_dir)
+            saved = library if sessions_dir is None else Path(sessions_dir)
+        self.context = StreamContext(
+            library.absolute(), self.recording, use_networks, sessions_dir=saved.absolute()
+        )
         self.drivers: dict[str, DriverFactory] = (
             default_drivers(self.context) if drivers is None else dict(drivers)
         )
@@ -184,6 +202,8 @@ class ExplorerApp:
         """Start, print the URL and serve until Ctrl-C (then stop cleanly and return)."""
         try:
             self.start()
+            for line in self.directories_note():
+                print(f"augerviz explorer: {line}", flush=True)
             print(f"augerviz explorer: {self.url}  (Ctrl-C to stop)", flush=True)
             while True:
                 time.sleep(0.5)
@@ -191,6 +211,23 @@ class ExplorerApp:
             print("augerviz explorer: stopping", flush=True)
         finally:
             self.stop()
+
+    def directories_note(self) -> list[str]:
+        """What the terminal says about the files served: the recordings directory (with
+        how many recordings it holds, or how to get some) and where sessions are saved."""
+        ctx = self.context
+        found = list_recordings(ctx.recordings_dir)
+        if found:
+            lines = [f"serving {len(found)} recording(s) from {ctx.recordings_dir}"]
+        else:
+            lines = [
+                f"no recordings in {ctx.recordings_dir}: pass --recordings DIR, set "
+                f"{RECORDINGS_ENV}, or rebuild the library with `augerviz simulate --all`"
+            ]
+        if self.recording is not None:
+            lines.append(f"preselected recording {self.recording.absolute()}")
+        lines.append(f"saved sessions go to {ctx.save_dir}")
+        return lines
 
     @property
     def port(self) -> int:

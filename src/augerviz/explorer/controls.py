@@ -21,8 +21,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from augerviz.explorer.colours import legend_markdown
-from augerviz.explorer.settings import Settings
-from augerviz.models.faults import CONDITIONS
+from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 
 __all__ = [
     "LABELS",
@@ -116,7 +115,9 @@ class Controls:
             )
         with gui.add_folder("Imposed condition") as self.condition_folder:
             self.condition = gui.add_dropdown(
-                L["condition"], CONDITIONS, initial_value=s.condition_name
+                L["condition"],
+                tuple(CONDITION_WORDS.values()),
+                initial_value=CONDITION_WORDS[s.condition_name],
             )
             self.severity = gui.add_slider(L["severity"], 0.0, 1.0, 0.01, s.severity)
             self.location = gui.add_slider(
@@ -160,8 +161,12 @@ class Controls:
                 s.surface_m,
                 _STEP_M,
                 s.sensor_position_m,
-                hint="Laser spot of the three LDVs, metres from the drill head (above ground).",
+                hint="Laser spot of the three LDVs, metres from the drill head (above ground; "
+                "kept while the free length is shorter, and used at the free length).",
             )
+        #: The LDV spot the user chose: the slider shows (and the models use) it clamped to
+        #: the free length, and it comes back when the free length does.
+        self.sensor_choice_m = float(s.sensor_position_m)
 
         for handle in (
             self.kd,
@@ -174,9 +179,9 @@ class Controls:
             self.animate,
             self.ks,
             self.bs,
-            self.sensor,
         ):
             handle.on_update(self._changed)
+        self.sensor.on_update(self._sensor_changed)
         self.length.on_update(self._geometry_changed)
         self.depth.on_update(self._geometry_changed)
         self.condition.on_update(self._condition_changed)
@@ -198,7 +203,7 @@ class Controls:
             ks_n_per_m=float(self.ks.value) * 1e3,
             bs_nm_per_rad=float(self.bs.value),
             rpm=float(self.rpm.value),
-            condition_name=str(self.condition.value),
+            condition_name=condition_id(str(self.condition.value)),
             severity=float(self.severity.value),
             location_m=float(self.location.value),
             jam_strength=float(self.jam_strength.value),
@@ -207,7 +212,7 @@ class Controls:
             amplitude_m=float(self.amplitude.value) / 100.0,
             speed_hz=float(self.speed.value),
             animate=bool(self.animate.value),
-            sensor_position_m=float(self.sensor.value),
+            sensor_position_m=self.sensor_choice_m,
         )
 
     # ------------------------------------------------------------------ driven modes
@@ -256,6 +261,12 @@ class Controls:
         if not self._is_quiet():
             self._on_change()
 
+    def _sensor_changed(self, _event: object) -> None:
+        if self._is_quiet():
+            return
+        self.sensor_choice_m = float(self.sensor.value)
+        self._on_change()
+
     def _geometry_changed(self, _event: object) -> None:
         if self._is_quiet():
             return
@@ -275,7 +286,7 @@ class Controls:
         if self._is_quiet():
             return
         with self.quiet():
-            if self.condition.value != "jamming":
+            if condition_id(str(self.condition.value)) != "jamming":
                 self.condition.value = "jamming"
             self._sync_enabled()
         self._on_change()
@@ -295,11 +306,12 @@ class Controls:
             slider.max = max(round(length, 2), round(surface, 2) + _STEP_M)
             slider.value = min(max(float(slider.value), surface), length)
         self.sensor.max = max(round(surface, 2), _STEP_M)
-        if self.sensor.value > surface:
-            self.sensor.value = round(surface, 2)
+        shown = min(self.sensor_choice_m, round(surface, 2))
+        if self.sensor.value != shown:
+            self.sensor.value = shown
 
     def _sync_enabled(self) -> None:
-        name = self.condition.value
+        name = condition_id(str(self.condition.value))
         depth = float(self.depth.value)
         self.severity.disabled = name in ("nominal", "jamming")
         self.location.disabled = name != "binding" or depth <= 0

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.explorer.settings import Settings
-from augerviz.explorer.timeline import DiagnosisTimeline, SpectrumView
+from augerviz.explorer.timeline import PLOT_PADDING, DiagnosisTimeline, SpectrumView
 from augerviz.models.faults import batch_frequencies_hz, beam_batch
 from augerviz.models.measurements import TABLE1
 
@@ -238,6 +238,7 @@ class PlotPanel:
                 axes=({"label": "drill depth (m)"}, {"label": "frequency (Hz)"}),
                 legend={"show": True},
                 aspect=1.2,
+                padding=PLOT_PADDING,
             )
             self.depth_note = gui.add_markdown("")
         with self.panel.add_tab("Jam sensitivity"):
@@ -252,10 +253,11 @@ class PlotPanel:
                         data=(np.zeros(2),) * 5,
                         series=series,
                         title=f"Jamming: f{m} / nominal f{m} (Fig. 13)",
-                        scales={"x": {"time": False}},
+                        scales={"x": {"time": False, "range": (0.0, 1.0)}},
                         axes=({"label": "jam strength"}, {"label": f"f{m} / f{m} nominal"}),
                         legend={"show": True},
                         aspect=1.6,
+                        padding=PLOT_PADDING,
                     )
                 )
             self.jam_note = gui.add_markdown("")

@@ -29,6 +29,7 @@ from augerviz.explorer.quiz_cases import (
     run_case,
     telemetry_table,
 )
+from augerviz.explorer.settings import CONDITION_WORDS, condition_id
 from augerviz.explorer.stream import StreamContext
 from augerviz.models.faults import CONDITIONS
 
@@ -49,6 +50,9 @@ __all__ = [
 ]
 
 QUIZ_LABELS = {"answer": "Your diagnosis", "submit": "Submit answer", "new": "New scenario"}
+#: The answer dropdown before the trainee chooses (each new case starts from it).
+NO_ANSWER = "(choose a condition)"
+ANSWER_OPTIONS = (NO_ANSWER, *CONDITION_WORDS.values())
 
 
 @dataclass
@@ -96,6 +100,9 @@ class TrainingDriver:
     def start(self, session: ExplorerSession) -> None:
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
+        session.set_readout_subject(
+            "Nominal model at the scenario's depth and auger length (the condition is hidden)"
+        )
         if not self.gui:
             self._build(session)
         self.gui["folder"].visible = True
@@ -107,6 +114,8 @@ class TrainingDriver:
     def stop(self) -> None:
         if self.gui:
             self.gui["folder"].visible = False
+        if self._session is not None:
+            self._session.set_readout_subject(None)
 
     def tick(self, dt: float) -> None:
         return None
@@ -119,7 +128,9 @@ class TrainingDriver:
         with gui.add_folder("Training", order=session.controls.driver_order) as folder:
             self.gui["folder"] = folder
             self.gui["question"] = gui.add_markdown("")
-            self.gui["answer"] = gui.add_dropdown(L["answer"], CONDITIONS, initial_value="nominal")
+            self.gui["answer"] = gui.add_dropdown(
+                L["answer"], ANSWER_OPTIONS, initial_value=NO_ANSWER
+            )
             self.gui["submit"] = gui.add_button(L["submit"], icon="check", disabled=True)
             self.gui["result"] = gui.add_markdown("")
             self.gui["score"] = gui.add_markdown(str(self.score))
@@ -139,6 +150,7 @@ class TrainingDriver:
             self.run, self.answered = None, False
         if self.gui:
             self.gui["submit"].disabled = True
+            self.gui["answer"].value = NO_ANSWER  # a new case: no guess carried over
             self.gui["question"].content = f"**Scenario {number}**: preparing…"
             self.gui["result"].content = self.gui["telemetry"].content = ""
         chosen = case or draw_case(self.rng, number)
@@ -212,9 +224,12 @@ class TrainingDriver:
 
     def submit(self, answer: str) -> QuizOutcome | None:
         """Score ``answer`` against the hidden case and reveal it (None: nothing to answer)."""
+        answer = condition_id(answer)
         with self._lock:
             run = self.run
             if run is None or self.answered or answer not in CONDITIONS:
+                if answer == NO_ANSWER and self.gui and run is not None and not self.answered:
+                    self.gui["result"].content = "Choose a condition first."
                 return None
             self.answered = True
         right = answer == run.case.condition

@@ -32,6 +32,7 @@ __all__ = [
     "explain",
     "quiz_case",
     "run_case",
+    "table_rows",
     "telemetry_table",
 ]
 
@@ -171,6 +172,8 @@ def _change(name: str, a: float, b: float, unit: str) -> str:
 
 
 def _signature(condition: str, before: list[TelemetryRow], after: list[TelemetryRow]) -> str:
+    """The condition's telemetry signature in the rows the trainee was shown (the table)."""
+
     def m(rows: list[TelemetryRow], name: str) -> float:
         return _median(rows, name)
 
@@ -187,8 +190,9 @@ def _signature(condition: str, before: list[TelemetryRow], after: list[Telemetry
         peak = max((r.auger_torque_Nm for r in after), default=math.nan)
         spikes = sum(r.auger_torque_Nm > tq0 + 7.0 for r in after)
         return (
-            f"auger torque spiked from {tq0:.1f} to {peak:.1f} N·m in {spikes} of {len(after)} "
-            "samples (intermittent: the auger catches on the wall)"
+            f"auger torque spiked from {tq0:.1f} to {peak:.1f} N·m in {spikes} of the "
+            f"{len(after)} rows from t = {ONSET_S:.0f} s (intermittent: the auger catches on "
+            "the wall)"
         )
     if condition == "choking":
         rops = [r.rate_of_penetration_mm_s for r in after]
@@ -202,8 +206,8 @@ def _signature(condition: str, before: list[TelemetryRow], after: list[Telemetry
         b0 = m(before, "bit_torque_Nm")
         spikes = sum(r.bit_torque_Nm > b0 + 5.0 for r in after)
         return (
-            f"bit torque spiked from {b0:.1f} to {peak:.1f} N·m in {spikes} of {len(after)} "
-            "samples while the auger torque stayed low"
+            f"bit torque spiked from {b0:.1f} to {peak:.1f} N·m in {spikes} of the "
+            f"{len(after)} rows from t = {ONSET_S:.0f} s while the auger torque stayed low"
         )
     if condition == "hard_material":
         return (
@@ -227,35 +231,88 @@ def _signature(condition: str, before: list[TelemetryRow], after: list[Telemetry
     )
 
 
+def _window(w: Any) -> str:
+    return f"{w.start_time_s:.0f}–{w.start_time_s + w.duration_s:.0f} s"
+
+
+def _harmonic_fallback(windows: tuple[Any, ...], mode: int) -> str | None:
+    """How to say that mode ``mode`` (0: f1) of some of ``windows`` is a gear-mesh harmonic
+    the picker fell back to (its ``nearest_harmonic`` rule: no peak found), not a measured
+    natural frequency; ``None`` if every window found a peak."""
+    fell = [w for w in windows if w.pick.modes[mode].chosen_by == "nearest_harmonic"]
+    if not fell:
+        return None
+    said = []
+    for w in fell:
+        f = w.pick.modes[mode].frequency_hz
+        harmonics = np.asarray(w.harmonics_hz, float)
+        spacing = float(harmonics[0]) if harmonics.size else math.nan
+        order = round(f / spacing) if spacing > 0 else 0
+        what = f"{f:.1f} Hz" + (f" ({order} × {spacing:.1f} Hz)" if order >= 1 else "")
+        if what not in said:
+            said.append(what)
+    where = "in either window" if len(fell) == len(windows) else f"in the window {_window(fell[0])}"
+    return (
+        f"f{mode + 1} was not found {where}: the picker fell back to the gear-mesh "
+        f"harmonic at {' and '.join(said)}, a gearbox line, not a natural frequency of the "
+        "auger"
+    )
+
+
 def explain(run: QuizRun) -> str:
-    """Which signature gave the case away, in the run's own numbers, e.g. *jamming: rotation
-    speed dropped from 20 to 2 rpm in one telemetry sample …; f1 rose from 52 to 85 Hz*."""
+    """Which signature gave the case away, in the numbers the trainee was shown (the rows of
+    :func:`telemetry_table`), e.g. *jamming: rotation speed dropped from 20 to 2 rpm in one
+    telemetry sample …; f1 rose from 52 to 85 Hz*. A frequency the picker took from a
+    gear-mesh harmonic (no peak found) is named as such, not quoted as a natural frequency."""
     case = run.case
-    before = [r for r in run.telemetry if r.time_s < ONSET_S]
-    after = [r for r in run.telemetry if r.time_s >= ONSET_S]
+    shown = table_rows(run)
+    before = [r for r in shown if r.time_s < ONSET_S]
+    after = [r for r in shown if r.time_s >= ONSET_S]
     text = f"{case.condition.replace('_', ' ')}: {_signature(case.condition, before, after)}"
     if len(run.windows) >= 2:
         w0, w1 = run.windows[0], run.windows[-1]
-        text += (
-            f"; {_change('f1', w0.f1_hz, w1.f1_hz, 'Hz')} and "
-            f"{_change('f2', w0.f2_hz, w1.f2_hz, 'Hz')} between the windows "
-            f"{w0.start_time_s:.0f}–{w0.start_time_s + w0.duration_s:.0f} s and "
-            f"{w1.start_time_s:.0f}–{w1.start_time_s + w1.duration_s:.0f} s"
-        )
+        parts = []
+        for mode, name in enumerate(("f1", "f2")):
+            fallback = _harmonic_fallback((w0, w1), mode)
+            if fallback is not None:
+                parts.append(fallback)
+                continue
+            a, b = (w0.f1_hz, w1.f1_hz) if mode == 0 else (w0.f2_hz, w1.f2_hz)
+            parts.append(
+                f"{_change(name, a, b, 'Hz')} between the windows {_window(w0)} and {_window(w1)}"
+            )
+        text += "; " + "; ".join(parts)
     return text + "."
 
 
-def telemetry_table(run: QuizRun, every_s: float = 4.0) -> str:
-    """The operator's telemetry, one row every ``every_s`` seconds (markdown table)."""
-    lines = [
-        "| t (s) | depth (m) | rpm | torque (N·m) | bit torque (N·m) | force (N) | ROP (mm/s) |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    step = max(1, round(every_s / 2.0))
-    for r in run.telemetry[::step]:
-        lines.append(
-            f"| {r.time_s:.0f} | {r.depth_m:.3f} | {r.rotation_speed_rpm:.1f} | "
-            f"{r.auger_torque_Nm:.1f} | {r.bit_torque_Nm:.1f} | {r.downhole_force_N:.0f} | "
-            f"{r.rate_of_penetration_mm_s:.2f} |"
+#: The operator's table shows one telemetry row every this many seconds.
+TABLE_EVERY_S = 4.0
+_TABLE_COLUMNS = ("t (s)", "depth (m)", "rpm", "torque", "bit torque", "force (N)", "ROP")
+
+
+def table_rows(run: QuizRun, every_s: float = TABLE_EVERY_S) -> tuple[TelemetryRow, ...]:
+    """The telemetry rows the operator's table shows (one every ``every_s`` seconds)."""
+    return run.telemetry[:: max(1, round(every_s / 2.0))]
+
+
+def telemetry_table(run: QuizRun, every_s: float = TABLE_EVERY_S) -> str:
+    """The operator's telemetry, one row every ``every_s`` seconds: a fixed-width table in a
+    code block (a markdown table is drawn without cell padding, and its numbers ran
+    together); torques in N·m, ROP in mm/s."""
+    width = [max(len(c), 5) for c in _TABLE_COLUMNS]
+    header = " | ".join(c.rjust(w) for c, w in zip(_TABLE_COLUMNS, width, strict=True))
+    lines = [f"| {header} |", "|" + "|".join("-" * (w + 2) for w in width) + "|"]
+    for r in table_rows(run, every_s):
+        cells = (
+            f"{r.time_s:.0f}",
+            f"{r.depth_m:.3f}",
+            f"{r.rotation_speed_rpm:.1f}",
+            f"{r.auger_torque_Nm:.1f}",
+            f"{r.bit_torque_Nm:.1f}",
+            f"{r.downhole_force_N:.0f}",
+            f"{r.rate_of_penetration_mm_s:.2f}",
         )
-    return "\n".join(lines)
+        lines.append(
+            "| " + " | ".join(c.rjust(w) for c, w in zip(cells, width, strict=True)) + " |"
+        )
+    return "```\n" + "\n".join(lines) + "\n```\n\ntorque, bit torque: N·m · ROP: mm/s"

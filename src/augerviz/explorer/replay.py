@@ -58,6 +58,11 @@ REPLAY_LABELS = {
     "time": "Time (s)",
 }
 _NONE = "(no recordings)"
+#: The readout's header in Replay: the model drawn is not the diagnosis.
+READOUT_SUBJECT = (
+    "Nominal model at the recording's depth and auger length (the diagnosis is in the "
+    "Replay status below)"
+)
 
 
 def list_recordings(directory: str | Path) -> list[Path]:
@@ -90,6 +95,7 @@ class ReplayDriver(PlayerDriver):
     def start(self, session: ExplorerSession) -> None:
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
+        session.set_readout_subject(READOUT_SUBJECT)
         if not self.gui:
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
@@ -110,6 +116,8 @@ class ReplayDriver(PlayerDriver):
             self._resume_s = player.position_s
             player.stop()
         self._hide_folder()
+        if self._session is not None:
+            self._session.set_readout_subject(None)
 
     def close(self) -> None:
         self.stop()
@@ -181,6 +189,9 @@ class ReplayDriver(PlayerDriver):
     def refresh(self) -> None:
         """Re-list ``recordings/`` (a saved synthetic session appears), keep the choice."""
         paths = {p.name: p for p in list_recordings(self.context.recordings_dir)}
+        saved = self.context.save_dir
+        if saved.resolve() != self.context.recordings_dir.resolve():
+            paths.update({f"saved: {p.name}": p for p in list_recordings(saved)})
         given = self.context.recording
         if given is not None and given.resolve() not in {p.resolve() for p in paths.values()}:
             paths[str(given)] = given
@@ -349,7 +360,7 @@ class ReplayDriver(PlayerDriver):
         if state == "error":
             self._notify_error("Replay stopped", detail)
         if state == "opened" and self.feed is not None and self._player is not None:
-            self.feed.reset(after_s=self._player.position_s, counts=False)
+            self.feed.reset(after_s=self._player.position_s)
         if self.feed is not None:
             self.feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):

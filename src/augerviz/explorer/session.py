@@ -48,9 +48,9 @@ class ModelView:
     modes: ModeSet
     observability: NDArray[np.float64]
 
-    def readout_markdown(self) -> str:
+    def readout_markdown(self, subject: str | None = None) -> str:
         return readout_markdown(
-            self.settings, self.frequencies_hz, self.nominal_hz, self.observability
+            self.settings, self.frequencies_hz, self.nominal_hz, self.observability, subject
         )
 
 
@@ -125,6 +125,8 @@ class ExplorerSession:
         self._physics_key: tuple[DrillState, Condition] | None = None
         self._plot_key: tuple[Any, ...] | None = None
         self.view: ModelView | None = None
+        #: What the readout's header says it shows (``None``: the imposed condition).
+        self.readout_subject: str | None = None
         self.model_version = 0
         self.error: str | None = None
         self._driver: Driver | None = None
@@ -208,7 +210,7 @@ class ExplorerSession:
         self.scene.set_markers(s.condition_name, s.fault_location_m)
         self.view, self._display = view, s
         self.model_version += 1
-        self.controls.readout.content = view.readout_markdown()
+        self.controls.readout.content = view.readout_markdown(self.readout_subject)
         with self._driver_lock:
             driver = self._driver
         if driver is not None:
@@ -225,6 +227,13 @@ class ExplorerSession:
             self._plot_key = plot_key
             self.plots.update(s, freqs)
         self.animator.redraw()
+
+    def set_readout_subject(self, subject: str | None) -> None:
+        """Say what the readout describes (a driven mode's model is not its diagnosis)."""
+        self.readout_subject = subject
+        view = self.view
+        if view is not None and self.error is None:
+            self.controls.readout.content = view.readout_markdown(subject)
 
     @property
     def closed(self) -> bool:

@@ -9,10 +9,27 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from augerviz.models.faults import LOCATED_CONDITIONS, Condition, DrillState
+from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
 
-__all__ = ["READOUT_LINE", "Settings", "format_frequency_line", "parse_readout", "readout_markdown"]
+__all__ = [
+    "CONDITION_WORDS",
+    "READOUT_LINE",
+    "Settings",
+    "condition_id",
+    "format_frequency_line",
+    "parse_readout",
+    "readout_markdown",
+]
+
+#: What the GUI shows for each condition identifier (JSON and the library keep the ids).
+CONDITION_WORDS = {c: c.replace("_", " ") for c in CONDITIONS}
+_IDS = {words: c for c, words in CONDITION_WORDS.items()}
+
+
+def condition_id(shown: str) -> str:
+    """The identifier of a condition as shown in the GUI (an identifier passes through)."""
+    return _IDS.get(shown, shown)
 
 
 @dataclass(frozen=True)
@@ -92,12 +109,20 @@ def parse_readout(text: str) -> dict[int, tuple[float, float, float]]:
 
 
 def readout_markdown(
-    settings: Settings, frequencies_hz: ArrayLike, nominal_hz: ArrayLike, observability: ArrayLike
+    settings: Settings,
+    frequencies_hz: ArrayLike,
+    nominal_hz: ArrayLike,
+    observability: ArrayLike,
+    subject: str | None = None,
 ) -> str:
-    """The readout: the imposed condition, one :func:`format_frequency_line` per mode and
-    the modes' relative amplitude at the LDV spot."""
+    """The readout: what it describes (``subject``, e.g. *the nominal model at the
+    recording's depth* in Replay, where the diagnosis is elsewhere; else the imposed
+    condition), one :func:`format_frequency_line` per mode and the modes' relative amplitude
+    at the LDV spot."""
     s = settings
-    if s.condition_name == "nominal":
+    if subject is not None:
+        what = subject
+    elif s.condition_name == "nominal":
         what = "nominal drilling"
     else:
         what = f"{s.condition_name.replace('_', ' ')}, s = {s.fault_severity:.2f}"
@@ -109,8 +134,13 @@ def readout_markdown(
     )
     seen = " · ".join(f"mode {n + 1}: {o:.2f}" for n, o in enumerate(np.asarray(observability)))
     spot = min(s.sensor_position_m, s.surface_m)
+    kept = (
+        f" (the chosen {s.sensor_position_m:.2f} m is below ground: measured at the free length)"
+        if s.sensor_position_m > s.surface_m + 1e-9
+        else ""
+    )
     return (
         f"**{what}** · L = {s.length_m:.2f} m, depth = {s.depth_m:.2f} m  \n"
         f"Change from nominal drilling at this depth:\n\n```\n{lines}\n```\n\n"
-        f"LDV spot {spot:.2f} m from the head, relative amplitude: {seen}"
+        f"LDV spot {spot:.2f} m from the head{kept}, relative amplitude: {seen}"
     )

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import Counter
+from collections import Counter, defaultdict, deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +29,7 @@ from typing import Any
 from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.diagnostics.pipeline import Chunk, Pipeline
 from augerviz.errors import InputError
+from augerviz.explorer.timeline import TIMELINE_POINTS
 
 __all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer"]
 
@@ -44,11 +45,18 @@ class StreamContext:
     recordings_dir: Path = Path("recordings")
     recording: Path | None = None
     use_networks: bool = True
+    #: Where saved sessions go (``None``: into :attr:`recordings_dir`).
+    sessions_dir: Path | None = None
     save_lock: threading.Lock = field(default_factory=threading.Lock)
     _lock: threading.Lock = field(default_factory=threading.Lock)
     _networks: tuple[Any, Any] | None = None
     _loaded: bool = False
     networks_note: str = ""
+
+    @property
+    def save_dir(self) -> Path:
+        """The directory saved sessions go to (listed by Replay too)."""
+        return self.recordings_dir if self.sessions_dir is None else self.sessions_dir
 
     def networks(self) -> tuple[Any, Any] | None:
         """``(bank, joint)`` from ``assets/`` once, or ``None`` (then :attr:`networks_note`
@@ -236,6 +244,7 @@ class DiagnosisFeed:
         location: Callable[[], float | None] = lambda: None,
         follow_reading: bool = False,
         interval_s: float = 0.15,
+        history: int = TIMELINE_POINTS,
     ) -> None:
         self._session = session
         self.truth = truth
@@ -245,6 +254,9 @@ class DiagnosisFeed:
         self._lock = threading.RLock()
         self.counts: Counter[str] = Counter()
         self.latest: dict[str, Diagnostic] = {}
+        # The events behind the timeline (as many as it keeps): after a seek back, the
+        # status shows the last decision before the seek, and counts what is still plotted.
+        self._history: dict[str, deque[Diagnostic]] = defaultdict(lambda: deque(maxlen=history))
         self._analysis: Any = None
         self._previous: Any = None
         self._shown_analysis: Any = None
@@ -259,13 +271,17 @@ class DiagnosisFeed:
         return sum(self.counts.values())
 
     def reset(self, after_s: float | None = None, *, counts: bool = True) -> None:
-        """Forget the stream (``after_s``: keep the timeline before a seek time)."""
+        """Forget the stream (``after_s``: keep what came before a seek time — the timeline,
+        the latest decision of each system and the count of events, so that the status and
+        the plots agree; ``counts=False`` keeps the counts as they were)."""
         with self._lock:
+            for events in self._history.values():
+                kept = [e for e in events if after_s is not None and e.time_s < after_s]
+                events.clear()
+                events.extend(kept)
+            self.latest = {k: v[-1] for k, v in self._history.items() if v}
             if counts:
-                self.counts.clear()
-            self.latest = {
-                k: e for k, e in self.latest.items() if after_s is not None and e.time_s < after_s
-            }
+                self.counts = Counter({k: len(v) for k, v in self._history.items() if v})
             self._analysis = self._previous = self._shown_analysis = None
             self._reading = None
         self._session.plots.clear_diagnosis(after_s)
@@ -276,6 +292,7 @@ class DiagnosisFeed:
             for event in events:
                 self.counts[event.source] += 1
                 self.latest[event.source] = event
+                self._history[event.source].append(event)
                 truth = self.truth(event.time_s) if self.truth is not None else None
                 self._session.plots.push_diagnosis(
                     event.time_s, event.method_probabilities(), event.source, truth, send=False

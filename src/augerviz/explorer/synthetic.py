@@ -10,9 +10,11 @@ networks, heuristic filter, telemetry system, fusion): probabilities → tube co
 spectrum and the diagnostics timeline, in real time. A slider change acts on the next block.
 
 *Save session as recording* writes what was streamed (the last :data:`MAX_SAVED_S` seconds:
-LDV, telemetry, and truth rows of what was imposed) atomically into ``recordings/`` under a
-timestamped name (:class:`~augerviz.recording.reader.RecordingWriter`); it then appears in the
-Replay list, so an instructor can craft scenarios by hand.
+LDV, telemetry, and truth rows of what was imposed) atomically into the sessions directory
+(``StreamContext.save_dir``: ``--recordings DIR`` if given, else
+:func:`~augerviz.recording.library.default_sessions_dir`) under a timestamped name
+(:class:`~augerviz.recording.reader.RecordingWriter`); it then appears in the Replay list,
+so an instructor can craft scenarios by hand.
 
 The generator is steered by :class:`~augerviz.explorer.steering.SteeredSynthesizer` (its
 telemetry follows the sliders too) and the session is kept by
@@ -124,7 +126,7 @@ class SyntheticDriver(PlayerDriver):
                 L["save"],
                 icon="device-floppy",
                 hint="Writes the stream so far (LDV, telemetry, truth of what you imposed) "
-                "into recordings/ for Replay.",
+                "into the sessions directory (printed by augerviz serve), listed by Replay.",
             )
             self.gui["status"] = gui.add_markdown("")
         self.gui["speed"].on_update(self._on_speed)
@@ -202,18 +204,20 @@ class SyntheticDriver(PlayerDriver):
         self._show_status()
 
     def save(self) -> Path | None:
-        """Save the session so far into ``recordings/``; notifies the browser either way."""
+        """Save the session so far into the sessions directory (``context.save_dir``);
+        notifies the browser either way, with the file's absolute path."""
         session, recorder = self._session, self.recorder
         if session is None or recorder is None:
             return None
         try:
-            path = recorder.save(self.context.recordings_dir, self.context.save_lock)
+            path = recorder.save(self.context.save_dir, self.context.save_lock)
         except InputError as exc:
             session.notify("Session not saved", str(exc), error=True)
             return None
         self.last_saved = path
         session.notify(
-            "Session saved", f"{path} ({recorder.duration_s:.0f} s); it is now in Replay's list"
+            "Session saved",
+            f"{path.resolve()} ({recorder.duration_s:.0f} s); it is now in Replay's list",
         )
         return path
 
@@ -222,7 +226,11 @@ class SyntheticDriver(PlayerDriver):
         if not self.gui or session is None or session.closed or player is None or recorder is None:
             return
         s = session.controls.settings()
-        what = "nominal drilling" if s.condition_name == "nominal" else s.condition_name
+        what = (
+            "nominal drilling"
+            if s.condition_name == "nominal"
+            else s.condition_name.replace("_", " ")
+        )
         if s.condition_name != "nominal":
             what = f"{what.replace('_', ' ')}, s = {s.fault_severity:.2f}"
             if s.fault_location_m is not None:

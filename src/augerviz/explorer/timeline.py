@@ -12,6 +12,15 @@
 Both are created by :class:`~augerviz.explorer.plots.PlotPanel` on first use and only show
 what the pipeline produced (:mod:`augerviz.signals.analysis`,
 :mod:`augerviz.diagnostics.diagnosis`).
+
+Every plot here has an explicit x range (:func:`axis_range`), sent with its data. viser's
+client keeps an *auto* x scale at the same relative position across data updates, computed
+from the scale it last drew; a chart mounted in a hidden tab (zero width) or first fed a
+degenerate span (one point, padded by 1 ms) keeps a wrong scale, and that error is carried
+into every later update: the timeline froze at 0–4 s, or showed −6 … −4.5 s. A fixed range
+(``auto: false`` in the client) is drawn as sent, whichever tab was open when the data came.
+The range grows in 1-1.5-2-3-5-7 steps, so that the chart (rebuilt by the client when its
+scales change) is rebuilt a handful of times per replay, not at every update.
 """
 
 from __future__ import annotations
@@ -30,13 +39,17 @@ from augerviz.models.faults import CONDITIONS
 
 __all__ = [
     "PLOTTED_SOURCES",
+    "TIMELINE_POINTS",
     "DiagnosisTimeline",
     "SpectrumView",
+    "axis_range",
     "spectrum_note",
 ]
 
 FloatArray = NDArray[np.float64]
 FAULTS = CONDITIONS[1:]
+#: Points each timeline plot keeps (the latest).
+TIMELINE_POINTS = 2000
 #: Timeline plots, one per diagnostic source, top to bottom.
 PLOTTED_SOURCES = ("signal", "telemetry", "fused")
 _TITLES = {
@@ -45,6 +58,7 @@ _TITLES = {
     "fused": "Fused decision (colours the tube)",
 }
 _TRANSPARENT = "rgba(0,0,0,0)"
+_PROBABILITY = (0.0, 1.05)
 _RULES = {
     "peak": "peak",
     "nearest_harmonic": "nearest harmonic",
@@ -80,6 +94,38 @@ def _at_least_two(x: FloatArray, columns: list[FloatArray]) -> tuple[FloatArray,
     return (np.array([x[0], x[0] + 1e-3]), *(np.repeat(c, 2) for c in columns))
 
 
+_NICE_STEPS = (1.0, 1.5, 2.0, 3.0, 5.0, 7.0, 10.0)
+#: Room left above the labels of the top y tick (uPlot's default padding cuts them off).
+PLOT_PADDING = (12, 24, 0, 0)
+
+
+def _nice_ceiling(value: float) -> float:
+    """The smallest ``n · 10^k`` ≥ ``value`` with ``n`` in 1, 1.5, 2, 3, 5, 7."""
+    exponent = 10.0 ** math.floor(math.log10(value))
+    return next(n * exponent for n in _NICE_STEPS if n * exponent >= value * (1 - 1e-12))
+
+
+def axis_range(
+    x: ArrayLike, *, grid: float = 10.0, minimum_span: float = 10.0
+) -> tuple[float, float]:
+    """A stable x range holding ``x``: from its first value rounded down to ``grid`` to that
+    plus a nice span (:func:`_nice_ceiling`) at least ``minimum_span``; ``(0, minimum_span)``
+    for no finite value."""
+    values = np.asarray(x, float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return (0.0, float(minimum_span))
+    lo = math.floor(float(values.min()) / grid) * grid
+    span = _nice_ceiling(max(float(values.max()) - lo, minimum_span))
+    return (float(lo), float(lo + span))
+
+
+def _set_x_range(plot: Any, x_range: tuple[float, float], y_range: tuple[float, float]) -> None:
+    scales = {"x": {"time": False, "range": x_range}, "y": {"range": y_range}}
+    if plot.scales != scales:
+        plot.scales = scales
+
+
 # --------------------------------------------------------------------------- spectrum
 
 
@@ -105,10 +151,11 @@ def spectrum_note(analysis: Any, previous: Any | None = None) -> str:
         if harmonics.size
         else "no gear-mesh harmonics (not rotating)"
     )
+    rules = ", ".join(r.replace("_", " ") for r in pick.rules) or "—"
     text = (
         f"Window {a.start_time_s:.0f}–{a.start_time_s + a.duration_s:.0f} s · "
         + " · ".join(parts)
-        + f"  \nrules: {', '.join(pick.rules) or '—'} · search f1 {lo1:.0f}–{hi1:.0f} Hz, "
+        + f"  \nrules: {rules} · search f1 {lo1:.0f}–{hi1:.0f} Hz, "
         f"f2 {lo2:.0f}–{hi2:.0f} Hz  \n{spacing}"
     )
     if previous is not None:
@@ -150,10 +197,11 @@ class SpectrumView:
                     _dots("f1, f2 picks", "#2ca02c", 11.0),
                 ),
                 title="LDV spectrum of the current window",
-                scales={"x": {"time": False}, "y": {"range": (0.0, 1.05)}},
+                scales={"x": {"time": False, "range": (0.0, 10.0)}, "y": {"range": (0.0, 1.05)}},
                 axes=({"label": "frequency (Hz)"}, {"label": "amplitude (normalised)"}),
                 legend={"show": True},
                 aspect=1.3,
+                padding=PLOT_PADDING,
             )
             self.note = gui.add_markdown("")
         self.points = 0
@@ -176,10 +224,13 @@ class SpectrumView:
         data = (f, raw_a, filt, _marks(f, raw_a, harmonics_hz), _marks(f, picks_on, picks_hz))
         finite = np.concatenate([raw_a[np.isfinite(raw_a)], filt[np.isfinite(filt)], [1.0]])
         top = float(np.ceil(1.05 * finite.max() * 10.0) / 10.0)
-        scales = {"x": {"time": False}, "y": {"range": (0.0, top)}}
+        band = (
+            (math.floor(f[0] / 5.0) * 5.0, math.ceil(f[-1] / 5.0) * 5.0)
+            if f.size and f[-1] > f[0]
+            else (0.0, 10.0)
+        )
         with self._lock:
-            if self.plot.scales != scales:
-                self.plot.scales = scales
+            _set_x_range(self.plot, (float(band[0]), float(band[1])), (0.0, top))
             self.plot.data = data
             self.note.content = note
             self.points = int(f.size)
@@ -211,7 +262,7 @@ class DiagnosisTimeline:
     fast replay's events into one update). Each source keeps its last ``maxlen`` points.
     """
 
-    def __init__(self, gui: Any, panel: Any, maxlen: int = 2000) -> None:
+    def __init__(self, gui: Any, panel: Any, maxlen: int = TIMELINE_POINTS) -> None:
         self._lock = threading.Lock()
         self._points: dict[str, deque[tuple[float, tuple[float, ...], tuple[float, ...]]]] = {
             s: deque(maxlen=maxlen) for s in PLOTTED_SOURCES
@@ -229,10 +280,14 @@ class DiagnosisTimeline:
                     data=_at_least_two(np.zeros(0), [np.zeros(0)] * (2 * len(FAULTS))),
                     series=series,
                     title=_TITLES[source],
-                    scales={"x": {"time": False}, "y": {"range": (0.0, 1.05)}},
+                    scales={
+                        "x": {"time": False, "range": axis_range(())},
+                        "y": {"range": _PROBABILITY},
+                    },
                     axes=({"label": "time (s)"}, {"label": "probability"}),
                     legend={"show": k == 0},
                     aspect=1.9 if k else 1.5,
+                    padding=PLOT_PADDING,
                 )
             self.note = gui.add_markdown(
                 "Lines: probability of each fault; dots: the recording's truth (severity of "
@@ -263,7 +318,11 @@ class DiagnosisTimeline:
         with self._lock:
             dirty, self._dirty = self._dirty, set()
             for source in dirty:
-                self.plots[source].data = self._columns(source)
+                columns = self._columns(source)
+                rows = self._points[source]
+                times = [rows[0][0], rows[-1][0]] if rows else []
+                _set_x_range(self.plots[source], axis_range(times), _PROBABILITY)
+                self.plots[source].data = columns
 
     def _columns(self, source: str) -> tuple[FloatArray, ...]:
         rows = self._points[source]

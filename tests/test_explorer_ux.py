@@ -1,0 +1,303 @@
+"""The explorer as a new user meets it (issue #12), at the server level: a fault present
+when a stream starts, the bundled recordings from any directory, the LDV spot kept, readouts
+that agree, and the Training explanations quoting what the trainee sees."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("viser")
+
+from augerviz.explorer.app import LABELS, ExplorerApp
+from augerviz.explorer.replay import REPLAY_LABELS as R
+from augerviz.explorer.replay import ReplayDriver
+from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
+from augerviz.explorer.synthetic import SyntheticDriver
+from test_explorer_server import JAM, RECORDINGS, HeadlessClient, _grey_or_not, _wait
+
+BUNDLED = {"devon2006_jam.h5", "devon2008_campaign.h5", "fault_tour.h5", "jpl2007_blind.h5"}
+
+
+# --------------------------------------------------------------------------- 2: a fault at t = 0
+
+
+def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
+    """Explore: choking at 0.8; then Synthetic. The telemetry system has no nominal baseline
+    to learn from: the absolute limits find the choking, the tube is coloured."""
+    with ExplorerApp(port=0, use_networks=False) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            client.set_value(LABELS["condition"], "choking")
+            client.set_value(LABELS["severity"], 0.8)
+            _wait(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
+            _wait(lambda: session.view.settings.severity == 0.8, timeout=30.0)
+            client.set_value(LABELS["mode"], "Synthetic")
+            _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+            synthetic = session.driver
+            client.set_value(S["speed"], 20.0)
+            _wait(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
+            latest = synthetic.feed.latest
+            assert latest["telemetry"].condition == "choking", latest["telemetry"]
+            assert latest["fused"].condition == "choking"
+            assert "fused: **choking**" in synthetic.feed.summary_markdown()
+            _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
+        finally:
+            client.close()
+
+
+# --------------------------------------------------------------------------- 3: any directory
+
+
+def test_the_bundled_recordings_are_found_from_another_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    work, sessions = tmp_path / "elsewhere", tmp_path / "sessions"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setenv("AUGERVIZ_SESSIONS", str(sessions))
+    monkeypatch.delenv("AUGERVIZ_RECORDINGS", raising=False)
+    with ExplorerApp(port=0, use_networks=False) as app:
+        assert app.context.recordings_dir == RECORDINGS
+        note = app.directories_note()
+        assert note[0] == f"serving 4 recording(s) from {RECORDINGS}"
+        assert note[-1] == f"saved sessions go to {sessions}"
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            session.set_driver("Replay")
+            replay = session.driver
+            assert isinstance(replay, ReplayDriver)
+            assert set(replay.options) >= BUNDLED
+            session.set_driver("Synthetic")
+            synthetic = session.driver
+            synthetic.player.speed = 20.0
+            _wait(lambda: synthetic.player.position_s >= 4.0, timeout=30.0)
+            client.click(S["save"])
+            _wait(lambda: synthetic.last_saved is not None, timeout=30.0)
+            saved = synthetic.last_saved
+            _, body = client.wait_for_notification("Session saved")
+            assert body.startswith(f"{saved.resolve()} (")
+            assert saved.parent == sessions
+            session.set_driver("Replay")  # the saved session is listed next to the library
+            assert f"saved: {saved.name}" in replay.options
+        finally:
+            client.close()
+    assert not (work / "recordings").exists()  # nothing created where the command ran
+    assert list(work.iterdir()) == []
+
+
+def test_the_recordings_directory_can_be_chosen(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / JAM).symlink_to(RECORDINGS / JAM)
+    monkeypatch.setenv("AUGERVIZ_RECORDINGS", str(tmp_path))
+    with ExplorerApp(port=0, use_networks=False) as app:
+        assert app.context.recordings_dir == tmp_path
+        assert app.directories_note()[0] == f"serving 1 recording(s) from {tmp_path}"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with ExplorerApp(port=0, recordings_dir=empty, use_networks=False) as app:
+        first = app.directories_note()[0]
+        assert first.startswith(f"no recordings in {empty}: pass --recordings DIR")
+        assert app.context.save_dir == empty  # --recordings DIR: sessions go there too
+
+
+def test_serve_from_another_directory_says_what_it_serves(tmp_path: Path) -> None:
+    """The real command, run from a directory without recordings/."""
+    code = "import augerviz.cli as c; raise SystemExit(c.main(['serve', '--port', '0']))"
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "AUGERVIZ_SESSIONS": str(tmp_path)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        lines = []
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "augerviz explorer: http://" in line or not line:
+                break
+        text = "".join(lines)
+        assert f"serving 4 recording(s) from {RECORDINGS}\n" in text, text
+        assert f"preselected recording {RECORDINGS / JAM}\n" in text
+        assert f"saved sessions go to {tmp_path}\n" in text
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(60.0) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert not (tmp_path / "recordings").exists()
+
+
+# --------------------------------------------------------------------------- 4: the LDV spot
+
+
+def _spot(session) -> float:
+    return float(re.search(r"LDV spot (\d+\.\d\d) m from the head", session.readout_text)[1])
+
+
+def test_the_ldv_spot_is_kept_while_the_free_length_is_shorter() -> None:
+    with ExplorerApp(port=0, use_networks=False) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            assert _spot(session) == pytest.approx(0.20)
+            client.set_value(LABELS["length"], 3.75)
+            _wait(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
+            client.set_value(LABELS["depth"], 3.75)  # fully embedded: nothing above ground
+            _wait(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
+            assert _spot(session) == 0.0
+            assert "the chosen 0.20 m is below ground" in session.readout_text
+            client.set_value(LABELS["depth"], 1.0)
+            _wait(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
+            assert _spot(session) == pytest.approx(0.20)
+            assert session.controls.sensor.value == pytest.approx(0.20)
+            assert session.view.settings.sensor_position_m == pytest.approx(0.20)
+            # A shorter auger (1 m at 1 m depth: nothing free), then a shallower drill.
+            client.set_value(LABELS["length"], 1.0)
+            _wait(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
+            assert _spot(session) == 0.0
+            client.set_value(LABELS["depth"], 0.3)
+            _wait(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
+            assert _spot(session) == pytest.approx(0.20)
+            # The user's own choice is what is kept.
+            client.set_value(LABELS["sensor"], 0.5)
+            _wait(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
+            client.set_value(LABELS["depth"], 0.9)
+            _wait(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
+            assert _spot(session) == pytest.approx(0.10)
+            client.set_value(LABELS["depth"], 0.2)
+            _wait(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
+            assert _spot(session) == pytest.approx(0.50)
+        finally:
+            client.close()
+
+
+# --------------------------------------------------------------------------- 5: readouts agree
+
+
+def test_replay_readouts_agree_with_each_other() -> None:
+    with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            client.set_value(LABELS["mode"], "Replay")
+            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            replay = session.driver
+            client.set_value(R["recording"], JAM)
+            _wait(lambda: replay.label == JAM, timeout=30.0)
+            # The header says what it describes: the model, not the diagnosis.
+            header = session.readout_text.splitlines()[0]
+            assert header.startswith("**Nominal model at the recording's depth")
+            assert "nominal drilling**" not in session.readout_text
+            replay.play(speed=100.0)
+            _wait(lambda: replay.position_s >= 200.0, timeout=60.0)
+            replay.pause()
+            _wait(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
+            # Seek back: the status shows the last decision before the seek time, and counts
+            # what the timeline still holds.
+            replay.seek(100.0)
+            _wait(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
+            _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
+            status = replay.gui["status"].content
+            received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
+            assert received > 0 and "no diagnosis yet" not in status
+            assert received == sum(
+                session.plots.timeline.count(s) for s in ("signal", "telemetry", "fused")
+            )
+            assert replay.feed.latest["fused"].time_s < 100.0
+            # Back in Explore, the header is the imposed condition again.
+            session.set_driver("Explore")
+            assert session.readout_text.startswith("**nominal drilling**")
+        finally:
+            client.close()
+
+
+# --------------------------------------------------------------------------- 6: Training
+
+
+def _table_numbers(table: str, column: int) -> list[float]:
+    rows = [line for line in table.splitlines() if re.match(r"\|\s+\d", line)]
+    return [float(line.strip("|").split("|")[column]) for line in rows]
+
+
+def test_the_explanation_quotes_the_table_the_trainee_sees() -> None:
+    from augerviz.explorer.quiz import explain, quiz_case, run_case
+    from augerviz.explorer.quiz_cases import telemetry_table
+
+    run = run_case(quiz_case(1, "binding", 0.8, 3.0, 2.43, location_m=2.12, seed=1167425779))
+    table = telemetry_table(run)
+    torque = _table_numbers(table, 3)
+    times = _table_numbers(table, 0)
+    after = [q for t, q in zip(times, torque, strict=True) if t >= 20.0]
+    text = explain(run)
+    m = re.search(r"spiked from (\d+\.\d) to (\d+\.\d) N·m in (\d+) of the (\d+) rows", text)
+    assert m, text
+    assert float(m[2]) == max(after)  # the peak is a number of the table
+    assert int(m[4]) == len(after)
+    assert int(m[3]) == sum(q > float(m[1]) + 7.0 for q in after)
+    # Columns never run together: every cell is padded apart.
+    assert re.search(r"\d \| +\d", table) and not re.search(r"\d\|\d", table)
+    # The picker fell back to a gear harmonic for f2 in the first window: said so.
+    assert "f2 was not found in the window 0–20 s" in text
+    assert "gear-mesh harmonic at 150.0 Hz (5 × 30.0 Hz)" in text
+    assert "f2 stayed" not in text and "f2 rose" not in text
+
+
+def test_each_training_case_starts_without_a_guess() -> None:
+    from augerviz.explorer.quiz import NO_ANSWER, TrainingDriver
+    from augerviz.explorer.quiz import QUIZ_LABELS as Q
+
+    with ExplorerApp(port=0, use_networks=False) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            client.set_value(LABELS["mode"], "Training")
+            _wait(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
+            quiz = session.driver
+            assert quiz.wait_ready(30.0)
+            assert quiz.gui["answer"].value == NO_ANSWER
+            assert quiz.submit(NO_ANSWER) is None and quiz.score.attempted == 0
+            assert "Choose a condition first" in quiz.gui["result"].content
+            assert "bit inclusion" in quiz.gui["answer"].options  # words, not identifiers
+            client.set_value(Q["answer"], "bit inclusion")
+            _wait(lambda: quiz.gui["answer"].value == "bit inclusion")
+            client.click(Q["submit"])
+            _wait(lambda: quiz.score.attempted == 1, timeout=30.0)
+            client.click(Q["new"])
+            _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+            assert quiz.gui["answer"].value == NO_ANSWER
+        finally:
+            client.close()
+
+
+# --------------------------------------------------------------------------- 7: words
+
+
+def test_conditions_are_shown_in_words() -> None:
+    with ExplorerApp(port=0, use_networks=False) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            options = session.controls.condition.options
+            assert "bit inclusion" in options and "bit_inclusion" not in options
+            client.set_value(LABELS["condition"], "hard material")
+            _wait(lambda: session.view.settings.condition_name == "hard_material")
+            assert np.isfinite(session.view.frequencies_hz).all()
+        finally:
+            client.close()
