@@ -11,7 +11,10 @@ from __future__ import annotations
 import os
 import re
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -73,116 +76,233 @@ def _received(page) -> int:
     return int(m[1]) if m else -1
 
 
-def test_explorer_in_the_browser() -> None:
-    """Explore (depth slider → readout), then Replay a recording (timeline grows, the tube
-    is coloured by the diagnosis), then a corrupt upload (error notification)."""
-    _need_browser()
+@contextmanager
+def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Any, Any]]:
+    """An explorer started from ``tmp_path`` (not the checkout: it must find the bundled
+    recordings by itself) and a headless Chromium page on it, past the first readout."""
     sync_api = pytest.importorskip("playwright.sync_api")
-    from augerviz.explorer.app import LABELS, ExplorerApp, parse_readout
-    from augerviz.explorer.replay import REPLAY_LABELS as R
-    from augerviz.models.faults import DrillState, natural_frequencies_hz
+    from augerviz.explorer.app import LABELS, ExplorerApp
 
-    started = time.monotonic()
-    app = ExplorerApp(port=0, recordings_dir=RECORDINGS).start()
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
+    monkeypatch.delenv("AUGERVIZ_RECORDINGS", raising=False)
+    app = ExplorerApp(port=0).start()
     try:
         with sync_api.sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             try:
-                page = browser.new_page(viewport={"width": 1600, "height": 1000})
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.goto(app.url)
                 page.wait_for_selector("canvas", timeout=30_000)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
-                for label in (LABELS["length"], LABELS["kd"], LABELS["jam_strength"]):
-                    assert page.get_by_text(label).count() >= 1
-
-                def readout() -> dict[int, tuple[float, float, float]]:
-                    return parse_readout(page.inner_text("body"))
-
-                page.wait_for_function(
-                    "() => /f1 = \\d+\\.\\d\\d Hz/.test(document.body.innerText)",
-                    timeout=30_000,
-                )
-                nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
-                assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
-
-                _set_number(page, LABELS["depth"], 0.55)
-                expected = natural_frequencies_hz(DrillState(1.0, 0.55))[0]
-                end = time.monotonic() + 20.0
-                while time.monotonic() < end:
-                    f1 = readout().get(1, (float("nan"),))[0]
-                    if abs(f1 - expected) < 0.01:
-                        break
-                    time.sleep(0.1)
-                assert f1 == pytest.approx(expected, abs=0.01)
-                (session,) = app.sessions.values()
-                assert session.controls.depth.value == pytest.approx(0.55)
-                assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page.inner_text("body"))
-
-                # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
-                # browser action slow: stand the drawing still for the rest.
-                _by_label(page, LABELS["animate"]).click(force=True)
-                end = time.monotonic() + 10.0
-                while session.controls.animate.value and time.monotonic() < end:
-                    time.sleep(0.05)
-                assert not session.controls.animate.value
-
-                # Replay: open the jam recording and play it fast; the timeline grows.
-                _choose(page, LABELS["mode"], "Replay")
-                page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
-                _choose(page, R["recording"], JAM)
-                page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
-                _set_number(page, R["speed"], 100)
-                page.get_by_role("button", name=R["play"]).click(force=True)
-                page.wait_for_function(
-                    "() => { const m = /Diagnostics received: (\\d+)/"
-                    ".exec(document.body.innerText); return m && +m[1] >= 40; }",
-                    timeout=30_000,
-                )
-                first = _received(page)
-                page.wait_for_function(
-                    f"() => {{ const m = /Diagnostics received: (\\d+)/"
-                    f".exec(document.body.innerText); return m && +m[1] > {first}; }}",
-                    timeout=30_000,
-                )
-                replay = session.driver
-                assert replay.feed.counts["signal"] >= 1
-                assert session.plots.timeline.count("telemetry") >= 20
-
-                # Seek to just before the jam, play slowly, pause while the tube is red.
-                _set_number(page, R["speed"], 5)
-                _set_number(page, R["time"], 146)
-                end = time.monotonic() + 20.0
-                while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
-                    time.sleep(0.05)
-                page.get_by_role("button", name=R["play"]).click(force=True)
-                page.wait_for_function(
-                    "() => document.body.innerText.includes('fused: jamming')", timeout=30_000
-                )
-                page.get_by_role("button", name=R["pause"]).click(force=True)
-                red = FAULT_COLOURS["jamming"]
-                colours = session.scene.segment_colours.astype(int)
-                assert (np.abs(colours - red).sum(axis=1) < 150).any(), colours
-
-                # The picture for the README: mid-replay, coloured tube, Fig. 21 timeline.
-                page.get_by_role("tab", name="Diagnostics").click(force=True)
-                session.client.camera.position = (-1.5, -2.0, 0.1)
-                session.client.camera.look_at = (0.0, 0.0, -0.9)
-                page.wait_for_timeout(1500)
-                for close in page.locator(".mantine-Notification-closeButton").all():
-                    close.click(force=True)  # e.g. the "software WebGL" notice
-                page.wait_for_timeout(500)
-                SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-                page.screenshot(path=str(SCREENSHOT))
-
-                # A corrupt upload: the reader's error, in a notification.
-                page.locator("input[type=file]").set_input_files(
-                    files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
-                )
-                page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=20_000)
-                assert replay.label == JAM  # the loaded recording stays
+                yield app, page
             finally:
                 browser.close()
     finally:
         app.stop()
+
+
+def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Explore (depth slider → readout), then Replay a recording (timeline grows, the tube
+    is coloured by the diagnosis), then a corrupt upload (error notification). Run from a
+    directory other than the checkout: the bundled recordings are found all the same."""
+    _need_browser()
+    from augerviz.explorer.app import LABELS, parse_readout
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+    from augerviz.models.faults import DrillState, natural_frequencies_hz
+
+    started = time.monotonic()
+    with _served_page(tmp_path, monkeypatch) as (app, page):
+        assert app.context.recordings_dir == RECORDINGS
+        for label in (LABELS["length"], LABELS["kd"], LABELS["jam_strength"]):
+            assert page.get_by_text(label).count() >= 1
+
+        def readout() -> dict[int, tuple[float, float, float]]:
+            return parse_readout(page.inner_text("body"))
+
+        page.wait_for_function(
+            "() => /f1 = \\d+\\.\\d\\d Hz/.test(document.body.innerText)",
+            timeout=30_000,
+        )
+        nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
+        assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
+
+        _set_number(page, LABELS["depth"], 0.55)
+        expected = natural_frequencies_hz(DrillState(1.0, 0.55))[0]
+        end = time.monotonic() + 20.0
+        while time.monotonic() < end:
+            f1 = readout().get(1, (float("nan"),))[0]
+            if abs(f1 - expected) < 0.01:
+                break
+            time.sleep(0.1)
+        assert f1 == pytest.approx(expected, abs=0.01)
+        (session,) = app.sessions.values()
+        assert session.controls.depth.value == pytest.approx(0.55)
+        assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page.inner_text("body"))
+
+        # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
+        # browser action slow: stand the drawing still for the rest.
+        _by_label(page, LABELS["animate"]).click(force=True)
+        end = time.monotonic() + 10.0
+        while session.controls.animate.value and time.monotonic() < end:
+            time.sleep(0.05)
+        assert not session.controls.animate.value
+
+        # Replay: open the jam recording and play it fast; the timeline grows.
+        _choose(page, LABELS["mode"], "Replay")
+        page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+        _choose(page, R["recording"], JAM)
+        page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
+        _set_number(page, R["speed"], 100)
+        page.get_by_role("button", name=R["play"]).click(force=True)
+        page.wait_for_function(
+            "() => { const m = /Diagnostics received: (\\d+)/"
+            ".exec(document.body.innerText); return m && +m[1] >= 40; }",
+            timeout=30_000,
+        )
+        first = _received(page)
+        page.wait_for_function(
+            f"() => {{ const m = /Diagnostics received: (\\d+)/"
+            f".exec(document.body.innerText); return m && +m[1] > {first}; }}",
+            timeout=30_000,
+        )
+        replay = session.driver
+        assert replay.feed.counts["signal"] >= 1
+        assert session.plots.timeline.count("telemetry") >= 20
+
+        # Seek to just before the jam, play slowly, pause while the tube is red.
+        _set_number(page, R["speed"], 5)
+        _set_number(page, R["time"], 146)
+        end = time.monotonic() + 20.0
+        while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
+            time.sleep(0.05)
+        page.get_by_role("button", name=R["play"]).click(force=True)
+        page.wait_for_function(
+            "() => document.body.innerText.includes('fused: jamming')", timeout=30_000
+        )
+        page.get_by_role("button", name=R["pause"]).click(force=True)
+        red = FAULT_COLOURS["jamming"]
+        colours = session.scene.segment_colours.astype(int)
+        assert (np.abs(colours - red).sum(axis=1) < 150).any(), colours
+
+        # The picture for the README: mid-replay, coloured tube, Fig. 21 timeline.
+        page.get_by_role("tab", name="Diagnostics").click(force=True)
+        page.wait_for_timeout(1500)
+        for close in page.locator(".mantine-Notification-closeButton").all():
+            close.click(force=True)  # e.g. the "software WebGL" notice
+        page.wait_for_timeout(500)
+        SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(SCREENSHOT))
+
+        # A corrupt upload: the reader's error, in a notification.
+        page.locator("input[type=file]").set_input_files(
+            files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
+        )
+        page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=20_000)
+        assert replay.label == JAM  # the loaded recording stays
     assert SCREENSHOT.stat().st_size > 10_000
     assert time.monotonic() - started < 90.0
+
+
+#: The timeline charts as drawn in the page: viser registers every inline uPlot instance
+#: under ``window.__viserTestpoints.uplots``; its ``data`` is what the chart plots and its x
+#: scale is the window it shows.
+_TIMELINE_JS = """() => {
+  const reg = (window.__viserTestpoints || {}).uplots || {};
+  const out = {};
+  for (const {chart} of Object.values(reg)) {
+    const title = chart.root.querySelector('.u-title');
+    const x = chart.data[0];
+    const finite = Array.from(chart.data[1]).filter(Number.isFinite).length;
+    out[title ? title.textContent : '?'] = {
+      n: x.length, finite: finite, first: x[0], last: x[x.length - 1],
+      min: chart.scales.x.min, max: chart.scales.x.max, width: chart.width,
+      auto: chart.scales.x.auto(chart, false),
+    };
+  }
+  return out;
+}"""
+_SOURCES = {"signal": "Signal-based", "telemetry": "Telemetry-based", "fused": "Fused decision"}
+
+
+def _timelines(page) -> dict[str, dict]:
+    charts = page.evaluate(_TIMELINE_JS)
+    return {
+        source: next((v for k, v in charts.items() if k.startswith(prefix)), None)
+        for source, prefix in _SOURCES.items()
+    }
+
+
+def _shows_its_data(chart: dict) -> bool:
+    """The chart's x window holds every point it has (the freeze: 0–4 s of 0–598 s), and
+    it is the window sent with the data, not viser's auto scale carried over from the last
+    update (``auto`` false: how it stays right whichever tab was open; the freeze itself
+    depends on the browser's timing and shows only sometimes)."""
+    return chart["min"] <= chart["first"] and chart["max"] >= chart["last"] and not chart["auto"]
+
+
+def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue #12.1: Replay fault_tour.h5 at 50×, open the Diagnostics tab at once; the
+    plotted series (read from the page's uPlot instances) keep growing and stay in view,
+    also after a tab switch and a seek."""
+    _need_browser()
+    from augerviz.explorer.app import LABELS
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+
+    with _served_page(tmp_path, monkeypatch) as (_app, page):
+        _choose(page, LABELS["mode"], "Replay")
+        page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+        _choose(page, R["recording"], "fault_tour.h5")
+        page.get_by_text("All six faults").first.wait_for(timeout=20_000)
+        _set_number(page, R["speed"], 50)
+        page.get_by_role("button", name=R["play"]).click(force=True)
+        tab = page.get_by_role("tab", name="Diagnostics")
+        tab.wait_for(timeout=20_000)  # created with the first diagnosis
+        tab.click(force=True)
+
+        seen: list[dict[str, dict]] = []
+        for _ in range(3):
+            page.wait_for_timeout(1500)
+            charts = _timelines(page)
+            assert all(c is not None for c in charts.values()), charts
+            seen.append(charts)
+        for source in ("telemetry", "fused"):
+            counts = [s[source]["n"] for s in seen]
+            assert counts == sorted(counts) and counts[-1] > counts[0] + 20, counts
+            assert seen[-1][source]["last"] > 60.0
+        for charts in seen:
+            for source, chart in charts.items():
+                assert chart["width"] > 100 and _shows_its_data(chart), (source, chart)
+
+        # Other tabs while the data keeps coming, then back: nothing blank.
+        before = _timelines(page)
+        for _ in range(4):
+            page.get_by_role("tab", name="Spectrum").click(force=True)
+            page.wait_for_timeout(400)
+            page.get_by_role("tab", name="Diagnostics").click(force=True)
+            page.wait_for_timeout(200)
+        page.wait_for_timeout(1000)
+        after = _timelines(page)
+        for source in _SOURCES:
+            assert after[source]["n"] > before[source]["n"], (source, before, after)
+            assert after[source]["finite"] == after[source]["n"]
+            assert _shows_its_data(after[source]) and after[source]["min"] >= 0.0
+
+        # A seek back: the timeline keeps what came before, then grows again.
+        page.get_by_role("button", name=R["pause"]).click(force=True)
+        _set_number(page, R["time"], 100)
+        page.wait_for_function(
+            "() => Object.values(window.__viserTestpoints.uplots).some(({chart}) =>"
+            " chart.root.textContent.startsWith('Telemetry') &&"
+            " chart.data[0][chart.data[0].length - 1] < 100)",
+            timeout=30_000,
+        )
+        cut = _timelines(page)
+        page.get_by_role("button", name=R["play"]).click(force=True)
+        page.wait_for_timeout(2500)
+        grown = _timelines(page)
+        for source in ("telemetry", "fused"):
+            assert grown[source]["n"] > cut[source]["n"], (cut, grown)
+            assert grown[source]["last"] > 100.0 and _shows_its_data(grown[source])

@@ -9,7 +9,10 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -23,6 +26,24 @@ from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
 from augerviz.explorer.synthetic import SyntheticDriver
 from test_explorer_server import JAM, RECORDINGS, HeadlessClient, _grey_or_not, _wait
 
+
+@contextmanager
+def _tab(mode: str | None = None, **app_kwargs: Any) -> Iterator[tuple[Any, Any]]:
+    """An explorer with one headless browser tab on it: the client and its session (in
+    ``mode``)."""
+    with ExplorerApp(port=0, **app_kwargs) as app:
+        client = HeadlessClient(app.port)
+        try:
+            (session,) = app.wait_for_sessions(1)
+            if mode is not None:
+                client.set_value(LABELS["mode"], mode)
+                _wait(lambda: session.controls.mode.value == mode, timeout=30.0)
+                _wait(lambda: type(session.driver).__name__ == f"{mode}Driver", timeout=30.0)
+            yield client, session
+        finally:
+            client.close()
+
+
 BUNDLED = {"devon2006_jam.h5", "devon2008_campaign.h5", "fault_tour.h5", "jpl2007_blind.h5"}
 
 
@@ -32,26 +53,21 @@ BUNDLED = {"devon2006_jam.h5", "devon2008_campaign.h5", "fault_tour.h5", "jpl200
 def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
     """Explore: choking at 0.8; then Synthetic. The telemetry system has no nominal baseline
     to learn from: the absolute limits find the choking, the tube is coloured."""
-    with ExplorerApp(port=0, use_networks=False) as app:
-        client = HeadlessClient(app.port)
-        try:
-            (session,) = app.wait_for_sessions(1)
-            client.set_value(LABELS["condition"], "choking")
-            client.set_value(LABELS["severity"], 0.8)
-            _wait(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
-            _wait(lambda: session.view.settings.severity == 0.8, timeout=30.0)
-            client.set_value(LABELS["mode"], "Synthetic")
-            _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
-            synthetic = session.driver
-            client.set_value(S["speed"], 20.0)
-            _wait(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
-            latest = synthetic.feed.latest
-            assert latest["telemetry"].condition == "choking", latest["telemetry"]
-            assert latest["fused"].condition == "choking"
-            assert "fused: **choking**" in synthetic.feed.summary_markdown()
-            _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
-        finally:
-            client.close()
+    with _tab(use_networks=False) as (client, session):
+        client.set_value(LABELS["condition"], "choking")
+        client.set_value(LABELS["severity"], 0.8)
+        _wait(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
+        _wait(lambda: session.view.settings.severity == 0.8, timeout=30.0)
+        client.set_value(LABELS["mode"], "Synthetic")
+        _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+        synthetic = session.driver
+        client.set_value(S["speed"], 20.0)
+        _wait(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
+        latest = synthetic.feed.latest
+        assert latest["telemetry"].condition == "choking", latest["telemetry"]
+        assert latest["fused"].condition == "choking"
+        assert "fused: **choking**" in synthetic.feed.summary_markdown()
+        _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
 
 
 # --------------------------------------------------------------------------- 3: any directory
@@ -152,80 +168,68 @@ def _spot(session) -> float:
 
 
 def test_the_ldv_spot_is_kept_while_the_free_length_is_shorter() -> None:
-    with ExplorerApp(port=0, use_networks=False) as app:
-        client = HeadlessClient(app.port)
-        try:
-            (session,) = app.wait_for_sessions(1)
-            assert _spot(session) == pytest.approx(0.20)
-            client.set_value(LABELS["length"], 3.75)
-            _wait(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
-            client.set_value(LABELS["depth"], 3.75)  # fully embedded: nothing above ground
-            _wait(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
-            assert _spot(session) == 0.0
-            assert "the chosen 0.20 m is below ground" in session.readout_text
-            client.set_value(LABELS["depth"], 1.0)
-            _wait(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
-            assert _spot(session) == pytest.approx(0.20)
-            assert session.controls.sensor.value == pytest.approx(0.20)
-            assert session.view.settings.sensor_position_m == pytest.approx(0.20)
-            # A shorter auger (1 m at 1 m depth: nothing free), then a shallower drill.
-            client.set_value(LABELS["length"], 1.0)
-            _wait(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
-            assert _spot(session) == 0.0
-            client.set_value(LABELS["depth"], 0.3)
-            _wait(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
-            assert _spot(session) == pytest.approx(0.20)
-            # The user's own choice is what is kept.
-            client.set_value(LABELS["sensor"], 0.5)
-            _wait(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
-            client.set_value(LABELS["depth"], 0.9)
-            _wait(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
-            assert _spot(session) == pytest.approx(0.10)
-            client.set_value(LABELS["depth"], 0.2)
-            _wait(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
-            assert _spot(session) == pytest.approx(0.50)
-        finally:
-            client.close()
+    with _tab(use_networks=False) as (client, session):
+        assert _spot(session) == pytest.approx(0.20)
+        client.set_value(LABELS["length"], 3.75)
+        _wait(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
+        client.set_value(LABELS["depth"], 3.75)  # fully embedded: nothing above ground
+        _wait(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
+        assert _spot(session) == 0.0
+        assert "the chosen 0.20 m is below ground" in session.readout_text
+        client.set_value(LABELS["depth"], 1.0)
+        _wait(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
+        assert _spot(session) == pytest.approx(0.20)
+        assert session.controls.sensor.value == pytest.approx(0.20)
+        assert session.view.settings.sensor_position_m == pytest.approx(0.20)
+        # A shorter auger (1 m at 1 m depth: nothing free), then a shallower drill.
+        client.set_value(LABELS["length"], 1.0)
+        _wait(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
+        assert _spot(session) == 0.0
+        client.set_value(LABELS["depth"], 0.3)
+        _wait(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
+        assert _spot(session) == pytest.approx(0.20)
+        # The user's own choice is what is kept.
+        client.set_value(LABELS["sensor"], 0.5)
+        _wait(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
+        client.set_value(LABELS["depth"], 0.9)
+        _wait(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
+        assert _spot(session) == pytest.approx(0.10)
+        client.set_value(LABELS["depth"], 0.2)
+        _wait(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
+        assert _spot(session) == pytest.approx(0.50)
 
 
 # --------------------------------------------------------------------------- 5: readouts agree
 
 
 def test_replay_readouts_agree_with_each_other() -> None:
-    with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
-        client = HeadlessClient(app.port)
-        try:
-            (session,) = app.wait_for_sessions(1)
-            client.set_value(LABELS["mode"], "Replay")
-            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
-            replay = session.driver
-            client.set_value(R["recording"], JAM)
-            _wait(lambda: replay.label == JAM, timeout=30.0)
-            # The header says what it describes: the model, not the diagnosis.
-            header = session.readout_text.splitlines()[0]
-            assert header.startswith("**Nominal model at the recording's depth")
-            assert "nominal drilling**" not in session.readout_text
-            replay.play(speed=100.0)
-            _wait(lambda: replay.position_s >= 200.0, timeout=60.0)
-            replay.pause()
-            _wait(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
-            # Seek back: the status shows the last decision before the seek time, and counts
-            # what the timeline still holds.
-            replay.seek(100.0)
-            _wait(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
-            _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
-            status = replay.gui["status"].content
-            received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
-            assert received > 0 and "no diagnosis yet" not in status
-            assert received == sum(
-                session.plots.timeline.count(s) for s in ("signal", "telemetry", "fused")
-            )
-            assert replay.feed.latest["fused"].time_s < 100.0
-            # Back in Explore, the header is the imposed condition again.
-            session.set_driver("Explore")
-            assert session.readout_text.startswith("**nominal drilling**")
-        finally:
-            client.close()
+    with _tab("Replay", recordings_dir=RECORDINGS) as (client, session):
+        replay = session.driver
+        client.set_value(R["recording"], JAM)
+        _wait(lambda: replay.label == JAM, timeout=30.0)
+        # The header says what it describes: the model, not the diagnosis.
+        header = session.readout_text.splitlines()[0]
+        assert header.startswith("**Nominal model at the recording's depth")
+        assert "nominal drilling**" not in session.readout_text
+        replay.play(speed=100.0)
+        _wait(lambda: replay.position_s >= 200.0, timeout=60.0)
+        replay.pause()
+        _wait(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
+        # Seek back: the status shows the last decision before the seek time, and counts
+        # what the timeline still holds.
+        replay.seek(100.0)
+        _wait(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
+        _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
+        status = replay.gui["status"].content
+        received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
+        assert received > 0 and "no diagnosis yet" not in status
+        assert received == sum(
+            session.plots.timeline.count(s) for s in ("signal", "telemetry", "fused")
+        )
+        assert replay.feed.latest["fused"].time_s < 100.0
+        # Back in Explore, the header is the imposed condition again.
+        session.set_driver("Explore")
+        assert session.readout_text.startswith("**nominal drilling**")
 
 
 # --------------------------------------------------------------------------- 6: Training
@@ -260,44 +264,59 @@ def test_the_explanation_quotes_the_table_the_trainee_sees() -> None:
 
 
 def test_each_training_case_starts_without_a_guess() -> None:
-    from augerviz.explorer.quiz import NO_ANSWER, TrainingDriver
+    from augerviz.explorer.quiz import NO_ANSWER
     from augerviz.explorer.quiz import QUIZ_LABELS as Q
 
-    with ExplorerApp(port=0, use_networks=False) as app:
-        client = HeadlessClient(app.port)
-        try:
-            (session,) = app.wait_for_sessions(1)
-            client.set_value(LABELS["mode"], "Training")
-            _wait(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
-            quiz = session.driver
-            assert quiz.wait_ready(30.0)
-            assert quiz.gui["answer"].value == NO_ANSWER
-            assert quiz.submit(NO_ANSWER) is None and quiz.score.attempted == 0
-            assert "Choose a condition first" in quiz.gui["result"].content
-            assert "bit inclusion" in quiz.gui["answer"].options  # words, not identifiers
-            client.set_value(Q["answer"], "bit inclusion")
-            _wait(lambda: quiz.gui["answer"].value == "bit inclusion")
-            client.click(Q["submit"])
-            _wait(lambda: quiz.score.attempted == 1, timeout=30.0)
-            client.click(Q["new"])
-            _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
-            assert quiz.gui["answer"].value == NO_ANSWER
-        finally:
-            client.close()
+    with _tab("Training", use_networks=False) as (client, session):
+        quiz = session.driver
+        assert quiz.wait_ready(30.0)
+        assert quiz.gui["answer"].value == NO_ANSWER
+        assert quiz.submit(NO_ANSWER) is None and quiz.score.attempted == 0
+        assert "Choose a condition first" in quiz.gui["result"].content
+        assert "bit inclusion" in quiz.gui["answer"].options  # words, not identifiers
+        client.set_value(Q["answer"], "bit inclusion")
+        _wait(lambda: quiz.gui["answer"].value == "bit inclusion")
+        client.click(Q["submit"])
+        _wait(lambda: quiz.score.attempted == 1, timeout=30.0)
+        client.click(Q["new"])
+        _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        assert quiz.gui["answer"].value == NO_ANSWER
 
 
 # --------------------------------------------------------------------------- 7: words
 
 
 def test_conditions_are_shown_in_words() -> None:
-    with ExplorerApp(port=0, use_networks=False) as app:
-        client = HeadlessClient(app.port)
-        try:
-            (session,) = app.wait_for_sessions(1)
-            options = session.controls.condition.options
-            assert "bit inclusion" in options and "bit_inclusion" not in options
-            client.set_value(LABELS["condition"], "hard material")
-            _wait(lambda: session.view.settings.condition_name == "hard_material")
-            assert np.isfinite(session.view.frequencies_hz).all()
-        finally:
-            client.close()
+    with _tab(use_networks=False) as (client, session):
+        options = session.controls.condition.options
+        assert "bit inclusion" in options and "bit_inclusion" not in options
+        client.set_value(LABELS["condition"], "hard material")
+        _wait(lambda: session.view.settings.condition_name == "hard_material")
+        assert np.isfinite(session.view.frequencies_hz).all()
+
+
+def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
+    from augerviz.explorer.controls import MODE_HINTS
+    from augerviz.explorer.plots import foundation_cutoff_hz
+    from augerviz.explorer.scene import camera_framing
+
+    # The app's initial camera is the framing of the default 1 m auger, 0.3 m deep.
+    position, look_at = camera_framing(1.0, 0.3)
+    assert np.allclose(position, (-1.3, -1.7, 0.75)) and np.allclose(look_at, (0, 0, 0.05))
+    assert foundation_cutoff_hz(1333e3) == pytest.approx(93.6, abs=0.05)
+    with _tab(recordings_dir=RECORDINGS, use_networks=False) as (client, session):
+        assert MODE_HINTS["Explore"] in session.controls.mode_hint.content
+        assert session.plots.wait_idle(20.0)
+        data = session.plots.depth_plot.data
+        assert np.allclose(data[7], 93.6, atol=0.05)  # the dashed cut-off line
+        assert "cut-off √(κD/m)/2π = 93.6 Hz" in session.plots.depth_note.content
+        client.set_value(LABELS["mode"], "Replay")
+        _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+        assert MODE_HINTS["Replay"] in session.controls.mode_hint.content
+        client.set_value(R["recording"], JAM)
+        # The 3.75 m auger: the camera looks at the middle of the whole tube.
+        _wait(lambda: session.framed_length_m == 3.75, timeout=30.0)
+        depth = session.view.settings.depth_m
+        _wait(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
+        middle = (3.75 - depth) / 2.0 - depth / 2.0  # head above ground, bit below
+        assert session.client.camera.look_at[2] == pytest.approx(middle, abs=0.2)

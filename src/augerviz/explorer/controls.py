@@ -25,6 +25,7 @@ from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 
 __all__ = [
     "LABELS",
+    "MODE_HINTS",
     "Controls",
 ]
 
@@ -49,6 +50,17 @@ LABELS = {
     "sensor": "LDV spot (m)",
 }
 _STEP_M = 0.01
+#: One line per mode under the *Mode* dropdown, visible without hovering: what to do first.
+MODE_HINTS = {
+    "Explore": "Move *Drill depth* or impose a fault under *Imposed condition*: the readout "
+    "and the tube follow; the plots on the left are the paper's Fig. 11 and Fig. 13.",
+    "Synthetic": "A live sensor stream from these sliders runs through the monitoring "
+    "pipeline: impose a fault and watch the *Diagnostics* tab and the tube's colours.",
+    "Replay": "Pick a recording, press *Play* (try 50×) and follow the diagnosis in the "
+    "*Diagnostics* tab; the *Time* slider seeks.",
+    "Training": "A hidden case: study the *Spectrum* tab and the telemetry, choose *Your "
+    "diagnosis* and submit to see what gave it away.",
+}
 
 
 class Controls:
@@ -80,6 +92,8 @@ class Controls:
             "LDV + telemetry stream from these sliders through the whole monitoring pipeline. "
             "Replay: a recording through the pipeline. Training: diagnose a hidden scenario.",
         )
+        self.mode_hint = gui.add_markdown("")
+        self.show_mode_hint(str(self.mode.value))
         self.readout = gui.add_markdown("")
         #: GUI order just after the readout: where a mode's own folder goes.
         self.driver_order = float(self.readout.order) + 0.5
@@ -191,6 +205,12 @@ class Controls:
         with self.quiet():
             self._sync_ranges()
             self._sync_enabled()
+
+    def show_mode_hint(self, mode: str) -> None:
+        """The first-step line of ``mode`` (:data:`MODE_HINTS`; none for other modes)."""
+        hint = MODE_HINTS.get(mode)
+        self.mode_hint.content = f"<small>{hint}</small>" if hint else ""
+        self.mode_hint.visible = hint is not None
 
     # ------------------------------------------------------------------ reading
 

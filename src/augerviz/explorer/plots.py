@@ -20,6 +20,7 @@ creates its tab on first use (:mod:`augerviz.explorer.timeline`).
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -33,6 +34,7 @@ from augerviz.explorer.settings import Settings
 from augerviz.explorer.timeline import PLOT_PADDING, DiagnosisTimeline, SpectrumView
 from augerviz.models.faults import batch_frequencies_hz, beam_batch
 from augerviz.models.measurements import TABLE1
+from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = [
     "DepthSweep",
@@ -40,6 +42,7 @@ __all__ = [
     "LatestOnlyWorker",
     "PlotPanel",
     "depth_sweep",
+    "foundation_cutoff_hz",
     "jam_sensitivity",
 ]
 
@@ -91,6 +94,13 @@ def depth_sweep(settings: Settings, current_hz: ArrayLike | None = None, n: int 
         i = int(np.argmin(np.abs(grid - settings.depth_m)))
         current[i] = np.asarray(current_hz, float)[:2]
     return DepthSweep(grid, model, measured, current)
+
+
+def foundation_cutoff_hz(kd_n_per_m2: float, tube: AugerTube = DEFAULT_TUBE) -> float:
+    """``√(κD/m) / 2π``: the frequency of a rigid slice of tube on the Winkler foundation
+    alone. Deep in the ground the buried part of every mode rings near it, so the f vs depth
+    curves level off there (93.6 Hz for the paper's κD = 1333 kN/m²)."""
+    return math.sqrt(max(kd_n_per_m2, 0.0) / tube.mass_per_length_kg_per_m) / (2.0 * math.pi)
 
 
 @dataclass(frozen=True)
@@ -223,7 +233,7 @@ class PlotPanel:
         empty = (np.zeros(2), np.zeros(2))
         with self.panel.add_tab("f vs depth"):
             self.depth_plot = gui.add_uplot(
-                data=empty + (np.zeros(2),) * 5,
+                data=empty + (np.zeros(2),) * 6,
                 series=(
                     {"label": "depth (m)"},
                     _line("f1 model", _BLUE),
@@ -232,6 +242,7 @@ class PlotPanel:
                     _dots("f2 Table 1", _ORANGE),
                     _dots("f1 now", "#000000", 10.0),
                     _dots("f2 now", "#555555", 10.0),
+                    {**_line("foundation cut-off √(κD/m)/2π", "#7f7f7f", (6.0, 4.0)), "width": 1},
                 ),
                 title="Natural frequency vs drill depth (nominal, Fig. 11)",
                 scales={"x": {"time": False}},
@@ -282,8 +293,18 @@ class PlotPanel:
         with self._lock:
             # uPlot's auto-range breaks on the nan gaps of the point series: fix the y range
             # (rounded up, so it changes rarely: a new range rebuilds the chart).
+            cutoff = foundation_cutoff_hz(settings.kd_n_per_m2)
             top = _nice_top(
-                np.nanmax(np.concatenate([sweep.model_hz, sweep.measured_hz, sweep.current_hz]))
+                np.nanmax(
+                    np.concatenate(
+                        [
+                            sweep.model_hz.ravel(),
+                            sweep.measured_hz.ravel(),
+                            sweep.current_hz.ravel(),
+                            [cutoff],
+                        ]
+                    )
+                )
             )
             scales = {
                 "x": {"time": False, "range": (0.0, float(settings.length_m))},
@@ -299,10 +320,14 @@ class PlotPanel:
                 sweep.measured_hz[:, 1],
                 sweep.current_hz[:, 0],
                 sweep.current_hz[:, 1],
+                np.full(sweep.depth_m.size, cutoff),
             )
             n_meas = int(np.isfinite(sweep.measured_hz[:, 0]).sum())
             self.depth_note.content = (
                 f"L = {settings.length_m:.2f} m, κD = {settings.kd_n_per_m2 / 1e3:.0f} kN/m². "
+                f"Dashed: the foundation cut-off √(κD/m)/2π = {cutoff:.1f} Hz, where the "
+                "curves level off deep in the ground (the buried tube rings on the soil "
+                "alone; not a clipped plot). "
                 + (
                     f"{n_meas} Table 1 rows for this length."
                     if n_meas

@@ -100,9 +100,7 @@ class TrainingDriver:
     def start(self, session: ExplorerSession) -> None:
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
-        session.set_readout_subject(
-            "Nominal model at the scenario's depth and auger length (the condition is hidden)"
-        )
+        session.set_readout_subject("Nominal model at the scenario's depth (the answer is hidden)")
         if not self.gui:
             self._build(session)
         self.gui["folder"].visible = True

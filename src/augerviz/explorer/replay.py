@@ -58,11 +58,9 @@ REPLAY_LABELS = {
     "time": "Time (s)",
 }
 _NONE = "(no recordings)"
-#: The readout's header in Replay: the model drawn is not the diagnosis.
-READOUT_SUBJECT = (
-    "Nominal model at the recording's depth and auger length (the diagnosis is in the "
-    "Replay status below)"
-)
+#: The readout's header in Replay: the model drawn is not the diagnosis (that is in the
+#: Replay status).
+READOUT_SUBJECT = "Nominal model at the recording's depth"
 
 
 def list_recordings(directory: str | Path) -> list[Path]:

@@ -40,13 +40,30 @@ from augerviz.explorer.rig import (
 from augerviz.explorer.settings import Settings
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
-__all__ = ["Animator", "SceneLayout", "SessionScene"]
+__all__ = ["Animator", "SceneLayout", "SessionScene", "camera_framing"]
 
 _SOIL = (196, 164, 120)
 _HEAD = (60, 90, 135)
 _MAST = (95, 95, 100)
 _LDV = (40, 40, 45)
 _BEAM = (255, 30, 30)
+
+
+#: The app's initial camera (``ExplorerApp.start``), which frames the default 1 m auger 0.3 m
+#: deep; :func:`camera_framing` keeps its direction and scales it to other augers.
+_VIEW_POSITION = np.array([-1.3, -1.7, 0.75])
+_VIEW_LOOK_AT = np.array([0.0, 0.0, 0.05])
+
+
+def camera_framing(length_m: float, depth_m: float) -> tuple[NDArray[np.float64], ...]:
+    """``(position, look_at)`` of a camera that shows the whole tube, from the drill head
+    (``L − depth`` above ground) to the bit (``depth`` below): the initial view's direction,
+    looking at the tube's middle, its distance growing with the length beyond the 1 m auger
+    the initial view was chosen for (the tube then fills about 70 % of the view's height)."""
+    shift = np.array([0.0, 0.0, (length_m - 1.0) / 2.0 - (depth_m - 0.3)])
+    look_at = _VIEW_LOOK_AT + shift
+    scale = max(1.0, (length_m + 0.1) / 1.95)
+    return look_at + scale * (_VIEW_POSITION - _VIEW_LOOK_AT), look_at
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from augerviz.explorer.colours import imposed_probabilities, segment_colours
 from augerviz.explorer.controls import Controls
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
-from augerviz.explorer.scene import Animator, SceneLayout, SessionScene
+from augerviz.explorer.scene import Animator, SceneLayout, SessionScene, camera_framing
 from augerviz.explorer.settings import Settings, readout_markdown
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set
@@ -125,6 +125,10 @@ class ExplorerSession:
         self._physics_key: tuple[DrillState, Condition] | None = None
         self._plot_key: tuple[Any, ...] | None = None
         self.view: ModelView | None = None
+        #: The auger length the camera frames (the app's initial camera: the 1 m auger).
+        self.framed_length_m = 1.0
+        self._framing: tuple[Any, ...] | None = None
+        self._camera_hooked = False
         #: What the readout's header says it shows (``None``: the imposed condition).
         self.readout_subject: str | None = None
         self.model_version = 0
@@ -206,6 +210,8 @@ class ExplorerSession:
         self._physics_key = key
         view = ModelView(s, state, condition, freqs, nominal, modes, observed)
         self.scene.set_layout(self._layout(s))
+        if s.length_m != self.framed_length_m:
+            self.frame_camera(s.length_m, s.depth_m)
         self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
         self.scene.set_markers(s.condition_name, s.fault_location_m)
         self.view, self._display = view, s
@@ -227,6 +233,32 @@ class ExplorerSession:
             self._plot_key = plot_key
             self.plots.update(s, freqs)
         self.animator.redraw()
+
+    def frame_camera(self, length_m: float, depth_m: float) -> None:
+        """Point this browser's camera at the whole tube (after a length change: a 3.75 m
+        auger ran off the initial view). Before the browser has reported its camera, the
+        framing waits for it."""
+        self.framed_length_m = length_m
+        with self._count_lock:
+            hook, self._camera_hooked = not self._camera_hooked, True
+            self._framing = camera_framing(length_m, depth_m)
+        if hook:
+            self.client.camera.on_update(lambda _camera: self._apply_framing())
+        self._apply_framing()
+
+    def _apply_framing(self) -> None:
+        with self._count_lock:
+            framing, self._framing = self._framing, None
+        if framing is None:
+            return
+        position, look_at = framing
+        try:
+            self.client.camera.position = tuple(position)
+            self.client.camera.look_at = tuple(look_at)
+        except AssertionError:  # no camera from the browser yet: on its first update
+            with self._count_lock:
+                if self._framing is None:
+                    self._framing = framing
 
     def set_readout_subject(self, subject: str | None) -> None:
         """Say what the readout describes (a driven mode's model is not its diagnosis)."""
@@ -283,6 +315,7 @@ class ExplorerSession:
             if self.controls.mode.value != name:
                 with self.controls.quiet():
                     self.controls.mode.value = name
+            self.controls.show_mode_hint(name)
             try:
                 new.start(self)
             except Exception as exc:  # a failing mode must not take the session down
