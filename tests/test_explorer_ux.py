@@ -320,3 +320,9 @@ def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
         _wait(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
         middle = (3.75 - depth) / 2.0 - depth / 2.0  # head above ground, bit below
         assert session.client.camera.look_at[2] == pytest.approx(middle, abs=0.2)
+
+
+def test_an_empty_recordings_directory_is_explained_in_the_page(tmp_path: Path) -> None:
+    with _tab("Replay", recordings_dir=tmp_path, use_networks=False) as (_client, session):
+        status = session.driver.gui["status"].content
+        assert f"No recordings in `{tmp_path}`" in status and "--recordings DIR" in status

@@ -130,7 +130,8 @@ class ReplayDriver(PlayerDriver):
             self.gui["recording"] = gui.add_dropdown(
                 L["recording"],
                 (_NONE,),
-                hint="Recordings (*.h5) in recordings/, and the ones you uploaded.",
+                hint=f"Recordings (*.h5) in {self.context.recordings_dir}, the sessions "
+                f"saved in {self.context.save_dir}, and the ones you uploaded.",
             )
             self.gui["upload"] = gui.add_upload_button(
                 L["upload"],
@@ -379,7 +380,13 @@ class ReplayDriver(PlayerDriver):
             return
         source, player = self.source, self._player
         if source is None or player is None:
-            self.gui["status"].content = "No recording loaded: choose one or upload a file."
+            listed = self._paths or list_recordings(self.context.recordings_dir)
+            self.gui["status"].content = (
+                "No recording loaded: choose one or upload a file."
+                if listed
+                else f"No recordings in `{self.context.recordings_dir}`: upload a file, or "
+                "start `augerviz serve --recordings DIR` (or set `$AUGERVIZ_RECORDINGS`)."
+            )
             return
         info = source.info
         pos = player.position_s
