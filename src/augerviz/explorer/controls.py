@@ -21,11 +21,11 @@ from contextlib import contextmanager
 from typing import Any
 
 from augerviz.explorer.colours import legend_markdown
-from augerviz.explorer.settings import Settings
-from augerviz.models.faults import CONDITIONS
+from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 
 __all__ = [
     "LABELS",
+    "MODE_HINTS",
     "Controls",
 ]
 
@@ -50,6 +50,17 @@ LABELS = {
     "sensor": "LDV spot (m)",
 }
 _STEP_M = 0.01
+#: One line per mode under the *Mode* dropdown, visible without hovering: what to do first.
+MODE_HINTS = {
+    "Explore": "Move *Drill depth* or impose a fault under *Imposed condition*: the readout "
+    "and the tube follow; the plots on the left are the paper's Fig. 11 and Fig. 13.",
+    "Synthetic": "A live sensor stream from these sliders runs through the monitoring "
+    "pipeline: impose a fault and watch the *Diagnostics* tab and the tube's colours.",
+    "Replay": "Pick a recording, press *Play* (try 50×) and follow the diagnosis in the "
+    "*Diagnostics* tab; the *Time* slider seeks.",
+    "Training": "A hidden case: study the *Spectrum* tab and the telemetry, choose *Your "
+    "diagnosis* and submit to see what gave it away.",
+}
 
 
 class Controls:
@@ -81,6 +92,8 @@ class Controls:
             "LDV + telemetry stream from these sliders through the whole monitoring pipeline. "
             "Replay: a recording through the pipeline. Training: diagnose a hidden scenario.",
         )
+        self.mode_hint = gui.add_markdown("")
+        self.show_mode_hint(str(self.mode.value))
         self.readout = gui.add_markdown("")
         #: GUI order just after the readout: where a mode's own folder goes.
         self.driver_order = float(self.readout.order) + 0.5
@@ -116,7 +129,9 @@ class Controls:
             )
         with gui.add_folder("Imposed condition") as self.condition_folder:
             self.condition = gui.add_dropdown(
-                L["condition"], CONDITIONS, initial_value=s.condition_name
+                L["condition"],
+                tuple(CONDITION_WORDS.values()),
+                initial_value=CONDITION_WORDS[s.condition_name],
             )
             self.severity = gui.add_slider(L["severity"], 0.0, 1.0, 0.01, s.severity)
             self.location = gui.add_slider(
@@ -160,8 +175,12 @@ class Controls:
                 s.surface_m,
                 _STEP_M,
                 s.sensor_position_m,
-                hint="Laser spot of the three LDVs, metres from the drill head (above ground).",
+                hint="Laser spot of the three LDVs, metres from the drill head (above ground; "
+                "kept while the free length is shorter, and used at the free length).",
             )
+        #: The LDV spot the user chose: the slider shows (and the models use) it clamped to
+        #: the free length, and it comes back when the free length does.
+        self.sensor_choice_m = float(s.sensor_position_m)
 
         for handle in (
             self.kd,
@@ -174,9 +193,9 @@ class Controls:
             self.animate,
             self.ks,
             self.bs,
-            self.sensor,
         ):
             handle.on_update(self._changed)
+        self.sensor.on_update(self._sensor_changed)
         self.length.on_update(self._geometry_changed)
         self.depth.on_update(self._geometry_changed)
         self.condition.on_update(self._condition_changed)
@@ -186,6 +205,12 @@ class Controls:
         with self.quiet():
             self._sync_ranges()
             self._sync_enabled()
+
+    def show_mode_hint(self, mode: str) -> None:
+        """The first-step line of ``mode`` (:data:`MODE_HINTS`; none for other modes)."""
+        hint = MODE_HINTS.get(mode)
+        self.mode_hint.content = f"<small>{hint}</small>" if hint else ""
+        self.mode_hint.visible = hint is not None
 
     # ------------------------------------------------------------------ reading
 
@@ -198,7 +223,7 @@ class Controls:
             ks_n_per_m=float(self.ks.value) * 1e3,
             bs_nm_per_rad=float(self.bs.value),
             rpm=float(self.rpm.value),
-            condition_name=str(self.condition.value),
+            condition_name=condition_id(str(self.condition.value)),
             severity=float(self.severity.value),
             location_m=float(self.location.value),
             jam_strength=float(self.jam_strength.value),
@@ -207,7 +232,7 @@ class Controls:
             amplitude_m=float(self.amplitude.value) / 100.0,
             speed_hz=float(self.speed.value),
             animate=bool(self.animate.value),
-            sensor_position_m=float(self.sensor.value),
+            sensor_position_m=self.sensor_choice_m,
         )
 
     # ------------------------------------------------------------------ driven modes
@@ -256,6 +281,12 @@ class Controls:
         if not self._is_quiet():
             self._on_change()
 
+    def _sensor_changed(self, _event: object) -> None:
+        if self._is_quiet():
+            return
+        self.sensor_choice_m = float(self.sensor.value)
+        self._on_change()
+
     def _geometry_changed(self, _event: object) -> None:
         if self._is_quiet():
             return
@@ -275,7 +306,7 @@ class Controls:
         if self._is_quiet():
             return
         with self.quiet():
-            if self.condition.value != "jamming":
+            if condition_id(str(self.condition.value)) != "jamming":
                 self.condition.value = "jamming"
             self._sync_enabled()
         self._on_change()
@@ -295,11 +326,12 @@ class Controls:
             slider.max = max(round(length, 2), round(surface, 2) + _STEP_M)
             slider.value = min(max(float(slider.value), surface), length)
         self.sensor.max = max(round(surface, 2), _STEP_M)
-        if self.sensor.value > surface:
-            self.sensor.value = round(surface, 2)
+        shown = min(self.sensor_choice_m, round(surface, 2))
+        if self.sensor.value != shown:
+            self.sensor.value = shown
 
     def _sync_enabled(self) -> None:
-        name = self.condition.value
+        name = condition_id(str(self.condition.value))
         depth = float(self.depth.value)
         self.severity.disabled = name in ("nominal", "jamming")
         self.location.disabled = name != "binding" or depth <= 0

@@ -55,6 +55,9 @@ REPLAY_LABELS = {
     "time": "Time (s)",
 }
 _NONE = "(no recordings)"
+#: The readout's header in Replay: the model drawn is not the diagnosis (that is in the
+#: Replay status).
+READOUT_SUBJECT = "Nominal model at the recording's depth"
 
 
 def list_recordings(directory: str | Path) -> list[Path]:
@@ -101,6 +104,7 @@ class ReplayDriver(PlayerDriver):
     def start(self, session: ExplorerSession) -> None:
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
+        session.set_readout_subject(READOUT_SUBJECT)
         if not self.gui:
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
@@ -126,6 +130,8 @@ class ReplayDriver(PlayerDriver):
             self._resume_s = player.position_s
             player.stop()
         self._hide_folder()
+        if self._session is not None:
+            self._session.set_readout_subject(None)
 
     def close(self) -> None:
         self.intake.close()
@@ -140,7 +146,8 @@ class ReplayDriver(PlayerDriver):
             self.gui["recording"] = gui.add_dropdown(
                 L["recording"],
                 (_NONE,),
-                hint="Recordings (*.h5) in recordings/, and the ones you uploaded.",
+                hint=f"Recordings (*.h5) in {self.context.recordings_dir}, the sessions "
+                f"saved in {self.context.save_dir}, and the ones you uploaded.",
             )
             self.gui["upload"] = gui.add_upload_button(
                 L["upload"],
@@ -190,6 +197,9 @@ class ReplayDriver(PlayerDriver):
     def refresh(self) -> None:
         """Re-list ``recordings/`` (a saved synthetic session appears), keep the choice."""
         paths = {p.name: p for p in list_recordings(self.context.recordings_dir)}
+        saved = self.context.save_dir
+        if saved.resolve() != self.context.recordings_dir.resolve():
+            paths.update({f"saved: {p.name}": p for p in list_recordings(saved)})
         given = self.context.recording
         if given is not None and given.resolve() not in {p.resolve() for p in paths.values()}:
             paths[str(given)] = given
@@ -357,7 +367,7 @@ class ReplayDriver(PlayerDriver):
         if state == "error":
             self._notify_error("Replay stopped", detail)
         if state == "opened" and self.feed is not None and self._player is not None:
-            self.feed.reset(after_s=self._player.position_s, counts=False)
+            self.feed.reset(after_s=self._player.position_s)
         if self.feed is not None:
             self.feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):
@@ -378,7 +388,13 @@ class ReplayDriver(PlayerDriver):
             return
         source, player = self.source, self._player
         if source is None or player is None:
-            self.gui["status"].content = "No recording loaded: choose one or upload a file."
+            listed = self._paths or list_recordings(self.context.recordings_dir)
+            self.gui["status"].content = (
+                "No recording loaded: choose one or upload a file."
+                if listed
+                else f"No recordings in `{self.context.recordings_dir}`: upload a file, or "
+                "start `augerviz serve --recordings DIR` (or set `$AUGERVIZ_RECORDINGS`)."
+            )
             return
         info = source.info
         pos = player.position_s
