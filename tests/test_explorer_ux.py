@@ -84,7 +84,10 @@ def test_the_bundled_recordings_are_found_from_another_directory(
     with ExplorerApp(port=0, use_networks=False) as app:
         assert app.context.recordings_dir == RECORDINGS
         note = app.directories_note()
-        assert note[0] == f"serving 4 recording(s) from {RECORDINGS}"
+        assert (
+            note[0]
+            == f"serving {len(list(RECORDINGS.glob('*.h5')))} recording(s) from {RECORDINGS}"
+        )
         assert note[-1] == f"saved sessions go to {sessions}"
         client = HeadlessClient(app.port)
         try:
@@ -149,7 +152,8 @@ def test_serve_from_another_directory_says_what_it_serves(tmp_path: Path) -> Non
             if "augerviz explorer: http://" in line or not line:
                 break
         text = "".join(lines)
-        assert f"serving 4 recording(s) from {RECORDINGS}\n" in text, text
+        count = len(list(RECORDINGS.glob("*.h5")))
+        assert f"serving {count} recording(s) from {RECORDINGS}\n" in text, text
         assert f"preselected recording {RECORDINGS / JAM}\n" in text
         assert f"saved sessions go to {tmp_path}\n" in text
         proc.send_signal(signal.SIGINT)
@@ -257,7 +261,13 @@ def test_the_explanation_quotes_the_table_the_trainee_sees() -> None:
     assert int(m[3]) == sum(q > float(m[1]) + 7.0 for q in after)
     # Columns never run together: every cell is padded apart.
     assert re.search(r"\d \| +\d", table) and not re.search(r"\d\|\d", table)
-    # The picker fell back to a gear harmonic for f2 in the first window: said so.
+    # The default identification finds f2 in both windows: no fallback to speak of.
+    assert all(w.pick.modes[1].chosen_by != "nearest_harmonic" for w in run.windows)
+    assert "not found" not in text
+    # The paper's picker fell back to a gear harmonic for f2 in the first window: said so.
+    paper = run_case(run.case, method="paper")
+    assert paper.windows[0].pick.modes[1].chosen_by == "nearest_harmonic"
+    text = explain(paper)
     assert "f2 was not found in the window 0–20 s" in text
     assert "gear-mesh harmonic at 150.0 Hz (5 × 30.0 Hz)" in text
     assert "f2 stayed" not in text and "f2 rose" not in text

@@ -20,6 +20,7 @@ import numpy as np
 from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
+from augerviz.signals.identification import DEFAULT_METHOD
 from augerviz.simulation.scenarios import FaultEpisode, Scenario
 from augerviz.simulation.synthesis import SignalSynthesizer, TelemetryRow
 
@@ -138,11 +139,14 @@ class QuizRun:
         )
 
 
-def run_case(case: QuizCase, networks: tuple[Any, Any] | None = None) -> QuizRun:
-    """All of the case's blocks through the pipeline, as fast as possible (~0.5 s)."""
+def run_case(
+    case: QuizCase, networks: tuple[Any, Any] | None = None, method: str = DEFAULT_METHOD
+) -> QuizRun:
+    """All of the case's blocks through the pipeline, as fast as possible (~0.5 s);
+    ``method`` is the identification method (``"paper"``: the paper's picker)."""
     synth = SignalSynthesizer(case.scenario)
     source = SyntheticSource(synth, n_blocks=synth.n_blocks())
-    pipeline = Pipeline.for_source(source, networks=networks)
+    pipeline = Pipeline.for_source(source, networks=networks, method=method)
     events: list[Diagnostic] = []
     windows: list[Any] = []
     for chunk in source.chunks():
