@@ -260,3 +260,14 @@ def test_import_refuses_a_slow_rate_before_writing(
     )  # fmt: skip
     assert "sample rate = 1 Hz cannot hold the analysis band 1–60 Hz" in err
     assert not (tmp_path / "o.h5").exists()
+
+
+def test_an_output_in_a_missing_directory_is_named(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    scenario = tmp_path / "s.json"
+    scenario.write_text(json.dumps(SCENARIO))
+    out = tmp_path / "absent" / "o.h5"
+    err = one_line(capsys, "simulate", str(scenario), "-o", str(out))
+    assert err == f"augerviz simulate: error: {out}: the directory {out.parent} does not exist\n"
+    assert "is a directory" in one_line(capsys, "simulate", str(scenario), "-o", str(tmp_path))
