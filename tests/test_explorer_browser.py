@@ -73,6 +73,38 @@ def _received(page) -> int:
     return int(m[1]) if m else -1
 
 
+def _changed_pixels(a: bytes, b: bytes) -> int:
+    import io
+
+    from PIL import Image
+
+    pa = np.asarray(Image.open(io.BytesIO(a)).convert("RGB"), dtype=int)
+    pb = np.asarray(Image.open(io.BytesIO(b)).convert("RGB"), dtype=int)
+    return int((np.abs(pa - pb).sum(axis=2) > 30).sum())
+
+
+def _sees_the_tube_move(page, session) -> None:
+    """Mode 1 at 10 cm, no spin, 0.25 Hz: canvas pictures 1 s (a quarter period) apart
+    differ in the tube's region (the 3D view; nothing else in it moves)."""
+    c = session.controls
+    c.rpm.value, c.amplitude.value, c.speed.value = 0.0, 10.0, 0.25
+    session.client.camera.position = (-1.0, -1.3, 0.2)
+    session.client.camera.look_at = (0.0, 0.0, 0.2)
+    canvas = page.locator("canvas").first
+    page.wait_for_timeout(500)
+    changed, end = 0, time.monotonic() + 20.0
+    frames0, sends0 = session.scene.frame_count, session.scene.geometry_sends
+    while time.monotonic() < end:
+        first = canvas.screenshot()
+        page.wait_for_timeout(1000)
+        changed = _changed_pixels(first, canvas.screenshot())
+        if changed > 200:
+            break
+    assert changed > 200, changed
+    assert session.scene.frame_count > frames0
+    assert session.scene.geometry_sends == sends0  # the frames were bone poses only
+
+
 def test_explorer_in_the_browser() -> None:
     """Explore (depth slider → readout), then Replay a recording (timeline grows, the tube
     is coloured by the diagnosis), then a corrupt upload (error notification)."""
@@ -117,6 +149,10 @@ def test_explorer_in_the_browser() -> None:
                 (session,) = app.sessions.values()
                 assert session.controls.depth.value == pytest.approx(0.55)
                 assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page.inner_text("body"))
+
+                # The tube animates from bone poses alone (the geometry was sent once):
+                # two pictures a quarter period apart differ where the tube is.
+                _sees_the_tube_move(page, session)
 
                 # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
                 # browser action slow: stand the drawing still for the rest.

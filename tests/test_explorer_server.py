@@ -47,18 +47,33 @@ _CAMERA = {
 }
 
 
+#: Scene node properties that are geometry (arrays of the vertex count).
+GEOMETRY_PROPS = frozenset({"vertices", "faces", "skin_weights", "skin_indices"})
+#: Messages that create a mesh node (geometry included).
+MESH_MESSAGES = frozenset({"MeshMessage", "SkinnedMeshMessage"})
+TUBE_SEGMENT = "/auger/tube/s00"
+
+
 class HeadlessClient:
     """A viser websocket client in a background thread: records the GUI elements it is
-    sent (label → uuid), the notifications it is shown (title, body), and counts vertex
-    updates per scene node. It can move sliders, click buttons and upload files."""
+    sent (label → uuid), the notifications it is shown (title, body), and counts per scene
+    node the animation updates (vertex arrays or bone poses: ``frame_updates``) and the
+    geometry sent (mesh creations and geometry property updates: ``geometry``, with the
+    bytes of the windows that carried it in ``geometry_bytes``). It can move sliders, click
+    buttons and upload files."""
 
     def __init__(self, port: int) -> None:
         self.port = port
         self.gui: dict[str, str] = {}
         self.notifications: list[tuple[str, str]] = []
         self.vertex_updates: Counter[str] = Counter()
+        self.bone_updates: Counter[str] = Counter()
+        self.frame_updates: Counter[str] = Counter()
+        self.geometry: Counter[str] = Counter()
+        self.geometry_bytes = 0
         self.update_times: list[float] = []
         self.bytes = 0
+        self.local_port = 0
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
         self._closed = asyncio.Event()
@@ -80,6 +95,7 @@ class HeadlessClient:
             max_size=None,
         ) as ws:
             self._ws = ws
+            self.local_port = int(ws.local_address[1])
             await ws.send(msgspec.msgpack.encode(_CAMERA))
             self._ready.set()
             receiver = asyncio.ensure_future(self._receive(ws))
@@ -95,16 +111,33 @@ class HeadlessClient:
             n_comp = int.from_bytes(data[8:16], "little")
             inner = zstd.decompress(data[16 : 16 + n_comp], max_output_size=n_inner)
             now = time.perf_counter()
+            carried_geometry = False
             for msg in msgspec.msgpack.decode(inner)["messages"]:
                 kind = msg["type"]
-                if kind == "SceneNodeUpdateMessage" and "vertices" in msg["updates"]:
-                    self.vertex_updates[msg["name"]] += 1
-                    if msg["name"].endswith("s00"):
-                        self.update_times.append(now)
+                frame = False
+                if kind == "SceneNodeUpdateMessage":
+                    if "vertices" in msg["updates"]:
+                        self.vertex_updates[msg["name"]] += 1
+                        frame = True
+                    if GEOMETRY_PROPS & msg["updates"].keys():
+                        self.geometry[msg["name"]] += 1
+                        carried_geometry = True
+                elif kind in MESH_MESSAGES:
+                    self.geometry[msg["name"]] += 1
+                    carried_geometry = True
+                elif kind == "SetBonePositionMessage":
+                    self.bone_updates[msg["name"]] += 1
+                    frame = True
                 elif kind.startswith("Gui") and "label" in msg.get("props", {}):
                     self.gui[msg["props"]["label"]] = msg["uuid"]
                 elif kind == "NotificationShowMessage":
                     self.notifications.append((msg["props"]["title"], msg["props"]["body"]))
+                if frame:
+                    self.frame_updates[msg["name"]] += 1
+                    if msg["name"] == TUBE_SEGMENT:
+                        self.update_times.append(now)
+            if carried_geometry:
+                self.geometry_bytes += len(data)
 
     def wait_for_gui(self, label: str, timeout: float = 10.0) -> str:
         end = time.monotonic() + timeout
@@ -173,6 +206,60 @@ class HeadlessClient:
     def close(self) -> None:
         self._loop.call_soon_threadsafe(self._closed.set)
         self._thread.join(5.0)
+
+
+class _MeteredTransport:
+    """A transport that counts what is written through it (everything else forwarded)."""
+
+    def __init__(self, transport: Any, meter: SocketMeter, key: int) -> None:
+        self._transport, self._meter, self._key = transport, meter, key
+
+    def write(self, data: bytes) -> None:
+        self._meter.add(self._key, len(data))
+        self._transport.write(data)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._transport, name)
+
+
+class SocketMeter:
+    """Bytes the server writes to each websocket, counted at the TCP transport (frames with
+    their headers), by the client's port (``HeadlessClient.local_port``). A context manager:
+    it wraps the transport of every server connection that sends while it is active."""
+
+    def __init__(self) -> None:
+        self.bytes: Counter[int] = Counter()
+        self._lock = threading.Lock()
+        self._original: Any = None
+
+    def add(self, key: int, n: int) -> None:
+        with self._lock:
+            self.bytes[key] += n
+
+    def of(self, client: HeadlessClient) -> int:
+        with self._lock:
+            return self.bytes[client.local_port]
+
+    def __enter__(self) -> SocketMeter:
+        from websockets.asyncio.server import ServerConnection
+
+        original = self._original = ServerConnection.send_data
+        meter = self
+
+        def send_data(connection: Any) -> None:
+            transport = connection.transport
+            if not isinstance(transport, _MeteredTransport):
+                port = int(connection.remote_address[1])
+                connection.transport = _MeteredTransport(transport, meter, port)
+            original(connection)
+
+        ServerConnection.send_data = send_data  # type: ignore[method-assign]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        from websockets.asyncio.server import ServerConnection
+
+        ServerConnection.send_data = self._original  # type: ignore[method-assign]
 
 
 def _wait(predicate: Any, timeout: float = 10.0) -> None:
@@ -246,8 +333,8 @@ def test_two_sessions_keep_separate_state(app: ExplorerApp) -> None:
         assert _f1(session_b) == f1_b
         # Both keep animating on their own.
         time.sleep(0.5)
-        assert a.vertex_updates["/auger/tube/s00"] > 5
-        assert b.vertex_updates["/auger/tube/s00"] > 5
+        assert a.frame_updates[TUBE_SEGMENT] > 5
+        assert b.frame_updates[TUBE_SEGMENT] > 5
     finally:
         a.close()
         b.close()
@@ -292,7 +379,7 @@ def test_length_change_rebuilds_the_tube_and_clamps_depth(app: ExplorerApp) -> N
         assert session.view.state.depth_m == pytest.approx(1.0)
         assert session.error is None
         time.sleep(0.2)
-        assert client.vertex_updates["/auger/tube/s00"] > 0
+        assert client.frame_updates[TUBE_SEGMENT] > 0
     finally:
         client.close()
 
@@ -462,7 +549,7 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
             _wait(lambda: replay.label == "uploaded: mine.h5", timeout=30.0)
             assert replay.source.path.parent != tmp_path
             # The server keeps serving: the session animates, a new client works.
-            frames = a.vertex_updates["/auger/tube/s00"]
+            frames = a.frame_updates[TUBE_SEGMENT]
             b = HeadlessClient(app.port)
             try:
                 sb = next(s for s in app.wait_for_sessions(2) if s is not session)
@@ -472,7 +559,7 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
                 assert not b.notifications
             finally:
                 b.close()
-            _wait(lambda: a.vertex_updates["/auger/tube/s00"] > frames + 5, timeout=30.0)
+            _wait(lambda: a.frame_updates[TUBE_SEGMENT] > frames + 5, timeout=30.0)
         finally:
             a.close()
     assert sorted(p.name for p in tmp_path.iterdir()) == before

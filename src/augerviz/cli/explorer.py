@@ -36,6 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="directory listed by the Replay mode and receiving saved synthetic sessions "
         "(default: recordings)",
     )
+    p.add_argument(
+        "--scores",
+        type=Path,
+        metavar="FILE",
+        help="append one JSON line per answered Training case (time, session, name, case, "
+        "guess, truth, correct, running score) to FILE, e.g. scores.jsonl",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
     p.set_defaults(handler=_serve)
@@ -56,7 +63,11 @@ def _serve(args: argparse.Namespace) -> int:
     from augerviz.explorer.app import ExplorerApp
 
     app = ExplorerApp(
-        args.host, args.port, recording=args.recording, recordings_dir=args.recordings
+        args.host,
+        args.port,
+        recording=args.recording,
+        recordings_dir=args.recordings,
+        scores=args.scores,
     )
     app.serve_forever()  # prints the URL; returns after Ctrl-C
     return 0

@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 from augerviz.errors import InputError
 from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
-from augerviz.explorer.quiz import TrainingDriver
+from augerviz.explorer.quiz import ScoreLog, TrainingDriver
 from augerviz.explorer.replay import ReplayDriver
 from augerviz.explorer.session import (
     DEFAULT_FRAME_RATE_HZ,
@@ -82,14 +82,17 @@ __all__ = [
 ]
 
 
-def default_drivers(context: StreamContext | None = None) -> dict[str, DriverFactory]:
-    """The four modes, sharing ``context`` (recordings directory, networks)."""
+def default_drivers(
+    context: StreamContext | None = None, scores: ScoreLog | None = None
+) -> dict[str, DriverFactory]:
+    """The four modes, sharing ``context`` (recordings directory, networks) and the Training
+    answers' ``scores`` log."""
     ctx = context or StreamContext()
     return {
         "Explore": ExploreDriver,
         "Synthetic": partial(SyntheticDriver, ctx),
         "Replay": partial(ReplayDriver, ctx),
-        "Training": partial(TrainingDriver, ctx),
+        "Training": partial(TrainingDriver, ctx, scores=scores),
     }
 
 
@@ -101,7 +104,8 @@ class ExplorerApp:
     and receives saved synthetic sessions; ``recording`` (``augerviz serve --recording``) is
     preselected there and makes Replay the mode a new tab starts in (unless
     ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
-    trained networks (they load once, on first use, from ``assets/``).
+    trained networks (they load once, on first use, from ``assets/``). ``scores``
+    (``augerviz serve --scores``) appends every answered Training case to a JSON-lines file.
     """
 
     def __init__(
@@ -118,14 +122,16 @@ class ExplorerApp:
         recordings_dir: str | Path = "recordings",
         initial_mode: str | None = None,
         use_networks: bool = True,
+        scores: str | Path | None = None,
     ) -> None:
         if recording is not None and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
         self.host, self._port = host, port
         self.recording = None if recording is None else Path(recording)
         self.context = StreamContext(Path(recordings_dir), self.recording, use_networks)
+        self.scores = None if scores is None else ScoreLog(scores)
         self.drivers: dict[str, DriverFactory] = (
-            default_drivers(self.context) if drivers is None else dict(drivers)
+            default_drivers(self.context, self.scores) if drivers is None else dict(drivers)
         )
         if not self.drivers:
             raise InputError("drivers: at least one mode is needed")

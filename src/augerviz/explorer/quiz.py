@@ -7,17 +7,24 @@ values and the drill animated at the telemetry's depth and rotation — not the 
 diagnosis or the fault colours. The trainee picks a condition and submits; the app reveals
 the truth, explains the signature that gave it away
 (:func:`~augerviz.explorer.quiz_cases.explain`), shows the pipeline's diagnostics and colours,
-and keeps a running score per session (:class:`QuizScore`).
+and keeps a running score per session (:class:`QuizScore`). With a :class:`ScoreLog`
+(``augerviz serve --scores scores.jsonl``) every answer is also appended to a JSON-lines file
+the instructor reads (:class:`ScoreEvent`).
 """
 
 from __future__ import annotations
 
+import json
+import os
 import threading
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from augerviz.errors import InputError
 from augerviz.explorer.quiz_cases import (
     ONSET_S,
     QUIZ_DURATION_S,
@@ -41,6 +48,8 @@ __all__ = [
     "QuizOutcome",
     "QuizRun",
     "QuizScore",
+    "ScoreEvent",
+    "ScoreLog",
     "TrainingDriver",
     "draw_case",
     "explain",
@@ -48,7 +57,12 @@ __all__ = [
     "run_case",
 ]
 
-QUIZ_LABELS = {"answer": "Your diagnosis", "submit": "Submit answer", "new": "New scenario"}
+QUIZ_LABELS = {
+    "name": "Your name",
+    "answer": "Your diagnosis",
+    "submit": "Submit answer",
+    "new": "New scenario",
+}
 
 
 @dataclass
@@ -67,6 +81,53 @@ class QuizScore:
 
 
 @dataclass(frozen=True)
+class ScoreEvent:
+    """One answered case, as a line of the scores log: when (UTC, ISO 8601), which browser
+    (``session``: the server's client id, unique while it runs) and trainee (``name`` as
+    typed, may be empty), the case number in that session, the guess and the truth, and the
+    session's running score after it (``score`` correct of ``answered``)."""
+
+    time: str
+    session: int
+    name: str
+    case: int
+    guess: str
+    truth: str
+    correct: bool
+    score: int
+    answered: int
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), ensure_ascii=False)
+
+
+class ScoreLog:
+    """Appends :class:`ScoreEvent` s to a JSON-lines file, one line per answer, from any
+    number of sessions: each line is one ``write`` on a file opened with ``O_APPEND`` (the
+    kernel places it whole at the end), under a lock, then ``fsync`` ed; never rewritten."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise InputError(f"scores log {str(self.path)!r}: no such directory")
+        if self.path.is_dir():
+            raise InputError(f"scores log {str(self.path)!r}: is a directory")
+        self._lock = threading.Lock()
+
+    def append(self, event: ScoreEvent) -> None:
+        line = (event.to_json() + "\n").encode("utf-8")
+        with self._lock:
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            try:
+                written = os.write(fd, line)
+                if written != len(line):  # a full disk: say so rather than tear the line
+                    raise OSError(f"scores log {self.path}: wrote {written} of {len(line)} bytes")
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+
+
+@dataclass(frozen=True)
 class QuizOutcome:
     answer: str
     correct: bool
@@ -79,8 +140,11 @@ class QuizOutcome:
 class TrainingDriver:
     """Training mode of one session (see the module docstring)."""
 
-    def __init__(self, context: StreamContext, seed: int | None = None) -> None:
+    def __init__(
+        self, context: StreamContext, seed: int | None = None, scores: ScoreLog | None = None
+    ) -> None:
         self.context = context
+        self.scores = scores
         self.rng = np.random.default_rng(seed)
         self.score = QuizScore()
         self.run: QuizRun | None = None
@@ -118,6 +182,7 @@ class TrainingDriver:
         gui, L = session.client.gui, QUIZ_LABELS
         with gui.add_folder("Training", order=session.controls.driver_order) as folder:
             self.gui["folder"] = folder
+            self.gui["name"] = gui.add_text(L["name"], initial_value="")
             self.gui["question"] = gui.add_markdown("")
             self.gui["answer"] = gui.add_dropdown(L["answer"], CONDITIONS, initial_value="nominal")
             self.gui["submit"] = gui.add_button(L["submit"], icon="check", disabled=True)
@@ -219,6 +284,7 @@ class TrainingDriver:
             self.answered = True
         right = answer == run.case.condition
         self.score.record(right)
+        self._log(run, answer, right)
         outcome = QuizOutcome(answer, right, explain(run))
         if self._session is not None:
             self._reveal_plots()
@@ -228,6 +294,26 @@ class TrainingDriver:
             self.gui["result"].content = self._result_markdown(outcome)
             self.gui["score"].content = str(self.score)
         return outcome
+
+    def _log(self, run: QuizRun, answer: str, right: bool) -> None:
+        if self.scores is None:
+            return
+        event = ScoreEvent(
+            time=datetime.now(UTC).isoformat(timespec="seconds"),
+            session=-1 if self._session is None else int(self._session.client_id),
+            name=str(self.gui["name"].value).strip() if self.gui else "",
+            case=run.case.number,
+            guess=answer,
+            truth=run.case.condition,
+            correct=right,
+            score=self.score.correct,
+            answered=self.score.attempted,
+        )
+        try:
+            self.scores.append(event)
+        except OSError as exc:  # the trainee's answer still counts; the instructor is told
+            if self._session is not None:
+                self._session.notify("Score not logged", str(exc), error=True)
 
     def _result_markdown(self, outcome: QuizOutcome) -> str:
         run = self.run

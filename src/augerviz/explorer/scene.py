@@ -3,7 +3,9 @@
 Scene tree (world ``z`` up, ground surface at ``z = 0``, see :mod:`augerviz.explorer.mesh`)::
 
     /auger               frame at (0, 0, L − depth): the tube frame, moves with the depth
-      /tube/s00 … s23    tube segments (one colour each, vertices animated)
+      /tube              frame turned by the spin angle about the tube axis
+        /s00 … s23       tube segments: skinned meshes, one colour each (see
+                         :mod:`augerviz.explorer.skinning`)
       /head              drill head housing and carriage
       /ldv               frame at the laser spot: three LDV heads and their beams
       /markers/jam       ring at the fault location L′ (jamming, binding)
@@ -11,7 +13,10 @@ Scene tree (world ``z`` up, ground surface at ``z = 0``, see :mod:`augerviz.expl
     /ground/soil, /ground/plug   cut-away ground with the bore hole
     /rig/mast            the platform's mast
 
-The animation fast path only assigns ``handle.vertices`` of the tube segments.
+The geometry goes to the browser when the auger length changes; the mode shape, as skin
+weights, when it changes (by more than :data:`~augerviz.explorer.skinning.REWEIGHT_TOLERANCE`
+of the amplitude). A frame of the animation is one bone translation per segment and the
+spin of ``/auger/tube``: a few hundred bytes, whatever the tube's vertex count.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY
-from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh, deform
+from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh
 from augerviz.explorer.rig import (
     bit_marker,
     ground_pieces,
@@ -38,6 +43,13 @@ from augerviz.explorer.rig import (
     mast_piece,
 )
 from augerviz.explorer.settings import Settings
+from augerviz.explorer.skinning import (
+    N_BONES,
+    bone_translation,
+    mode_weights,
+    needs_reweight,
+    spin_wxyz,
+)
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = ["Animator", "SceneLayout", "SessionScene"]
@@ -77,13 +89,19 @@ class SessionScene:
         self._lock = threading.RLock()
         self._layout = layout
         self._tube_handles: list[Any] = []
-        self._shape = np.zeros(0, np.float32)
+        self._weights: NDArray[np.float64] | None = None  # (V, 2) as sent
+        self._pending: NDArray[np.float64] | None = None  # (V, 2) to send with the next build
+        self._built = False
+        self._bone = np.zeros(3)
+        self._angle = 0.0
         self._colours = np.zeros((0, 3), np.uint8)
         self._plug: Any = None
         self.frame_count = 0
         self.frame_cpu_s = 0.0
+        self.geometry_sends = 0
 
         self._frame = scene.add_frame("/auger", show_axes=False)
+        self._spin = scene.add_frame("/auger/tube", show_axes=False)
         self._head = self._add("/auger/head", head_piece(), _HEAD)
         self._ldv_frame = scene.add_frame("/auger/ldv", show_axes=False)
         boxes, beams = ldv_pieces(0.0, tube)
@@ -112,35 +130,60 @@ class SessionScene:
         )
 
     def _build_length(self, layout: SceneLayout) -> None:
-        """Tube, mast and soil for the auger length (the slow path)."""
+        """Tube, mast and soil for the auger length (the slow path). The tube's segments are
+        sent with the next mode shape (:meth:`set_mode_shape`), so that a length change sends
+        its geometry once, weights included."""
         mesh = auger_mesh(layout.length_m, self._tube, self._resolution)
-        rest = mesh.rest_vertices.astype(np.float32)
         with self._lock:
             for h in self._tube_handles:
                 h.remove()
-            colours = self._colours if len(self._colours) == mesh.n_segments else None
+            self._tube_handles = []
+            if len(self._colours) != mesh.n_segments:
+                self._colours = np.tile(np.asarray(NEUTRAL_GREY, np.uint8), (mesh.n_segments, 1))
             self._mesh: AugerMesh = mesh
-            self._rest = rest
+            self._rest = mesh.rest_vertices.astype(np.float32)
             self._z = mesh.z_of_vertex
             self._slices = [mesh.segment_slice(i) for i in range(mesh.n_segments)]
-            self._shape = np.zeros(mesh.vertex_count, np.float32)
-            self._tube_handles = [
-                self._scene.add_mesh_simple(
-                    f"/auger/tube/s{i:02d}",
-                    rest[sl],
-                    mesh.segment_faces[i].astype(np.uint32),
-                    color=NEUTRAL_GREY if colours is None else tuple(int(c) for c in colours[i]),
-                    cast_shadow=False,
-                    receive_shadow=False,
-                )
-                for i, sl in enumerate(self._slices)
-            ]
-            if colours is None:
-                self._colours = np.tile(np.asarray(NEUTRAL_GREY, np.uint8), (mesh.n_segments, 1))
+            self._weights = None
+            self._built = False
         self._add("/rig/mast", mast_piece(layout.length_m), _MAST)
         soil = ground_pieces(layout.depth_m, layout.length_m, self._tube)["soil"]
         self._add("/ground/soil", soil, _SOIL, flat_shading=True)
         self._bit.position = (0.0, 0.0, -layout.length_m)
+
+    def _build_tube(self, weights: NDArray[np.float64]) -> None:
+        """Send the tube's segments as skinned meshes with ``weights`` (lock held)."""
+        mesh, bind = self._mesh, np.zeros((N_BONES, 3))
+        identity = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (N_BONES, 1))
+        self._tube_handles = [
+            self._scene.add_mesh_skinned(
+                f"/auger/tube/s{i:02d}",
+                self._rest[sl],
+                mesh.segment_faces[i].astype(np.uint32),
+                bone_wxyzs=identity,
+                bone_positions=bind,
+                skin_weights=weights[sl],
+                color=tuple(int(c) for c in self._colours[i]),
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            for i, sl in enumerate(self._slices)
+        ]
+        self._weights, self._built = weights, True
+        self._bone = np.zeros(3)
+        self.geometry_sends += 1
+
+    def _send_weights(self, weights: NDArray[np.float64]) -> None:
+        """New skin weights for the built segments, in the order of the influences viser
+        sent (its top four by weight at creation; the unused slots stay 0) (lock held)."""
+        for handle, sl in zip(self._tube_handles, self._slices, strict=True):
+            indices = np.asarray(handle.skin_indices, np.int64)
+            top = np.zeros(indices.shape, np.float32)
+            top[:, :N_BONES] = np.take_along_axis(weights[sl], indices[:, :N_BONES], axis=1)
+            handle.skin_weights = top
+        self._weights = weights
+        self._bone = np.full(3, np.nan)  # the browser rebinds the skeleton: pose it again
+        self.geometry_sends += 1
 
     def _place(self, layout: SceneLayout) -> None:
         """Depth and LDV spot (the fast path: positions and the small plug)."""
@@ -181,11 +224,9 @@ class SessionScene:
     def set_segment_colours(self, colours: ArrayLike) -> None:
         c = np.asarray(colours, np.uint8)
         with self._lock:
-            if c.shape != (len(self._tube_handles), 3):
-                raise ValueError(
-                    f"colours of shape {c.shape} for {len(self._tube_handles)} segments"
-                )
-            for handle, rgb in zip(self._tube_handles, c, strict=True):
+            if c.shape != (self._mesh.n_segments, 3):
+                raise ValueError(f"colours of shape {c.shape} for {self._mesh.n_segments} segments")
+            for handle, rgb in zip(self._tube_handles, c, strict=False):
                 handle.color = (int(rgb[0]), int(rgb[1]), int(rgb[2]))
             self._colours = c.copy()
 
@@ -201,26 +242,65 @@ class SessionScene:
 
     def set_mode_shape(self, z_m: ArrayLike, shape: ArrayLike) -> None:
         """The drawn mode: ``shape`` (max-normalised) sampled at ``z_m``, interpolated at
-        every vertex's model coordinate."""
+        every vertex's model coordinate, sent as the segments' skin weights (with the
+        geometry after a length change; alone when it moved by more than the tolerance)."""
+        weights = mode_weights(self._z, z_m, shape)
         with self._lock:
-            self._shape = np.interp(self._z, np.asarray(z_m, float), np.asarray(shape, float))
-            self._shape = self._shape.astype(np.float32)
+            if not self._built:
+                self._build_tube(weights)
+            elif needs_reweight(self._weights, weights):
+                self._send_weights(weights)
+
+    @property
+    def drawn_shape(self) -> NDArray[np.float64]:
+        """The mode shape as the browser has it: the mode bone's weight at every vertex."""
+        with self._lock:
+            return np.zeros(self._z.size) if self._weights is None else self._weights[:, 1].copy()
 
     # ------------------------------------------------------------------ animation
 
     def render_frame(self, displacement_m: float, angle_rad: float) -> None:
-        """One animation frame: vertices rotated by ``angle_rad`` and moved by
-        ``displacement_m × shape(z)``; assigns only the segments' vertex buffers."""
+        """One animation frame: the tube turned by ``angle_rad`` and moved by
+        ``displacement_m × shape(z)``: the spin of ``/auger/tube`` and one bone translation
+        per segment, each sent only when it changed."""
         t0 = time.thread_time()
         with self._lock:
-            vertices = deform(
-                self._rest, self._z, np.float32(displacement_m) * self._shape, angle_rad=angle_rad
-            )
+            if not self._built:  # the first mode shape has not come yet
+                return
+            bone = bone_translation(displacement_m, angle_rad)
             with self._atomic():
-                for handle, sl in zip(self._tube_handles, self._slices, strict=True):
-                    handle.vertices = vertices[sl]
+                if angle_rad != self._angle:
+                    self._spin.wxyz = spin_wxyz(angle_rad)
+                    self._angle = angle_rad
+                if not np.array_equal(bone, self._bone):
+                    _pose_mode_bones(self._tube_handles, bone)
+                    self._bone = bone
         self.frame_cpu_s += time.thread_time() - t0
         self.frame_count += 1
+
+
+def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
+    """Set the mode bone of every segment to ``position``: the frame's hot loop.
+
+    viser's bone setter validates and compares every value (``np.allclose``), 25 µs a bone;
+    this queues the same ``SetBonePositionMessage`` the setter would, and keeps the handle's
+    state, at 3 µs (viser 1.x internals; the public setter when they are not there)."""
+    p = (float(position[0]), float(position[1]), float(position[2]))
+    for handle in handles:
+        bone = handle.bones[1]
+        queue = getattr(getattr(handle._impl, "api", None), "_queue_scene_message", None)
+        message = getattr(_viser_messages(), "SetBonePositionMessage", None)
+        if queue is None or message is None:
+            bone.position = p
+            continue
+        bone._impl.position[:] = p
+        queue(message(bone._impl.name, bone._impl.bone_index, p))
+
+
+def _viser_messages() -> Any:
+    from viser import _messages
+
+    return _messages
 
 
 class Animator:
