@@ -84,19 +84,18 @@ def _changed_pixels(a: bytes, b: bytes) -> int:
 
 
 def _sees_the_tube_move(page, session) -> None:
-    """Mode 1 at 10 cm, no spin, 0.25 Hz: canvas pictures 1 s (a quarter period) apart
+    """Mode 1 at 10 cm, no spin, 0.5 Hz: canvas pictures 0.5 s (a quarter period) apart
     differ in the tube's region (the 3D view; nothing else in it moves)."""
     c = session.controls
-    c.rpm.value, c.amplitude.value, c.speed.value = 0.0, 10.0, 0.25
+    c.rpm.value, c.amplitude.value, c.speed.value = 0.0, 10.0, 0.5
     session.client.camera.position = (-1.0, -1.3, 0.2)
     session.client.camera.look_at = (0.0, 0.0, 0.2)
     canvas = page.locator("canvas").first
-    page.wait_for_timeout(500)
     changed, end = 0, time.monotonic() + 20.0
     frames0, sends0 = session.scene.frame_count, session.scene.geometry_sends
     while time.monotonic() < end:
         first = canvas.screenshot()
-        page.wait_for_timeout(1000)
+        page.wait_for_timeout(500)
         changed = _changed_pixels(first, canvas.screenshot())
         if changed > 200:
             break

@@ -13,7 +13,8 @@ pytest.importorskip("viser")
 
 from augerviz.errors import InputError
 from augerviz.explorer.app import LABELS, ExplorerApp
-from augerviz.explorer.quiz import QUIZ_LABELS, ScoreEvent, ScoreLog, TrainingDriver
+from augerviz.explorer.quiz import QUIZ_LABELS, TrainingDriver
+from augerviz.explorer.scores import ScoreEvent, ScoreLog, read_scores, summarise_scores
 from test_explorer_server import HeadlessClient, _wait
 
 KEYS = ["time", "session", "name", "case", "guess", "truth", "correct", "score", "answered"]
@@ -98,3 +99,31 @@ def test_a_scores_log_in_a_missing_directory_is_refused_in_one_line(tmp_path: Pa
         ScoreLog(tmp_path / "nope" / "scores.jsonl")
     with pytest.raises(InputError, match="is a directory"):
         ExplorerApp(port=0, scores=tmp_path)
+
+
+def test_the_scores_command_summarises_each_trainee(tmp_path: Path, capsys) -> None:
+    from augerviz import cli
+
+    log = ScoreLog(tmp_path / "scores.jsonl")
+    for event in (
+        ScoreEvent("t0", 3, "Ada", 1, "jamming", "jamming", True, 1, 1),
+        ScoreEvent("t1", 5, "", 1, "nominal", "choking", False, 0, 1),
+        ScoreEvent("t2", 3, "", 2, "nominal", "binding", False, 1, 2),
+        ScoreEvent("t3", 3, "", 3, "binding", "binding", True, 2, 3),
+    ):
+        log.append(event)
+    rows = summarise_scores(read_scores(log.path))
+    assert [(r.session, r.name, r.answered, r.correct) for r in rows] == [
+        (3, "Ada", 3, 2),
+        (5, "", 1, 0),
+    ]
+    assert cli.main(["scores", str(log.path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].split() == ["3", "Ada", "3", "2", "67"]
+    assert out[2].split() == ["5", "-", "1", "0", "0"]
+    assert out[-1] == "2 trainee(s), 4 answer(s)"
+    with log.path.open("a", encoding="utf-8") as fh:
+        fh.write('{"time": "t4"}\n')
+    with pytest.raises(InputError, match="line 5: not a score event"):
+        read_scores(log.path)
+    assert cli.main(["scores", str(tmp_path / "none.jsonl")]) == 2

@@ -11,6 +11,7 @@ import pytest
 
 from augerviz.explorer.mesh import auger_mesh, deform
 from augerviz.explorer.skinning import (
+    REWEIGHT_HOLD,
     REWEIGHT_TOLERANCE,
     bone_translation,
     interpolation_error_bound,
@@ -18,6 +19,7 @@ from augerviz.explorer.skinning import (
     mode_weights,
     needs_reweight,
     spin_wxyz,
+    weight_drift,
 )
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import mode_set, mode_values
@@ -131,12 +133,15 @@ def test_needs_reweight_only_beyond_the_tolerance() -> None:
     assert not needs_reweight(w, w + 0.5 * REWEIGHT_TOLERANCE)
     assert needs_reweight(w, w + 2.0 * REWEIGHT_TOLERANCE)
     assert needs_reweight(w, np.zeros((11, 2)))
+    moved = w.copy()
+    moved[3, 1] = 0.004
+    assert weight_drift(w, moved) == pytest.approx(0.004)
 
 
 @pytest.mark.parametrize(("state", "condition", "mode"), CASES)
 def test_the_error_bound_holds_and_leaves_room_for_the_tolerance(state, condition, mode) -> None:
     """Interpolating 201 samples: error ≤ h²/8 · max|U''| (computed from the exact solver's
-    second derivative), and bound + re-send tolerance + float32 ≤ 1 % of the amplitude."""
+    second derivative), and bound + the re-send hold + float32 ≤ 1 % of the amplitude."""
     sampled = mode_set(state, condition, 3)
     fine = np.linspace(0.0, state.length_m, 4001)
     batch = state_batch(state, condition or Condition())
@@ -148,4 +153,4 @@ def test_the_error_bound_holds_and_leaves_room_for_the_tolerance(state, conditio
     interp = np.interp(fine, sampled.z_m, sampled.normalised[mode - 1])
     error = np.abs(interp - exact).max()
     assert error <= bound + 2e-3  # + the peak found on an 801-point grid
-    assert bound + REWEIGHT_TOLERANCE + 1e-6 < 0.01
+    assert bound + REWEIGHT_HOLD + 1e-6 < 0.01

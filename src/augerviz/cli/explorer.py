@@ -47,6 +47,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
     p.set_defaults(handler=_serve)
 
+    q = sub.add_parser(
+        "scores",
+        help="summarise a Training scores log (augerviz serve --scores): one row per trainee",
+        description="Read the JSON lines `augerviz serve --scores FILE` appended and print each "
+        "session's trainee, answers and correct answers (the latest running score).",
+    )
+    q.add_argument("log", type=Path, help="the scores log, e.g. scores.jsonl")
+    q.set_defaults(handler=_scores)
+
 
 #: Opened when ``--recording`` is not given (a bundled library file), so that a fresh
 #: install + ``augerviz serve`` shows a recording with no other step.
@@ -70,4 +79,18 @@ def _serve(args: argparse.Namespace) -> int:
         scores=args.scores,
     )
     app.serve_forever()  # prints the URL; returns after Ctrl-C
+    return 0
+
+
+def _scores(args: argparse.Namespace) -> int:
+    from augerviz.explorer.scores import read_scores, summarise_scores
+
+    rows = summarise_scores(read_scores(args.log))
+    print(f"{'session':>7s}  {'name':20s}  {'answered':>8s}  {'correct':>7s}  {'%':>5s}")
+    for r in rows:
+        print(
+            f"{r.session:7d}  {r.name or '-':20s}  {r.answered:8d}  {r.correct:7d}  "
+            f"{r.percent:5.0f}"
+        )
+    print(f"{len(rows)} trainee(s), {sum(r.answered for r in rows)} answer(s)")
     return 0

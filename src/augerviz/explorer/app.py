@@ -49,8 +49,9 @@ from numpy.typing import NDArray
 from augerviz.errors import InputError
 from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
-from augerviz.explorer.quiz import ScoreLog, TrainingDriver
+from augerviz.explorer.quiz import TrainingDriver
 from augerviz.explorer.replay import ReplayDriver
+from augerviz.explorer.scores import ScoreLog
 from augerviz.explorer.session import (
     DEFAULT_FRAME_RATE_HZ,
     Driver,

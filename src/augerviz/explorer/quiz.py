@@ -9,22 +9,18 @@ the truth, explains the signature that gave it away
 (:func:`~augerviz.explorer.quiz_cases.explain`), shows the pipeline's diagnostics and colours,
 and keeps a running score per session (:class:`QuizScore`). With a :class:`ScoreLog`
 (``augerviz serve --scores scores.jsonl``) every answer is also appended to a JSON-lines file
-the instructor reads (:class:`ScoreEvent`).
+the instructor reads (:mod:`augerviz.explorer.scores`).
 """
 
 from __future__ import annotations
 
-import json
-import os
 import threading
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from augerviz.errors import InputError
 from augerviz.explorer.quiz_cases import (
     ONSET_S,
     QUIZ_DURATION_S,
@@ -36,6 +32,7 @@ from augerviz.explorer.quiz_cases import (
     run_case,
     telemetry_table,
 )
+from augerviz.explorer.scores import ScoreEvent, ScoreLog
 from augerviz.explorer.stream import StreamContext
 from augerviz.models.faults import CONDITIONS
 
@@ -48,8 +45,6 @@ __all__ = [
     "QuizOutcome",
     "QuizRun",
     "QuizScore",
-    "ScoreEvent",
-    "ScoreLog",
     "TrainingDriver",
     "draw_case",
     "explain",
@@ -78,53 +73,6 @@ class QuizScore:
 
     def __str__(self) -> str:
         return f"Score: {self.correct} / {self.attempted} correct"
-
-
-@dataclass(frozen=True)
-class ScoreEvent:
-    """One answered case, as a line of the scores log: when (UTC, ISO 8601), which browser
-    (``session``: the server's client id, unique while it runs) and trainee (``name`` as
-    typed, may be empty), the case number in that session, the guess and the truth, and the
-    session's running score after it (``score`` correct of ``answered``)."""
-
-    time: str
-    session: int
-    name: str
-    case: int
-    guess: str
-    truth: str
-    correct: bool
-    score: int
-    answered: int
-
-    def to_json(self) -> str:
-        return json.dumps(asdict(self), ensure_ascii=False)
-
-
-class ScoreLog:
-    """Appends :class:`ScoreEvent` s to a JSON-lines file, one line per answer, from any
-    number of sessions: each line is one ``write`` on a file opened with ``O_APPEND`` (the
-    kernel places it whole at the end), under a lock, then ``fsync`` ed; never rewritten."""
-
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        if not self.path.parent.is_dir():
-            raise InputError(f"scores log {str(self.path)!r}: no such directory")
-        if self.path.is_dir():
-            raise InputError(f"scores log {str(self.path)!r}: is a directory")
-        self._lock = threading.Lock()
-
-    def append(self, event: ScoreEvent) -> None:
-        line = (event.to_json() + "\n").encode("utf-8")
-        with self._lock:
-            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-            try:
-                written = os.write(fd, line)
-                if written != len(line):  # a full disk: say so rather than tear the line
-                    raise OSError(f"scores log {self.path}: wrote {written} of {len(line)} bytes")
-                os.fsync(fd)
-            finally:
-                os.close(fd)
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,9 @@ Scene tree (world ``z`` up, ground surface at ``z = 0``, see :mod:`augerviz.expl
 
 The geometry goes to the browser when the auger length changes; the mode shape, as skin
 weights, when it changes (by more than :data:`~augerviz.explorer.skinning.REWEIGHT_TOLERANCE`
-of the amplitude). A frame of the animation is one bone translation per segment and the
-spin of ``/auger/tube``: a few hundred bytes, whatever the tube's vertex count.
+of the amplitude) and a displaced frame needs it. A frame of the animation is one bone
+translation per segment and the spin of ``/auger/tube``: a few hundred bytes, whatever the
+tube's vertex count.
 """
 
 from __future__ import annotations
@@ -45,10 +46,13 @@ from augerviz.explorer.rig import (
 from augerviz.explorer.settings import Settings
 from augerviz.explorer.skinning import (
     N_BONES,
+    REWEIGHT_HOLD,
+    REWEIGHT_INTERVAL_S,
     bone_translation,
     mode_weights,
     needs_reweight,
     spin_wxyz,
+    weight_drift,
 )
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
@@ -90,7 +94,8 @@ class SessionScene:
         self._layout = layout
         self._tube_handles: list[Any] = []
         self._weights: NDArray[np.float64] | None = None  # (V, 2) as sent
-        self._pending: NDArray[np.float64] | None = None  # (V, 2) to send with the next build
+        self._pending: NDArray[np.float64] | None = None  # (V, 2) not sent yet
+        self._reweighted_s = -math.inf
         self._built = False
         self._bone = np.zeros(3)
         self._angle = 0.0
@@ -144,7 +149,7 @@ class SessionScene:
             self._rest = mesh.rest_vertices.astype(np.float32)
             self._z = mesh.z_of_vertex
             self._slices = [mesh.segment_slice(i) for i in range(mesh.n_segments)]
-            self._weights = None
+            self._weights = self._pending = None
             self._built = False
         self._add("/rig/mast", mast_piece(layout.length_m), _MAST)
         soil = ground_pieces(layout.depth_m, layout.length_m, self._tube)["soil"]
@@ -242,14 +247,15 @@ class SessionScene:
 
     def set_mode_shape(self, z_m: ArrayLike, shape: ArrayLike) -> None:
         """The drawn mode: ``shape`` (max-normalised) sampled at ``z_m``, interpolated at
-        every vertex's model coordinate, sent as the segments' skin weights (with the
-        geometry after a length change; alone when it moved by more than the tolerance)."""
+        every vertex's model coordinate, sent as the segments' skin weights: with the
+        geometry after a length change, else alone with the next displaced frame when it
+        moved by more than the tolerance (see :mod:`augerviz.explorer.skinning`)."""
         weights = mode_weights(self._z, z_m, shape)
         with self._lock:
             if not self._built:
                 self._build_tube(weights)
-            elif needs_reweight(self._weights, weights):
-                self._send_weights(weights)
+            else:  # sent with the next displaced frame (render_frame)
+                self._pending = weights if needs_reweight(self._weights, weights) else None
 
     @property
     def drawn_shape(self) -> NDArray[np.float64]:
@@ -259,6 +265,17 @@ class SessionScene:
 
     # ------------------------------------------------------------------ animation
 
+    def _reweight_if_due(self) -> None:
+        """Send the pending weights: at once when the shape drifted beyond the hold, else
+        at most every ``REWEIGHT_INTERVAL_S`` (lock held)."""
+        pending, sent = self._pending, self._weights
+        assert pending is not None
+        now = time.monotonic()
+        due = now - self._reweighted_s >= REWEIGHT_INTERVAL_S
+        if sent is None or due or weight_drift(sent, pending) > REWEIGHT_HOLD:
+            self._send_weights(pending)
+            self._pending, self._reweighted_s = None, now
+
     def render_frame(self, displacement_m: float, angle_rad: float) -> None:
         """One animation frame: the tube turned by ``angle_rad`` and moved by
         ``displacement_m × shape(z)``: the spin of ``/auger/tube`` and one bone translation
@@ -267,10 +284,12 @@ class SessionScene:
         with self._lock:
             if not self._built:  # the first mode shape has not come yet
                 return
+            if self._pending is not None and displacement_m != 0.0:
+                self._reweight_if_due()
             bone = bone_translation(displacement_m, angle_rad)
             with self._atomic():
                 if angle_rad != self._angle:
-                    self._spin.wxyz = spin_wxyz(angle_rad)
+                    _turn(self._spin, spin_wxyz(angle_rad))
                     self._angle = angle_rad
                 if not np.array_equal(bone, self._bone):
                     _pose_mode_bones(self._tube_handles, bone)
@@ -279,28 +298,40 @@ class SessionScene:
         self.frame_count += 1
 
 
-def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
-    """Set the mode bone of every segment to ``position``: the frame's hot loop.
+def _fast_path(impl: Any, message: str) -> tuple[Callable[[Any], None], Any] | None:
+    """viser's own scene-message queue and message class, for the frame's hot loop: its pose
+    setters validate and compare every value (``np.allclose``, ~25 µs a call); queueing the
+    same message directly costs ~3 µs (viser 1.x internals; ``None`` when they are not
+    there, and the caller uses the public setter)."""
+    from viser import _messages
 
-    viser's bone setter validates and compares every value (``np.allclose``), 25 µs a bone;
-    this queues the same ``SetBonePositionMessage`` the setter would, and keeps the handle's
-    state, at 3 µs (viser 1.x internals; the public setter when they are not there)."""
+    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
+    cls = getattr(_messages, message, None)
+    return None if queue is None or cls is None else (queue, cls)
+
+
+def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
+    """Set the mode bone of every segment to ``position`` (and keep the handles' state)."""
     p = (float(position[0]), float(position[1]), float(position[2]))
-    for handle in handles:
+    fast = _fast_path(handles[0]._impl, "SetBonePositionMessage") if handles else None
+    for handle in handles:  # one client's segments: one queue
         bone = handle.bones[1]
-        queue = getattr(getattr(handle._impl, "api", None), "_queue_scene_message", None)
-        message = getattr(_viser_messages(), "SetBonePositionMessage", None)
-        if queue is None or message is None:
+        if fast is None:
             bone.position = p
             continue
         bone._impl.position[:] = p
-        queue(message(bone._impl.name, bone._impl.bone_index, p))
+        fast[0](fast[1](bone._impl.name, bone._impl.bone_index, p))
 
 
-def _viser_messages() -> Any:
-    from viser import _messages
-
-    return _messages
+def _turn(frame: Any, wxyz: NDArray[np.float64]) -> None:
+    """Set a frame's orientation (and keep the handle's state)."""
+    q = (float(wxyz[0]), float(wxyz[1]), float(wxyz[2]), float(wxyz[3]))
+    fast = _fast_path(frame._impl, "SetOrientationMessage")
+    if fast is None:
+        frame.wxyz = q
+        return
+    frame._impl.wxyz[:] = q
+    fast[0](fast[1](frame._impl.name, q))
 
 
 class Animator:

@@ -24,9 +24,11 @@ weights are not convex (``u`` runs from −1 to 1); the vertex shader takes them
 Normals see ``Σ_k w_k R_k = I`` (the bones only translate): the shading does not change.
 
 The error of the drawing is therefore the error of the weights against the exact mode:
-``|w − u_exact| ≤`` (interpolation of the sampled shape) + (the re-send tolerance,
-:data:`REWEIGHT_TOLERANCE`) + (float32 rounding), times ``|a|``: see
-:func:`interpolation_error_bound`.
+``|w − u_exact| ≤`` (interpolation of the sampled shape) + (the shape's drift since the
+weights were sent: below :data:`REWEIGHT_TOLERANCE`, or below :data:`REWEIGHT_HOLD` for at
+most :data:`REWEIGHT_INTERVAL_S`) + (float32 rounding), times ``|a|``: see
+:func:`interpolation_error_bound`. Weights only matter in a displaced frame: the scene sends
+them with the first one that needs them (Animate off, nothing is sent).
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "REWEIGHT_HOLD",
+    "REWEIGHT_INTERVAL_S",
     "REWEIGHT_TOLERANCE",
     "bone_translation",
     "interpolation_error_bound",
@@ -44,6 +48,7 @@ __all__ = [
     "mode_weights",
     "needs_reweight",
     "spin_wxyz",
+    "weight_drift",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -51,6 +56,10 @@ FloatArray = NDArray[np.float64]
 #: New skin weights are sent only when the drawn shape moved by more than this fraction of
 #: the amplitude (a depth creeping with the telemetry does not re-send the tube each sample).
 REWEIGHT_TOLERANCE = 0.0025
+#: ... and at most every :data:`REWEIGHT_INTERVAL_S` while the shape stays within this
+#: fraction of the drawn one (a drag, a fast replay): the drawing's error stays below it.
+REWEIGHT_HOLD = 0.007
+REWEIGHT_INTERVAL_S = 0.5
 
 #: Bones of a segment: the rest bone and the mode bone.
 N_BONES = 2
@@ -74,6 +83,11 @@ def needs_reweight(
     if sent is None or sent.shape != new.shape:
         return True
     return bool(np.max(np.abs(np.asarray(new, float) - np.asarray(sent, float))) > tolerance)
+
+
+def weight_drift(sent: NDArray[np.floating], new: NDArray[np.floating]) -> float:
+    """Largest change of a vertex's mode weight (fraction of the amplitude)."""
+    return float(np.max(np.abs(np.asarray(new, float)[:, 1] - np.asarray(sent, float)[:, 1])))
 
 
 def bone_translation(displacement_m: float, angle_rad: float) -> FloatArray:
