@@ -37,6 +37,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(default: the bundled library, or $AUGERVIZ_RECORDINGS; sessions then go to "
         "$AUGERVIZ_SESSIONS or ~/.local/share/augerviz/sessions)",
     )
+    p.add_argument(
+        "--scores",
+        type=Path,
+        metavar="FILE",
+        help="append one JSON line per answered Training case (time, session, name, case, "
+        "guess, truth, correct, running score) to FILE, e.g. scores.jsonl",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
     p.add_argument(
@@ -55,6 +62,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "auto (default): a random one unless --host is a loopback address",
     )
     p.set_defaults(handler=_serve)
+
+    q = sub.add_parser(
+        "scores",
+        help="summarise a Training scores log (augerviz serve --scores): one row per trainee",
+        description="Read the JSON lines `augerviz serve --scores FILE` appended and print each "
+        "session's trainee, answers and correct answers (the latest running score).",
+    )
+    q.add_argument("log", type=Path, help="the scores log, e.g. scores.jsonl")
+    q.set_defaults(handler=_scores)
 
 
 #: Opened when ``--recording`` is not given (a bundled library file), so that a fresh
@@ -83,6 +99,21 @@ def _serve(args: argparse.Namespace) -> int:
         recording=args.recording,
         recordings_dir=args.recordings,
         access=access,
+        scores=args.scores,
     )
     app.serve_forever()  # prints the URL; returns after Ctrl-C (raises InputError: bad host)
+    return 0
+
+
+def _scores(args: argparse.Namespace) -> int:
+    from augerviz.explorer.scores import read_scores, summarise_scores
+
+    rows = summarise_scores(read_scores(args.log))
+    print(f"{'session':>7s}  {'name':20s}  {'answered':>8s}  {'correct':>7s}  {'%':>5s}")
+    for r in rows:
+        print(
+            f"{r.session:7d}  {r.name or '-':20s}  {r.answered:8d}  {r.correct:7d}  "
+            f"{r.percent:5.0f}"
+        )
+    print(f"{len(rows)} trainee(s), {sum(r.answered for r in rows)} answer(s)")
     return 0

@@ -53,6 +53,7 @@ from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.quiz import TrainingDriver
 from augerviz.explorer.replay import ReplayDriver, list_recordings
+from augerviz.explorer.scores import ScoreLog
 from augerviz.explorer.session import (
     DEFAULT_FRAME_RATE_HZ,
     Driver,
@@ -89,14 +90,17 @@ __all__ = [
 ]
 
 
-def default_drivers(context: StreamContext | None = None) -> dict[str, DriverFactory]:
-    """The four modes, sharing ``context`` (recordings directory, networks)."""
+def default_drivers(
+    context: StreamContext | None = None, scores: ScoreLog | None = None
+) -> dict[str, DriverFactory]:
+    """The four modes, sharing ``context`` (recordings directory, networks) and the Training
+    answers' ``scores`` log."""
     ctx = context or StreamContext()
     return {
         "Explore": ExploreDriver,
         "Synthetic": partial(SyntheticDriver, ctx),
         "Replay": partial(ReplayDriver, ctx),
-        "Training": partial(TrainingDriver, ctx),
+        "Training": partial(TrainingDriver, ctx, scores=scores),
     }
 
 
@@ -114,7 +118,8 @@ class ExplorerApp:
     ``initial_mode`` says otherwise). ``use_networks=False`` runs the pipeline without the
     trained networks (they load once, on first use, from ``assets/``). ``access`` is the
     websocket's Origin / token check (default: the server's own origin, no token; see
-    :mod:`augerviz.explorer.access`).
+    :mod:`augerviz.explorer.access`). ``scores``
+    (``augerviz serve --scores``) appends every answered Training case to a JSON-lines file.
     """
 
     def __init__(
@@ -133,6 +138,7 @@ class ExplorerApp:
         use_networks: bool = True,
         access: AccessGuard | None = None,
         sessions_dir: str | Path | None = None,
+        scores: str | Path | None = None,
     ) -> None:
         if recording is not None and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
@@ -147,8 +153,9 @@ class ExplorerApp:
         self.context = StreamContext(
             library.absolute(), self.recording, use_networks, sessions_dir=saved.absolute()
         )
+        self.scores = None if scores is None else ScoreLog(scores)
         self.drivers: dict[str, DriverFactory] = (
-            default_drivers(self.context) if drivers is None else dict(drivers)
+            default_drivers(self.context, self.scores) if drivers is None else dict(drivers)
         )
         if not self.drivers:
             raise InputError("drivers: at least one mode is needed")

@@ -7,13 +7,16 @@ values and the drill animated at the telemetry's depth and rotation — not the 
 diagnosis or the fault colours. The trainee picks a condition and submits; the app reveals
 the truth, explains the signature that gave it away
 (:func:`~augerviz.explorer.quiz_cases.explain`), shows the pipeline's diagnostics and colours,
-and keeps a running score per session (:class:`QuizScore`).
+and keeps a running score per session (:class:`QuizScore`). With a :class:`ScoreLog`
+(``augerviz serve --scores scores.jsonl``) every answer is also appended to a JSON-lines file
+the instructor reads (:mod:`augerviz.explorer.scores`).
 """
 
 from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,6 +32,7 @@ from augerviz.explorer.quiz_cases import (
     run_case,
     telemetry_table,
 )
+from augerviz.explorer.scores import ScoreEvent, ScoreLog
 from augerviz.explorer.settings import CONDITION_WORDS, condition_id
 from augerviz.explorer.stream import StreamContext
 from augerviz.models.faults import CONDITIONS
@@ -49,7 +53,12 @@ __all__ = [
     "run_case",
 ]
 
-QUIZ_LABELS = {"answer": "Your diagnosis", "submit": "Submit answer", "new": "New scenario"}
+QUIZ_LABELS = {
+    "name": "Your name",
+    "answer": "Your diagnosis",
+    "submit": "Submit answer",
+    "new": "New scenario",
+}
 #: The answer dropdown before the trainee chooses (each new case starts from it).
 NO_ANSWER = "(choose a condition)"
 ANSWER_OPTIONS = (NO_ANSWER, *CONDITION_WORDS.values())
@@ -83,8 +92,11 @@ class QuizOutcome:
 class TrainingDriver:
     """Training mode of one session (see the module docstring)."""
 
-    def __init__(self, context: StreamContext, seed: int | None = None) -> None:
+    def __init__(
+        self, context: StreamContext, seed: int | None = None, scores: ScoreLog | None = None
+    ) -> None:
         self.context = context
+        self.scores = scores
         self.rng = np.random.default_rng(seed)
         self.score = QuizScore()
         self.run: QuizRun | None = None
@@ -125,6 +137,7 @@ class TrainingDriver:
         gui, L = session.client.gui, QUIZ_LABELS
         with gui.add_folder("Training", order=session.controls.driver_order) as folder:
             self.gui["folder"] = folder
+            self.gui["name"] = gui.add_text(L["name"], initial_value="")
             self.gui["question"] = gui.add_markdown("")
             self.gui["answer"] = gui.add_dropdown(
                 L["answer"], ANSWER_OPTIONS, initial_value=NO_ANSWER
@@ -232,6 +245,7 @@ class TrainingDriver:
             self.answered = True
         right = answer == run.case.condition
         self.score.record(right)
+        self._log(run, answer, right)
         outcome = QuizOutcome(answer, right, explain(run))
         if self._session is not None:
             self._reveal_plots()
@@ -241,6 +255,26 @@ class TrainingDriver:
             self.gui["result"].content = self._result_markdown(outcome)
             self.gui["score"].content = str(self.score)
         return outcome
+
+    def _log(self, run: QuizRun, answer: str, right: bool) -> None:
+        if self.scores is None:
+            return
+        event = ScoreEvent(
+            time=datetime.now(UTC).isoformat(timespec="seconds"),
+            session=-1 if self._session is None else int(self._session.client_id),
+            name=str(self.gui["name"].value).strip() if self.gui else "",
+            case=run.case.number,
+            guess=answer,
+            truth=run.case.condition,
+            correct=right,
+            score=self.score.correct,
+            answered=self.score.attempted,
+        )
+        try:
+            self.scores.append(event)
+        except OSError as exc:  # the trainee's answer still counts; the instructor is told
+            if self._session is not None:
+                self._session.notify("Score not logged", str(exc), error=True)
 
     def _result_markdown(self, outcome: QuizOutcome) -> str:
         run = self.run
