@@ -132,6 +132,7 @@ def test_what_the_browser_is_sent_skins_to_the_exact_mode_shape(app: ExplorerApp
                         bone_wxyzs=[b.wxyz for b in handle.bones],
                         bone_positions=[b.position for b in handle.bones],
                         frame_wxyz=spin,
+                        frame_position=scene._spin.position,
                     )
                     truth = deform(
                         mesh.rest_vertices[sl], mesh.z_of_vertex[sl], a * exact[sl], angle_rad=angle

@@ -14,6 +14,7 @@ from augerviz.explorer.skinning import (
     REWEIGHT_HOLD,
     REWEIGHT_TOLERANCE,
     bone_translation,
+    convex_weights,
     interpolation_error_bound,
     linear_blend_skinning,
     mode_weights,
@@ -154,3 +155,33 @@ def test_the_error_bound_holds_and_leaves_room_for_the_tolerance(state, conditio
     error = np.abs(interp - exact).max()
     assert error <= bound + 2e-3  # + the peak found on an 801-point grid
     assert bound + REWEIGHT_HOLD + 1e-6 < 0.01
+
+
+def test_convex_weights_stay_in_zero_one_and_draw_the_same_displacement() -> None:
+    """Weights outside [0, 1] lose software WebGL's context: what is sent is convex, and the
+    mode bone scaled by (hi − lo) with the frame moved by lo · a gives a · u back."""
+    u = np.sin(np.linspace(0.0, 7.0, 400)) * np.linspace(1.0, 0.2, 400)
+    weights, lo, hi = convex_weights(u)
+    assert weights.min() >= 0.0 and weights.max() <= 1.0
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0)
+    a, angle = 0.03, 0.7
+    rest = np.column_stack([np.cos(u), np.sin(u), -np.linspace(0, 1, u.size)])
+    idx = np.tile([0, 1, 0, 0], (u.size, 1))
+    w = np.column_stack([weights, np.zeros((u.size, 2))])
+    pose = np.zeros((2, 3))
+    pose[1] = (hi - lo) * bone_translation(a, angle)
+    drawn = linear_blend_skinning(
+        rest,
+        idx,
+        w,
+        bind_wxyzs=np.tile([1.0, 0, 0, 0], (2, 1)),
+        bind_positions=np.zeros((2, 3)),
+        bone_wxyzs=np.tile([1.0, 0, 0, 0], (2, 1)),
+        bone_positions=pose,
+        frame_wxyz=spin_wxyz(angle),
+        frame_position=(lo * a, 0.0, 0.0),
+    )
+    np.testing.assert_allclose(drawn, deform(rest, rest[:, 2], a * u, angle_rad=angle), atol=1e-12)
+    positive, lo2, hi2 = convex_weights(np.linspace(0.0, 1.0, 5))
+    assert (lo2, hi2) == (0.0, 1.0)
+    np.testing.assert_allclose(positive[:, 1], np.linspace(0.0, 1.0, 5))

@@ -49,6 +49,7 @@ from augerviz.explorer.skinning import (
     REWEIGHT_HOLD,
     REWEIGHT_INTERVAL_S,
     bone_translation,
+    convex_weights,
     mode_weights,
     needs_reweight,
     spin_wxyz,
@@ -110,11 +111,14 @@ class SessionScene:
         self._lock = threading.RLock()
         self._layout = layout
         self._tube_handles: list[Any] = []
+        self._retired: list[Any] = []
         self._weights: NDArray[np.float64] | None = None  # (V, 2) as sent
         self._pending: NDArray[np.float64] | None = None  # (V, 2) not sent yet
         self._reweighted_s = -math.inf
         self._built = False
         self._bone = np.zeros(3)
+        self._offset = 0.0
+        self._range = (0.0, 1.0)  # (lo, hi) of the convex weights in the browser
         self._angle = 0.0
         self._colours = np.zeros((0, 3), np.uint8)
         self._plug: Any = None
@@ -157,9 +161,13 @@ class SessionScene:
         its geometry once, weights included."""
         mesh = auger_mesh(layout.length_m, self._tube, self._resolution)
         with self._lock:
-            for h in self._tube_handles:
+            # Removing a shown skinned mesh loses software WebGL's context (SwiftShader, as in
+            # headless Chromium): hide the old segments now, remove them at the next build.
+            for h in self._retired:
                 h.remove()
-            self._tube_handles = []
+            for h in self._tube_handles:
+                h.visible = False
+            self._retired, self._tube_handles = self._tube_handles, []
             if len(self._colours) != mesh.n_segments:
                 self._colours = np.tile(np.asarray(NEUTRAL_GREY, np.uint8), (mesh.n_segments, 1))
             self._mesh: AugerMesh = mesh
@@ -177,6 +185,7 @@ class SessionScene:
         """Send the tube's segments as skinned meshes with ``weights`` (lock held)."""
         mesh, bind = self._mesh, np.zeros((N_BONES, 3))
         identity = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (N_BONES, 1))
+        convex, lo, hi = convex_weights(weights[:, 1])
         self._tube_handles = [
             self._scene.add_mesh_skinned(
                 f"/auger/tube/s{i:02d}",
@@ -184,26 +193,27 @@ class SessionScene:
                 mesh.segment_faces[i].astype(np.uint32),
                 bone_wxyzs=identity,
                 bone_positions=bind,
-                skin_weights=weights[sl],
+                skin_weights=convex[sl],
                 color=tuple(int(c) for c in self._colours[i]),
                 cast_shadow=False,
                 receive_shadow=False,
             )
             for i, sl in enumerate(self._slices)
         ]
-        self._weights, self._built = weights, True
-        self._bone = np.zeros(3)
+        self._weights, self._built, self._range = weights, True, (lo, hi)
+        self._bone, self._offset = np.zeros(3), math.nan
         self.geometry_sends += 1
 
     def _send_weights(self, weights: NDArray[np.float64]) -> None:
         """New skin weights for the built segments, in the order of the influences viser
         sent (its top four by weight at creation; the unused slots stay 0) (lock held)."""
+        convex, lo, hi = convex_weights(weights[:, 1])
         for handle, sl in zip(self._tube_handles, self._slices, strict=True):
             indices = np.asarray(handle.skin_indices, np.int64)
             top = np.zeros(indices.shape, np.float32)
-            top[:, :N_BONES] = np.take_along_axis(weights[sl], indices[:, :N_BONES], axis=1)
+            top[:, :N_BONES] = np.take_along_axis(convex[sl], indices[:, :N_BONES], axis=1)
             handle.skin_weights = top
-        self._weights = weights
+        self._weights, self._range, self._offset = weights, (lo, hi), math.nan
         self._bone = np.full(3, np.nan)  # the browser rebinds the skeleton: pose it again
         self.geometry_sends += 1
 
@@ -303,11 +313,16 @@ class SessionScene:
                 return
             if self._pending is not None and displacement_m != 0.0:
                 self._reweight_if_due()
-            bone = bone_translation(displacement_m, angle_rad)
+            lo, hi = self._range
+            bone = (hi - lo) * bone_translation(displacement_m, angle_rad)
+            offset = lo * displacement_m
             with self._atomic():
                 if angle_rad != self._angle:
                     _turn(self._spin, spin_wxyz(angle_rad))
                     self._angle = angle_rad
+                if offset != self._offset:  # the convex weights' base (see skinning)
+                    _move(self._spin, (offset, 0.0, 0.0))
+                    self._offset = offset
                 if not np.array_equal(bone, self._bone):
                     _pose_mode_bones(self._tube_handles, bone)
                     self._bone = bone
@@ -349,6 +364,16 @@ def _turn(frame: Any, wxyz: NDArray[np.float64]) -> None:
         return
     frame._impl.wxyz[:] = q
     fast[0](fast[1](frame._impl.name, q))
+
+
+def _move(frame: Any, position: tuple[float, float, float]) -> None:
+    """Set a frame's position (and keep the handle's state)."""
+    fast = _fast_path(frame._impl, "SetPositionMessage")
+    if fast is None:
+        frame.position = position
+        return
+    frame._impl.position[:] = position
+    fast[0](fast[1](frame._impl.name, position))
 
 
 class Animator:

@@ -19,9 +19,14 @@ frame::
     R_z(θ) · ((1 − u) v + u (v + a R_z(−θ) x̂)) = R_z(θ) v + a u(z) x̂
 
 which is the deformed vertex exactly: the weights sum to 1, so nothing but the lateral
-displacement changes, and the displacement at every vertex is ``a`` times its weight. The
-weights are not convex (``u`` runs from −1 to 1); the vertex shader takes them as they come.
+displacement changes, and the displacement at every vertex is ``a`` times its weight.
 Normals see ``Σ_k w_k R_k = I`` (the bones only translate): the shading does not change.
+
+``u`` runs from −1 to 1, and weights outside [0, 1] make software WebGL (SwiftShader, as in
+headless Chromium) lose its context: what is sent is convex (:func:`convex_weights`),
+``w = (u − lo) / (hi − lo)`` with ``lo = min(u, 0)``, ``hi = max(u, 0)``; the mode bone moves
+by ``(hi − lo) · a R_z(−θ) x̂`` and the spin frame by ``lo · a x̂``, so the drawn displacement
+is ``a (lo + w (hi − lo)) = a u`` still, with one bone pose per segment and one frame pose.
 
 The error of the drawing is therefore the error of the weights against the exact mode:
 ``|w − u_exact| ≤`` (interpolation of the sampled shape) + (the shape's drift since the
@@ -43,6 +48,7 @@ __all__ = [
     "REWEIGHT_INTERVAL_S",
     "REWEIGHT_TOLERANCE",
     "bone_translation",
+    "convex_weights",
     "interpolation_error_bound",
     "linear_blend_skinning",
     "mode_weights",
@@ -71,6 +77,17 @@ def mode_weights(z_of_vertex: ArrayLike, z_m: ArrayLike, shape: ArrayLike) -> Fl
     coordinate (held at the end values beyond them: the bit moves with the tube end)."""
     u = np.interp(np.asarray(z_of_vertex, float), np.asarray(z_m, float), np.asarray(shape, float))
     return np.stack([1.0 - u, u], axis=1)
+
+
+def convex_weights(u: ArrayLike) -> tuple[FloatArray, float, float]:
+    """Skin weights ``(V, 2)`` in [0, 1] for the mode values ``u`` at the vertices, and the
+    range ``(lo, hi)`` they map: ``w = (u − lo) / (hi − lo)``, ``lo = min(u, 0)``,
+    ``hi = max(u, 0)`` (see the module doc for the bone and frame poses that undo it)."""
+    values = np.asarray(u, float)
+    lo, hi = min(float(values.min(initial=0.0)), 0.0), max(float(values.max(initial=0.0)), 0.0)
+    span = hi - lo if hi > lo else 1.0
+    w = np.clip((values - lo) / span, 0.0, 1.0)
+    return np.stack([1.0 - w, w], axis=1), lo, hi
 
 
 def needs_reweight(
@@ -131,12 +148,14 @@ def linear_blend_skinning(
     bone_wxyzs: ArrayLike,
     bone_positions: ArrayLike,
     frame_wxyz: ArrayLike = (1.0, 0.0, 0.0, 0.0),
+    frame_position: ArrayLike = (0.0, 0.0, 0.0),
 ) -> FloatArray:
     """Vertices as three.js skins them, in the parent of the mesh's frame: each bone's matrix
     is ``pose_k · bind_k⁻¹`` (viser binds the bones at their initial poses, in the mesh
     node's frame), a vertex is ``Σ_j w_j M_{i_j} v`` over its four influences
     ``skin_indices`` / ``skin_weights`` ``(V, 4)``, and the node frame turns it by
-    ``frame_wxyz``. A reference for tests: what the browser draws from what was sent."""
+    ``frame_wxyz`` and moves it by ``frame_position``. A reference for tests: what the
+    browser draws from what was sent."""
     v = np.asarray(vertices, float)
     idx = np.asarray(skin_indices, np.int64)
     w = np.asarray(skin_weights, float)
@@ -155,7 +174,7 @@ def linear_blend_skinning(
     homogeneous = np.concatenate([v, np.ones((v.shape[0], 1))], axis=1)
     moved = np.einsum("vkij,vj->vki", bones[idx], homogeneous)  # (V, 4 influences, 4)
     skinned = np.einsum("vk,vki->vi", w, moved)[:, :3]
-    return skinned @ _rotation(frame_wxyz).T
+    return skinned @ _rotation(frame_wxyz).T + np.asarray(frame_position, float)
 
 
 def interpolation_error_bound(z_m: ArrayLike, second_derivative: ArrayLike) -> float:
