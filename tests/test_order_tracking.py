@@ -14,7 +14,7 @@ from augerviz.signals.order_tracking import mesh_phase_rad, subtract_orders
 RATE = 1200.0
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(
     rpm=st.floats(5.0, 60.0),
     amplitude=st.floats(1e-6, 1e3),
