@@ -220,12 +220,14 @@ def subtract_orders(
         # The channel with the most power carries the refinement (the phase is common).
         ref = x[:, [int(np.argmax(np.var(x, axis=0)))]]
         # Keep the refinement at a checkpoint only if the harmonics of the refined phase leave
-        # less residual power (every other sample: the decimated rate is ≥ 4× the top order).
-        best, best_power = phase, _residual_power(ref[::2], phase[::2], orders)
+        # less residual power (on every other sample when the top order stays below the
+        # halved rate's Nyquist frequency, with margin).
+        step = 2 if count * mesh_hz < 0.2 * sample_rate_hz else 1
+        best, best_power = phase, _residual_power(ref[::step], phase[::step], orders)
         for i, limit in enumerate(_REFINE_ORDERS):
             phase = _refine_phase(ref, phase, orders[orders <= limit], width)
             if i % 2 == 1:
-                power = _residual_power(ref[::2], phase[::2], orders)
+                power = _residual_power(ref[::step], phase[::step], orders)
                 if power < best_power:
                     best, best_power = phase, power
         phase = best
