@@ -59,11 +59,14 @@ def cross_spectrum(
     resolution_hz: float = DEFAULT_RESOLUTION_HZ,
     overlap: float = DEFAULT_OVERLAP,
     band_hz: tuple[float, float] | None = None,
+    decompose: bool = True,
 ) -> CrossSpectrum:
     """Cross-spectral matrix and singular values of ``samples`` ``(n, channels)`` (no NaN).
 
     ``channels``: the columns combined (default all); ``band_hz``: where the median PSD that
-    normalises each channel is taken (default every bin above 0 Hz).
+    normalises each channel is taken (default every bin above 0 Hz); ``decompose=False``
+    skips the matrix: ``singular_values`` is then the mean normalised auto-spectrum (one
+    column), enough for a display.
     """
     x = np.asarray(samples, dtype=np.float64)
     if x.ndim == 1:
@@ -94,8 +97,8 @@ def cross_spectrum(
     floor = np.median(psd[in_band][:, list(chosen)], axis=0)
     weight = 1.0 / np.sqrt(np.where(floor > 0.0, floor, 1.0))
     sub = sub * weight[None, :, None]
-    if len(chosen) == 1:
-        values = scale * np.mean(np.abs(sub[:, 0, :]) ** 2, axis=0)[:, None]
+    if len(chosen) == 1 or not decompose:
+        values = scale * np.mean(np.abs(sub) ** 2, axis=(0, 1))[:, None]
     else:
         matrix = scale * np.einsum("kif,kjf->fij", sub, sub.conj()) / sub.shape[0]
         values = np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen

@@ -255,7 +255,7 @@ def identify_modes(
     if track.harmonics_hz.size == 0:
         rules.append("no_harmonics")
     cs = cross_spectrum(track.samples, rate, channels=chosen, band_hz=band)
-    raw = cross_spectrum(xd, rate, channels=chosen, band_hz=band)
+    raw = cross_spectrum(xd, rate, channels=chosen, band_hz=band, decompose=False)  # display
     fits = _candidates(cs, band, track.harmonics_hz, prior, rules)
     prev = None
     if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
