@@ -24,6 +24,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window", type=float, default=20.0, help="analysis window, s (default 20)")
     p.add_argument("--limits", type=Path, help="JSON file overriding the telemetry limits")
     p.add_argument("--networks", type=Path, help="directory of trained networks (assets/)")
+    p.add_argument(
+        "--follow",
+        action="store_true",
+        help="follow a live recording as it is written: each event as soon as its data is "
+        "in the file; ends when the file is marked complete (or on Ctrl-C)",
+    )
+    p.add_argument(
+        "--idle-timeout",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="with --follow: after S s without growth take an incomplete file as finished "
+        "(its writer died); 0 waits for ever (default 30)",
+    )
     p.set_defaults(handler=_diagnose)
 
 
@@ -64,17 +78,39 @@ def _diagnose(args: argparse.Namespace) -> int:
     from augerviz.diagnostics.limits import load_limits
     from augerviz.diagnostics.networks import load_networks
     from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
-    from augerviz.diagnostics.scorecard import score_timeline
 
     if not (math.isfinite(args.window) and 1.0 <= args.window <= 600.0):
         raise InputError(f"window = {args.window}: must be between 1 and 600 s")
     limits = load_limits(args.limits)
     networks = load_networks(args.networks)
+    if args.follow:
+        from augerviz.cli.live import follow
+
+        return follow(args, limits, networks, subscribe, finish)
     source = RecordingSource(args.file)
     pipeline = Pipeline.for_source(source, window_s=args.window, networks=networks, limits=limits)
-    out = sys.stdout
-    if args.json:
-        pipeline.subscribe(lambda e: out.write(e.to_json() + "\n"))
+    subscribe(pipeline, args.json, sys.stdout)
+    bar = tqdm(
+        total=round(source.duration_s),
+        unit="s",
+        desc=args.file.name,
+        disable=not sys.stderr.isatty(),
+        leave=False,
+    )
+    events = pipeline.run(source, progress=lambda t: bar.update(round(t) - bar.n))
+    bar.close()
+    if source.truth is not None:
+        finish(events, source.truth, source.info.start_time_s + source.duration_s, pipeline, args)
+    return 0
+
+
+def subscribe(pipeline: Any, as_json: bool, out: Any, flush: bool = False) -> None:
+    """Print every event of ``pipeline`` to ``out``: JSON lines or the text timeline
+    (``flush``: flush after each event, for a live follower)."""
+    if as_json:
+
+        def show(e: Any) -> None:
+            out.write(e.to_json() + "\n")
     else:
 
         def show(e: Any) -> None:
@@ -98,22 +134,25 @@ def _diagnose(args: argparse.Namespace) -> int:
             elif e.source == "telemetry" and e.condition != "nominal":
                 out.write(f"{e.time_s:8.1f} s  telemetry: {e.condition} ({', '.join(e.rules)})\n")
 
+    if flush:
+
+        def show_now(e: Any) -> None:
+            show(e)
+            out.flush()
+
+        pipeline.subscribe(show_now)
+    else:
         pipeline.subscribe(show)
-    bar = tqdm(
-        total=round(source.duration_s),
-        unit="s",
-        desc=args.file.name,
-        disable=not sys.stderr.isatty(),
-        leave=False,
-    )
-    events = pipeline.run(source, progress=lambda t: bar.update(round(t) - bar.n))
-    bar.close()
-    if source.truth is not None:
-        scores = score_timeline(
-            events, source.truth, source.info.start_time_s + source.duration_s, pipeline.window_s
+
+
+def finish(events: Any, truth: Any, end_time_s: float, pipeline: Any, args: Any) -> None:
+    """The scorecard of the timeline against the truth (JSON line or table)."""
+    from augerviz.diagnostics.scorecard import score_timeline
+
+    scores = score_timeline(events, truth, end_time_s, pipeline.window_s)
+    if args.json:
+        sys.stdout.write(
+            json.dumps({"scorecard": {k: v.to_dict() for k, v in scores.items()}}) + "\n"
         )
-        if args.json:
-            out.write(json.dumps({"scorecard": {k: v.to_dict() for k, v in scores.items()}}) + "\n")
-        else:
-            _print_scorecard(scores)
-    return 0
+    else:
+        _print_scorecard(scores)

@@ -33,6 +33,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="rebuild the whole library into recordings/ (bit-for-bit from seeds)",
     )
+    s.add_argument(
+        "--realtime",
+        action="store_true",
+        help="write a live recording at wall-clock pace (HDF5 SWMR; follow it with "
+        "'diagnose --follow' or 'serve --follow')",
+    )
+    s.add_argument(
+        "--speed", type=float, default=1.0, help="with --realtime: × real time (default 1)"
+    )
+    s.add_argument(
+        "--flush-log",
+        action="store_true",
+        help="with --realtime: a line 'flushed DATA_END_S WALL_S' on stderr per flush point",
+    )
     s.set_defaults(handler=_simulate)
 
     p = sub.add_parser(
@@ -63,6 +77,10 @@ def _simulate(args: argparse.Namespace) -> int:
     from augerviz.simulation.scenarios import LIBRARY, load_scenario
     from augerviz.simulation.simulation import simulate
 
+    if args.realtime or args.speed != 1.0 or args.flush_log:
+        from augerviz.cli.live import simulate_realtime
+
+        return simulate_realtime(args)
     if args.all:
         RECORDINGS_DIR.mkdir(exist_ok=True)
         jobs = [(sc, RECORDINGS_DIR / f"{name}.h5") for name, sc in LIBRARY.items()]

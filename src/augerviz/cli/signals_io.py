@@ -60,6 +60,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", metavar="FILE.h5", help="recording to inspect")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--repair",
+        action="store_true",
+        help="first make a live recording whose writer died a normal complete file",
+    )
     p.set_defaults(handler=_info)
 
     q = sub.add_parser(
@@ -153,6 +158,7 @@ def _summary(recording: Any) -> dict[str, Any]:
         "ldv_dropouts": gaps(info.ldv_dropouts),
         "telemetry_gaps": {k: gaps(g) for k, g in info.telemetry_gaps.items() if g.any},
         "truth_episodes": episodes,
+        "complete": info.complete,
     }
 
 
@@ -175,6 +181,8 @@ def _print_summary(s: dict[str, Any]) -> None:
     )
     print(f"  sensor position  {s['sensor_position_m']:g} m from the drill head")
     print(f"  gear teeth       {s['gear_teeth']}")
+    if not s["complete"]:
+        print("  status           incomplete: being written live, or its writer stopped")
     t0, t1 = s["telemetry_span_s"]
     print(f"  telemetry        {s['telemetry_rows']} rows, {t0:g}–{t1:g} s")
     for name, label, unit in _RANGES:
@@ -211,6 +219,10 @@ def _print_summary(s: dict[str, Any]) -> None:
 def _info(args: argparse.Namespace) -> int:
     from augerviz.recording.reader import Recording
 
+    if args.repair:
+        from augerviz.cli.live import repair
+
+        repair(args.file)
     with Recording.open(args.file) as recording:
         summary = _summary(recording)
     if args.json:

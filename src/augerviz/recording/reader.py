@@ -158,7 +158,9 @@ class Recording:
             raise InputError(f"{label}: not an HDF5 file")
         before = _identity(target)
         try:
-            file = h5py.File(target, "r")
+            # SWMR reading: a live recording being written (or whose writer was killed,
+            # leaving HDF5's "open for write" flag set) opens as well as a finished one.
+            file = h5py.File(target, "r", swmr=True)
         except OSError as exc:
             raise InputError(
                 f"{label}: cannot open the HDF5 file, truncated or corrupt ({_one_line(exc)})"

@@ -73,25 +73,30 @@ def _frozen_vector(name: str, values: ArrayLike) -> FloatArray:
     return array
 
 
-def check_increasing(name: str, time_s: FloatArray) -> None:
-    """Raise :class:`InputError` unless ``time_s`` is free of NaN/Inf and strictly increasing."""
+def check_increasing(name: str, time_s: FloatArray, offset: int = 0) -> None:
+    """Raise :class:`InputError` unless ``time_s`` is free of NaN/Inf and strictly increasing.
+
+    ``offset``: index of ``time_s[0]`` in the whole column (a block appended to a table is
+    checked with its predecessor row in front, and reported at its index in the table)."""
     bad = np.flatnonzero(~np.isfinite(time_s))
     if bad.size:
-        raise InputError(f"{name} has a non-finite value at index {bad[0]}: {time_s[bad[0]]!s}")
+        i = int(bad[0])
+        raise InputError(f"{name} has a non-finite value at index {i + offset}: {time_s[i]!s}")
     steps = np.flatnonzero(np.diff(time_s) <= 0.0)
     if steps.size:
         i = int(steps[0]) + 1
         raise InputError(
             f"{name} is not strictly increasing "
-            f"(index {i}: {float(time_s[i])!r} after {float(time_s[i - 1])!r})"
+            f"(index {i + offset}: {float(time_s[i])!r} after {float(time_s[i - 1])!r})"
         )
 
 
-def check_no_inf(name: str, values: FloatArray) -> None:
-    """Raise :class:`InputError` if ``values`` holds ±Inf (NaN is a missing sample, allowed)."""
+def check_no_inf(name: str, values: FloatArray, offset: int = 0) -> None:
+    """Raise :class:`InputError` if ``values`` holds ±Inf (NaN is a missing sample, allowed);
+    ``offset`` as in :func:`check_increasing`."""
     bad = np.flatnonzero(np.isinf(values))
     if bad.size:
-        raise InputError(f"{name} contains Inf at index {bad[0]}")
+        raise InputError(f"{name} contains Inf at index {int(bad[0]) + offset}")
 
 
 @dataclass(frozen=True)
@@ -361,6 +366,9 @@ class RecordingInfo:
     truth_rows: int | None
     ldv_dropouts: NanGaps = NanGaps()
     telemetry_gaps: Mapping[str, NanGaps] = field(default_factory=dict)
+    #: False while a live recording is being written, or if its writer stopped before a
+    #: clean close (root attribute ``complete = 0``); files without the attribute are complete.
+    complete: bool = True
 
     @property
     def n_channels(self) -> int:

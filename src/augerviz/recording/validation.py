@@ -34,9 +34,16 @@ from augerviz.recording.types import (
     check_no_inf,
 )
 
-__all__ = ["NanRunCounter", "load_header", "scan_block_rows"]
+__all__ = [
+    "NanRunCounter",
+    "check_velocity_block",
+    "load_header",
+    "read_complete",
+    "scan_block_rows",
+]
 
 VELOCITY = "/ldv/velocity"
+COMPLETE = "complete"
 _ROOT = "the root group"
 _SCAN_VALUES = 1 << 21  # values per block when streaming the samples (16 MB as float64)
 
@@ -185,18 +192,37 @@ def _scan_velocity(ds: h5py.Dataset, rate_hz: float, start_s: float) -> NanGaps:
         if finite.all():
             counter.feed(np.zeros(block.shape[0], dtype=bool), lo, 0)
             continue
-        inf = np.argwhere(np.isinf(block))
-        if inf.size:
-            row, col = (int(v) for v in inf[0])
-            raise InputError(
-                f"{VELOCITY} contains Inf (sample {lo + row}, channel {col}, "
-                f"t = {start_s + (lo + row) / rate_hz:.6g} s)"
-            )
+        check_velocity_block(block, lo, rate_hz, start_s)
         nan = ~finite
         counter.feed(nan.any(axis=1), lo, int(nan.sum()))
     counter.finish()
     runs = tuple((start_s + a / rate_hz, start_s + b / rate_hz) for a, b in counter.runs)
     return NanGaps(counter.nan_values, counter.run_count, runs)
+
+
+def check_velocity_block(
+    block: NDArray[np.floating[Any]], offset: int, rate_hz: float, start_s: float
+) -> None:
+    """Raise the reader's :class:`InputError` if ``block`` (samples ``offset…`` of
+    ``/ldv/velocity``, as stored) holds ±Inf; NaN dropouts are allowed."""
+    inf = np.argwhere(np.isinf(block))
+    if inf.size:
+        row, col = (int(v) for v in inf[0])
+        raise InputError(
+            f"{VELOCITY} contains Inf (sample {offset + row}, channel {col}, "
+            f"t = {start_s + (offset + row) / rate_hz:.6g} s)"
+        )
+
+
+def read_complete(f: h5py.File) -> bool:
+    """The root attribute ``complete`` (0 while a live recording is being written or after
+    its writer died, 1 once closed cleanly); a file without it was written in one go."""
+    if COMPLETE not in f.attrs:
+        return True
+    value = _number(_attr(f, COMPLETE, _ROOT), f"root attribute '{COMPLETE}'")
+    if value not in (0.0, 1.0):
+        raise InputError(f"root attribute '{COMPLETE}' must be 0 or 1, got {value:g}")
+    return value == 1.0
 
 
 def _gaps(column: NDArray[np.float64], time_s: NDArray[np.float64]) -> NanGaps:
@@ -264,6 +290,7 @@ def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Trut
     h5py's ``OSError`` for unreadable data propagates.
     """
     title, site, gear_teeth = _root(f)
+    complete = read_complete(f)
     ds = _dataset(f, VELOCITY)
     if ds.ndim != 2 or ds.shape[1] < 1:
         raise InputError(f"{VELOCITY} must be 2-D (samples, channels ≥ 1), got shape {ds.shape}")
@@ -297,5 +324,6 @@ def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Trut
         truth_rows=None if truth is None else len(truth),
         ldv_dropouts=dropouts,
         telemetry_gaps=telemetry_gaps,
+        complete=complete,
     )
     return info, telemetry, truth

@@ -16,7 +16,7 @@ import weakref
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import h5py
 import numpy as np
@@ -33,12 +33,25 @@ from augerviz.recording.types import (
     Truth,
 )
 
-__all__ = ["LDV_CHUNK_ROWS", "RecordingWriter", "write_recording"]
+if TYPE_CHECKING:
+    from augerviz.recording.live import LiveRecordingWriter, RecordingHeader
+
+__all__ = [
+    "COMPRESSION",
+    "LDV_CHUNK_ROWS",
+    "RecordingWriter",
+    "create_layout",
+    "create_table",
+    "create_truth_tables",
+    "write_recording",
+]
 
 #: Rows per HDF5 chunk of ``/ldv/velocity`` (the unit of compression and of streamed reads).
 LDV_CHUNK_ROWS = 16384
 _TABLE_CHUNK_ROWS = 1024
 _TRUTH_COLUMNS = ("time_s", "condition", "severity", "location_m")
+#: HDF5 filters of every dataset when compressing (gzip level 4 after byte shuffling).
+COMPRESSION: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 
 
 def _discard(file: h5py.File, temporary: Path) -> None:
@@ -48,6 +61,64 @@ def _discard(file: h5py.File, temporary: Path) -> None:
             file.close()
     finally:
         temporary.unlink(missing_ok=True)
+
+
+def create_layout(
+    f: h5py.File,
+    *,
+    names: tuple[str, ...],
+    rate_hz: float,
+    position_m: float,
+    title: str,
+    site: str,
+    teeth: int,
+    start_s: float,
+    dtype: np.dtype[Any],
+    filters: dict[str, Any],
+) -> None:
+    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes and the empty
+    ``/telemetry`` columns (the v1 layout; rows are appended by resizing)."""
+    f.attrs["format"] = FORMAT_NAME
+    f.attrs["format_version"] = np.int64(FORMAT_VERSION)
+    f.attrs["title"] = str(title)
+    f.attrs["site"] = str(site)
+    f.attrs["gear_teeth"] = np.int64(teeth)
+    velocity = f.create_dataset(
+        "ldv/velocity",
+        shape=(0, len(names)),
+        maxshape=(None, len(names)),
+        chunks=(LDV_CHUNK_ROWS, len(names)),
+        dtype=dtype,
+        **filters,
+    )
+    velocity.attrs["sample_rate_hz"] = float(rate_hz)
+    velocity.attrs["channel_names"] = np.array(names, dtype=h5py.string_dtype())
+    velocity.attrs["sensor_position_m"] = float(position_m)
+    velocity.attrs["start_time_s"] = float(start_s)
+    velocity.attrs["units"] = "m/s"
+    for name in ("time_s", *TELEMETRY_FIELDS):
+        create_table(f, "telemetry", name, np.float64, filters)
+
+
+def create_table(
+    f: h5py.File, group: str, name: str, dtype: DTypeLike, filters: dict[str, Any]
+) -> h5py.Dataset:
+    """An empty resizable 1-D column ``group/name``."""
+    return f.create_dataset(
+        f"{group}/{name}",
+        shape=(0,),
+        maxshape=(None,),
+        chunks=(_TABLE_CHUNK_ROWS,),
+        dtype=dtype,
+        **filters,
+    )
+
+
+def create_truth_tables(f: h5py.File, filters: dict[str, Any]) -> None:
+    """The empty ``/truth`` columns."""
+    for name in _TRUTH_COLUMNS:
+        dtype = h5py.string_dtype() if name == "condition" else np.float64
+        create_table(f, "truth", name, dtype, filters)
 
 
 class RecordingWriter:
@@ -82,9 +153,7 @@ class RecordingWriter:
             self._fail(f"ldv_dtype must be float32 or float64, got {dtype}")
         self._dtype = dtype
         self._n_channels = len(names)
-        self._filters = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
-        if not compression:
-            self._filters = {}
+        self._filters = dict(COMPRESSION) if compression else {}
         self._tmp = self.path.with_name(f".{self.path.name}.{secrets.token_hex(4)}.tmp")
         try:
             self._file = h5py.File(self._tmp, "x")
@@ -146,37 +215,21 @@ class RecordingWriter:
         teeth: int,
         start_s: float,
     ) -> None:
-        f = self._file
-        f.attrs["format"] = FORMAT_NAME
-        f.attrs["format_version"] = np.int64(FORMAT_VERSION)
-        f.attrs["title"] = str(title)
-        f.attrs["site"] = str(site)
-        f.attrs["gear_teeth"] = np.int64(teeth)
-        velocity = f.create_dataset(
-            "ldv/velocity",
-            shape=(0, len(names)),
-            maxshape=(None, len(names)),
-            chunks=(LDV_CHUNK_ROWS, len(names)),
+        create_layout(
+            self._file,
+            names=names,
+            rate_hz=rate_hz,
+            position_m=position_m,
+            title=title,
+            site=site,
+            teeth=teeth,
+            start_s=start_s,
             dtype=self._dtype,
-            **self._filters,
+            filters=self._filters,
         )
-        velocity.attrs["sample_rate_hz"] = float(rate_hz)
-        velocity.attrs["channel_names"] = np.array(names, dtype=h5py.string_dtype())
-        velocity.attrs["sensor_position_m"] = float(position_m)
-        velocity.attrs["start_time_s"] = float(start_s)
-        velocity.attrs["units"] = "m/s"
-        for name in ("time_s", *TELEMETRY_FIELDS):
-            self._table("telemetry", name, np.float64)
 
     def _table(self, group: str, name: str, dtype: DTypeLike) -> h5py.Dataset:
-        return self._file.create_dataset(
-            f"{group}/{name}",
-            shape=(0,),
-            maxshape=(None,),
-            chunks=(_TABLE_CHUNK_ROWS,),
-            dtype=dtype,
-            **self._filters,
-        )
+        return create_table(self._file, group, name, dtype, self._filters)
 
     def _require_open(self) -> h5py.File:
         if not self._finalizer.alive:
@@ -233,9 +286,7 @@ class RecordingWriter:
         if first_s <= self._last_truth_s:
             self._fail(f"truth time {first_s!r} s does not follow {self._last_truth_s!r} s")
         if "truth" not in f:
-            for name in _TRUTH_COLUMNS:
-                dtype = h5py.string_dtype() if name == "condition" else np.float64
-                self._table("truth", name, dtype)
+            create_truth_tables(f, self._filters)
         self._extend(f["truth/time_s"], rows.time_s)
         self._extend(f["truth/condition"], np.array(rows.condition, dtype=object))
         self._extend(f["truth/severity"], rows.severity)
@@ -252,6 +303,16 @@ class RecordingWriter:
         except InputError as exc:
             self._fail(str(exc))
         self.append_truth(rows)
+
+    @classmethod
+    def live(
+        cls, path: str | os.PathLike[str], header: RecordingHeader, **options: Any
+    ) -> LiveRecordingWriter:
+        """A growing recording readable while it is written (HDF5 SWMR), for acquisition code:
+        see :class:`augerviz.recording.live.LiveRecordingWriter` (``options`` go to it)."""
+        from augerviz.recording.live import LiveRecordingWriter
+
+        return LiveRecordingWriter(path, header, **options)
 
     def close(self) -> Path:
         """Check completeness, flush, and atomically move the file to :attr:`path`."""

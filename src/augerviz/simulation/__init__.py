@@ -13,6 +13,8 @@ _EXPORTS = {
     "LIBRARY": "scenarios",
     "Scenario": "scenarios",
     "load_scenario": "scenarios",
+    "PACE_S": "live",
+    "simulate_live": "live",
     "simulate": "simulation",
     "truth_of": "simulation",
     "BLOCK_S": "synthesis",

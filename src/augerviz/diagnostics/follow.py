@@ -1,0 +1,368 @@
+"""Following a recording while it is written: the chunks of a live file as they arrive.
+
+:class:`FollowSource` is a :class:`~augerviz.diagnostics.pipeline.Source` over a live
+recording (:mod:`augerviz.recording.live`, HDF5 SWMR): it polls the file, and yields exactly
+the chunks :class:`~augerviz.diagnostics.pipeline.RecordingSource` yields for the finished
+file — 2 s of LDV and the telemetry rows timed in them, the last chunk taking every later row —
+each as soon as its data is in the file, so a :class:`~augerviz.diagnostics.pipeline.Pipeline`
+fed by it emits the same events as ``augerviz diagnose`` on the finished file, live. Telemetry
+rows are handed on as they arrive (a chunk without samples) whenever that keeps the order of
+the finished file's chunks.
+
+It relies on the live writer's promise that at every flush point the telemetry holds every row
+timed before the end of the LDV (see :class:`~augerviz.recording.live.LiveRecordingWriter`).
+A row that arrives later than that (a foreign writer) is handed on late and counted in
+:attr:`FollowSource.late_rows`; the events may then differ from ``diagnose``.
+
+It waits for a file that does not exist yet or has no sample or telemetry row yet. It ends
+when the file is marked complete, or — the writer died or stalled — after ``idle_timeout_s``
+without growth (``None``: wait for ever): then :attr:`FollowSource.stale` is set and the file
+is finished as it is (the same events as ``diagnose`` on it). A file that is not a v1
+recording, whose header changes, that shrinks or is replaced by another, or whose new rows are
+invalid raises :class:`~augerviz.errors.InputError` ``"<path>: <problem>"``. Memory is bounded:
+only the rows not yet handed on and one chunk are held.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from augerviz.diagnostics.pipeline import Chunk
+from augerviz.errors import InputError
+from augerviz.recording.reader import Recording, RecordingInfo, TelemetrySample, Truth
+from augerviz.recording.types import TELEMETRY_FIELDS, check_increasing, check_no_inf
+from augerviz.recording.validation import COMPLETE, VELOCITY, check_velocity_block
+
+__all__ = ["DEFAULT_IDLE_TIMEOUT_S", "DEFAULT_POLL_S", "FollowSource"]
+
+#: Seconds between looks at the file (the latency floor of a live event).
+DEFAULT_POLL_S = 0.1
+#: Seconds without growth after which a file still marked incomplete is taken as finished
+#: (its writer died): telemetry comes every 2 s, so 30 s of silence is no hiccup.
+DEFAULT_IDLE_TIMEOUT_S = 30.0
+_COLUMNS = ("time_s", *TELEMETRY_FIELDS)
+#: Seconds between fresh opens to read ``complete`` while the file does not change.
+_RECHECK_S = 1.0
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _identity(path: Path) -> tuple[int, int] | None:
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_dev, st.st_ino)
+
+
+def _header_attrs(f: h5py.File) -> dict[str, Any]:
+    """Every header attribute (root and LDV) but ``complete``, comparable across opens."""
+    out: dict[str, Any] = {}
+    for where, obj in (("/", f), (VELOCITY, f[VELOCITY])):
+        for key, value in obj.attrs.items():
+            if where == "/" and key == COMPLETE:
+                continue
+            out[f"{where}:{key}"] = np.asarray(value).tolist()
+    out["shape[1]"] = f[VELOCITY].shape[1]
+    out["dtype"] = str(f[VELOCITY].dtype)
+    return out
+
+
+class FollowSource:
+    """A growing recording as a pipeline source (see the module docstring).
+
+    Call :meth:`wait` first (it blocks until the file holds a valid start of a recording and
+    sets :attr:`info` and the stream parameters), then iterate :meth:`chunks`. ``status``
+    receives one-line progress messages (waiting, stale) for a human."""
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        chunk_s: float = 2.0,
+        poll_s: float = DEFAULT_POLL_S,
+        idle_timeout_s: float | None = DEFAULT_IDLE_TIMEOUT_S,
+        status: Callable[[str], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        if not (math.isfinite(poll_s) and poll_s > 0):
+            raise ValueError(f"poll_s = {poll_s}: must be > 0")
+        self.path = Path(path)
+        self.label = os.fspath(path)
+        self.chunk_s = chunk_s
+        self.poll_s = poll_s
+        self.idle_timeout_s = idle_timeout_s
+        self._status = status or (lambda _message: None)
+        self._clock = clock
+        self._sleep = sleep
+        self.info: RecordingInfo | None = None
+        self.complete = False
+        self.stale = False
+        self.late_rows = 0
+        #: Samples and telemetry rows in the file at the last look.
+        self.n_samples = 0
+        self.telemetry_rows = 0
+        self._file: h5py.File | None = None
+        self._identity: tuple[int, int] | None = None
+        self._stat: tuple[int, int] | None = None
+        self._header: dict[str, Any] = {}
+        self._pending: deque[TelemetrySample] = deque()
+        self._last_time_s = -math.inf
+        self._last_growth = clock()
+        self._checked_complete = clock()
+        self._handed_until_s = -math.inf
+
+    # ----------------------------------------------------------------- parameters
+    def _require_info(self) -> RecordingInfo:
+        if self.info is None:
+            raise RuntimeError("FollowSource.wait() first")
+        return self.info
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return self._require_info().sample_rate_hz
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return tuple(self._require_info().channel_names)
+
+    @property
+    def sensor_position_m(self) -> float:
+        return self._require_info().sensor_position_m
+
+    @property
+    def gear_teeth(self) -> int:
+        return self._require_info().gear_teeth
+
+    @property
+    def newest_time_s(self) -> float:
+        """Time just after the newest LDV sample in the file."""
+        info = self._require_info()
+        return info.start_time_s + self.n_samples / info.sample_rate_hz
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_samples / self.sample_rate_hz
+
+    def _fail(self, problem: str) -> InputError:
+        return InputError(f"{self.label}: {problem}")
+
+    def _idle_for(self) -> float:
+        return self._clock() - self._last_growth
+
+    def _timed_out(self) -> bool:
+        return self.idle_timeout_s is not None and self._idle_for() > self.idle_timeout_s
+
+    # ----------------------------------------------------------------- waiting
+    def _ready(self) -> str | None:
+        """None once the file holds a sample and a telemetry row (or is complete); else what
+        is being waited for."""
+        try:
+            size = self.path.stat().st_size
+        except FileNotFoundError:
+            return f"waiting for {self.label} to appear"
+        except OSError:
+            return None  # let the reader name the problem
+        if size == 0:
+            return f"waiting: {self.label} is still empty"
+        try:
+            with h5py.File(self.path, "r", swmr=True) as f:
+                if f.attrs.get(COMPLETE, 1) != 0:
+                    return None
+                velocity, time_s = f.get(VELOCITY), f.get("/telemetry/time_s")
+                if not isinstance(velocity, h5py.Dataset) or not isinstance(time_s, h5py.Dataset):
+                    return None
+                if velocity.shape[0] == 0 or time_s.shape[0] == 0:
+                    return f"waiting for the first samples of {self.label}"
+        except (OSError, KeyError, ValueError):
+            return None
+        return None
+
+    def wait(self) -> RecordingInfo:
+        """Block until the file holds the start of a valid recording; validate it with the
+        reader (every sample so far) and return its summary."""
+        said = None
+        while (waiting := self._ready()) is not None:
+            if waiting != said:
+                self._status(waiting)
+                said = waiting
+            if self._timed_out():
+                raise self._fail(f"nothing to follow after {self.idle_timeout_s:g} s ({waiting})")
+            self._sleep(self.poll_s)
+        with Recording.open(self.path) as recording:
+            info = recording.info
+        self.info = info
+        self.complete = info.complete
+        self._open()
+        self._last_growth = self._clock()
+        return info
+
+    def _open(self) -> h5py.File:
+        if self._file is not None:
+            self._file.close()
+        try:
+            self._file = h5py.File(self.path, "r", swmr=True)
+            header = _header_attrs(self._file)
+        except (OSError, KeyError) as exc:
+            raise self._fail(f"cannot follow ({_one_line(exc)})") from None
+        if self._header and header != self._header:
+            keys = header.keys() | self._header.keys()
+            changed = sorted(k for k in keys if header.get(k) != self._header.get(k))
+            raise self._fail(f"the header changed while following ({', '.join(changed)})")
+        self._header = header
+        self._identity = _identity(self.path)
+        return self._file
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    # ----------------------------------------------------------------- looking
+    def _look(self) -> None:
+        """Refresh the view of the file: LDV extent first, then the telemetry (the writer
+        flushes telemetry before LDV, so every row timed before the LDV end is seen)."""
+        try:
+            st = self.path.stat()
+            stat: tuple[int, int] | None = (st.st_size, st.st_mtime_ns)
+        except OSError:
+            stat = None
+        recheck = self._clock() - self._checked_complete > _RECHECK_S
+        if stat == self._stat and not (recheck and not self.complete):
+            return  # unchanged since the last look
+        self._stat = stat
+        f = self._file
+        if f is None or _identity(self.path) not in (None, self._identity):
+            f = self._open()  # replaced by another file: the header check decides
+        velocity = f[VELOCITY]
+        try:
+            velocity.refresh()
+            n = int(velocity.shape[0])
+            tables = [f[f"/telemetry/{c}"] for c in _COLUMNS]
+            for ds in tables:
+                ds.refresh()
+            m = min(int(ds.shape[0]) for ds in tables)
+        except (OSError, KeyError) as exc:
+            raise self._fail(f"cannot read the growing file ({_one_line(exc)})") from None
+        if n < self.n_samples or m < self.telemetry_rows:
+            raise self._fail(
+                f"the file shrank ({self.n_samples} → {n} samples, "
+                f"{self.telemetry_rows} → {m} telemetry rows): replaced or rewritten?"
+            )
+        if m > self.telemetry_rows:
+            self._take_rows(tables, self.telemetry_rows, m)
+        grew = n > self.n_samples or m > self.telemetry_rows
+        self.n_samples, self.telemetry_rows = n, m
+        if grew:
+            self._last_growth = self._clock()
+        elif not self.complete:
+            # No growth: perhaps the writer's close (``complete = 1``), which an SWMR reader
+            # only sees on a fresh open.
+            self.complete = bool(self._open().attrs.get(COMPLETE, 1))
+            self._checked_complete = self._clock()
+
+    def _take_rows(self, tables: list[h5py.Dataset], start: int, stop: int) -> None:
+        columns = {
+            c: np.asarray(ds[start:stop], dtype=np.float64)
+            for c, ds in zip(_COLUMNS, tables, strict=True)
+        }
+        time_s = columns["time_s"]
+        try:
+            if start:
+                joined = np.concatenate(([self._last_time_s], time_s))
+                check_increasing("/telemetry/time_s", joined, start - 1)
+            else:
+                check_increasing("/telemetry/time_s", time_s)
+            for name in TELEMETRY_FIELDS:
+                check_no_inf(f"/telemetry/{name}", columns[name], start)
+        except InputError as exc:
+            raise self._fail(str(exc)) from None
+        self._last_time_s = float(time_s[-1])
+        self.late_rows += int((time_s < self._handed_until_s).sum())
+        for k in range(stop - start):
+            self._pending.append(TelemetrySample(**{c: float(columns[c][k]) for c in _COLUMNS}))
+
+    # ----------------------------------------------------------------- chunks
+    def _rows_before(self, t1: float) -> tuple[TelemetrySample, ...]:
+        rows = []
+        while self._pending and self._pending[0].time_s < t1:
+            rows.append(self._pending.popleft())
+        return tuple(rows)
+
+    def _samples(self, start: int, stop: int) -> np.ndarray:
+        assert self._file is not None and self.info is not None
+        block = np.asarray(self._file[VELOCITY][start:stop], dtype=np.float64)
+        try:
+            check_velocity_block(block, start, self.info.sample_rate_hz, self.info.start_time_s)
+        except InputError as exc:
+            raise self._fail(str(exc)) from None
+        return block
+
+    def chunks(self) -> Iterator[Chunk]:
+        """The chunks of :class:`RecordingSource` over the finished file, each as soon as the
+        file holds its data; ends when the file is complete (or stale)."""
+        info = self._require_info()
+        rate = info.sample_rate_hz
+        start_s = info.start_time_s
+        step = max(1, round(self.chunk_s * rate))
+        empty = np.zeros((0, info.n_channels))
+        i = 0
+        try:
+            self._look()
+            while self._pending and self._pending[0].time_s < start_s:
+                self._pending.popleft()  # before the first sample: never in a chunk
+            while True:
+                done = self.complete or self.stale
+                n = self.n_samples
+                if i >= n and done:
+                    return
+                t0 = start_s + i / rate
+                t1 = start_s + (i + step) / rate
+                if i < n and (n > i + step or (n == i + step and not done)):
+                    # This chunk is whole and not the last (or not known to be the last:
+                    # a later row would belong to it if it were, so wait while one is there).
+                    if n == i + step and self._pending and self._pending[-1].time_s >= t1:
+                        pass
+                    else:
+                        yield Chunk(t0, self._samples(i, i + step), self._rows_before(t1))
+                        self._handed_until_s = t1
+                        i += step
+                        continue
+                elif i < n and done:  # the last chunk takes every remaining row
+                    rows = tuple(self._pending)
+                    self._pending.clear()
+                    yield Chunk(t0, self._samples(i, n), rows)
+                    i = n
+                    continue
+                elif i < n:
+                    rows = self._rows_before(t1)  # rows of this chunk: safe to hand on now
+                    if rows:
+                        yield Chunk(t0, empty, rows)
+                if not done and self._timed_out():
+                    self.stale = True
+                    self._status(
+                        f"{self.label}: no new data for {self._idle_for():.0f} s and not marked "
+                        "complete (its writer stopped?): finishing with what is there"
+                    )
+                    continue
+                self._sleep(self.poll_s)
+                self._look()
+        finally:
+            self.close()
+
+    def truth(self) -> Truth | None:
+        """The truth table now in the file (for the scorecard at the end)."""
+        with Recording.open(self.path) as recording:
+            return recording.truth
