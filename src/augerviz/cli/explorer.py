@@ -36,6 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="directory listed by the Replay mode and receiving saved synthetic sessions "
         "(default: recordings)",
     )
+    p.add_argument(
+        "--follow",
+        type=Path,
+        metavar="LIVE.h5",
+        help="a growing recording to watch live (Replay pinned to its newest data); "
+        "the same as --recording for a finished file",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
     p.set_defaults(handler=_serve)
@@ -47,6 +54,10 @@ DEFAULT_RECORDING = "devon2006_jam.h5"
 
 
 def _serve(args: argparse.Namespace) -> int:
+    if args.follow is not None:
+        if args.recording is not None:
+            raise InputError("give --follow or --recording, not both")
+        args.recording = args.follow
     if args.recording is not None and not args.recording.is_file():
         raise InputError(f"recording {str(args.recording)!r}: no such file")
     if args.recording is None and (args.recordings / DEFAULT_RECORDING).is_file():

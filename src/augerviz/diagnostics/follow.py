@@ -15,7 +15,8 @@ A row that arrives later than that (a foreign writer) is handed on late and coun
 :attr:`FollowSource.late_rows`; the events may then differ from ``diagnose``.
 
 It waits for a file that does not exist yet or has no sample or telemetry row yet. It ends
-when the file is marked complete, or — the writer died or stalled — after ``idle_timeout_s``
+when the file is marked complete or its writer closed it, or — the writer died or stalled —
+after ``idle_timeout_s``
 without growth (``None``: wait for ever): then :attr:`FollowSource.stale` is set and the file
 is finished as it is (the same events as ``diagnose`` on it). A file that is not a v1
 recording, whose header changes, that shrinks or is replaced by another, or whose new rows are
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -50,8 +52,10 @@ DEFAULT_POLL_S = 0.1
 #: (its writer died): telemetry comes every 2 s, so 30 s of silence is no hiccup.
 DEFAULT_IDLE_TIMEOUT_S = 30.0
 _COLUMNS = ("time_s", *TELEMETRY_FIELDS)
-#: Seconds between fresh opens to read ``complete`` while the file does not change.
+#: Seconds between looks at whether the writer closed the file while it does not change.
 _RECHECK_S = 1.0
+_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+_WRITE_FLAGS = 0x01 | 0x04  # opened for writing, opened for SWMR writing
 
 
 def _one_line(exc: BaseException) -> str:
@@ -64,6 +68,20 @@ def _identity(path: Path) -> tuple[int, int] | None:
     except OSError:
         return None
     return (st.st_dev, st.st_ino)
+
+
+def _open_for_write(path: Path) -> bool | None:
+    """Whether a writer has ``path`` open, from the file consistency flags of its version
+    2/3 superblock (``libver="latest"``; set while a writer has it open, and left set by one
+    that was killed); None if the superblock does not tell."""
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(12)
+    except OSError:
+        return None
+    if len(head) < 12 or head[:8] != _SIGNATURE or head[8] not in (2, 3):
+        return None
+    return bool(head[11] & _WRITE_FLAGS)
 
 
 def _header_attrs(f: h5py.File) -> dict[str, Any]:
@@ -84,24 +102,30 @@ class FollowSource:
 
     Call :meth:`wait` first (it blocks until the file holds a valid start of a recording and
     sets :attr:`info` and the stream parameters), then iterate :meth:`chunks`. ``status``
-    receives one-line progress messages (waiting, stale) for a human."""
+    receives one-line progress messages (waiting, stale) for a human. ``start_s``: start at
+    that time (as :class:`RecordingSource`); setting ``cancel`` ends :meth:`chunks` at its next
+    look."""
 
     def __init__(
         self,
         path: str | os.PathLike[str],
         *,
         chunk_s: float = 2.0,
+        start_s: float | None = None,
         poll_s: float = DEFAULT_POLL_S,
         idle_timeout_s: float | None = DEFAULT_IDLE_TIMEOUT_S,
         status: Callable[[str], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
+        cancel: threading.Event | None = None,
     ) -> None:
         if not (math.isfinite(poll_s) and poll_s > 0):
             raise ValueError(f"poll_s = {poll_s}: must be > 0")
         self.path = Path(path)
         self.label = os.fspath(path)
         self.chunk_s = chunk_s
+        self.start_s = start_s
+        self._cancel = cancel or threading.Event()
         self.poll_s = poll_s
         self.idle_timeout_s = idle_timeout_s
         self._status = status or (lambda _message: None)
@@ -109,6 +133,8 @@ class FollowSource:
         self._sleep = sleep
         self.info: RecordingInfo | None = None
         self.complete = False
+        #: The writer closed the file (marked complete or not): no more data will come.
+        self.closed = False
         self.stale = False
         self.late_rows = 0
         #: Samples and telemetry rows in the file at the last look.
@@ -268,9 +294,14 @@ class FollowSource:
         if grew:
             self._last_growth = self._clock()
         elif not self.complete:
-            # No growth: perhaps the writer's close (``complete = 1``), which an SWMR reader
-            # only sees on a fresh open.
-            self.complete = bool(self._open().attrs.get(COMPLETE, 1))
+            # No growth: perhaps the writer closed the file. Its superblock says so at once;
+            # the root attribute ``complete`` shows only on a fresh open — and not even then
+            # while this process has the file open elsewhere (HDF5 shares one open file per
+            # process, with its cached metadata: the explorer's browsers).
+            writing = _open_for_write(self.path)
+            if writing is not True:
+                self.complete = bool(self._open().attrs.get(COMPLETE, 1))
+                self.closed = writing is False
             self._checked_complete = self._clock()
 
     def _take_rows(self, tables: list[h5py.Dataset], start: int, stop: int) -> None:
@@ -318,13 +349,14 @@ class FollowSource:
         start_s = info.start_time_s
         step = max(1, round(self.chunk_s * rate))
         empty = np.zeros((0, info.n_channels))
-        i = 0
+        i = 0 if self.start_s is None else max(0, round((self.start_s - start_s) * rate))
+        first_s = start_s + i / rate
         try:
             self._look()
-            while self._pending and self._pending[0].time_s < start_s:
-                self._pending.popleft()  # before the first sample: never in a chunk
+            while self._pending and self._pending[0].time_s < first_s:
+                self._pending.popleft()  # before the first chunk: never in one
             while True:
-                done = self.complete or self.stale
+                done = self.complete or self.closed or self.stale
                 n = self.n_samples
                 if i >= n and done:
                     return
@@ -357,6 +389,8 @@ class FollowSource:
                         "complete (its writer stopped?): finishing with what is there"
                     )
                     continue
+                if self._cancel.is_set():
+                    return
                 self._sleep(self.poll_s)
                 self._look()
         finally:

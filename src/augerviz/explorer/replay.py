@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.errors import InputError
+from augerviz.explorer.live import LIVE_SPEED, LiveStream, live_start_s
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -84,6 +85,8 @@ class ReplayDriver(PlayerDriver):
         self.feed: DiagnosisFeed | None = None
         self.gui: dict[str, Any] = {}
         self.guarded = False
+        #: The follower of a growing recording (Live mode), else None.
+        self.live: LiveStream | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -106,6 +109,7 @@ class ReplayDriver(PlayerDriver):
     def stop(self) -> None:
         with self._lock:
             player, self._player = self._player, None
+        self._close_live()
         if player is not None:
             self._resume_s = player.position_s
             player.stop()
@@ -237,7 +241,13 @@ class ReplayDriver(PlayerDriver):
         self.feed.truth = self._truth_lookup(source)
         self.feed.reset()
         self._apply_first_reading(source)
-        self._start_player(source.info.start_time_s, playing=False)
+        if not source.info.complete:  # a growing recording: Live, pinned to the newest data
+            if self.gui:
+                self._set_quietly("speed", LIVE_SPEED)
+            self._start_player(live_start_s(source.info), playing=True)
+        else:
+            self._close_live()
+            self._start_player(source.info.start_time_s, playing=False)
         self._show_status()
         return True
 
@@ -290,8 +300,18 @@ class ReplayDriver(PlayerDriver):
         source = self.source
         if source is None:
             raise InputError("no recording loaded")
+        if not source.info.complete:
+            self._close_live()
+            live = LiveStream(source.path, start_s, self.context.networks())
+            self.live = live
+            return live.stream()
         src = RecordingSource(source.path, start_s=start_s)
         return src.chunks(), Pipeline.for_source(src, networks=self.context.networks())
+
+    def _close_live(self) -> None:
+        live, self.live = self.live, None
+        if live is not None:
+            live.close()
 
     def _start_player(self, start_s: float, *, playing: bool) -> None:
         assert self._session is not None
@@ -384,6 +404,13 @@ class ReplayDriver(PlayerDriver):
             else ("playing" if player.playing else "paused")
         )
         assert self.feed is not None
+        live = self.live
+        if live is not None:
+            newest = live.source.newest_time_s
+            top = max(self.gui["time"].max, round(newest))
+            if top != self.gui["time"].max:  # the timeline grows with the file
+                self.gui["time"].max = top
+            what = live.status(pos)
         self.gui["status"].content = (
             f"**{self.label}** — {info.title} ({info.duration_s:.0f} s, "
             f"{'with' if source.truth is not None else 'no'} truth)  \n"

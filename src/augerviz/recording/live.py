@@ -56,7 +56,11 @@ from augerviz.recording.types import (
     check_increasing,
     check_no_inf,
 )
-from augerviz.recording.validation import COMPLETE, check_velocity_block, load_header
+from augerviz.recording.validation import (
+    COMPLETE,
+    check_velocity_block,
+    load_header,
+)
 from augerviz.recording.writer import COMPRESSION, create_layout, create_truth_tables
 
 __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "repair_recording"]
@@ -64,6 +68,7 @@ __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "r
 #: Data seconds between flush points (the issue's bound is 2 s of data lost on a crash).
 DEFAULT_FLUSH_EVERY_S = 1.0
 _TIME = "/telemetry/time_s"
+_COLUMNS = ("time_s", *TELEMETRY_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -129,12 +134,21 @@ def _check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
         load_header(probe, name)
 
 
-def _telemetry_of(rows: Telemetry | TelemetrySample | Sequence[TelemetrySample]) -> Telemetry:
+def _columns_of(
+    rows: Telemetry | TelemetrySample | Sequence[TelemetrySample],
+) -> dict[str, NDArray[np.float64]]:
+    """Telemetry rows as float64 columns, not yet checked (the reader's checks follow)."""
     if isinstance(rows, Telemetry):
-        return rows
+        return rows.columns()
     if isinstance(rows, TelemetrySample):
         rows = (rows,)
-    return Telemetry.from_rows(rows)
+    try:
+        return {
+            name: np.array([float(getattr(r, name)) for r in rows], dtype=np.float64)
+            for name in _COLUMNS
+        }
+    except (AttributeError, TypeError, ValueError) as exc:
+        raise InputError(f"telemetry rows must be TelemetrySample s ({exc})") from None
 
 
 class LiveRecordingWriter:
@@ -191,7 +205,7 @@ class LiveRecordingWriter:
         self._has_truth = truth
         self._published = False
         self._ldv: list[NDArray[Any]] = []
-        self._telemetry: list[Telemetry] = []
+        self._telemetry: list[dict[str, NDArray[np.float64]]] = []
         self._truth: list[Truth] = []
         self._buffered = 0
         #: Accepted so far (flushed or buffered).
@@ -232,14 +246,14 @@ class LiveRecordingWriter:
         check_velocity_block(stored, self.n_samples, self._rate_hz, self._start_s)
         return stored
 
-    def _checked_telemetry(self, rows: Telemetry) -> None:
-        time_s = np.concatenate(([self._last_telemetry_s], rows.time_s))
+    def _checked_telemetry(self, rows: dict[str, NDArray[np.float64]]) -> None:
+        time_s = np.concatenate(([self._last_telemetry_s], rows["time_s"]))
         if self.telemetry_rows == 0:
             time_s = time_s[1:]
         check_increasing(_TIME, time_s, offset=max(0, self.telemetry_rows - 1))
         for name in TELEMETRY_FIELDS:
-            check_no_inf(f"/telemetry/{name}", getattr(rows, name), offset=self.telemetry_rows)
-        first_s = float(rows.time_s[0])
+            check_no_inf(f"/telemetry/{name}", rows[name], offset=self.telemetry_rows)
+        first_s = float(rows["time_s"][0])
         if first_s < self.end_time_s:
             raise InputError(
                 f"{_TIME} row {self.telemetry_rows} at {first_s!r} s is before the end of the "
@@ -269,21 +283,20 @@ class LiveRecordingWriter:
         follower relies on it). Nothing of a refused call is kept."""
         self._require_open()
         try:
-            rows = None if telemetry is None else _telemetry_of(telemetry)
-        except InputError as exc:
-            self._fail(str(exc))
-        try:
-            if rows is not None and len(rows):
+            rows = None if telemetry is None else _columns_of(telemetry)
+            if rows is not None and not rows["time_s"].size:
+                rows = None
+            if rows is not None:
                 self._checked_telemetry(rows)
             if truth is not None and len(truth):
                 self._checked_truth(truth)
             stored = None if ldv is None else self._checked_ldv(ldv)
         except InputError as exc:
             self._fail(str(exc))
-        if rows is not None and len(rows):
+        if rows is not None:
             self._telemetry.append(rows)
-            self.telemetry_rows += len(rows)
-            self._last_telemetry_s = float(rows.time_s[-1])
+            self.telemetry_rows += rows["time_s"].size
+            self._last_telemetry_s = float(rows["time_s"][-1])
         if truth is not None and len(truth):
             self._truth.append(truth)
             self.truth_rows += len(truth)
@@ -308,8 +321,8 @@ class LiveRecordingWriter:
         file under its name at the first flush with a sample and a telemetry row."""
         f = self._require_open()
         if self._telemetry:
-            for name in ("time_s", *TELEMETRY_FIELDS):
-                column = np.concatenate([getattr(rows, name) for rows in self._telemetry])
+            for name in _COLUMNS:
+                column = np.concatenate([rows[name] for rows in self._telemetry])
                 self._extend(f[f"telemetry/{name}"], column)
             self._telemetry.clear()
         if self._truth:

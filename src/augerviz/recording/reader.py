@@ -5,7 +5,12 @@ attributes are allowed and ignored.
 
 Root attributes
     ``format = "augerviz.recording"``, ``format_version = 1``, ``title`` (str), ``site`` (str),
-    ``gear_teeth`` (int, the gearbox tooth count Q of paper Eq. 11; default 90).
+    ``gear_teeth`` (int, the gearbox tooth count Q of paper Eq. 11; default 90),
+    ``complete`` (optional, 0 or 1: a live recording written append-wise is 0 while it is
+    written or if its writer died, 1 once closed cleanly; a file without it is complete —
+    see :mod:`augerviz.recording.live`). In an incomplete file the columns of a table may
+    have grown to different lengths (they are extended one after the other): it is read to
+    their common length.
 ``/ldv/velocity``
     float32 or float64, shape ``(n_samples, n_channels)``, m/s, ``n_samples ≥ 1``, NaN marks
     a dropout, Inf is invalid. Attributes: ``sample_rate_hz`` (float > 0), ``channel_names``
@@ -31,6 +36,9 @@ NaN gaps are tolerated and reported (:attr:`RecordingInfo.ldv_dropouts`,
 are held in memory; LDV samples are read on demand by h5py slicing (:meth:`Recording.windows`,
 :meth:`Recording.read_ldv`). Writing (:func:`write_recording`, :class:`RecordingWriter`) is
 atomic: a temporary file in the same directory, renamed with ``os.replace`` once complete.
+Files are opened for SWMR reading, so a live recording opens while it is written, and after
+its writer was killed (its superblock still says "open for write", which ordinary HDF5 opens
+refuse; ``augerviz info --repair`` rewrites such a file).
 """
 
 from __future__ import annotations

@@ -235,45 +235,66 @@ def _gaps(column: NDArray[np.float64], time_s: NDArray[np.float64]) -> NanGaps:
     return NanGaps(counter.nan_values, counter.run_count, runs)
 
 
-def _vector(f: h5py.File, name: str, rows: int | None) -> NDArray[np.float64]:
+def _vector(
+    f: h5py.File, name: str, rows: int | None, live_rows: int | None = None
+) -> NDArray[np.float64]:
     ds = _dataset(f, name)
     if ds.ndim != 1:
         raise InputError(f"{name} must be 1-D, got shape {ds.shape}")
+    if live_rows is not None:
+        _require_float(ds)
+        return np.asarray(ds[:live_rows], dtype=np.float64)
     if rows is not None and ds.shape[0] != rows:
         raise InputError(f"{name} has {ds.shape[0]} rows, expected {rows} (as time_s)")
     _require_float(ds)
     return np.asarray(ds[()], dtype=np.float64)
 
 
-def _telemetry(f: h5py.File) -> tuple[Telemetry, dict[str, NanGaps]]:
-    time_s = _vector(f, "/telemetry/time_s", None)
+def _live_rows(f: h5py.File, group: str, names: tuple[str, ...], complete: bool) -> int | None:
+    """Rows to read of a table of an incomplete (live) file: its columns are extended one
+    after the other (and a killed writer may stop between two), so up to their common
+    length; None for a complete file, whose columns must agree."""
+    if complete:
+        return None
+    lengths = []
+    for name in names:
+        ds = f.get(f"{group}/{name}")
+        if isinstance(ds, h5py.Dataset) and ds.ndim == 1:
+            lengths.append(ds.shape[0])
+    return min(lengths) if lengths else None
+
+
+def _telemetry(f: h5py.File, complete: bool = True) -> tuple[Telemetry, dict[str, NanGaps]]:
+    live = _live_rows(f, "/telemetry", ("time_s", *TELEMETRY_FIELDS), complete)
+    time_s = _vector(f, "/telemetry/time_s", None, live)
     if time_s.size == 0:
         raise InputError("/telemetry/time_s has zero rows")
     check_increasing("/telemetry/time_s", time_s)
     columns = {"time_s": time_s}
     gaps: dict[str, NanGaps] = {}
     for name in TELEMETRY_FIELDS:
-        column = _vector(f, f"/telemetry/{name}", time_s.size)
+        column = _vector(f, f"/telemetry/{name}", time_s.size, live)
         check_no_inf(f"/telemetry/{name}", column)
         columns[name] = column
         gaps[name] = _gaps(column, time_s)
     return Telemetry.from_columns(columns), gaps
 
 
-def _truth(f: h5py.File) -> Truth | None:
+def _truth(f: h5py.File, complete: bool = True) -> Truth | None:
     if "truth" not in f:
         return None
-    time_s = _vector(f, "/truth/time_s", None)
+    live = _live_rows(f, "/truth", ("time_s", "condition", "severity", "location_m"), complete)
+    time_s = _vector(f, "/truth/time_s", None, live)
     check_increasing("/truth/time_s", time_s)
-    severity = _vector(f, "/truth/severity", time_s.size)
-    location = _vector(f, "/truth/location_m", time_s.size)
+    severity = _vector(f, "/truth/severity", time_s.size, live)
+    location = _vector(f, "/truth/location_m", time_s.size, live)
     ds = _dataset(f, "/truth/condition")
     if h5py.check_string_dtype(ds.dtype) is None or ds.ndim != 1:
         raise InputError(f"/truth/condition must be a 1-D string dataset, got {ds.dtype}")
-    if ds.shape[0] != time_s.size:
+    if live is None and ds.shape[0] != time_s.size:
         raise InputError(f"/truth/condition has {ds.shape[0]} rows, expected {time_s.size}")
     try:
-        condition = tuple(str(c) for c in ds.asstr()[()])
+        condition = tuple(str(c) for c in ds.asstr()[: time_s.size])
     except UnicodeDecodeError:
         raise InputError("/truth/condition is not UTF-8 text") from None
     try:
@@ -306,8 +327,8 @@ def load_header(f: h5py.File, path: str) -> tuple[RecordingInfo, Telemetry, Trut
     if position_m < 0.0:
         raise InputError(f"{where} must be ≥ 0 (a distance from the head), got {position_m:g}")
     start_s = _number(_attr(ds, "start_time_s", VELOCITY, 0.0), f"{VELOCITY} start_time_s")
-    telemetry, telemetry_gaps = _telemetry(f)
-    truth = _truth(f)
+    telemetry, telemetry_gaps = _telemetry(f, complete)
+    truth = _truth(f, complete)
     dropouts = _scan_velocity(ds, rate_hz, start_s)
     info = RecordingInfo(
         path=path,

@@ -1,0 +1,243 @@
+"""Following a live recording (diagnostics/follow.py, ``diagnose --follow``, ``simulate
+--realtime``) with real writer and follower processes, and real SIGKILLs of the writer."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from augerviz.recording import Recording, repair_recording
+from augerviz.simulation.scenarios import LIBRARY, load_scenario
+from augerviz.simulation.simulation import simulate
+
+CLI = [sys.executable, "-c", "import sys; from augerviz.cli import main; sys.exit(main())"]
+TIMEOUT_S = 120
+
+#: A writer using the public API: bursts of 3 s of data, then a pause; telemetry every 2 s.
+BURST_WRITER = """
+import sys, time
+import numpy as np
+from augerviz.recording import RecordingHeader, RecordingWriter, TelemetrySample
+path, seconds, rate_hz = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+header = RecordingHeader(rate_hz, ("lateral_x", "lateral_y", "axial"), 0.3, "burst", "lab")
+rng = np.random.default_rng(1)
+with RecordingWriter.live(path, header) as w:
+    for k in range(round(seconds / 3)):
+        for j in range(6):
+            t0 = 3 * k + 0.5 * j
+            rows = [TelemetrySample(t, 1 + t / 100, 3, 20, 14, 5, 180, 0.1)
+                    for t in (t0, t0 + 0.5) if t % 2 == 0 and t0 <= t < t0 + 0.5]
+            t = t0 + np.arange(round(0.5 * rate_hz)) / rate_hz
+            noise = 1e-5 * rng.standard_normal((t.size, 3))
+            ldv = 1e-4 * np.sin(2 * np.pi * 37 * t)[:, None] + noise
+            w.append(ldv, rows or None)
+        w.flush()
+        time.sleep(float(sys.argv[4]))
+"""
+
+
+def _cli(*args: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*CLI, *args], capture_output=True, text=True, timeout=TIMEOUT_S, check=False, **kwargs
+    )
+
+
+def _spawn(*args: str, **kwargs) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs
+    )
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The Devon jam, shortened to 64 s with the jam inside."""
+    sc = LIBRARY["devon2006_jam"]
+    episodes = tuple(dataclasses.replace(e, onset_s=30.0, duration_s=20.0) for e in sc.episodes)
+    short = dataclasses.replace(sc, duration_s=64.0, episodes=episodes)
+    path = tmp_path_factory.mktemp("scenario") / "short.json"
+    path.write_text(short.to_json())
+    return path
+
+
+def test_a_follower_process_sees_what_diagnose_sees(scenario: Path, tmp_path: Path) -> None:
+    live = tmp_path / "live.h5"
+    # The follower starts first: the file does not exist yet.
+    follower = _spawn(*CLI, "diagnose", str(live), "--follow", "--json")
+    assert follower.stderr is not None
+    assert f"waiting for {live} to appear" in follower.stderr.readline()
+    writer = _spawn(*CLI, "simulate", str(scenario), "-o", str(live), "--realtime", "--speed", "32")
+    _, w_err = writer.communicate(timeout=TIMEOUT_S)
+    assert writer.returncode == 0, w_err
+    f_out, f_err = follower.communicate(timeout=TIMEOUT_S)
+    assert follower.returncode == 0, f_err
+    batch = _cli("diagnose", str(live), "--json")
+    assert batch.returncode == 0, batch.stderr
+    assert f_out == batch.stdout
+    lines = f_out.splitlines()
+    assert any('"signal"' in line for line in lines) and "scorecard" in lines[-1]
+    # The finished live file reads exactly like the same scenario written in one go (so
+    # `diagnose` on either prints the same).
+    once = simulate(load_scenario(str(scenario)), tmp_path / "once.h5")
+    with Recording.open(once) as a, Recording.open(live) as b:
+        assert dataclasses.replace(b.info, path=a.info.path) == a.info
+        np.testing.assert_array_equal(a.read_ldv(), b.read_ldv())
+        for name, column in a.telemetry.columns().items():
+            np.testing.assert_array_equal(column, b.telemetry.columns()[name])
+        assert a.truth is not None and b.truth is not None
+        assert a.truth.condition == b.truth.condition
+
+
+def test_bursts_and_a_writer_that_died(tmp_path: Path) -> None:
+    live = tmp_path / "burst.h5"
+    writer = _spawn(sys.executable, "-c", BURST_WRITER, str(live), "120", "500", "0.3")
+    follower = _spawn(*CLI, "diagnose", str(live), "--follow", "--json", "--idle-timeout", "2")
+    deadline = time.monotonic() + TIMEOUT_S
+    while time.monotonic() < deadline:  # let it write a few bursts, then kill it
+        if live.exists() and Recording.open(live).info.duration_s >= 27.0:
+            break
+        time.sleep(0.1)
+    writer.send_signal(signal.SIGKILL)
+    writer.wait(timeout=TIMEOUT_S)
+    f_out, f_err = follower.communicate(timeout=TIMEOUT_S)
+    assert follower.returncode == 0, f_err
+    assert "no new data for" in f_err and "not marked complete" in f_err
+    batch = _cli("diagnose", str(live), "--json")
+    assert f_out == batch.stdout
+    assert sum('"signal"' in line for line in f_out.splitlines()) >= 1
+
+
+def test_a_file_that_is_not_a_recording(tmp_path: Path) -> None:
+    path = tmp_path / "other.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "something.else"
+    done = _cli("diagnose", str(path), "--follow", "--idle-timeout", "5")
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"augerviz diagnose: error: {path}: root attribute 'format' is 'something.else', "
+        "expected 'augerviz.recording'"
+    ]
+
+
+#: Leaves an incomplete live recording (3 channels at 500 Hz, 5 s) as a crashed writer would.
+_CUT_SHORT = """
+import sys
+import numpy as np
+from augerviz.recording import RecordingHeader, RecordingWriter, TelemetrySample
+header = RecordingHeader(float(sys.argv[2]), ("x", "y", "z"), 0.3, "cut", "lab")
+w = RecordingWriter.live(sys.argv[1], header)
+for t in range(5):
+    w.append(np.zeros((round(header.sample_rate_hz), 3)), TelemetrySample(t, 1, 3, 20, 1, 1, 1, 0))
+w.close(complete=False)
+"""
+
+
+def _follow_incomplete(tmp_path: Path) -> tuple[Path, subprocess.Popen[str]]:
+    path = tmp_path / "live.h5"
+    subprocess.run([sys.executable, "-c", _CUT_SHORT, str(path), "500"], check=True)
+    follower = _spawn(*CLI, "diagnose", str(path), "--follow", "--json", "--idle-timeout", "60")
+    assert follower.stdout is not None
+    assert '"telemetry"' in follower.stdout.readline()  # it is following
+    return path, follower
+
+
+def test_a_header_that_changes(tmp_path: Path) -> None:
+    path, follower = _follow_incomplete(tmp_path)
+    other = tmp_path / "other.h5"
+    subprocess.run([sys.executable, "-c", _CUT_SHORT, str(other), "1000"], check=True)
+    os.replace(other, path)
+    _, err = follower.communicate(timeout=TIMEOUT_S)
+    assert follower.returncode == 2
+    assert "the header changed while following (/ldv/velocity:sample_rate_hz)" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_time_that_goes_backwards_in_an_appended_block(tmp_path: Path) -> None:
+    path, follower = _follow_incomplete(tmp_path)
+    with h5py.File(path, "a", libver="latest", locking=False) as f:  # a foreign SWMR writer
+        f.swmr_mode = True
+        for name, ds in f["telemetry"].items():
+            ds.resize(ds.shape[0] + 1, axis=0)
+            ds[-1] = 2.5 if name == "time_s" else 1.0
+            ds.flush()
+    _, err = follower.communicate(timeout=TIMEOUT_S)
+    assert follower.returncode == 2
+    assert err.strip().splitlines() == [
+        f"augerviz diagnose: error: {path}: /telemetry/time_s is not strictly increasing "
+        "(index 5: 2.5 after 4.0)"
+    ]
+
+
+def test_ctrl_c_gives_a_clean_summary(tmp_path: Path) -> None:
+    path, follower = _follow_incomplete(tmp_path)
+    follower.send_signal(signal.SIGINT)
+    _, err = follower.communicate(timeout=TIMEOUT_S)
+    assert follower.returncode == 130
+    assert "Traceback" not in err
+    assert f"stopped following {path}: 0 analysis window(s)" in err
+    assert "the file is not complete" in err
+
+
+KILLS = 10
+KILLS_AT_ONCE = 5
+
+
+def test_random_sigkills_of_a_real_writer(scenario: Path, tmp_path: Path) -> None:
+    """Kill the writer at random moments: the file always opens, holds every flushed block
+    (a flush point at least every second of data), says it is incomplete, and repairs into
+    an ordinary complete file."""
+    with Recording.open(simulate(load_scenario(str(scenario)), tmp_path / "ref.h5")) as rec:
+        expected = rec.read_ldv()
+    rng = random.Random(11)
+    killed = []
+    for batch in range(0, KILLS, KILLS_AT_ONCE):  # a few writers at a time: a faster suite
+        writers = {}
+        for k in range(batch, min(batch + KILLS_AT_ONCE, KILLS)):
+            path = tmp_path / f"killed{k}.h5"
+            writers[path] = _spawn(
+                *CLI, "simulate", str(scenario), "-o", str(path), "--realtime", "--speed", "20",
+                "--flush-log",
+            )  # fmt: skip
+        for writer in writers.values():
+            assert writer.stderr is not None
+            assert "writing" in writer.stderr.readline()
+        for path, writer in writers.items():
+            time.sleep(rng.uniform(0.05, 0.8))
+            writer.send_signal(signal.SIGKILL)
+            writer.wait(timeout=TIMEOUT_S)
+            assert writer.stderr is not None
+            lines = writer.stderr.read().splitlines()  # (communicate would skip the buffer)
+            flushed = [float(line.split()[1]) for line in lines if line.startswith("flushed")]
+            if not flushed:  # killed before the first flush point: nothing under the name yet
+                assert not path.exists()
+                continue
+            assert np.all(np.diff([0.0, *flushed]) <= 1.0 + 1e-9)
+            with Recording.open(path) as rec:
+                assert not rec.info.complete
+                assert rec.info.duration_s >= flushed[-1]
+                np.testing.assert_array_equal(rec.read_ldv(), expected[: rec.info.n_samples])
+            killed.append(path)
+    assert len(killed) >= KILLS // 2
+    first = str(killed[0])
+    info = _cli("info", first)
+    assert info.returncode == 0 and "status           incomplete" in info.stdout
+    for path in killed:
+        os.utime(path, (time.time() - 60, time.time() - 60))  # its writer is long gone
+    repaired = _cli("info", "--repair", "--json", first)
+    assert repaired.returncode == 0, repaired.stderr
+    assert json.loads(repaired.stdout)["complete"] is True
+    for path in killed[1:]:
+        assert repair_recording(path)
+    for path in killed:
+        with h5py.File(path, "r") as f:  # ordinary HDF5 opens it again
+            assert f.attrs["complete"] == 1
