@@ -55,6 +55,8 @@ _EXPORTS = {
     "load_networks": "networks",
     "save_networks": "networks",
     "softmax": "networks",
+    "DEFAULT_IDLE_TIMEOUT_S": "follow",
+    "FollowSource": "follow",
     "Chunk": "pipeline",
     "Pipeline": "pipeline",
     "RecordingSource": "pipeline",

@@ -49,6 +49,8 @@ _EXPORTS = {
     "quiz_case": "quiz_cases",
     "run_case": "quiz_cases",
     "telemetry_table": "quiz_cases",
+    "LiveStream": "live",
+    "live_start_s": "live",
     "REPLAY_LABELS": "replay",
     "ReplayDriver": "replay",
     "list_recordings": "replay",
