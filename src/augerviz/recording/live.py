@@ -49,7 +49,6 @@ from augerviz.errors import InputError
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
-    RecordingInfo,
     Telemetry,
     TelemetrySample,
     Truth,
@@ -82,19 +81,6 @@ class RecordingHeader:
     site: str
     gear_teeth: int = DEFAULT_GEAR_TEETH
     start_time_s: float = 0.0
-
-    @classmethod
-    def of(cls, info: RecordingInfo) -> RecordingHeader:
-        """The header of an existing recording (to write another like it)."""
-        return cls(
-            sample_rate_hz=info.sample_rate_hz,
-            channel_names=tuple(info.channel_names),
-            sensor_position_m=info.sensor_position_m,
-            title=info.title,
-            site=info.site,
-            gear_teeth=info.gear_teeth,
-            start_time_s=info.start_time_s,
-        )
 
 
 def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters: dict) -> None:

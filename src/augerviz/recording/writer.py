@@ -161,7 +161,8 @@ class RecordingWriter:
             self._fail(f"cannot create {self._tmp} ({exc})")
         self._finalizer = weakref.finalize(self, _discard, self._file, self._tmp)
         try:
-            self._create(
+            create_layout(
+                self._file,
                 names=names,
                 rate_hz=sample_rate_hz,
                 position_m=sensor_position_m,
@@ -169,6 +170,8 @@ class RecordingWriter:
                 site=site,
                 teeth=gear_teeth,
                 start_s=start_time_s,
+                dtype=self._dtype,
+                filters=self._filters,
             )
         except BaseException:
             self.abort()
@@ -203,33 +206,6 @@ class RecordingWriter:
             self._fail(f"gear_teeth must be a positive integer, got {teeth}")
         if not math.isfinite(start_s):
             self._fail(f"start_time_s must be finite, got {start_s}")
-
-    def _create(
-        self,
-        *,
-        names: tuple[str, ...],
-        rate_hz: float,
-        position_m: float,
-        title: str,
-        site: str,
-        teeth: int,
-        start_s: float,
-    ) -> None:
-        create_layout(
-            self._file,
-            names=names,
-            rate_hz=rate_hz,
-            position_m=position_m,
-            title=title,
-            site=site,
-            teeth=teeth,
-            start_s=start_s,
-            dtype=self._dtype,
-            filters=self._filters,
-        )
-
-    def _table(self, group: str, name: str, dtype: DTypeLike) -> h5py.Dataset:
-        return create_table(self._file, group, name, dtype, self._filters)
 
     def _require_open(self) -> h5py.File:
         if not self._finalizer.alive:
