@@ -241,3 +241,39 @@ def test_random_sigkills_of_a_real_writer(scenario: Path, tmp_path: Path) -> Non
     for path in killed:
         with h5py.File(path, "r") as f:  # ordinary HDF5 opens it again
             assert f.attrs["complete"] == 1
+
+
+@pytest.mark.parametrize("seconds", [10.0, 10.7])
+def test_on_a_finished_file_it_yields_the_chunks_of_recording_source(
+    tmp_path: Path, seconds: float
+) -> None:
+    """Rows before the first sample, between chunks, and after the last one (which the last
+    chunk takes), on a file ending on a chunk boundary and off one."""
+    from augerviz.diagnostics.follow import FollowSource
+    from augerviz.diagnostics.pipeline import RecordingSource
+    from augerviz.recording import Telemetry, TelemetrySample, write_recording
+
+    rate = 200.0
+    times = [4.5, 5.0, 6.3, 7.999, 9.0, 10.0, 12.5, 14.0, 30.0]
+    telemetry = Telemetry.from_rows([TelemetrySample(t, 1, 3, 20, 1, 1, 1, 0) for t in times])
+    ldv = np.random.default_rng(3).standard_normal((round(seconds * rate), 2))
+    path = write_recording(
+        tmp_path / "done.h5",
+        ldv=ldv,
+        sample_rate_hz=rate,
+        channel_names=("x", "y"),
+        sensor_position_m=0.2,
+        telemetry=telemetry,
+        title="t",
+        site="s",
+        start_time_s=5.0,
+    )
+    expected = list(RecordingSource(path).chunks())
+    follow = FollowSource(path, idle_timeout_s=None)
+    follow.wait()
+    got = [c for c in follow.chunks() if c.samples.size or c.telemetry]
+    assert [(c.start_time_s, c.telemetry) for c in got] == [
+        (c.start_time_s, c.telemetry) for c in expected
+    ]
+    for a, b in zip(got, expected, strict=True):
+        np.testing.assert_array_equal(a.samples, b.samples)

@@ -24,7 +24,7 @@ def simulate_realtime(args: argparse.Namespace) -> int:
     from augerviz.simulation.scenarios import load_scenario
 
     if not args.realtime:
-        raise InputError("--speed is for --realtime")
+        raise InputError("--speed and --flush-log are for --realtime")
     if args.all or args.scenario is None or args.output is None:
         raise InputError("--realtime writes one scenario: give SCENARIO and -o LIVE.h5")
     if not (math.isfinite(args.speed) and args.speed > 0.0):

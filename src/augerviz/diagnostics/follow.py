@@ -362,23 +362,22 @@ class FollowSource:
                     return
                 t0 = start_s + i / rate
                 t1 = start_s + (i + step) / rate
-                if i < n and (n > i + step or (n == i + step and not done)):
-                    # This chunk is whole and not the last (or not known to be the last:
-                    # a later row would belong to it if it were, so wait while one is there).
-                    if n == i + step and self._pending and self._pending[-1].time_s >= t1:
-                        pass
-                    else:
-                        yield Chunk(t0, self._samples(i, i + step), self._rows_before(t1))
-                        self._handed_until_s = t1
-                        i += step
-                        continue
-                elif i < n and done:  # the last chunk takes every remaining row
+                # Chunk i is whole and not the last. If the file ends exactly at its end it
+                # may still be the last, which takes every later row: while such a row is
+                # there, wait for the next sample (or the end) to tell.
+                later_row = bool(self._pending) and self._pending[-1].time_s >= t1
+                if i < n and (n > i + step or (n == i + step and not done and not later_row)):
+                    yield Chunk(t0, self._samples(i, i + step), self._rows_before(t1))
+                    self._handed_until_s = t1
+                    i += step
+                    continue
+                if i < n and done:  # the last chunk takes every remaining row
                     rows = tuple(self._pending)
                     self._pending.clear()
                     yield Chunk(t0, self._samples(i, n), rows)
                     i = n
                     continue
-                elif i < n:
+                if i < n:
                     rows = self._rows_before(t1)  # rows of this chunk: safe to hand on now
                     if rows:
                         yield Chunk(t0, empty, rows)
