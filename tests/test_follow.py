@@ -12,12 +12,19 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
 import pytest
 
-from augerviz.recording import Recording, repair_recording
+from augerviz.recording import (
+    Recording,
+    RecordingHeader,
+    RecordingWriter,
+    TelemetrySample,
+    repair_recording,
+)
 from augerviz.simulation.scenarios import LIBRARY, load_scenario
 from augerviz.simulation.simulation import simulate
 
@@ -129,47 +136,74 @@ def test_a_file_that_is_not_a_recording(tmp_path: Path) -> None:
     ]
 
 
-#: Leaves an incomplete live recording (3 channels at 500 Hz, 5 s) as a crashed writer would.
-_CUT_SHORT = """
-import sys
+#: A live recording (3 channels, 5 s) whose writer keeps it open; once the file ``argv[3]``
+#: exists it appends, like a foreign writer bypassing the API's checks, a telemetry row timed
+#: before the last one.
+_HELD = """
+import sys, time
+from pathlib import Path
 import numpy as np
 from augerviz.recording import RecordingHeader, RecordingWriter, TelemetrySample
-header = RecordingHeader(float(sys.argv[2]), ("x", "y", "z"), 0.3, "cut", "lab")
+header = RecordingHeader(float(sys.argv[2]), ("x", "y", "z"), 0.3, "held", "lab")
 w = RecordingWriter.live(sys.argv[1], header)
 for t in range(5):
     w.append(np.zeros((round(header.sample_rate_hz), 3)), TelemetrySample(t, 1, 3, 20, 1, 1, 1, 0))
-w.close(complete=False)
+w.flush()
+print("flushed", flush=True)
+trigger = Path(sys.argv[3])
+while not trigger.exists():
+    time.sleep(0.05)
+for name, ds in w._file["telemetry"].items():
+    ds.resize(ds.shape[0] + 1, axis=0)
+    ds[-1] = 2.5 if name == "time_s" else 1.0
+    ds.flush()
+w._file.flush()
+time.sleep(600)
 """
 
 
-def _follow_incomplete(tmp_path: Path) -> tuple[Path, subprocess.Popen[str]]:
+def _follow_held(tmp_path: Path, rate_hz: str = "500") -> tuple[Path, Any, Any]:
     path = tmp_path / "live.h5"
-    subprocess.run([sys.executable, "-c", _CUT_SHORT, str(path), "500"], check=True)
+    writer = _spawn(sys.executable, "-c", _HELD, str(path), rate_hz, str(tmp_path / "go"))
+    assert writer.stdout is not None and writer.stdout.readline().startswith("flushed")
     follower = _spawn(*CLI, "diagnose", str(path), "--follow", "--json", "--idle-timeout", "60")
     assert follower.stdout is not None
     assert '"telemetry"' in follower.stdout.readline()  # it is following
-    return path, follower
+    return path, writer, follower
 
 
-def test_a_header_that_changes(tmp_path: Path) -> None:
-    path, follower = _follow_incomplete(tmp_path)
+@pytest.fixture
+def held(tmp_path: Path):
+    started = []
+
+    def start() -> tuple[Path, Any, Any]:
+        path, writer, follower = _follow_held(tmp_path)
+        started.extend((writer, follower))
+        return path, writer, follower
+
+    yield start
+    for process in started:
+        if process.poll() is None:
+            process.kill()
+        process.wait()
+
+
+def test_a_header_that_changes(tmp_path: Path, held) -> None:
+    path, _, follower = held()
     other = tmp_path / "other.h5"
-    subprocess.run([sys.executable, "-c", _CUT_SHORT, str(other), "1000"], check=True)
+    with RecordingWriter.live(other, RecordingHeader(1000.0, ("x", "y", "z"), 0.3, "o", "l")) as w:
+        w.append(np.zeros((1000, 3)), TelemetrySample(0, 1, 3, 20, 1, 1, 1, 0))
     os.replace(other, path)
     _, err = follower.communicate(timeout=TIMEOUT_S)
     assert follower.returncode == 2
-    assert "the header changed while following (/ldv/velocity:sample_rate_hz)" in err
+    assert "the header changed while following (" in err
+    assert "/ldv/velocity:sample_rate_hz" in err and "/:title" in err
     assert len(err.strip().splitlines()) == 1
 
 
-def test_time_that_goes_backwards_in_an_appended_block(tmp_path: Path) -> None:
-    path, follower = _follow_incomplete(tmp_path)
-    with h5py.File(path, "a", libver="latest", locking=False) as f:  # a foreign SWMR writer
-        f.swmr_mode = True
-        for name, ds in f["telemetry"].items():
-            ds.resize(ds.shape[0] + 1, axis=0)
-            ds[-1] = 2.5 if name == "time_s" else 1.0
-            ds.flush()
+def test_time_that_goes_backwards_in_an_appended_block(tmp_path: Path, held) -> None:
+    path, _, follower = held()
+    (tmp_path / "go").touch()
     _, err = follower.communicate(timeout=TIMEOUT_S)
     assert follower.returncode == 2
     assert err.strip().splitlines() == [
@@ -178,8 +212,8 @@ def test_time_that_goes_backwards_in_an_appended_block(tmp_path: Path) -> None:
     ]
 
 
-def test_ctrl_c_gives_a_clean_summary(tmp_path: Path) -> None:
-    path, follower = _follow_incomplete(tmp_path)
+def test_ctrl_c_gives_a_clean_summary(held) -> None:
+    path, _, follower = held()
     follower.send_signal(signal.SIGINT)
     _, err = follower.communicate(timeout=TIMEOUT_S)
     assert follower.returncode == 130
@@ -205,7 +239,7 @@ def test_random_sigkills_of_a_real_writer(scenario: Path, tmp_path: Path) -> Non
         for k in range(batch, min(batch + KILLS_AT_ONCE, KILLS)):
             path = tmp_path / f"killed{k}.h5"
             writers[path] = _spawn(
-                *CLI, "simulate", str(scenario), "-o", str(path), "--realtime", "--speed", "20",
+                *CLI, "simulate", str(scenario), "-o", str(path), "--realtime", "--speed", "8",
                 "--flush-log",
             )  # fmt: skip
         for writer in writers.values():
@@ -223,7 +257,8 @@ def test_random_sigkills_of_a_real_writer(scenario: Path, tmp_path: Path) -> Non
                 continue
             assert np.all(np.diff([0.0, *flushed]) <= 1.0 + 1e-9)
             with Recording.open(path) as rec:
-                assert not rec.info.complete
+                if rec.info.complete:  # under load the writer can finish before its kill
+                    continue
                 assert rec.info.duration_s >= flushed[-1]
                 np.testing.assert_array_equal(rec.read_ldv(), expected[: rec.info.n_samples])
             killed.append(path)

@@ -53,7 +53,7 @@ DEFAULT_POLL_S = 0.1
 DEFAULT_IDLE_TIMEOUT_S = 30.0
 _COLUMNS = ("time_s", *TELEMETRY_FIELDS)
 #: Seconds between looks at whether the writer closed the file while it does not change.
-_RECHECK_S = 1.0
+_RECHECK_S = 0.25
 _SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _WRITE_FLAGS = 0x01 | 0x04  # opened for writing, opened for SWMR writing
 
