@@ -405,8 +405,9 @@ class ReplayDriver(PlayerDriver):
         )
         assert self.feed is not None
         live = self.live
+        end_s = info.end_time_s
         if live is not None:
-            newest = live.source.newest_time_s
+            newest = end_s = live.source.newest_time_s
             top = max(self.gui["time"].max, round(newest))
             if top != self.gui["time"].max:  # the timeline grows with the file
                 self.gui["time"].max = top
@@ -414,7 +415,7 @@ class ReplayDriver(PlayerDriver):
         self.gui["status"].content = (
             f"**{self.label}** — {info.title} ({info.duration_s:.0f} s, "
             f"{'with' if source.truth is not None else 'no'} truth)  \n"
-            f"t = {pos:.1f} s of {info.end_time_s:.1f} s · {what} at {player.speed:.0f}× · "
+            f"t = {pos:.1f} s of {end_s:.1f} s · {what} at {player.speed:.0f}× · "
             f"{self.context.networks_note or 'networks not loaded yet'}  \n"
             + self.feed.summary_markdown()
         )
