@@ -47,9 +47,16 @@ from augerviz.recording.types import (
     check_no_inf,
 )
 
-__all__ = ["NanRunCounter", "load_header", "scan_block_rows"]
+__all__ = [
+    "NanRunCounter",
+    "check_velocity_block",
+    "load_header",
+    "read_complete",
+    "scan_block_rows",
+]
 
 VELOCITY = "/ldv/velocity"
+COMPLETE = "complete"
 _ROOT = "the root group"
 _SCAN_VALUES = 1 << 21  # values per block when streaming the samples (16 MB as float64)
 
@@ -214,18 +221,37 @@ def _scan_velocity(
         if finite.all():
             counter.feed(np.zeros(block.shape[0], dtype=bool), lo, 0)
             continue
-        inf = np.argwhere(np.isinf(block))
-        if inf.size:
-            row, col = (int(v) for v in inf[0])
-            raise InputError(
-                f"{VELOCITY} contains Inf (sample {lo + row}, channel {col}, "
-                f"t = {start_s + (lo + row) / rate_hz:.6g} s)"
-            )
+        check_velocity_block(block, lo, rate_hz, start_s)
         nan = ~finite
         counter.feed(nan.any(axis=1), lo, int(nan.sum()))
     counter.finish()
     runs = tuple((start_s + a / rate_hz, start_s + b / rate_hz) for a, b in counter.runs)
     return NanGaps(counter.nan_values, counter.run_count, runs)
+
+
+def check_velocity_block(
+    block: NDArray[np.floating[Any]], offset: int, rate_hz: float, start_s: float
+) -> None:
+    """Raise the reader's :class:`InputError` if ``block`` (samples ``offset…`` of
+    ``/ldv/velocity``, as stored) holds ±Inf; NaN dropouts are allowed."""
+    inf = np.argwhere(np.isinf(block))
+    if inf.size:
+        row, col = (int(v) for v in inf[0])
+        raise InputError(
+            f"{VELOCITY} contains Inf (sample {offset + row}, channel {col}, "
+            f"t = {start_s + (offset + row) / rate_hz:.6g} s)"
+        )
+
+
+def read_complete(f: h5py.File) -> bool:
+    """The root attribute ``complete`` (0 while a live recording is being written or after
+    its writer died, 1 once closed cleanly); a file without it was written in one go."""
+    if COMPLETE not in f.attrs:
+        return True
+    value = _number(_attr(f, COMPLETE, _ROOT), f"root attribute '{COMPLETE}'")
+    if value not in (0.0, 1.0):
+        raise InputError(f"root attribute '{COMPLETE}' must be 0 or 1, got {value:g}")
+    return value == 1.0
 
 
 def _gaps(column: NDArray[np.float64], time_s: NDArray[np.float64]) -> NanGaps:
@@ -238,10 +264,15 @@ def _gaps(column: NDArray[np.float64], time_s: NDArray[np.float64]) -> NanGaps:
     return NanGaps(counter.nan_values, counter.run_count, runs)
 
 
-def _vector(f: h5py.File, name: str, rows: int | None) -> NDArray[np.float64]:
+def _vector(
+    f: h5py.File, name: str, rows: int | None, live_rows: int | None = None
+) -> NDArray[np.float64]:
     ds = _dataset(f, name)
     if ds.ndim != 1:
         raise InputError(f"{name} must be 1-D, got shape {ds.shape}")
+    if live_rows is not None:
+        _require_float(ds)
+        return np.asarray(ds[:live_rows], dtype=np.float64)
     if rows is not None and ds.shape[0] != rows:
         raise InputError(f"{name} has {ds.shape[0]} rows, expected {rows} (as time_s)")
     _require_float(ds)
@@ -249,36 +280,52 @@ def _vector(f: h5py.File, name: str, rows: int | None) -> NDArray[np.float64]:
     return np.asarray(ds[()], dtype=np.float64)
 
 
-def _telemetry(f: h5py.File) -> tuple[Telemetry, dict[str, NanGaps]]:
-    time_s = _vector(f, "/telemetry/time_s", None)
+def _live_rows(f: h5py.File, group: str, names: tuple[str, ...], complete: bool) -> int | None:
+    """Rows to read of a table of an incomplete (live) file: its columns are extended one
+    after the other (and a killed writer may stop between two), so up to their common
+    length; None for a complete file, whose columns must agree."""
+    if complete:
+        return None
+    lengths = []
+    for name in names:
+        ds = f.get(f"{group}/{name}")
+        if isinstance(ds, h5py.Dataset) and ds.ndim == 1:
+            lengths.append(ds.shape[0])
+    return min(lengths) if lengths else None
+
+
+def _telemetry(f: h5py.File, complete: bool = True) -> tuple[Telemetry, dict[str, NanGaps]]:
+    live = _live_rows(f, "/telemetry", ("time_s", *TELEMETRY_FIELDS), complete)
+    time_s = _vector(f, "/telemetry/time_s", None, live)
     if time_s.size == 0:
         raise InputError("/telemetry/time_s has zero rows")
     check_increasing("/telemetry/time_s", time_s)
     columns = {"time_s": time_s}
     gaps: dict[str, NanGaps] = {}
     for name in TELEMETRY_FIELDS:
-        column = _vector(f, f"/telemetry/{name}", time_s.size)
+        column = _vector(f, f"/telemetry/{name}", time_s.size, live)
         check_no_inf(f"/telemetry/{name}", column)
         columns[name] = column
         gaps[name] = _gaps(column, time_s)
     return Telemetry.from_columns(columns), gaps
 
 
-def _truth(f: h5py.File) -> Truth | None:
+def _truth(f: h5py.File, complete: bool = True) -> Truth | None:
     if "truth" not in f:
         return None
-    time_s = _vector(f, "/truth/time_s", None)
+    live = _live_rows(f, "/truth", ("time_s", "condition", "severity", "location_m"), complete)
+    time_s = _vector(f, "/truth/time_s", None, live)
     check_increasing("/truth/time_s", time_s)
-    severity = _vector(f, "/truth/severity", time_s.size)
-    location = _vector(f, "/truth/location_m", time_s.size)
+    severity = _vector(f, "/truth/severity", time_s.size, live)
+    location = _vector(f, "/truth/location_m", time_s.size, live)
     ds = _dataset(f, "/truth/condition")
     if h5py.check_string_dtype(ds.dtype) is None or ds.ndim != 1:
         raise InputError(f"/truth/condition must be a 1-D string dataset, got {ds.dtype}")
-    if ds.shape[0] != time_s.size:
+    if live is None and ds.shape[0] != time_s.size:
         raise InputError(f"/truth/condition has {ds.shape[0]} rows, expected {time_s.size}")
     check_stored(ds, MAX_TABLE_ROWS)
     try:
-        condition = tuple(str(c) for c in ds.asstr()[()])
+        condition = tuple(str(c) for c in ds.asstr()[: time_s.size])
     except UnicodeDecodeError:
         raise InputError("/truth/condition is not UTF-8 text") from None
     try:
@@ -304,6 +351,7 @@ def load_header(
     h5py's ``OSError`` for unreadable data propagates.
     """
     title, site, gear_teeth = _root(f)
+    complete = read_complete(f)
     ds = _dataset(f, VELOCITY)
     if ds.ndim != 2 or ds.shape[1] < 1:
         raise InputError(f"{VELOCITY} must be 2-D (samples, channels ≥ 1), got shape {ds.shape}")
@@ -321,9 +369,9 @@ def load_header(
     if position_m < 0.0:
         raise InputError(f"{where} must be ≥ 0 (a distance from the head), got {position_m:g}")
     start_s = _number(_attr(ds, "start_time_s", VELOCITY, 0.0), f"{VELOCITY} start_time_s")
-    telemetry, telemetry_gaps = _telemetry(f)
+    telemetry, telemetry_gaps = _telemetry(f, complete)
     check_drill(telemetry, position_m)
-    truth = _truth(f)
+    truth = _truth(f, complete)
     dropouts = _scan_velocity(ds, rate_hz, start_s, should_stop)
     info = RecordingInfo(
         path=path,
@@ -340,5 +388,6 @@ def load_header(
         truth_rows=None if truth is None else len(truth),
         ldv_dropouts=dropouts,
         telemetry_gaps=telemetry_gaps,
+        complete=complete,
     )
     return info, telemetry, truth
