@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.recording.bounds import MAX_AUGER_LENGTH_M
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
@@ -113,10 +114,15 @@ def _check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
             raise InputError(f"the header cannot be stored ({exc})") from None
         start_s = float(header.start_time_s)
         probe["ldv/velocity"].resize(1, axis=0)
+        probe["ldv/velocity"][0] = 0.0  # written: the reader refuses unwritten chunks
         for column in ("time_s", *TELEMETRY_FIELDS):
             ds = probe[f"telemetry/{column}"]
             ds.resize(1, axis=0)
-            ds[0] = start_s if column == "time_s" and math.isfinite(start_s) else 0.0
+            # A drill the reader accepts whatever the header says (the longest auger).
+            if column == "time_s":
+                ds[0] = start_s if math.isfinite(start_s) else 0.0
+            else:
+                ds[0] = MAX_AUGER_LENGTH_M if column == "auger_length_m" else 0.0
         load_header(probe, name)
 
 
