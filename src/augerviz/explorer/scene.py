@@ -162,9 +162,8 @@ class SessionScene:
         mesh = auger_mesh(layout.length_m, self._tube, self._resolution)
         with self._lock:
             # Removing a shown skinned mesh loses software WebGL's context (SwiftShader, as in
-            # headless Chromium): hide the old segments now, remove them at the next build.
-            for h in self._retired:
-                h.remove()
+            # headless Chromium): hide the old segments; the new ones take their names (viser
+            # replaces a node by name), and any name not taken is removed after the build.
             for h in self._tube_handles:
                 h.visible = False
             self._retired, self._tube_handles = self._tube_handles, []
@@ -200,6 +199,11 @@ class SessionScene:
             )
             for i, sl in enumerate(self._slices)
         ]
+        taken = {h.name for h in self._tube_handles}
+        for h in self._retired:
+            if h.name not in taken:
+                h.remove()
+        self._retired = []
         self._weights, self._built, self._range = weights, True, (lo, hi)
         self._bone, self._offset = np.zeros(3), math.nan
         self.geometry_sends += 1
