@@ -13,10 +13,11 @@ An onset is a jump the evidence must support: from ``P ≈ 0``, ``q ≈ h_on`` a
 anomalous window needs ``Λ ≥ (1 − h_on) / h_on`` (5.7 with the defaults) to reach 0.5 alone;
 a clear anomaly (``Λ`` in the thousands) still flags in its first window, a weaker one in
 its second. A window without data (no picks) only predicts (P1): the state is carried, the
-window says nothing. The stationary anomalous share ``h_on / (h_on + h_off)`` is 0.23, close to
+window says nothing. The stationary anomalous share ``h_on / (h_on + h_off)`` is 0.22, close to
 the anomaly test's own prior (0.2). The defaults were chosen on the library recordings
 (``benchmarks/bench_signal_diagnosis.py``): no clean nominal window above 0.5, every fault
-that moves the modes ≥ 3 % off the nominal band flagged within two windows.
+that moves the modes ≥ 3 % off the nominal band flagged within two windows (``h_off`` 0.52, set
+with the default identification: 0.50 kept one post-fault window of fault_tour anomalous).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ class PersistenceFilter:
     """The forward filter (P1)–(P2); ``probability`` is ``P(anomalous | windows so far)``."""
 
     onset_probability: float = 0.15
-    clear_probability: float = 0.5
+    clear_probability: float = 0.52
     probability: float = 0.0
 
     def __post_init__(self) -> None:
