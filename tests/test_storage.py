@@ -323,11 +323,12 @@ def _mutate(path: Path, steps: list[tuple[str, Any]]) -> None:
                     if chunked and rows and cols:
                         kwargs["chunks"] = (min(rows, 16384), cols)
                     f["ldv"].create_dataset("velocity", **kwargs).attrs.update(attrs)
-        except (OSError, KeyError, ValueError, TypeError):
+        except (OSError, KeyError, ValueError, TypeError, RuntimeError):
             return  # already too broken for h5py to edit: the reader gets it as it is
 
 
 @settings(
+    derandomize=True,  # CI sees the same examples every run; widen locally
     max_examples=150,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
