@@ -47,6 +47,7 @@ def assert_one_line(exc: InputError, path: Path) -> None:
 
 
 FUZZ = settings(
+    derandomize=True,  # CI sees the same examples every run; widen locally
     max_examples=200,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
