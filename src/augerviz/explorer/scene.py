@@ -322,10 +322,10 @@ class SessionScene:
             offset = lo * displacement_m
             with self._atomic():
                 if angle_rad != self._angle:
-                    _turn(self._spin, spin_wxyz(angle_rad))
+                    _set_pose(self._spin, "wxyz", spin_wxyz(angle_rad))
                     self._angle = angle_rad
                 if offset != self._offset:  # the convex weights' base (see skinning)
-                    _move(self._spin, (offset, 0.0, 0.0))
+                    _set_pose(self._spin, "position", (offset, 0.0, 0.0))
                     self._offset = offset
                 if not np.array_equal(bone, self._bone):
                     _pose_mode_bones(self._tube_handles, bone)
@@ -359,25 +359,19 @@ def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
         fast[0](fast[1](bone._impl.name, bone._impl.bone_index, p))
 
 
-def _turn(frame: Any, wxyz: NDArray[np.float64]) -> None:
-    """Set a frame's orientation (and keep the handle's state)."""
-    q = (float(wxyz[0]), float(wxyz[1]), float(wxyz[2]), float(wxyz[3]))
-    fast = _fast_path(frame._impl, "SetOrientationMessage")
-    if fast is None:
-        frame.wxyz = q
-        return
-    frame._impl.wxyz[:] = q
-    fast[0](fast[1](frame._impl.name, q))
+_POSE_MESSAGES = {"wxyz": "SetOrientationMessage", "position": "SetPositionMessage"}
 
 
-def _move(frame: Any, position: tuple[float, float, float]) -> None:
-    """Set a frame's position (and keep the handle's state)."""
-    fast = _fast_path(frame._impl, "SetPositionMessage")
+def _set_pose(frame: Any, attribute: str, value: ArrayLike) -> None:
+    """Set a frame's ``wxyz`` or ``position`` (and keep the handle's state), through
+    viser's queue when it is there (see :func:`_fast_path`)."""
+    pose = tuple(float(v) for v in np.asarray(value, float))
+    fast = _fast_path(frame._impl, _POSE_MESSAGES[attribute])
     if fast is None:
-        frame.position = position
+        setattr(frame, attribute, pose)
         return
-    frame._impl.position[:] = position
-    fast[0](fast[1](frame._impl.name, position))
+    getattr(frame._impl, attribute)[:] = pose
+    fast[0](fast[1](frame._impl.name, pose))
 
 
 class Animator:
