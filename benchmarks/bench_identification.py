@@ -158,6 +158,12 @@ def reference_fdd(case: Case, start_s: float) -> tuple[float, float]:
     return (float(fn[0]), float(fn[1]))
 
 
+def wrong_answer(f: tuple[float, float], truth: np.ndarray) -> bool:
+    """A false alarm of the picker: both frequencies given as an answer, and not a hit (a
+    window answered with null is a miss, not a wrong answer)."""
+    return all(math.isfinite(x) for x in f) and not hit(f, truth)
+
+
 def hit(f: tuple[float, float], truth: np.ndarray) -> bool:
     tol = np.maximum(1.5, np.where(truth > 75.0, 0.02 * truth, 0.0))
     return bool(np.all(np.abs(np.array(f) - truth) <= tol))
@@ -170,7 +176,7 @@ def main() -> None:
     methods = ["paper", "oma"] + (["pyoma2 FDD"] if pyoma_fdd is not None else [])
     if pyoma_fdd is None:
         print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
-    rows: list[tuple[str, int, dict[str, bool], dict[str, float]]] = []
+    rows: list[tuple[str, int, dict[str, bool], dict[str, float], dict[str, bool]]] = []
     for model, make in (("generator", generator_case), ("independent", independent_case)):
         for i in range(per_model):
             case = make(rng)
@@ -180,6 +186,7 @@ def main() -> None:
             )
             start = 2.0 if model == "generator" else 0.0
             hits: dict[str, bool] = {}
+            wrong: dict[str, bool] = {}
             cpu: dict[str, float] = {}
             for m in methods:
                 t0 = time.process_time()
@@ -198,32 +205,40 @@ def main() -> None:
                     f = (a.f1_hz, a.f2_hz)
                 cpu[m] = time.process_time() - t0
                 hits[m] = hit(f, case.truth)
-            rows.append((model, case.samples.shape[1], hits, cpu))
+                wrong[m] = wrong_answer(f, case.truth)
+            rows.append((model, case.samples.shape[1], hits, cpu, wrong))
             if (i + 1) % 40 == 0:
                 print(f"  {model}: {i + 1}/{per_model}", file=sys.stderr, flush=True)
     print(f"\n{len(rows)} windows (20 s each), hit = f1 and f2 within 1.5 Hz (2 % above 75 Hz)\n")
     print(
         f"| {'method':12s} | {'generator':>10s} | {'independent':>11s} | {'all':>6s} "
+        f"| {'wrong (gen)':>11s} | {'wrong (ind)':>11s} "
         f"| {'CPU ms/window':>13s} | {'3-ch ms':>10s} |"
     )
-    print(f"|{'-' * 14}|{'-' * 12}:|{'-' * 12}:|{'-' * 7}:|{'-' * 14}:|{'-' * 11}:|")
+    print(
+        f"|{'-' * 14}|{'-' * 12}:|{'-' * 12}:|{'-' * 7}:|{'-' * 12}:|{'-' * 12}:"
+        f"|{'-' * 14}:|{'-' * 11}:|"
+    )
     for m in methods:
-        share = {}
+        share, wrongs = {}, {}
         for model in ("generator", "independent"):
             sel = [r for r in rows if r[0] == model]
             share[model] = np.mean([r[2][m] for r in sel])
+            wrongs[model] = np.mean([r[4][m] for r in sel])
         total = np.mean([r[2][m] for r in rows])
         cpu_all = np.mean([r[3][m] for r in rows]) * 1e3
         three = [r[3][m] for r in rows if r[1] == 3]
         cpu3 = np.mean(three) * 1e3 if three else math.nan
         print(
             f"| {m:12s} | {share['generator']:10.1%} | {share['independent']:11.1%} "
-            f"| {total:6.1%} | {cpu_all:13.1f} | {cpu3:10.1f} |"
+            f"| {total:6.1%} | {wrongs['generator']:11.1%} | {wrongs['independent']:11.1%} "
+            f"| {cpu_all:13.1f} | {cpu3:10.1f} |"
         )
     print(
         "\nCPU: time.process_time per window, one core, one BLAS thread; the machine is shared "
         "with other jobs, so these are upper bounds. '3-ch' = mean over the 3-channel windows "
-        "(1–10 kHz)."
+        "(1–10 kHz). 'wrong' = windows answered with two frequencies that miss (a false "
+        "alarm of the picker; an answer of null is a miss, not a wrong answer)."
     )
 
 
