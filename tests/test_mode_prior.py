@@ -7,7 +7,7 @@ import numpy as np
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
 from augerviz.signals.analysis import search_ranges_hz
-from augerviz.signals.mode_prior import mode_prior
+from augerviz.signals.mode_prior import ModePrior, mode_prior
 
 
 def test_nominal_ranges_are_informative_and_contain_nominal() -> None:
@@ -32,3 +32,42 @@ def test_density_ranks_nominal_over_implausible() -> None:
     unseen = prior.log_density(np.array([seen[0]]), np.array([np.nan]))[0]
     assert good > odd and good > unseen
     assert prior.most_likely_condition(seen[0], seen[1]) in ("nominal", "corkscrewing")
+
+
+def _two_rows(modes_hz: np.ndarray) -> ModePrior:
+    """Row A sees (10, 30) and has a third mode at 80 Hz; row B sees (30, 60) above a buried
+    10 Hz mode. Equal weights."""
+    return ModePrior(
+        conditions=("a", "b"),
+        weights=np.array([0.475, 0.475]),
+        f1_hz=np.array([10.0, 30.0]),
+        f2_hz=np.array([30.0, 60.0]),
+        envelope_hz=((5.0, 40.0), (20.0, 90.0)),
+        modes_hz=modes_hz,
+    )
+
+
+def test_pair_density_without_explaining_is_the_pair_density() -> None:
+    prior = mode_prior(2.0, 0.45, 0.3)
+    peaks = np.array([20.0, 27.0, 80.0, 140.0])
+    grid = prior.log_pair_density(peaks, np.array([2.0, 1.0, 3.0, 0.5]), 0.0)
+    cand = np.append(peaks, np.nan)
+    a, b = np.meshgrid(cand, cand, indexing="ij")
+    assert np.allclose(grid, prior.log_density(a, b))
+
+
+def test_the_condition_that_explains_every_peak_wins() -> None:
+    """Peaks at 10, 30 and 60 Hz, all strong: only row B accounts for all three (its 10 Hz
+    mode is buried: a small peak, not a seen mode), so the explaining term lifts (30, 60)
+    over (10, 30) by the strong 60 Hz peak that row A leaves unexplained."""
+    prior = _two_rows(np.array([[10.0, 30.0, 80.0], [10.0, 30.0, 60.0]]))
+    peaks = np.array([10.0, 30.0, 60.0])
+    strong = np.full(3, np.log(100.0))
+    grid = prior.log_pair_density(peaks, strong, 0.5)
+    flat = prior.log_pair_density(peaks, strong, 0.0)
+    lift_b, lift_a = grid[1, 2] - flat[1, 2], grid[0, 1] - flat[0, 1]
+    assert lift_b > lift_a + 0.5 * np.log(100.0) - 0.1
+    assert grid[1, 2] > grid[0, 1]
+    # A pair is never worse for explaining more: B's score does not depend on A's modes.
+    other = _two_rows(np.array([[10.0, 30.0, 60.0], [10.0, 30.0, 60.0]]))
+    assert other.log_pair_density(peaks, strong, 0.5)[0, 1] > grid[0, 1]

@@ -73,3 +73,46 @@ def test_stopped_drill_and_bad_input() -> None:
 def test_mesh_phase_integrates_eq_11() -> None:
     phase = mesh_phase_rad(np.full(1201, 20.0), 1201, RATE, 90)
     assert phase[-1] == pytest.approx(2 * np.pi * 30.0 * 1.0)
+
+
+@pytest.mark.parametrize("rpm", [12.0, 45.0])
+def test_amplitude_modulation_at_the_shaft_rate_is_removed(rpm: float) -> None:
+    """A gearbox whose mesh amplitude swings ±30 % once per shaft turn (sidebands at
+    ``n f_mesh ± f_shaft``): the carriers and their sidebands leave < 0.1 % of it."""
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    shaft = 2 * np.pi * rpm / 60.0 * t
+    series = gear_mesh_signal(t, rpm, 90, np.array([2.0, 1.0, 0.5]), np.array([0.1, 2.0, 4.0]))
+    x = series * (1.0 + 0.3 * np.cos(shaft + 0.7))
+    track = subtract_orders(x, RATE, rpm, 90, 0.45 * RATE)
+    assert np.std(track.samples[:, 0]) < 1e-3 * np.std(x)
+    fixed = subtract_orders(series, RATE, rpm, 90, 0.45 * RATE)
+    assert np.std(fixed.samples[:, 0]) < 1e-4 * np.std(series)
+
+
+def test_a_slow_amplitude_drift_under_two_shaft_turns_is_removed() -> None:
+    """At 3 rpm a 20 s window holds one shaft turn: the sidebands are not resolved, and the
+    amplitude drift is fitted as a slow polynomial instead."""
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    series = gear_mesh_signal(t, 3.0, 90, np.ones(8), np.linspace(0.0, 3.0, 8))
+    x = series * (1.0 + 0.2 * (t / t[-1]))
+    track = subtract_orders(x, RATE, 3.0, 90, 0.45 * RATE)
+    assert np.std(track.samples[:, 0]) < 1e-3 * np.std(x)
+
+
+def test_the_telemetry_reading_the_gearbox_followed_is_chosen() -> None:
+    """A speed that ramps continuously, read once a second: the phase of the rows held from
+    one to the next bends at every row; interpolated between rows it is right, and the
+    signal says so."""
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    true_rpm = 20.0 + 0.05 * t
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    x = sum(np.cos(k * phase + k) / k for k in range(1, 9))
+    rows = np.floor(t)
+    held = 20.0 + 0.05 * rows
+    between = np.interp(t, rows[:: round(RATE)], held[:: round(RATE)])
+    chosen = subtract_orders(x, RATE, held, 90, 0.45 * RATE, refine=True, alternative_rpm=between)
+    plain = subtract_orders(x, RATE, held, 90, 0.45 * RATE, refine=False)
+    assert np.std(chosen.samples[:, 0]) < 0.1 * np.std(plain.samples[:, 0])

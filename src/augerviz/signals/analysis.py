@@ -349,14 +349,19 @@ def _analyse_oma(
         x = x[:, None]
     prior = mode_prior(*where)
     rpm: float | FloatArray = reading.rotation_speed_rpm
+    between: FloatArray | None = None
     if track_rpm:
-        rpm = rpm_per_sample(
-            telemetry.time_s,
-            telemetry.rotation_speed_rpm,
-            start_time_s,
-            x.shape[0],
-            sample_rate_hz,
-            fallback_rpm=reading.rotation_speed_rpm,
+        rpm, between = (
+            rpm_per_sample(
+                telemetry.time_s,
+                telemetry.rotation_speed_rpm,
+                start_time_s,
+                x.shape[0],
+                sample_rate_hz,
+                fallback_rpm=reading.rotation_speed_rpm,
+                interpolate=interpolate,
+            )
+            for interpolate in (False, True)
         )
     prev = (previous.f1_hz, previous.f2_hz) if previous is not None else None
     modal = identify_modes(
@@ -367,6 +372,7 @@ def _analyse_oma(
         gear_teeth=gear_teeth,
         channel_names=channel_names,
         previous_hz=prev,
+        alternative_rpm=between,
     )
     ranges = prior.nominal_ranges_hz
     picks = []

@@ -101,7 +101,13 @@ def cross_spectrum(
         values = scale * np.mean(np.abs(sub) ** 2, axis=(0, 1))[:, None]
     else:
         matrix = scale * np.einsum("kif,kjf->fij", sub, sub.conj()) / sub.shape[0]
-        values = np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen
+        if len(chosen) == 2:
+            # [[a, b], [b̄, d]]: λ = (a + d)/2 ± √(((a − d)/2)² + |b|²), closed form.
+            a, d = matrix[:, 0, 0].real, matrix[:, 1, 1].real
+            root = np.sqrt(0.25 * (a - d) ** 2 + np.abs(matrix[:, 0, 1]) ** 2)
+            values = np.stack([0.5 * (a + d) + root, 0.5 * (a + d) - root], axis=1)
+        else:
+            values = np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen
     return CrossSpectrum(
         frequency_hz=frequency,
         psd=psd,

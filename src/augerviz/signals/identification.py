@@ -70,12 +70,17 @@ _PROMINENCE = math.log(10 ** (3.0 / 10))
 _MIN_SNR = 10 ** (4.0 / 10)
 _FLOOR_HALF_WIDTH_HZ = 15.0
 _FLOOR_PERCENTILE = 30
-_MAX_CANDIDATES = 8
+_MAX_CANDIDATES = 16
 _EVIDENCE_WEIGHT = 0.5
 _MIN_SEPARATION_HZ = 1.0
 _NOTCH_EVIDENCE_HZ = 1.5
 _LINE_WIDTH_BINS = 1.2
 _LINE_ZETA = 0.005
+#: Decimated rate over the band's top: 3 keeps the first alias (2× the top) 24 dB down.
+_OVERSAMPLE = 4.0
+_SMOOTH_REL = 0.01
+_MERGE_REL = 0.015
+_EXPLAIN_WEIGHT = 0.5
 
 
 @dataclass(frozen=True)
@@ -128,76 +133,94 @@ def _none(rule: str, band: tuple[float, float]) -> ModalIdentification:
     return ModalIdentification((unseen, unseen), (), (rule,), None, None, None, band, "")
 
 
-def _candidates(
-    cs: CrossSpectrum,
-    band: tuple[float, float],
-    harmonics_hz: FloatArray,
-    prior: ModePrior,
-    rules: list[str],
-) -> list[Resonance]:
+def _smooth_constant_q(s: FloatArray, f: FloatArray, df: float) -> FloatArray:
+    """Mean of ``s`` over ``±½ · _SMOOTH_REL · f`` around each bin (module doc, step 4)."""
+    half = np.floor(0.5 * _SMOOTH_REL * f / df).astype(np.int64)
+    c = np.concatenate([[0.0], np.cumsum(s)])
+    idx = np.arange(s.size)
+    lo = np.clip(idx - half, 0, s.size)
+    hi = np.clip(idx + half + 1, 0, s.size)
+    return np.asarray((c[hi] - c[lo]) / (hi - lo), dtype=np.float64)
+
+
+def _peaks(cs: CrossSpectrum, band: tuple[float, float], rules: list[str]) -> list[Resonance]:
+    """Detected peaks, strongest first (module doc, step 4), not yet fitted."""
     f = cs.frequency_hz
-    s = cs.first
-    inside = np.flatnonzero((f >= band[0]) & (f <= band[1]) & (s > 0))
+    df = cs.resolution_hz
+    inside = np.flatnonzero((f >= band[0]) & (f <= band[1]) & (cs.first > 0))
     if inside.size < 8:
         return []
     a, b = inside[0], inside[-1] + 1
-    ls = np.log(np.maximum(s[a:b], 1e-300))
-    size = max(5, 2 * round(_FLOOR_HALF_WIDTH_HZ / cs.resolution_hz) + 1)
+    ls = np.log(np.maximum(_smooth_constant_q(cs.first, f, df)[a:b], 1e-300))
+    size = max(5, 2 * round(_FLOOR_HALF_WIDTH_HZ / df) + 1)
     floor = scipy.ndimage.percentile_filter(ls, _FLOOR_PERCENTILE, size=size, mode="nearest")
     peaks, _ = scipy.signal.find_peaks(ls, prominence=_PROMINENCE)
+    peaks = peaks[(peaks > 0) & (peaks < ls.size - 1)]
     snr = np.exp(ls[peaks] - floor[peaks])
     keep = snr >= _MIN_SNR
     peaks, snr = peaks[keep], snr[keep]
-    # Fit first where the evidence and the prior together point (the cap bounds the cost).
-    rank = _EVIDENCE_WEIGHT * np.log(snr) + prior.log_marginal(f[a + peaks])
-    order = np.argsort(-rank)[:_MAX_CANDIDATES]
-    df = cs.resolution_hz
-    fits: list[Resonance] = []
-    for i in order:
+    out: list[Resonance] = []
+    for i in np.argsort(-snr):
         k = int(peaks[i])
-        fit = fit_resonance(
-            f[a:b],
-            s[a:b],
-            float(f[a + k]),
-            float(np.exp(floor[k])),
-            exclude_hz=harmonics_hz,
-            exclude_width_hz=1.01 * df,
-        )
-        width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
-        if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
-            # Narrower than the analysis resolves: a spectral line (a harmonic's sideband,
-            # electrical pickup), not a damped mode.
-            if "spectral_line" not in rules:
-                rules.append("spectral_line")
-            continue
-        # The evidence is the detected peak over the local floor, not the fit's own floor.
-        fit = dataclasses.replace(fit, snr=float(snr[i]))
-        same = any(
-            abs(fit.frequency_hz - g.frequency_hz)
-            < max(2.0 * g.damping_ratio * g.frequency_hz, width_hz, 2.0 * df)
-            for g in fits
-        )
-        if same:
+        # Sub-bin maximum of the parabola through the three log bins.
+        l0, l1, l2 = ls[k - 1], ls[k], ls[k + 1]
+        curve = l0 - 2.0 * l1 + l2
+        delta = float(np.clip(0.5 * (l0 - l2) / curve, -0.5, 0.5)) if curve < 0 else 0.0
+        fk = float(f[a + k] + delta * df)
+        if any(abs(fk - p.frequency_hz) < _MERGE_REL * fk + df for p in out):
             if "merged_flanks" not in rules:
                 rules.append("merged_flanks")
             continue
-        fits.append(fit)
-    return fits
+        level = float(np.exp(floor[k]))
+        peak = level * (float(snr[i]) - 1.0)
+        out.append(Resonance(fk, math.nan, 0.5 * df, peak, level, float(snr[i]), False))
+        if len(out) == _MAX_CANDIDATES:
+            break
+    return out
+
+
+def _fit(
+    cs: CrossSpectrum, band: tuple[float, float], peak: Resonance, harmonics_hz: FloatArray
+) -> Resonance | None:
+    """The resonance fitted at a detected peak (module doc, step 5); ``None`` for a line."""
+    f = cs.frequency_hz
+    df = cs.resolution_hz
+    sel = (f >= band[0]) & (f <= band[1])
+    fit = fit_resonance(
+        f[sel],
+        cs.first[sel],
+        peak.frequency_hz,
+        peak.floor,
+        exclude_hz=harmonics_hz,
+        exclude_width_hz=1.01 * df,
+    )
+    width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
+    if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
+        return None  # narrower than the analysis resolves: a line (a sideband, pickup)
+    if (
+        not fit.converged
+        or abs(fit.frequency_hz - peak.frequency_hz) > _MERGE_REL * (peak.frequency_hz) + 2.0 * df
+    ):
+        # The fit wandered to another peak: the detected maximum stands.
+        return dataclasses.replace(peak, damping_ratio=fit.damping_ratio)
+    # The evidence is the detected peak over the local floor, not the fit's own floor.
+    return dataclasses.replace(fit, snr=peak.snr)
 
 
 def _choose(
-    fits: list[Resonance],
+    peaks: list[Resonance],
     prior: ModePrior,
     previous_hz: tuple[float, float] | None,
 ) -> tuple[int, int]:
-    """Indices of the (f1, f2) candidates, −1 for unseen (module doc, step 6)."""
-    f = np.array([r.frequency_hz for r in fits] + [math.nan])
-    ev = np.array([math.log(max(r.snr, 1.0)) for r in fits] + [0.0])
+    """Indices of the (f1, f2) peaks, −1 for unseen (module doc, step 6)."""
+    f = np.array([r.frequency_hz for r in peaks] + [math.nan])
+    ev = np.array([math.log(max(r.snr, 1.0)) for r in peaks] + [0.0])
     i, j = np.meshgrid(np.arange(f.size), np.arange(f.size), indexing="ij")
     a, b = f[i], f[j]
     valid = (i != j) | (i == f.size - 1)
     valid &= ~(np.isfinite(a) & np.isfinite(b) & (b - a < _MIN_SEPARATION_HZ))
-    score = prior.log_density(a, b) + _EVIDENCE_WEIGHT * (ev[i] + ev[j])
+    density = prior.log_pair_density(f[:-1], ev[:-1], _EXPLAIN_WEIGHT)
+    score = density + _EVIDENCE_WEIGHT * (ev[i] + ev[j])
     if previous_hz is not None:
         for cand, prev in ((a, previous_hz[0]), (b, previous_hz[1])):
             if math.isfinite(prev):
@@ -208,6 +231,40 @@ def _choose(
     bi, bj = np.unravel_index(int(np.argmax(score)), score.shape)
     last = f.size - 1
     return (int(bi) if bi != last else -1, int(bj) if bj != last else -1)
+
+
+def _select(
+    cs: CrossSpectrum,
+    band: tuple[float, float],
+    harmonics_hz: FloatArray,
+    prior: ModePrior,
+    previous_hz: tuple[float, float] | None,
+    *,
+    rules: list[str],
+) -> tuple[list[Resonance], tuple[int, int]]:
+    """Peaks, then the pair, fitting only what is chosen; a chosen line is dropped and the
+    pair chosen again (at most ``_MAX_CANDIDATES`` rounds)."""
+    peaks = _peaks(cs, band, rules)
+    fitted: set[int] = set()
+    for _ in range(_MAX_CANDIDATES):
+        pair = _choose(peaks, prior, previous_hz)
+        line = -1
+        for idx in pair:
+            if idx < 0 or idx in fitted:
+                continue
+            fit = _fit(cs, band, peaks[idx], harmonics_hz)
+            if fit is None:
+                line = idx
+                break
+            peaks[idx] = fit
+            fitted.add(idx)
+        if line < 0:
+            return peaks, pair
+        if "spectral_line" not in rules:
+            rules.append("spectral_line")
+        del peaks[line]
+        fitted = {k - (k > line) for k in fitted}
+    return peaks, (-1, -1)
 
 
 def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
@@ -222,6 +279,11 @@ def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
     return float(target[int(np.argmax(w))]) if w.max() > 0 else math.nan
 
 
+def _per_decimated(rpm: FloatArray, n: int, q: int, n_out: int) -> FloatArray:
+    """A per-sample speed at the decimated rate (a scalar passes through)."""
+    return rpm[::q][:n_out] if rpm.ndim == 1 and rpm.size == n else rpm
+
+
 def identify_modes(
     samples: ArrayLike,
     sample_rate_hz: float,
@@ -231,6 +293,7 @@ def identify_modes(
     gear_teeth: int = 90,
     channel_names: Sequence[str] | None = None,
     previous_hz: tuple[float, float] | None = None,
+    alternative_rpm: ArrayLike | None = None,
 ) -> ModalIdentification:
     """The first two observed modes of one window by the default method (module doc).
 
@@ -247,21 +310,25 @@ def identify_modes(
     if x.shape[0] < 16 or not np.isfinite(x[:, list(chosen)]).any():
         return _none("no_data", band)
     filled, _ = fill_dropouts(x)
-    xd, rate, q = decimate_for_band(filled, sample_rate_hz, band[1])
+    xd, rate, q = decimate_for_band(filled, sample_rate_hz, band[1], oversample=_OVERSAMPLE)
     rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
-    rpm_d = rpm[::q][: xd.shape[0]] if rpm.ndim == 1 and rpm.size == x.shape[0] else rpm
-    track = subtract_orders(xd, rate, rpm_d, gear_teeth, band[1] * 1.1)
+    rpm_d = _per_decimated(rpm, x.shape[0], q, xd.shape[0])
+    alt = None
+    if alternative_rpm is not None:
+        alt = _per_decimated(
+            np.asarray(alternative_rpm, dtype=np.float64), x.shape[0], q, xd.shape[0]
+        )
+    track = subtract_orders(xd, rate, rpm_d, gear_teeth, band[1] * 1.1, alternative_rpm=alt)
     rules: list[str] = []
     if track.harmonics_hz.size == 0:
         rules.append("no_harmonics")
     cs = cross_spectrum(track.samples, rate, channels=chosen, band_hz=band)
     raw = cross_spectrum(xd, rate, channels=chosen, band_hz=band, decompose=False)  # display
-    fits = _candidates(cs, band, track.harmonics_hz, prior, rules)
     prev = None
     if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
         prev = previous_hz
         rules.append("previous_window_prior")
-    i1, i2 = _choose(fits, prior, prev)
+    fits, (i1, i2) = _select(cs, band, track.harmonics_hz, prior, prev, rules=rules)
     modes: list[ModeEstimate] = []
     for slot, idx in enumerate((i1, i2)):
         if idx >= 0:

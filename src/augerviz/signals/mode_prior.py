@@ -20,6 +20,7 @@ ranges per condition, nominal first.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -51,13 +52,16 @@ _UNSEEN_DENSITY = 1e-5
 @dataclass(frozen=True, eq=False)
 class ModePrior:
     """Prior rows: ``conditions[r]``, ``weights[r]`` (sum 1 − uniform mass), observed modes
-    ``f1_hz[r]``, ``f2_hz[r]`` (NaN: not seen), and the envelope ``((lo₁, hi₁), (lo₂, hi₂))``."""
+    ``f1_hz[r]``, ``f2_hz[r]`` (NaN: not seen), the envelope ``((lo₁, hi₁), (lo₂, hi₂))``, and
+    every mode of the row, ``modes_hz[r, k]`` (seen or not: a buried mode still leaves a small
+    peak, which the row then explains; empty columns when not given)."""
 
     conditions: tuple[str, ...]
     weights: FloatArray
     f1_hz: FloatArray
     f2_hz: FloatArray
     envelope_hz: Ranges
+    modes_hz: FloatArray = dataclasses.field(default_factory=lambda: np.empty((0, 0)))
 
     @property
     def nominal_ranges_hz(self) -> Ranges:
@@ -100,6 +104,52 @@ class ModePrior:
         uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
         return np.log(mix + uniform)
 
+    def log_pair_density(
+        self, frequency_hz: FloatArray, evidence: FloatArray, explain_weight: float
+    ) -> FloatArray:
+        """``ln p`` of every assignment of peaks to ``(f1, f2)`` *and* of the other peaks.
+
+        ``frequency_hz``/``evidence`` (``ln SNR ≥ 0``) of ``n`` detected peaks; returns
+        ``(n + 1, n + 1)``, entry ``[i, j]`` for ``f1 = peak i``, ``f2 = peak j`` (index ``n``:
+        that mode unseen). A row explains a peak that sits on any of its modes, seen or not (a
+        buried mode's small peak, a third mode); each peak a row leaves unexplained costs it
+        ``explain_weight · evidence`` (a strong peak is unlikely to be noise), so the pair is
+        read off the condition that accounts for the whole spectrum, not only for two peaks.
+        Without ``modes_hz`` this is :meth:`log_density` of the pairs.
+        """
+        c = np.asarray(frequency_hz, dtype=np.float64)
+        e = np.asarray(evidence, dtype=np.float64)
+        cand = np.append(c, math.nan)
+        gs = []
+        for mu in (self.f1_hz, self.f2_hz):
+            sd = _sd(mu)[:, None]
+            g = np.exp(-0.5 * ((cand[None, :] - mu[:, None]) / sd) ** 2) / (
+                math.sqrt(2 * math.pi) * sd
+            )
+            g = np.where(np.isfinite(mu)[:, None], g, 0.0)
+            g[:, -1] = _UNSEEN_DENSITY
+            gs.append(g)  # (R, n + 1)
+        (lo1, hi1), (lo2, hi2) = self.envelope_hz
+        uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
+        if self.modes_hz.size == 0 or c.size == 0:
+            mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
+            return np.log(mix + uniform)
+        mu = self.modes_hz[:, :, None]  # (R, K, 1)
+        near = np.exp(-0.5 * ((c[None, None, :] - mu) / _sd(mu)) ** 2)
+        explained = np.nan_to_num(near, nan=0.0).max(axis=1)  # (R, n)
+        cost = explain_weight * (1.0 - explained) * e[None, :]  # (R, n)
+        total = cost.sum(axis=1)  # (R,)
+        everything = explain_weight * float(e.sum())  # the uniform floor explains nothing
+        base = min(float(total.min()), everything)
+        # The chosen peaks are accounted for by the pair itself: their own cost is refunded.
+        refund = np.append(cost, np.zeros((cost.shape[0], 1)), axis=1)  # (R, n + 1)
+        a = gs[0] * np.exp(refund)
+        b = gs[1] * np.exp(refund)
+        mix = np.einsum("r,ri,rj->ij", self.weights * np.exp(base - total), a, b)
+        e_all = np.append(explain_weight * e, 0.0)
+        floor = uniform * np.exp(base - everything + e_all[:, None] + e_all[None, :])
+        return np.log(mix + floor) - base
+
     def log_marginal(self, frequency_hz: FloatArray) -> FloatArray:
         """``ln`` of the larger of the two modes' marginal densities at ``frequency_hz``."""
         f = np.asarray(frequency_hz, dtype=np.float64)[..., None]
@@ -120,9 +170,7 @@ class ModePrior:
         best, best_mass = "nominal", -1.0
         for name in dict.fromkeys(self.conditions):
             rows = names == name
-            sub = ModePrior(
-                self.conditions, self.weights * rows, self.f1_hz, self.f2_hz, self.envelope_hz
-            )
+            sub = dataclasses.replace(self, weights=self.weights * rows)
             mass = float(np.exp(sub.log_density(a, b))[0])
             if mass > best_mass:
                 best, best_mass = name, mass
@@ -152,17 +200,19 @@ def _prior_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -
         weights.extend([mass / len(block)] * len(block))
     names, sev, loc, kds = zip(*rows, strict=True)
     batch = beam_batch(length, depth, list(names), sev, loc, kd_n_per_m2=kds)
-    seen = observed_modes(batch, sensor).observed_hz
+    observed = observed_modes(batch, sensor)
+    seen = observed.observed_hz
     f1, f2 = np.array(seen[:, 0], dtype=float), np.array(seen[:, 1], dtype=float)
+    every = np.array(observed.frequencies_hz, dtype=float)
     w = np.array(weights) * (1.0 - _UNIFORM_MASS)
     env = []
     for f in (f1, f2):
         finite = f[np.isfinite(f)]
         lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 2.0)
         env.append((max(lo - 3 * float(_sd(lo)), 0.0), hi + 3 * float(_sd(hi))))
-    for a in (w, f1, f2):
+    for a in (w, f1, f2, every):
         a.flags.writeable = False
-    return ModePrior(tuple(names), w, f1, f2, (env[0], env[1]))
+    return ModePrior(tuple(names), w, f1, f2, (env[0], env[1]), every)
 
 
 def mode_prior(

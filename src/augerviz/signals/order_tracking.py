@@ -30,10 +30,13 @@ No I/O: numpy only.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
+import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
@@ -49,10 +52,22 @@ MAX_ORDERS = 64
 MIN_MESH_HZ = 0.5
 #: The demodulation boxcar lasts at least this long (s).
 _MIN_BOXCAR_S = 1.0
-#: Jacobi sweeps after the projection (least squares over a partial mesh period).
-_LS_SWEEPS = 2
-#: Highest order used by each successive refinement pass.
-_REFINE_ORDERS = (1, 3, 8, 8, 24, 24)
+#: Highest order used by each successive demodulation pass.
+_REFINE_ORDERS = (1, 3, 8)
+#: Highest order used by each Gauss–Newton pass.
+_NEWTON_ORDERS = (12, 64)
+#: Orders whose captured power judges a phase (the low orders carry most of it).
+_CHECK_ORDERS = 12
+#: Knot spacing of the Gauss–Newton phase correction (s).
+_KNOT_S = 0.5
+#: Curvature penalty of the correction, relative to the mean normal-matrix diagonal.
+_SMOOTHNESS = 0.05
+#: Tukey taper of the amplitude projection (orders stay orthogonal over a partial period).
+_TAPER = 0.3
+#: Ridge on the per-order Gram matrix (relative; the modulators are well conditioned).
+_RIDGE = 1e-9
+#: Shaft turns a window needs before the sidebands are resolved from their carrier.
+_MIN_TURNS = 2.0
 #: The boxcar is evaluated this many times per its length (unwrapping needs < π a step).
 _HOPS_PER_BOXCAR = 16
 
@@ -143,42 +158,156 @@ def _refine_phase(
     return out
 
 
-def _residual_power(x: FloatArray, phase: FloatArray, orders: NDArray[np.int64]) -> float:
-    """``‖x − fit‖²`` with the harmonics of ``φ``: how much of ``x`` they leave unexplained."""
-    if orders.size == 0:
-        return float(np.sum(x**2))
-    _, fitted = _amplitudes(x, phase, orders)
-    return float(np.sum((x - fitted) ** 2))
+def _carriers(phase: FloatArray, count: int) -> ComplexArray:
+    """``e^{−i k φ(t)}`` for ``k = 1 … count``, ``(count, n)``, by doubling products
+    (``E_{j+k} = E_j E_k``: log₂ sequential steps, so rounding does not pile up over the
+    orders; complex64: the subtraction needs ~10⁻⁶, and the matrix is the memory traffic)."""
+    out = np.empty((count, phase.size), np.complex64)
+    out[0] = np.exp(-1j * phase)
+    k = 1
+    while k < count:
+        m = min(k, count - k)
+        np.multiply(out[:m], out[k - 1], out=out[k : k + m])
+        k += m
+    return out
 
 
-def _amplitudes(
-    x: FloatArray, phase: FloatArray, orders: NDArray[np.int64], *, fit: bool = True
-) -> tuple[ComplexArray, FloatArray]:
-    """Projections ``a0`` ``(orders, channels)`` and the fitted harmonic sum (step 3)."""
+def _modulators(phase: FloatArray, gear_teeth: int) -> ComplexArray:
+    """``(n, 3)`` slow modulations of every carrier: the shaft sidebands ``e^{∓iθ}``
+    (``θ = φ/Q``, a gear's amplitude modulation once per turn) when the window holds
+    ``_MIN_TURNS`` shaft turns; else, the sidebands being unresolved, a linear and a
+    quadratic drift of the amplitude (Legendre polynomials over the window)."""
+    n = phase.size
+    turns = abs(float(phase[-1] - phase[0])) / (2.0 * math.pi * gear_teeth)
+    if turns >= _MIN_TURNS:
+        shaft = np.exp(1j * phase / gear_teeth)
+        return np.stack([np.conj(shaft), np.ones(n), shaft], axis=1)
+    u = np.linspace(-1.0, 1.0, n)
+    return np.stack([u, np.ones(n), 1.5 * u * u - 0.5], axis=1).astype(complex)
+
+
+@functools.lru_cache(maxsize=16)
+def _taper(n: int) -> FloatArray:
+    w = scipy.signal.windows.tukey(n, _TAPER)
+    w.flags.writeable = False
+    return w
+
+
+@dataclass(frozen=True, eq=False)
+class _Fit:
+    """Harmonic model of step 3: ``coef[k, j, c]`` for ``m_j(t) e^{ikφ}`` (:func:`_modulators`)."""
+
+    coef: ComplexArray
+    carriers: ComplexArray
+    modulators: ComplexArray
+
+    def synthesize(self, derivative: bool = False) -> tuple[FloatArray, FloatArray | None]:
+        """The fitted harmonics ``(n, c)`` and, optionally, their derivative in ``φ``."""
+        k, _, c = self.coef.shape
+        blocks = [self.coef]
+        if derivative:
+            blocks.append(1j * np.arange(1, k + 1)[:, None, None] * self.coef)
+        stacked = np.concatenate(blocks, axis=2).reshape(k, -1).astype(np.complex64)
+        # conj(E)ᵀ S = conj(Eᵀ conj(S)): conjugate the small matrices, not the carriers.
+        z = np.conj(self.carriers.T @ np.conj(stacked))  # (n, 3 · blocks · c)
+        z = z.reshape(z.shape[0], 3, len(blocks) * c)
+        m = self.modulators  # its middle column is 1 (:func:`_modulators`)
+        total = (z[:, 0] * m[:, [0]] + z[:, 1] + z[:, 2] * m[:, [2]]).real
+        fitted = np.asarray(total[:, :c], dtype=np.float64)
+        slope = np.asarray(total[:, c:], dtype=np.float64) if derivative else None
+        return fitted, slope
+
+
+def _fit_harmonics(
+    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int
+) -> _Fit:
+    """Least-squares amplitudes of the ``carriers`` of ``φ`` and of their slow modulations
+    (step 3)."""
+    count = carriers.shape[0]
+    weight = _taper(x.shape[0])
+    mods = _modulators(phase, gear_teeth)
+    wx = (weight[:, None] * x).astype(np.complex64)
+    low = np.conj(mods[:, [0]]).astype(np.complex64)
+    high = np.conj(mods[:, [2]]).astype(np.complex64)
+    # Demodulate by each modulator first: one product with the carriers serves all three.
+    proj = carriers @ np.concatenate([wx * low, wx, wx * high], axis=1)  # (K, 3c)
+    proj = proj.reshape(count, 3, x.shape[1]).astype(np.complex128)
+    # Gram of one order's three regressors, the same for every order (the orders are
+    # orthogonal under the taper): G_{jj'} = Σ w m̄_j m_j' / Σ w.
+    total = float(weight.sum())
+    gram = (np.conj(mods).T * weight) @ mods / total
+    gram += _RIDGE * np.eye(3)
+    coef = np.einsum("ij,kjc->kic", np.linalg.inv(gram), proj) * (2.0 / total)
+    return _Fit(coef, carriers, mods.astype(np.complex64))
+
+
+def _captured_power(x: FloatArray, carriers: ComplexArray) -> float:
+    """Power the carriers of a phase capture: the better the phase, the more (step 2). Under
+    the taper, as the fit: untapered, a slightly wrong phase can capture more through the
+    leakage between orders over a partial mesh period."""
+    proj = carriers @ (_taper(x.shape[0])[:, None] * x).astype(np.complex64)
+    return float(np.sum(np.abs(proj) ** 2))
+
+
+@functools.lru_cache(maxsize=8)
+def _cubic_bspline(knot: int) -> FloatArray:
+    """The four uniform cubic B-spline pieces over one knot interval sampled at ``knot``
+    points, ``(knot, 4)``: sample ``s`` of interval ``i`` weighs coefficients ``i … i+3``."""
+    u = np.arange(knot) / knot
+    u2, u3 = u * u, u * u * u
+    pieces = np.stack([(1 - u) ** 3, 3 * u3 - 6 * u2 + 4, -3 * u3 + 3 * u2 + 3 * u + 1, u3], axis=1)
+    pieces /= 6.0
+    pieces.flags.writeable = False
+    return pieces
+
+
+def _gauss_newton(
+    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int, rate: float
+) -> FloatArray:
+    """One Gauss–Newton step on the phase: ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
+    cubic spline on knots every ``_KNOT_S`` and a curvature penalty (step 2): smooth enough
+    not to follow the beat of a mode a hertz from a harmonic, fine enough for a wander of a
+    few seconds' period."""
+    fit = _fit_harmonics(x, phase, carriers, gear_teeth)
+    fitted, slope = fit.synthesize(derivative=True)
+    assert slope is not None
     n = x.shape[0]
-    base = np.exp(-1j * phase)
-    power = np.ones(n, complex)
-    cos = np.empty((orders.size, n))  # rows: contiguous writes and products
-    sin = np.empty((orders.size, n))
-    wanted = {int(k): i for i, k in enumerate(orders)}
-    for k in range(1, int(orders.max()) + 1):
-        power *= base  # e^{−i k φ} by recurrence
-        i = wanted.get(k)
-        if i is not None:
-            cos[i], sin[i] = power.real, power.imag
-    a0 = 2.0 / n * (cos @ x + 1j * (sin @ x))
-    if not fit:
-        return a0, x
-    # Re(a0 e^{+i k φ}) with e^{+i k φ} = cos − i sin.
-    fitted = cos.T @ a0.real + sin.T @ a0.imag
-    # The orders are orthogonal only over whole mesh periods: Jacobi sweeps on the residual
-    # approach the least-squares amplitudes (the cross-talk is ≈ 1 / (π · cycles)).
-    for _ in range(_LS_SWEEPS):
-        r = x - fitted
-        step = 2.0 / n * (cos @ r + 1j * (sin @ r))
-        a0 = a0 + step
-        fitted = fitted + cos.T @ step.real + sin.T @ step.imag
-    return a0, fitted
+    knot = max(2, round(_KNOT_S * rate))
+    intervals = math.ceil(n / knot)
+    m = intervals + 3
+    pieces = _cubic_bspline(knot)
+    # Per interval, the same four pieces: the normal equations are products of the
+    # interval-folded weights with the pieces' pairwise products (no per-sample scatter).
+    w = np.zeros(intervals * knot)
+    b = np.zeros(intervals * knot)
+    w[:n] = np.sum(slope * slope, axis=1)
+    b[:n] = np.sum(slope * (x - fitted), axis=1)
+    w, b = w.reshape(intervals, knot), b.reshape(intervals, knot)
+    pairs = (pieces[:, :, None] * pieces[:, None, :]).reshape(knot, 16)
+    gram = (w @ pairs).reshape(intervals, 4, 4)
+    proj = b @ pieces  # (intervals, 4)
+    rhs = np.zeros(m)
+    bands = np.zeros((4, m))  # upper form for solveh_banded: row 3 − d holds diagonal d
+    for p in range(4):
+        rhs[p : p + intervals] += proj[:, p]
+        for q in range(p, 4):
+            bands[3 - (q - p), q : q + intervals] += gram[:, p, q]
+    diag = bands[3].copy()
+    if not np.any(diag > 0):
+        return phase
+    # Penalty μ Σ (c_{i−1} − 2c_i + c_{i+1})² on the spline coefficients.
+    mu = _SMOOTHNESS * float(np.mean(diag))
+    bands[3] += mu * np.r_[1, 5, np.full(m - 4, 6), 5, 1]
+    bands[2, 1:] -= mu * np.r_[2, np.full(m - 3, 4), 2]
+    bands[1, 2:] += mu
+    bands[3] += 1e-9 * float(np.max(diag))
+    try:
+        coef = scipy.linalg.solveh_banded(bands, rhs)
+    except (np.linalg.LinAlgError, ValueError):
+        return phase
+    windows = np.stack([coef[p : p + intervals] for p in range(4)], axis=1)  # (intervals, 4)
+    step = (windows @ pieces.T).ravel()[:n]
+    return phase + step
 
 
 def subtract_orders(
@@ -190,6 +319,7 @@ def subtract_orders(
     *,
     refine: bool = True,
     max_orders: int = MAX_ORDERS,
+    alternative_rpm: ArrayLike | None = None,
 ) -> OrderTrack:
     """Estimate and subtract the mesh harmonics up to ``max_frequency_hz`` (module doc).
 
@@ -219,25 +349,55 @@ def subtract_orders(
         width = max(1, round(periods / mesh_hz * sample_rate_hz))
         # The channel with the most power carries the refinement (the phase is common).
         ref = x[:, [int(np.argmax(np.var(x, axis=0)))]]
-        # Keep the refinement at a checkpoint only if the harmonics of the refined phase leave
-        # less residual power (on every other sample when the top order stays below the
-        # halved rate's Nyquist frequency, with margin).
-        step = 2 if count * mesh_hz < 0.2 * sample_rate_hz else 1
-        best, best_power = phase, _residual_power(ref[::step], phase[::step], orders)
-        for i, limit in enumerate(_REFINE_ORDERS):
+        check = min(count, _CHECK_ORDERS)
+        built: list[tuple[FloatArray, ComplexArray]] = []
+
+        def carriers_of(p: FloatArray, k: int) -> ComplexArray:
+            # A phase is judged, refined from and fitted with: build its carriers once.
+            for q, e in built:
+                if q is p and e.shape[0] >= k:
+                    return e[:k]
+            e = _carriers(p, max(k, check))
+            built.append((p, e))
+            return e[:k]
+
+        def captured(p: FloatArray) -> float:
+            return _captured_power(ref, carriers_of(p, check))
+
+        best, best_power = phase0, captured(phase0)
+        if alternative_rpm is not None and not np.array_equal(
+            np.broadcast_to(alternative_rpm, (n,)), np.broadcast_to(rotation_speed_rpm, (n,))
+        ):
+            # Another reading of the same telemetry (held or interpolated between rows): the
+            # signal says which one its gearbox followed.
+            other = mesh_phase_rad(alternative_rpm, n, sample_rate_hz, gear_teeth)
+            if (power := captured(other)) > best_power:
+                phase0, best, best_power = other, other, power
+        phase = phase0
+        for limit in _REFINE_ORDERS:
             phase = _refine_phase(ref, phase, orders[orders <= limit], width)
-            if i % 2 == 1:
-                power = _residual_power(ref[::step], phase[::step], orders)
-                if power < best_power:
-                    best, best_power = phase, power
+        # Keep a refinement only if its carriers capture more of the signal than the best
+        # phase so far (a strong mode next to a harmonic must not turn into phase noise).
+        if (power := captured(phase)) > best_power:
+            best, best_power = phase, power
+        for limit in sorted({min(limit, count) for limit in _NEWTON_ORDERS}):
+            phase = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, sample_rate_hz)
+            if (power := captured(phase)) > best_power:
+                best, best_power = phase, power
         phase = best
-    a0, fitted = _amplitudes(x, phase, orders)
+        carriers = carriers_of(phase, count)
+    else:
+        carriers = _carriers(phase, count)
+    fit = _fit_harmonics(x, phase, carriers, gear_teeth)
+    fitted, _ = fit.synthesize()
+    residual = x - fitted
+    amplitudes = np.abs(fit.coef[:, 1, :])
     refined_hz = float((phase[-1] - phase[0]) / (2.0 * math.pi) * sample_rate_hz / max(n - 1, 1))
     return OrderTrack(
-        samples=x - fitted,
+        samples=residual,
         mesh_phase_rad=phase,
         mesh_frequency_hz=refined_hz,
         harmonics_hz=orders * mesh_hz,
-        amplitudes=np.abs(a0),
+        amplitudes=amplitudes,
         phase_correction_rad=float(np.sqrt(np.mean((phase - phase0) ** 2))),
     )

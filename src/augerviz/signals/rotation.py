@@ -44,9 +44,12 @@ def rpm_per_sample(
     sample_rate_hz: float,
     *,
     fallback_rpm: float = math.nan,
+    interpolate: bool = False,
 ) -> FloatArray:
     """The telemetry's rotation speed held from row to row at each sample time of a window
-    (``fallback_rpm`` before the first finite row and where a row is missing)."""
+    (``fallback_rpm`` before the first finite row and where a row is missing); with
+    ``interpolate``, linear between the rows instead (a drill's speed is continuous: a held
+    step puts a kink into the mesh phase at every row), held beyond the last row."""
     t_rows = np.asarray(row_time_s, dtype=float)
     rpm = np.asarray(row_rpm, dtype=float)
     keep = np.isfinite(t_rows) & np.isfinite(rpm)
@@ -55,6 +58,8 @@ def rpm_per_sample(
     if not t_rows.size:
         return np.full(n_samples, fallback_rpm)
     idx = np.searchsorted(t_rows, t, side="right") - 1
+    if interpolate:
+        return np.where(idx >= 0, np.interp(t, t_rows, rpm), fallback_rpm)
     return np.where(idx >= 0, rpm[np.clip(idx, 0, None)], fallback_rpm)
 
 

@@ -161,9 +161,14 @@ def _anti_alias_sos(sample_rate_hz: float, cutoff_hz: float) -> FloatArray:
 
 
 def decimate_for_band(
-    samples: ArrayLike, sample_rate_hz: float, max_frequency_hz: float
+    samples: ArrayLike,
+    sample_rate_hz: float,
+    max_frequency_hz: float,
+    *,
+    oversample: float = _OVERSAMPLE,
 ) -> tuple[FloatArray, float, int]:
-    """Decimate by the largest integer ``q`` keeping the rate ≥ 4 × ``max_frequency_hz``.
+    """Decimate by the largest integer ``q`` keeping the rate ≥ ``oversample`` (default 4) ×
+    ``max_frequency_hz``.
 
     Returns ``(samples, new_rate_hz, q)``; ``q = 1`` returns a copy. Zero-phase 8th-order
     Butterworth anti-alias, cut-off ``sqrt(f_max (rate/q − f_max))`` (the first frequency that
@@ -174,7 +179,7 @@ def decimate_for_band(
     if not (np.isfinite(top) and top > 0.0):
         raise InputError(f"max_frequency_hz must be finite and > 0, got {max_frequency_hz}")
     x = np.asarray(samples, dtype=np.float64)
-    q = int(rate // (_OVERSAMPLE * top))
+    q = int(rate // (oversample * top))
     if q < 2 or x.shape[0] < 4 * q:
         return np.array(x, copy=True), rate, 1
     new_rate = rate / q
