@@ -6,9 +6,11 @@ rigid jam (:func:`augerviz.signals.analysis.search_ranges_hz`) it spans, for f2 
 the surface, 89–518 Hz, overlapping the f1 range. Here the same models give a *ranked* prior:
 the observed ``(f1, f2)`` pairs (:func:`augerviz.models.modes.observed_modes`) of
 
-- nominal drilling over the κD uncertainty (κD × 0.6–1.4, the training database's range), half
+- nominal drilling over the κD uncertainty (κD × 0.6–1.4, the training database's range, in 17
+  steps: the second seen mode can switch between two neighbours as κD moves), half
   of the prior mass, and
-- each of the six faults at severities 0.25–1 (and three locations for binding and jamming),
+- each of the six faults at six severities 0.25–1 and five κD (and three locations for binding
+  and jamming),
   the other half shared equally among the faults,
 
 each pair blurred by a model uncertainty ``σ = 3 % · f + 0.3 Hz``, plus a 5 % uniform floor over
@@ -37,9 +39,9 @@ __all__ = ["ModePrior", "mode_prior"]
 FloatArray = NDArray[np.float64]
 Ranges = tuple[tuple[float, float], tuple[float, float]]
 
-_NOMINAL_KD = (0.6, 0.8, 1.0, 1.2, 1.4)
-_FAULT_KD = (0.6, 1.0, 1.4)
-_SEVERITIES = (0.25, 0.5, 0.75, 1.0)
+_NOMINAL_KD = tuple(float(v) for v in np.linspace(0.6, 1.4, 17))
+_FAULT_KD = (0.6, 0.8, 1.0, 1.2, 1.4)
+_SEVERITIES = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
 _LOCATIONS = (0.05, 0.5, 0.95)
 _NOMINAL_MASS = 0.5
 _UNIFORM_MASS = 0.05

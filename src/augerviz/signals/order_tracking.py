@@ -55,7 +55,7 @@ _MIN_BOXCAR_S = 1.0
 #: Highest order used by each successive demodulation pass.
 _REFINE_ORDERS = (1, 3, 8)
 #: Highest order used by each Gauss–Newton pass.
-_NEWTON_ORDERS = (12, 64)
+_NEWTON_ORDERS = (8, 32)
 #: Orders whose captured power judges a phase (the low orders carry most of it).
 _CHECK_ORDERS = 12
 #: Knot spacing of the Gauss–Newton phase correction (s).

@@ -49,7 +49,8 @@ def rpm_per_sample(
     """The telemetry's rotation speed held from row to row at each sample time of a window
     (``fallback_rpm`` before the first finite row and where a row is missing); with
     ``interpolate``, linear between the rows instead (a drill's speed is continuous: a held
-    step puts a kink into the mesh phase at every row), held beyond the last row."""
+    step puts a kink into the mesh phase at every row), from the rows up to the last sample
+    only (a live window reads the same), held after the last of them."""
     t_rows = np.asarray(row_time_s, dtype=float)
     rpm = np.asarray(row_rpm, dtype=float)
     keep = np.isfinite(t_rows) & np.isfinite(rpm)
@@ -59,7 +60,13 @@ def rpm_per_sample(
         return np.full(n_samples, fallback_rpm)
     idx = np.searchsorted(t_rows, t, side="right") - 1
     if interpolate:
-        return np.where(idx >= 0, np.interp(t, t_rows, rpm), fallback_rpm)
+        # Only rows up to the window's last sample: a live follower has not read the next
+        # one yet, and the window must be analysed the same live and afterwards.
+        upto = int(np.searchsorted(t_rows, t[-1], side="right")) if t.size else 0
+        if upto == 0:
+            return np.full(n_samples, fallback_rpm)
+        between = np.interp(t, t_rows[:upto], rpm[:upto])
+        return np.where(idx >= 0, between, fallback_rpm)
     return np.where(idx >= 0, rpm[np.clip(idx, 0, None)], fallback_rpm)
 
 
