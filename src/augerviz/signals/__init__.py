@@ -58,6 +58,7 @@ _EXPORTS = {
     "averaged_spectrum": "spectrum",
     "combine_amplitudes": "spectrum",
     "decimate_for_band": "spectrum",
+    "design_grid_hz": "spectrum",
     "fill_dropouts": "spectrum",
     "select_channels": "spectrum",
     "zero_phase_filter": "spectrum",

@@ -50,7 +50,12 @@ from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.mode_prior import ModePrior
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.resonance import Resonance, fit_resonance
-from augerviz.signals.spectrum import decimate_for_band, fill_dropouts, select_channels
+from augerviz.signals.spectrum import (
+    decimate_for_band,
+    design_grid_hz,
+    fill_dropouts,
+    select_channels,
+)
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -310,7 +315,9 @@ def identify_modes(
     if x.shape[0] < 16 or not np.isfinite(x[:, list(chosen)]).any():
         return _none("no_data", band)
     filled, _ = fill_dropouts(x)
-    xd, rate, q = decimate_for_band(filled, sample_rate_hz, band[1], oversample=_OVERSAMPLE)
+    xd, rate, q = decimate_for_band(
+        filled, sample_rate_hz, design_grid_hz(band[1]), oversample=_OVERSAMPLE
+    )
     rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
     rpm_d = _per_decimated(rpm, x.shape[0], q, xd.shape[0])
     alt = None

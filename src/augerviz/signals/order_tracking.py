@@ -40,6 +40,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
 
 __all__ = ["MAX_ORDERS", "MIN_MESH_HZ", "OrderTrack", "mesh_phase_rad", "subtract_orders"]
 
@@ -56,6 +57,8 @@ _MIN_BOXCAR_S = 1.0
 _REFINE_ORDERS = (1, 3, 8)
 #: Highest order used by each Gauss–Newton pass.
 _NEWTON_ORDERS = (8, 32)
+#: The reference channel's rate over its highest refined order's frequency.
+_REF_OVERSAMPLE = 3.0
 #: Orders whose captured power judges a phase (the low orders carry most of it).
 _CHECK_ORDERS = 12
 #: Knot spacing of the Gauss–Newton phase correction (s).
@@ -310,6 +313,53 @@ def _gauss_newton(
     return phase + step
 
 
+def _refined_phase(
+    ref: FloatArray,
+    starts: list[FloatArray],
+    *,
+    count: int,
+    mesh_hz: float,
+    rate: float,
+    gear_teeth: int,
+) -> tuple[int, FloatArray]:
+    """Step 2 on the reference channel: the better of the ``starts`` (the telemetry read two
+    ways), demodulation passes, then Gauss–Newton passes; a phase is kept only if its carriers
+    capture more of the signal than the best so far (a strong mode next to a harmonic must not
+    turn into phase noise). Returns the index of the start used and the refined phase."""
+    orders = np.arange(1, count + 1)
+    check = min(count, _CHECK_ORDERS)
+    built: list[tuple[FloatArray, ComplexArray]] = []
+
+    def carriers_of(p: FloatArray, k: int) -> ComplexArray:
+        # A phase is judged, refined from and fitted with: build its carriers once.
+        for q, e in built:
+            if q is p and e.shape[0] >= k:
+                return e[:k]
+        e = _carriers(p, max(k, check))
+        built.append((p, e))
+        return e[:k]
+
+    def captured(p: FloatArray) -> float:
+        return _captured_power(ref, carriers_of(p, check))
+
+    powers = [captured(p) for p in starts]
+    start = int(np.argmax(powers))
+    best, best_power = starts[start], powers[start]
+    # A boxcar of k mesh periods has its nulls on every other harmonic.
+    periods = max(1, math.ceil(_MIN_BOXCAR_S * mesh_hz))
+    width = max(1, round(periods / mesh_hz * rate))
+    phase = best
+    for limit in _REFINE_ORDERS:
+        phase = _refine_phase(ref, phase, orders[orders <= limit], width)
+    if (power := captured(phase)) > best_power:
+        best, best_power = phase, power
+    for limit in sorted({min(limit, count) for limit in _NEWTON_ORDERS}):
+        phase = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, rate)
+        if (power := captured(phase)) > best_power:
+            best, best_power = phase, power
+    return start, best
+
+
 def subtract_orders(
     samples: ArrayLike,
     sample_rate_hz: float,
@@ -344,50 +394,32 @@ def subtract_orders(
     orders = np.arange(1, count + 1)
     phase = phase0
     if refine:
-        # A boxcar of k mesh periods has its nulls on every other harmonic.
-        periods = max(1, math.ceil(_MIN_BOXCAR_S * mesh_hz))
-        width = max(1, round(periods / mesh_hz * sample_rate_hz))
-        # The channel with the most power carries the refinement (the phase is common).
-        ref = x[:, [int(np.argmax(np.var(x, axis=0)))]]
-        check = min(count, _CHECK_ORDERS)
-        built: list[tuple[FloatArray, ComplexArray]] = []
-
-        def carriers_of(p: FloatArray, k: int) -> ComplexArray:
-            # A phase is judged, refined from and fitted with: build its carriers once.
-            for q, e in built:
-                if q is p and e.shape[0] >= k:
-                    return e[:k]
-            e = _carriers(p, max(k, check))
-            built.append((p, e))
-            return e[:k]
-
-        def captured(p: FloatArray) -> float:
-            return _captured_power(ref, carriers_of(p, check))
-
-        best, best_power = phase0, captured(phase0)
+        alternative = None
         if alternative_rpm is not None and not np.array_equal(
             np.broadcast_to(alternative_rpm, (n,)), np.broadcast_to(rotation_speed_rpm, (n,))
         ):
-            # Another reading of the same telemetry (held or interpolated between rows): the
-            # signal says which one its gearbox followed.
-            other = mesh_phase_rad(alternative_rpm, n, sample_rate_hz, gear_teeth)
-            if (power := captured(other)) > best_power:
-                phase0, best, best_power = other, other, power
-        phase = phase0
-        for limit in _REFINE_ORDERS:
-            phase = _refine_phase(ref, phase, orders[orders <= limit], width)
-        # Keep a refinement only if its carriers capture more of the signal than the best
-        # phase so far (a strong mode next to a harmonic must not turn into phase noise).
-        if (power := captured(phase)) > best_power:
-            best, best_power = phase, power
-        for limit in sorted({min(limit, count) for limit in _NEWTON_ORDERS}):
-            phase = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, sample_rate_hz)
-            if (power := captured(phase)) > best_power:
-                best, best_power = phase, power
-        phase = best
-        carriers = carriers_of(phase, count)
-    else:
-        carriers = _carriers(phase, count)
+            alternative = mesh_phase_rad(alternative_rpm, n, sample_rate_hz, gear_teeth)
+        # The channel with the most power carries the refinement (the phase is common), at
+        # a rate just above its highest order (the phase is slow; every sample costs).
+        ref = x[:, [int(np.argmax(np.var(x, axis=0)))]]
+        high = design_grid_hz(min(count, max(_NEWTON_ORDERS)) * mesh_hz)
+        ref_d, rate_d, q = decimate_for_band(ref, sample_rate_hz, high, oversample=_REF_OVERSAMPLE)
+        starts = [phase0] if alternative is None else [phase0, alternative]
+        start, refined = _refined_phase(
+            ref_d,
+            [p[::q][: ref_d.shape[0]] for p in starts],
+            count=min(count, int(0.45 * rate_d // mesh_hz)),
+            mesh_hz=mesh_hz,
+            rate=rate_d,
+            gear_teeth=gear_teeth,
+        )
+        phase0 = starts[start]
+        if q == 1:
+            phase = refined
+        else:
+            at = np.arange(ref_d.shape[0]) * q
+            phase = phase0 + np.interp(np.arange(n), at, refined - phase0[at])
+    carriers = _carriers(phase, count)
     fit = _fit_harmonics(x, phase, carriers, gear_teeth)
     fitted, _ = fit.synthesize()
     residual = x - fitted

@@ -28,7 +28,7 @@ __all__ = ["Resonance", "fit_resonance", "resonance_psd"]
 FloatArray = NDArray[np.float64]
 
 _ZETA_BOUNDS = (2e-4, 0.3)
-_MAX_ITERATIONS = 30
+_MAX_ITERATIONS = 15
 
 
 @dataclass(frozen=True)
@@ -170,7 +170,8 @@ def _levenberg_marquardt(
             r_new = m_new - y
             c_new = float(r_new @ r_new)
             if np.isfinite(c_new) and c_new <= cost:
-                done = cost - c_new < 1e-10 * max(cost, 1e-300)
+                # 10⁻⁷ of the cost moves f₀ by far less than its standard error.
+                done = cost - c_new < 1e-7 * max(cost, 1e-300)
                 p, r, jac, cost = q, r_new, j_new, c_new
                 lam = max(lam / 3.0, 1e-9)
                 step_ok = True

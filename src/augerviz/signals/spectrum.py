@@ -36,6 +36,7 @@ No I/O, no printing: numpy and scipy only.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -52,6 +53,7 @@ __all__ = [
     "averaged_spectrum",
     "combine_amplitudes",
     "decimate_for_band",
+    "design_grid_hz",
     "fill_dropouts",
     "select_channels",
     "zero_phase_filter",
@@ -186,6 +188,15 @@ def decimate_for_band(
     cutoff = float(np.sqrt(top * (new_rate - top)))
     smoothed = zero_phase_filter(_anti_alias_sos(rate, round(cutoff, 6)), x)
     return np.ascontiguousarray(smoothed[::q]), new_rate, q
+
+
+def design_grid_hz(frequency_hz: float) -> float:
+    """``frequency_hz`` rounded up to a grid of 1/100 decade (≈ 2.3 % steps): a band top that
+    moves with the depth then reuses the cached anti-alias designs of
+    :func:`decimate_for_band` instead of designing a filter per window."""
+    if not (math.isfinite(frequency_hz) and frequency_hz > 0.0):
+        return frequency_hz
+    return float(10.0 ** (math.ceil(math.log10(frequency_hz) * 100.0 - 1e-9) / 100.0))
 
 
 def select_channels(
