@@ -3,27 +3,33 @@
 Beyond the paper's picker (:mod:`augerviz.signals.peaks`, kept as ``method="paper"``), per
 window:
 
-1. Dropout interpolated, decimated to ≥ 4× the top of the band
+1. Dropout interpolated, decimated to ≥ 3× the top of the band
    (:func:`~augerviz.signals.spectrum.decimate_for_band`).
 2. The gear-mesh harmonics of Eq. (11) *subtracted*, their phase tracked from the telemetry rpm
    and refined on the signal (:mod:`augerviz.signals.order_tracking`): no notches, so a mode
    next to a harmonic keeps its peak and a wandering speed leaves no skirts.
 3. The lateral channels combined through their cross-spectral matrix, first singular value
    ``s₁(f)`` (:mod:`augerviz.signals.crossspectrum`, frequency-domain decomposition).
-4. Candidates: local maxima of ``ln s₁`` with a prominence of ≥ 4.5 dB (a dip that deep
-   separates two resonances; noise splitting one resonance does not) and ≥ 6 dB over the local
-   noise floor (a running 30th percentile over ±15 Hz: below a broad, heavily damped or
-   drifting mode too), not a fraction of the global maximum — a mode at 5 % of the strongest
-   peak is still a mode.
-5. A resonance fitted to each (:mod:`augerviz.signals.resonance`): sub-bin frequency, damping
-   ratio, standard error; candidates inside the half-power band of a stronger one are the same
-   resonance.
-6. The pair ``f1 < f2`` (either may be unseen) maximising
-   ``ln p(f1, f2 | depth) + ½ (ln SNR₁ + ln SNR₂) + ln prior from the previous window``:
-   ``p`` the ranked condition prior (:mod:`augerviz.signals.mode_prior`, nominal with the κD
-   uncertainty first); the previous window's modes, when given, as
-   ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz`` (frequencies drift
-   slowly; a fault onset is a jump the evidence must pay for).
+4. Peaks: local maxima of ``s₁`` averaged over ±0.5 % of the frequency (a damped mode is
+   ≥ 2 % wide, ``2ζf`` with ζ ≥ 1 %; the average removes most of a Welch estimate's scatter,
+   which otherwise splits one resonance into several maxima), with a prominence of ≥ 3 dB
+   and ≥ 4 dB over the local noise floor (a running 30th percentile over ±15 Hz), not a
+   fraction of the global maximum — a mode at 5 % of the strongest peak is still a mode.
+   Maxima within 1.5 % of a stronger one are its flanks.
+5. The pair ``f1 < f2`` (either may be unseen) maximising
+   ``ln p(f1, f2, the other peaks | depth) + ½ (ln SNR₁ + ln SNR₂) + ln prior from the
+   previous window``: ``p`` the ranked condition prior
+   (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal with the κD
+   uncertainty first), each of its rows explaining the peaks on *any* of its modes (a buried
+   mode with little amplitude at the laser, which the definition of "seen" leaves out, still
+   shows a small peak) and paying for the strong peaks it leaves unexplained — so the pair
+   is read off the condition that accounts for the whole spectrum; the previous window's
+   modes, when given, as ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode,
+   ``σ = 2 % f + 0.5 Hz`` (frequencies drift slowly; a fault onset is a jump the evidence
+   must pay for).
+6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`):
+   sub-bin frequency, damping ratio, standard error; a chosen peak narrower than the
+   resolution is a line (a sideband, pickup), dropped, and the pair chosen again.
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
@@ -187,7 +193,7 @@ def _peaks(cs: CrossSpectrum, band: tuple[float, float], rules: list[str]) -> li
 def _fit(
     cs: CrossSpectrum, band: tuple[float, float], peak: Resonance, harmonics_hz: FloatArray
 ) -> Resonance | None:
-    """The resonance fitted at a detected peak (module doc, step 5); ``None`` for a line."""
+    """The resonance fitted at a detected peak (module doc, step 6); ``None`` for a line."""
     f = cs.frequency_hz
     df = cs.resolution_hz
     sel = (f >= band[0]) & (f <= band[1])
@@ -217,7 +223,7 @@ def _choose(
     prior: ModePrior,
     previous_hz: tuple[float, float] | None,
 ) -> tuple[int, int]:
-    """Indices of the (f1, f2) peaks, −1 for unseen (module doc, step 6)."""
+    """Indices of the (f1, f2) peaks, −1 for unseen (module doc, step 5)."""
     f = np.array([r.frequency_hz for r in peaks] + [math.nan])
     ev = np.array([math.log(max(r.snr, 1.0)) for r in peaks] + [0.0])
     i, j = np.meshgrid(np.arange(f.size), np.arange(f.size), indexing="ij")

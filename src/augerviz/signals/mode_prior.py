@@ -49,6 +49,9 @@ _REL_SD = 0.03
 _ABS_SD_HZ = 0.3
 _GRID_M = 0.05
 _UNSEEN_DENSITY = 1e-5
+#: An unseen f1 is a hundred times less likely than an unseen f2: the lower mode is the stronger
+#: (modal amplitudes fall with frequency), an f2 may be weak or beyond the band.
+_UNSEEN_F1 = 1e-7
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,11 +98,11 @@ class ModePrior:
         a = np.asarray(f1_hz, dtype=np.float64)[..., None]
         b = np.asarray(f2_hz, dtype=np.float64)[..., None]
         terms = []
-        for cand, mu in ((a, self.f1_hz), (b, self.f2_hz)):
+        for cand, mu, unseen in ((a, self.f1_hz, _UNSEEN_F1), (b, self.f2_hz, _UNSEEN_DENSITY)):
             sd = _sd(mu)
             g = np.exp(-0.5 * ((cand - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
             g = np.where(np.isfinite(mu), g, 0.0)
-            g = np.where(np.isnan(cand), _UNSEEN_DENSITY, g)
+            g = np.where(np.isnan(cand), unseen, g)
             terms.append(g)
         mix = (self.weights * terms[0] * terms[1]).sum(axis=-1)
         (lo1, hi1), (lo2, hi2) = self.envelope_hz
@@ -123,13 +126,13 @@ class ModePrior:
         e = np.asarray(evidence, dtype=np.float64)
         cand = np.append(c, math.nan)
         gs = []
-        for mu in (self.f1_hz, self.f2_hz):
+        for mu, unseen in ((self.f1_hz, _UNSEEN_F1), (self.f2_hz, _UNSEEN_DENSITY)):
             sd = _sd(mu)[:, None]
             g = np.exp(-0.5 * ((cand[None, :] - mu[:, None]) / sd) ** 2) / (
                 math.sqrt(2 * math.pi) * sd
             )
             g = np.where(np.isfinite(mu)[:, None], g, 0.0)
-            g[:, -1] = _UNSEEN_DENSITY
+            g[:, -1] = unseen
             gs.append(g)  # (R, n + 1)
         (lo1, hi1), (lo2, hi2) = self.envelope_hz
         uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)

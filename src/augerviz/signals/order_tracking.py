@@ -7,22 +7,28 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
 ``ξ(t) = Σ_n Ξ_n cos(n φ(t) + Φ_n)`` with the mesh phase ``φ(t) = 2π Q ∫ f_r dt``, is instead
 *estimated and subtracted*:
 
-1. ``φ₀(t)`` from the telemetry's rotation speed (per sample, held from row to row).
-2. Refinement on the signal itself (the telemetry is read every 2 s and is noisy, the real
-   speed wanders): each harmonic ``n`` is demodulated, ``z_n(t) = x(t) e^{−i n φ(t)}``, and
-   averaged over ``k/f_mesh`` ≥ 1 s (a boxcar whose nulls fall on the other harmonics and
-   which suppresses a mode ≥ 1 Hz away); its unwrapped phase is ``n δφ(t)``. The phase
-   corrections of the harmonics are pooled with weights ``n² |z_n|²`` and ``φ ← φ + δφ``;
-   first from the lowest harmonics (they tolerate the largest speed error), then from up to
-   the first 8 and 24, twice each (the boxcar attenuates a fast wander by a few per cent, and
-   each pass removes most of what is left), on the channel with the most power (the mesh
-   phase is common to all). After every second pass the refined phase is kept only if its
-   harmonics leave less residual power than the best phase so far (a strong mode next to a
-   harmonic must not turn into phase noise).
-3. Amplitudes by projection on ``e^{i n φ(t)}`` per channel (constant ``Ξ_n, Φ_n`` as in
-   Eq. 10) plus two Jacobi sweeps (least squares over a partial mesh period), and
-   ``Re(a_n e^{i n φ(t)})`` subtracted. Over a 20 s window the projection removes only
-   ≈ 0.1 Hz around each harmonic: a mode 1 Hz away keeps its peak, and a mode *on* a
+1. ``φ₀(t)`` from the telemetry's rotation speed, per sample, read two ways — held from row
+   to row, and interpolated between rows (a continuous speed) — the one whose harmonics
+   capture more of the signal kept.
+2. Refinement on the signal itself (the telemetry is read once a second and is noisy, the
+   real speed wanders), on the channel with the most power (the mesh phase is common),
+   decimated to 3× its 32nd order: first demodulation — each harmonic ``n`` demodulated,
+   ``z_n(t) = x(t) e^{−i n φ(t)}``, averaged over ``k/f_mesh`` ≥ 1 s (a boxcar whose nulls
+   fall on the other harmonics), its unwrapped phase ``n δφ(t)`` pooled with weights
+   ``n² |z_n|²`` over orders ≤ 1, 3, 8 (coarse: it tolerates a large speed error); then
+   Gauss–Newton on the whole harmonic model, ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
+   cubic spline on 0.5 s knots and a curvature penalty, over orders ≤ 8 and ≤ 32 (fine: a
+   held telemetry row bends the phase at every row). A refined phase is kept only if its
+   carriers capture more of the (tapered) signal than the best so far, so a strong mode next
+   to a harmonic does not turn into phase noise; knots of 0.5 s cannot follow the beat of a
+   mode more than a hertz from a harmonic.
+3. Amplitudes by least squares on the carriers ``e^{i n φ(t)}`` and their slow modulations,
+   per channel: the shaft-rate sidebands ``e^{i(nφ ± φ/Q)}`` (a gear's amplitude modulation
+   once per turn) when the window holds two shaft turns, else a linear and a quadratic
+   amplitude drift. The projection is tapered (Tukey), which keeps the orders orthogonal over
+   a partial mesh period; the three regressors of an order share one 3 × 3 Gram matrix.
+   ``Re(Σ a e^{i n φ(t)} m(t))`` is subtracted. Over a 20 s window this removes only ≈ 0.1 Hz
+   around each harmonic and sideband: a mode 1 Hz away keeps its peak, and a mode *on* a
    harmonic keeps its skirts (its half-power width ``2ζf`` is 1–10 Hz).
 
 No I/O: numpy only.
