@@ -248,3 +248,27 @@ def test_second_spectral_model_accuracy() -> None:
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
     assert hits["oma"] >= hits["paper"] + 4
     assert hits["oma"] >= 9
+
+
+def test_a_lone_mode_of_a_jam_goes_to_the_first_slot() -> None:
+    """devon2006_jam at 170 s (jammed at 1.05 m, 2.78 m deep): the LDV sees one resonance, at
+    85 Hz — the jam's f1 (its f2, 189.5 Hz, is too weak to show). Nominal drilling at a low
+    κD puts an f2 there too, above an f1 at 48 Hz, but that f1 would be the stronger peak and
+    there is none: the lone mode is f1, not f2."""
+    from augerviz.recording.library import default_recordings_dir
+    from augerviz.recording.reader import Recording
+
+    with Recording.open(default_recordings_dir() / "devon2006_jam.h5") as rec:
+        info = rec.info
+        x = rec.read_ldv(160.0, 180.0)
+        a = analyse_window(
+            x,
+            info.sample_rate_hz,
+            160.0,
+            rec.telemetry,
+            channel_names=info.channel_names,
+            sensor_position_m=info.sensor_position_m,
+            gear_teeth=info.gear_teeth,
+        )
+    assert abs(a.f1_hz - 85.0) < 1.5
+    assert not (abs(a.f2_hz - 85.0) < 5.0)

@@ -64,3 +64,15 @@ def test_rpm_is_held_from_row_to_row() -> None:
     before = rpm_per_sample(rows_t, rows_rpm, -2.0, 3, 1.0, fallback_rpm=7.0)
     np.testing.assert_array_equal(before, [7.0, 7.0, 20.0])
     assert np.isnan(rpm_per_sample([], [], 0.0, 3, 1.0)).all()
+
+
+def test_interpolated_rpm_reads_only_rows_up_to_the_last_sample() -> None:
+    """Between rows the speed is interpolated; a row after the window's last sample is not
+    read (a live follower has not seen it yet), so the window ends on the last row's value."""
+    rows_t = np.array([0.0, 1.0, 2.0, 3.0])
+    rows_rpm = np.array([10.0, 12.0, 14.0, 40.0])
+    rpm = rpm_per_sample(rows_t, rows_rpm, 0.0, 250, 100.0, interpolate=True)
+    assert rpm[50] == 11.0 and rpm[150] == 13.0  # halfway between rows
+    assert rpm[-1] == 14.0  # the 40 rpm row at 3 s lies after the last sample (2.49 s)
+    held = rpm_per_sample(rows_t, rows_rpm, 0.0, 250, 100.0)
+    assert held[50] == 10.0 and held[150] == 12.0

@@ -11,6 +11,7 @@ from augerviz.errors import InputError
 from augerviz.signals.spectrum import (
     averaged_spectrum,
     decimate_for_band,
+    design_grid_hz,
     fill_dropouts,
     select_channels,
 )
@@ -143,3 +144,11 @@ def test_decimation_keeps_the_band_and_rejects_aliases() -> None:
     assert spec.amplitude[k45, 0] < 1e-3 * spec.amplitude[k60, 0]
     same, same_rate, one = decimate_for_band(x, 1000.0, 300.0)
     assert one == 1 and same_rate == 1000.0 and np.array_equal(same, x)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.floats(0.01, 1e5))
+def test_design_grid_rounds_up_by_at_most_a_hundredth_decade(f: float) -> None:
+    g = design_grid_hz(f)
+    assert f <= g <= f * 10 ** 0.01 * (1 + 1e-12)
+    assert design_grid_hz(g) == pytest.approx(g)

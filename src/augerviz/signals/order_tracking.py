@@ -46,9 +46,16 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.signals.mesh_harmonics import captured_power, fit_harmonics, mesh_carriers
 from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
 
-__all__ = ["MAX_ORDERS", "MIN_MESH_HZ", "OrderTrack", "mesh_phase_rad", "subtract_orders"]
+__all__ = [
+    "MAX_ORDERS",
+    "MIN_MESH_HZ",
+    "OrderTrack",
+    "mesh_phase_rad",
+    "subtract_orders",
+]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -71,12 +78,6 @@ _CHECK_ORDERS = 12
 _KNOT_S = 0.5
 #: Curvature penalty of the correction, relative to the mean normal-matrix diagonal.
 _SMOOTHNESS = 0.05
-#: Tukey taper of the amplitude projection (orders stay orthogonal over a partial period).
-_TAPER = 0.3
-#: Ridge on the per-order Gram matrix (relative; the modulators are well conditioned).
-_RIDGE = 1e-9
-#: Shaft turns a window needs before the sidebands are resolved from their carrier.
-_MIN_TURNS = 2.0
 #: The boxcar is evaluated this many times per its length (unwrapping needs < π a step).
 _HOPS_PER_BOXCAR = 16
 
@@ -101,7 +102,10 @@ class OrderTrack:
 
 
 def mesh_phase_rad(
-    rotation_speed_rpm: float | ArrayLike, n_samples: int, sample_rate_hz: float, gear_teeth: int
+    rotation_speed_rpm: float | ArrayLike,
+    n_samples: int,
+    sample_rate_hz: float,
+    gear_teeth: int,
 ) -> FloatArray:
     """``φ(t) = 2π Q ∫ f_r dt`` (Eqs. 10–11) at each sample, from a scalar or per-sample rpm."""
     rpm = np.broadcast_to(np.asarray(rotation_speed_rpm, dtype=np.float64), (n_samples,))
@@ -167,97 +171,6 @@ def _refine_phase(
     return out
 
 
-def _carriers(phase: FloatArray, count: int) -> ComplexArray:
-    """``e^{−i k φ(t)}`` for ``k = 1 … count``, ``(count, n)``, by doubling products
-    (``E_{j+k} = E_j E_k``: log₂ sequential steps, so rounding does not pile up over the
-    orders; complex64: the subtraction needs ~10⁻⁶, and the matrix is the memory traffic)."""
-    out = np.empty((count, phase.size), np.complex64)
-    out[0] = np.exp(-1j * phase)
-    k = 1
-    while k < count:
-        m = min(k, count - k)
-        np.multiply(out[:m], out[k - 1], out=out[k : k + m])
-        k += m
-    return out
-
-
-def _modulators(phase: FloatArray, gear_teeth: int) -> ComplexArray:
-    """``(n, 3)`` slow modulations of every carrier: the shaft sidebands ``e^{∓iθ}``
-    (``θ = φ/Q``, a gear's amplitude modulation once per turn) when the window holds
-    ``_MIN_TURNS`` shaft turns; else, the sidebands being unresolved, a linear and a
-    quadratic drift of the amplitude (Legendre polynomials over the window)."""
-    n = phase.size
-    turns = abs(float(phase[-1] - phase[0])) / (2.0 * math.pi * gear_teeth)
-    if turns >= _MIN_TURNS:
-        shaft = np.exp(1j * phase / gear_teeth)
-        return np.stack([np.conj(shaft), np.ones(n), shaft], axis=1)
-    u = np.linspace(-1.0, 1.0, n)
-    return np.stack([u, np.ones(n), 1.5 * u * u - 0.5], axis=1).astype(complex)
-
-
-@functools.lru_cache(maxsize=16)
-def _taper(n: int) -> FloatArray:
-    w = scipy.signal.windows.tukey(n, _TAPER)
-    w.flags.writeable = False
-    return w
-
-
-@dataclass(frozen=True, eq=False)
-class _Fit:
-    """Harmonic model of step 3: ``coef[k, j, c]`` for ``m_j(t) e^{ikφ}`` (:func:`_modulators`)."""
-
-    coef: ComplexArray
-    carriers: ComplexArray
-    modulators: ComplexArray
-
-    def synthesize(self, derivative: bool = False) -> tuple[FloatArray, FloatArray | None]:
-        """The fitted harmonics ``(n, c)`` and, optionally, their derivative in ``φ``."""
-        k, _, c = self.coef.shape
-        blocks = [self.coef]
-        if derivative:
-            blocks.append(1j * np.arange(1, k + 1)[:, None, None] * self.coef)
-        stacked = np.concatenate(blocks, axis=2).reshape(k, -1).astype(np.complex64)
-        # conj(E)ᵀ S = conj(Eᵀ conj(S)): conjugate the small matrices, not the carriers.
-        z = np.conj(self.carriers.T @ np.conj(stacked))  # (n, 3 · blocks · c)
-        z = z.reshape(z.shape[0], 3, len(blocks) * c)
-        m = self.modulators  # its middle column is 1 (:func:`_modulators`)
-        total = (z[:, 0] * m[:, [0]] + z[:, 1] + z[:, 2] * m[:, [2]]).real
-        fitted = np.asarray(total[:, :c], dtype=np.float64)
-        slope = np.asarray(total[:, c:], dtype=np.float64) if derivative else None
-        return fitted, slope
-
-
-def _fit_harmonics(
-    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int
-) -> _Fit:
-    """Least-squares amplitudes of the ``carriers`` of ``φ`` and of their slow modulations
-    (step 3)."""
-    count = carriers.shape[0]
-    weight = _taper(x.shape[0])
-    mods = _modulators(phase, gear_teeth)
-    wx = (weight[:, None] * x).astype(np.complex64)
-    low = np.conj(mods[:, [0]]).astype(np.complex64)
-    high = np.conj(mods[:, [2]]).astype(np.complex64)
-    # Demodulate by each modulator first: one product with the carriers serves all three.
-    proj = carriers @ np.concatenate([wx * low, wx, wx * high], axis=1)  # (K, 3c)
-    proj = proj.reshape(count, 3, x.shape[1]).astype(np.complex128)
-    # Gram of one order's three regressors, the same for every order (the orders are
-    # orthogonal under the taper): G_{jj'} = Σ w m̄_j m_j' / Σ w.
-    total = float(weight.sum())
-    gram = (np.conj(mods).T * weight) @ mods / total
-    gram += _RIDGE * np.eye(3)
-    coef = np.einsum("ij,kjc->kic", np.linalg.inv(gram), proj) * (2.0 / total)
-    return _Fit(coef, carriers, mods.astype(np.complex64))
-
-
-def _captured_power(x: FloatArray, carriers: ComplexArray) -> float:
-    """Power the carriers of a phase capture: the better the phase, the more (step 2). Under
-    the taper, as the fit: untapered, a slightly wrong phase can capture more through the
-    leakage between orders over a partial mesh period."""
-    proj = carriers @ (_taper(x.shape[0])[:, None] * x).astype(np.complex64)
-    return float(np.sum(np.abs(proj) ** 2))
-
-
 @functools.lru_cache(maxsize=8)
 def _cubic_bspline(knot: int) -> FloatArray:
     """The four uniform cubic B-spline pieces over one knot interval sampled at ``knot``
@@ -271,13 +184,17 @@ def _cubic_bspline(knot: int) -> FloatArray:
 
 
 def _gauss_newton(
-    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int, rate: float
+    x: FloatArray,
+    phase: FloatArray,
+    carriers: ComplexArray,
+    gear_teeth: int,
+    rate: float,
 ) -> FloatArray:
     """One Gauss–Newton step on the phase: ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
     cubic spline on knots every ``_KNOT_S`` and a curvature penalty (step 2): smooth enough
     not to follow the beat of a mode a hertz from a harmonic, fine enough for a wander of a
     few seconds' period."""
-    fit = _fit_harmonics(x, phase, carriers, gear_teeth)
+    fit = fit_harmonics(x, phase, carriers, gear_teeth)
     fitted, slope = fit.synthesize(derivative=True)
     assert slope is not None
     n = x.shape[0]
@@ -341,12 +258,12 @@ def _refined_phase(
         for q, e in built:
             if q is p and e.shape[0] >= k:
                 return e[:k]
-        e = _carriers(p, max(k, check))
+        e = mesh_carriers(p, max(k, check))
         built.append((p, e))
         return e[:k]
 
     def captured(p: FloatArray) -> float:
-        return _captured_power(ref, carriers_of(p, check))
+        return captured_power(ref, carriers_of(p, check))
 
     powers = [captured(p) for p in starts]
     start = int(np.argmax(powers))
@@ -402,7 +319,8 @@ def subtract_orders(
     if refine:
         alternative = None
         if alternative_rpm is not None and not np.array_equal(
-            np.broadcast_to(alternative_rpm, (n,)), np.broadcast_to(rotation_speed_rpm, (n,))
+            np.broadcast_to(alternative_rpm, (n,)),
+            np.broadcast_to(rotation_speed_rpm, (n,)),
         ):
             alternative = mesh_phase_rad(alternative_rpm, n, sample_rate_hz, gear_teeth)
         # The channel with the most power carries the refinement (the phase is common), at
@@ -425,8 +343,8 @@ def subtract_orders(
         else:
             at = np.arange(ref_d.shape[0]) * q
             phase = phase0 + np.interp(np.arange(n), at, refined - phase0[at])
-    carriers = _carriers(phase, count)
-    fit = _fit_harmonics(x, phase, carriers, gear_teeth)
+    carriers = mesh_carriers(phase, count)
+    fit = fit_harmonics(x, phase, carriers, gear_teeth)
     fitted, _ = fit.synthesize()
     residual = x - fitted
     amplitudes = np.abs(fit.coef[:, 1, :])

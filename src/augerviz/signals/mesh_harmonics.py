@@ -1,0 +1,133 @@
+"""The gear-mesh harmonics of Eq. (10) with slow modulations, by least squares.
+
+``ξ(t) = Re Σ_n Σ_j a_{n,j} m_j(t) e^{i n φ(t)}``: the carriers ``e^{i n φ}`` of the mesh
+phase ``φ`` and, per carrier, three slow modulations ``m_j`` (:func:`modulators`) — the
+shaft-rate sidebands of a gear whose mesh amplitude swings once per turn, or a slow amplitude
+drift when the window is shorter than two turns. :func:`fit_harmonics` estimates the ``a``
+of a window on a Tukey-tapered projection (the taper keeps the orders orthogonal over a
+partial mesh period; an order's three regressors share one 3 × 3 Gram matrix);
+:meth:`HarmonicFit.synthesize` gives ``ξ(t)`` and its derivative in ``φ`` (the Gauss–Newton
+refinement of :mod:`augerviz.signals.order_tracking`); :func:`captured_power` scores a phase.
+
+No I/O: numpy and scipy only.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+__all__ = [
+    "HarmonicFit",
+    "captured_power",
+    "fit_harmonics",
+    "mesh_carriers",
+    "modulators",
+    "taper",
+]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+#: Tukey taper of the amplitude projection (orders stay orthogonal over a partial period).
+_TAPER = 0.3
+#: Ridge on the per-order Gram matrix (relative; the modulators are well conditioned).
+_RIDGE = 1e-9
+#: Shaft turns a window needs before the sidebands are resolved from their carrier.
+_MIN_TURNS = 2.0
+
+
+def mesh_carriers(phase: FloatArray, count: int) -> ComplexArray:
+    """``e^{−i k φ(t)}`` for ``k = 1 … count``, ``(count, n)``, by doubling products
+    (``E_{j+k} = E_j E_k``: log₂ sequential steps, so rounding does not pile up over the
+    orders; complex64: the subtraction needs ~10⁻⁶, and the matrix is the memory traffic)."""
+    out = np.empty((count, phase.size), np.complex64)
+    out[0] = np.exp(-1j * phase)
+    k = 1
+    while k < count:
+        m = min(k, count - k)
+        np.multiply(out[:m], out[k - 1], out=out[k : k + m])
+        k += m
+    return out
+
+
+def modulators(phase: FloatArray, gear_teeth: int) -> ComplexArray:
+    """``(n, 3)`` slow modulations of every carrier: the shaft sidebands ``e^{∓iθ}``
+    (``θ = φ/Q``, a gear's amplitude modulation once per turn) when the window holds
+    ``_MIN_TURNS`` shaft turns; else, the sidebands being unresolved, a linear and a
+    quadratic drift of the amplitude (Legendre polynomials over the window)."""
+    n = phase.size
+    turns = abs(float(phase[-1] - phase[0])) / (2.0 * math.pi * gear_teeth)
+    if turns >= _MIN_TURNS:
+        shaft = np.exp(1j * phase / gear_teeth)
+        return np.stack([np.conj(shaft), np.ones(n), shaft], axis=1)
+    u = np.linspace(-1.0, 1.0, n)
+    return np.stack([u, np.ones(n), 1.5 * u * u - 0.5], axis=1).astype(complex)
+
+
+@functools.lru_cache(maxsize=16)
+def taper(n: int) -> FloatArray:
+    w = scipy.signal.windows.tukey(n, _TAPER)
+    w.flags.writeable = False
+    return w
+
+
+@dataclass(frozen=True, eq=False)
+class HarmonicFit:
+    """Harmonic model of step 3: ``coef[k, j, c]`` for ``m_j(t) e^{ikφ}`` (:func:`modulators`)."""
+
+    coef: ComplexArray
+    carriers: ComplexArray
+    modulators: ComplexArray
+
+    def synthesize(self, derivative: bool = False) -> tuple[FloatArray, FloatArray | None]:
+        """The fitted harmonics ``(n, c)`` and, optionally, their derivative in ``φ``."""
+        k, _, c = self.coef.shape
+        blocks = [self.coef]
+        if derivative:
+            blocks.append(1j * np.arange(1, k + 1)[:, None, None] * self.coef)
+        stacked = np.concatenate(blocks, axis=2).reshape(k, -1).astype(np.complex64)
+        # conj(E)ᵀ S = conj(Eᵀ conj(S)): conjugate the small matrices, not the carriers.
+        z = np.conj(self.carriers.T @ np.conj(stacked))  # (n, 3 · blocks · c)
+        z = z.reshape(z.shape[0], 3, len(blocks) * c)
+        m = self.modulators  # its middle column is 1 (:func:`modulators`)
+        total = (z[:, 0] * m[:, [0]] + z[:, 1] + z[:, 2] * m[:, [2]]).real
+        fitted = np.asarray(total[:, :c], dtype=np.float64)
+        slope = np.asarray(total[:, c:], dtype=np.float64) if derivative else None
+        return fitted, slope
+
+
+def fit_harmonics(
+    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int
+) -> HarmonicFit:
+    """Least-squares amplitudes of the ``carriers`` of ``φ`` and of their slow modulations
+    (step 3)."""
+    count = carriers.shape[0]
+    weight = taper(x.shape[0])
+    mods = modulators(phase, gear_teeth)
+    wx = (weight[:, None] * x).astype(np.complex64)
+    low = np.conj(mods[:, [0]]).astype(np.complex64)
+    high = np.conj(mods[:, [2]]).astype(np.complex64)
+    # Demodulate by each modulator first: one product with the carriers serves all three.
+    proj = carriers @ np.concatenate([wx * low, wx, wx * high], axis=1)  # (K, 3c)
+    proj = proj.reshape(count, 3, x.shape[1]).astype(np.complex128)
+    # Gram of one order's three regressors, the same for every order (the orders are
+    # orthogonal under the taper): G_{jj'} = Σ w m̄_j m_j' / Σ w.
+    total = float(weight.sum())
+    gram = (np.conj(mods).T * weight) @ mods / total
+    gram += _RIDGE * np.eye(3)
+    coef = np.einsum("ij,kjc->kic", np.linalg.inv(gram), proj) * (2.0 / total)
+    return HarmonicFit(coef, carriers, mods.astype(np.complex64))
+
+
+def captured_power(x: FloatArray, carriers: ComplexArray) -> float:
+    """Power the carriers of a phase capture: the better the phase, the more (step 2). Under
+    the taper, as the fit: untapered, a slightly wrong phase can capture more through the
+    leakage between orders over a partial mesh period."""
+    proj = carriers @ (taper(x.shape[0])[:, None] * x).astype(np.complex64)
+    return float(np.sum(np.abs(proj) ** 2))
