@@ -246,8 +246,8 @@ def test_second_spectral_model_accuracy() -> None:
                 method=method,
             )
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
-    assert hits["oma"] >= hits["paper"] + 4
-    assert hits["oma"] >= 9
+    assert hits["oma"] >= hits["paper"] + 8
+    assert hits["oma"] >= 13  # 14 of 16 measured; 9 with session 3's picker
 
 
 def test_a_lone_mode_of_a_jam_goes_to_the_first_slot() -> None:
