@@ -3,7 +3,7 @@
 Beyond the paper's picker (:mod:`augerviz.signals.peaks`, kept as ``method="paper"``), per
 window:
 
-1. Dropout interpolated, decimated to ≥ 3× the top of the band
+1. Dropout interpolated, decimated to ≥ 4× the top of the band
    (:func:`~augerviz.signals.spectrum.decimate_for_band`).
 2. The gear-mesh harmonics of Eq. (11) *subtracted*, their phase tracked from the telemetry rpm
    and refined on the signal (:mod:`augerviz.signals.order_tracking`): no notches, so a mode
@@ -53,6 +53,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
+from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mode_prior import ModePrior
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.resonance import Resonance, fit_resonance
@@ -87,8 +88,6 @@ _MIN_SEPARATION_HZ = 1.0
 _NOTCH_EVIDENCE_HZ = 1.5
 _LINE_WIDTH_BINS = 1.2
 _LINE_ZETA = 0.005
-#: Decimated rate over the band's top: 3 keeps the first alias (2× the top) 24 dB down.
-_OVERSAMPLE = 4.0
 _SMOOTH_REL = 0.01
 _MERGE_REL = 0.015
 _EXPLAIN_WEIGHT = 0.5
@@ -174,10 +173,8 @@ def _peaks(cs: CrossSpectrum, band: tuple[float, float], rules: list[str]) -> li
     for i in np.argsort(-snr):
         k = int(peaks[i])
         # Sub-bin maximum of the parabola through the three log bins.
-        l0, l1, l2 = ls[k - 1], ls[k], ls[k + 1]
-        curve = l0 - 2.0 * l1 + l2
-        delta = float(np.clip(0.5 * (l0 - l2) / curve, -0.5, 0.5)) if curve < 0 else 0.0
-        fk = float(f[a + k] + delta * df)
+        delta, _ = parabola_vertex(ls[k - 1], ls[k], ls[k + 1])
+        fk = float(f[a + k] + float(delta) * df)
         if any(abs(fk - p.frequency_hz) < _MERGE_REL * fk + df for p in out):
             if "merged_flanks" not in rules:
                 rules.append("merged_flanks")
@@ -321,9 +318,7 @@ def identify_modes(
     if x.shape[0] < 16 or not np.isfinite(x[:, list(chosen)]).any():
         return _none("no_data", band)
     filled, _ = fill_dropouts(x)
-    xd, rate, q = decimate_for_band(
-        filled, sample_rate_hz, design_grid_hz(band[1]), oversample=_OVERSAMPLE
-    )
+    xd, rate, q = decimate_for_band(filled, sample_rate_hz, design_grid_hz(band[1]))
     rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
     rpm_d = _per_decimated(rpm, x.shape[0], q, xd.shape[0])
     alt = None

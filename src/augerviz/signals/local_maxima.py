@@ -5,7 +5,8 @@ of a search range that cuts a slope is not a peak. The frequency is refined by a
 through the log-amplitudes of the three bins (exact for a Gaussian-shaped peak, close for the
 Hann-smoothed resonance), clamped to ±½ bin, and then (:func:`refine_peak`) by a least-squares
 log-parabola over the peak's half-power bins. Used by the paper's picker
-(:mod:`augerviz.signals.peaks`).
+(:mod:`augerviz.signals.peaks`); :func:`parabola_vertex` also by the default's peaks
+(:mod:`augerviz.signals.identification`).
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.signal
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Peak", "interpolated_peaks", "peaks_in_range", "refine_peak"]
+__all__ = ["Peak", "interpolated_peaks", "parabola_vertex", "peaks_in_range", "refine_peak"]
 
 FloatArray = NDArray[np.float64]
 
@@ -30,6 +31,17 @@ class Peak(NamedTuple):
     frequency_hz: float
     amplitude: float
     index: int = -1  # spectrum bin of the local maximum; -1 for a harmonic or NaN pick
+
+
+def parabola_vertex(a: ArrayLike, b: ArrayLike, c: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Vertex of the parabola through three equally spaced values ``a, b, c`` (the middle one
+    the maximum): its offset from the middle in bins, clamped to ±½ (0 where the three are
+    not concave), and its height."""
+    a, b, c = (np.asarray(v, dtype=np.float64) for v in (a, b, c))
+    curvature = a - 2.0 * b + c
+    safe = np.where(curvature < 0.0, curvature, -1.0)
+    delta = np.where(curvature < 0.0, np.clip(0.5 * (a - c) / safe, -0.5, 0.5), 0.0)
+    return delta, b - 0.25 * (a - c) * delta
 
 
 def interpolated_peaks(
@@ -50,10 +62,7 @@ def interpolated_peaks(
     a = np.where(positive, np.log(np.where(positive, left, 1.0)), left)
     b = np.where(positive, np.log(np.where(positive, mid, 1.0)), mid)
     c = np.where(positive, np.log(np.where(positive, right, 1.0)), right)
-    curvature = a - 2.0 * b + c
-    safe = np.where(curvature < 0.0, curvature, -1.0)
-    delta = np.where(curvature < 0.0, np.clip(0.5 * (a - c) / safe, -0.5, 0.5), 0.0)
-    top = b - 0.25 * (a - c) * delta
+    delta, top = parabola_vertex(a, b, c)
     f_peak = freq[k] + delta * 0.5 * (freq[k + 1] - freq[k - 1])
     a_peak = np.where(positive, np.exp(top), top)
     return f_peak, a_peak, k

@@ -97,17 +97,16 @@ class ModePrior:
         factor of 10⁻⁵ /Hz — below the uniform floor, so any genuine peak is preferred)."""
         a = np.asarray(f1_hz, dtype=np.float64)[..., None]
         b = np.asarray(f2_hz, dtype=np.float64)[..., None]
-        terms = []
-        for cand, mu, unseen in ((a, self.f1_hz, _UNSEEN_F1), (b, self.f2_hz, _UNSEEN_DENSITY)):
-            sd = _sd(mu)
-            g = np.exp(-0.5 * ((cand - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
-            g = np.where(np.isfinite(mu), g, 0.0)
-            g = np.where(np.isnan(cand), unseen, g)
-            terms.append(g)
-        mix = (self.weights * terms[0] * terms[1]).sum(axis=-1)
+        g1 = _slot_density(a, self.f1_hz, _UNSEEN_F1)
+        g2 = _slot_density(b, self.f2_hz, _UNSEEN_DENSITY)
+        mix = (self.weights * g1 * g2).sum(axis=-1)
+        return np.log(mix + self._uniform_density)
+
+    @property
+    def _uniform_density(self) -> float:
+        """The uniform floor's density over the envelope (per Hz²)."""
         (lo1, hi1), (lo2, hi2) = self.envelope_hz
-        uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
-        return np.log(mix + uniform)
+        return _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
 
     def log_pair_density(
         self, frequency_hz: FloatArray, evidence: FloatArray, explain_weight: float
@@ -124,18 +123,12 @@ class ModePrior:
         """
         c = np.asarray(frequency_hz, dtype=np.float64)
         e = np.asarray(evidence, dtype=np.float64)
-        cand = np.append(c, math.nan)
-        gs = []
-        for mu, unseen in ((self.f1_hz, _UNSEEN_F1), (self.f2_hz, _UNSEEN_DENSITY)):
-            sd = _sd(mu)[:, None]
-            g = np.exp(-0.5 * ((cand[None, :] - mu[:, None]) / sd) ** 2) / (
-                math.sqrt(2 * math.pi) * sd
-            )
-            g = np.where(np.isfinite(mu)[:, None], g, 0.0)
-            g[:, -1] = unseen
-            gs.append(g)  # (R, n + 1)
-        (lo1, hi1), (lo2, hi2) = self.envelope_hz
-        uniform = _UNIFORM_MASS / max((hi1 - lo1) * (hi2 - lo2), 1e-9)
+        cand = np.append(c, math.nan)[None, :]
+        gs = [  # (R, n + 1)
+            _slot_density(cand, self.f1_hz[:, None], _UNSEEN_F1),
+            _slot_density(cand, self.f2_hz[:, None], _UNSEEN_DENSITY),
+        ]
+        uniform = self._uniform_density
         if self.modes_hz.size == 0 or c.size == 0:
             mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
             return np.log(mix + uniform)
@@ -155,19 +148,6 @@ class ModePrior:
         floor = uniform * np.exp(base - everything + e_all[:, None] + e_all[None, :])
         return np.log(mix + floor) - base
 
-    def log_marginal(self, frequency_hz: FloatArray) -> FloatArray:
-        """``ln`` of the larger of the two modes' marginal densities at ``frequency_hz``."""
-        f = np.asarray(frequency_hz, dtype=np.float64)[..., None]
-        best = None
-        for mu in (self.f1_hz, self.f2_hz):
-            sd = _sd(mu)
-            g = np.exp(-0.5 * ((f - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
-            g = (self.weights * np.where(np.isfinite(mu), g, 0.0)).sum(axis=-1)
-            best = g if best is None else np.maximum(best, g)
-        (lo1, hi1), (lo2, hi2) = self.envelope_hz
-        uniform = _UNIFORM_MASS / max(max(hi1, hi2) - min(lo1, lo2), 1e-9)
-        return np.log(best + uniform)
-
     def most_likely_condition(self, f1_hz: float, f2_hz: float) -> str:
         """The condition whose rows explain the pair best (posterior mass)."""
         names = np.array(self.conditions)
@@ -184,6 +164,16 @@ class ModePrior:
 
 def _sd(f: FloatArray | float) -> FloatArray:
     return _REL_SD * np.asarray(f) + _ABS_SD_HZ
+
+
+def _slot_density(cand: FloatArray, mu: FloatArray, unseen: float) -> FloatArray:
+    """Density of candidate frequencies for one mode slot under rows of means ``mu``
+    (broadcast): the model-error Gaussian, 0 where a row does not see the mode, ``unseen``
+    for a NaN candidate."""
+    sd = _sd(mu)
+    g = np.exp(-0.5 * ((cand - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
+    g = np.where(np.isfinite(mu), g, 0.0)
+    return np.where(np.isnan(cand), unseen, g)
 
 
 @functools.lru_cache(maxsize=1024)
