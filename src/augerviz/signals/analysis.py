@@ -253,14 +253,7 @@ def analyse_window(
     band = (max(0.5 * ranges[0][0], 1.0), top)
     rpm: float | FloatArray = reading.rotation_speed_rpm
     if track_rpm:  # held from row to row, from the last row before the window on
-        rpm = rpm_per_sample(
-            telemetry.time_s,
-            telemetry.rotation_speed_rpm,
-            start_time_s,
-            x.shape[0],
-            sample_rate_hz,
-            fallback_rpm=reading.rotation_speed_rpm,
-        )
+        rpm = _telemetry_rpm(telemetry, reading, start_time_s, x.shape[0], sample_rate_hz)
     filtered = filter_window(x, sample_rate_hz, rpm, gear_teeth, top)
     raw = averaged_spectrum(x, sample_rate_hz, channel_names=channel_names, band_hz=band)
     spec = averaged_spectrum(
@@ -289,6 +282,27 @@ def analyse_window(
         raw=raw,
         filtered=spec,
         dropout_fraction=filtered.dropout_fraction,
+    )
+
+
+def _telemetry_rpm(
+    telemetry: Telemetry,
+    reading: DrillReading,
+    start_time_s: float,
+    n_samples: int,
+    sample_rate_hz: float,
+    *,
+    interpolate: bool = False,
+) -> FloatArray:
+    """The telemetry's speed at each sample of the window (the reading's where none)."""
+    return rpm_per_sample(
+        telemetry.time_s,
+        telemetry.rotation_speed_rpm,
+        start_time_s,
+        n_samples,
+        sample_rate_hz,
+        fallback_rpm=reading.rotation_speed_rpm,
+        interpolate=interpolate,
     )
 
 
@@ -351,17 +365,10 @@ def _analyse_oma(
     rpm: float | FloatArray = reading.rotation_speed_rpm
     between: FloatArray | None = None
     if track_rpm:
-        rpm, between = (
-            rpm_per_sample(
-                telemetry.time_s,
-                telemetry.rotation_speed_rpm,
-                start_time_s,
-                x.shape[0],
-                sample_rate_hz,
-                fallback_rpm=reading.rotation_speed_rpm,
-                interpolate=interpolate,
-            )
-            for interpolate in (False, True)
+        n = x.shape[0]
+        rpm = _telemetry_rpm(telemetry, reading, start_time_s, n, sample_rate_hz)
+        between = _telemetry_rpm(
+            telemetry, reading, start_time_s, n, sample_rate_hz, interpolate=True
         )
     prev = (previous.f1_hz, previous.f2_hz) if previous is not None else None
     modal = identify_modes(
