@@ -72,6 +72,7 @@ def modulators(phase: FloatArray, gear_teeth: int) -> ComplexArray:
 
 @functools.lru_cache(maxsize=16)
 def taper(n: int) -> FloatArray:
+    """The Tukey taper of an ``n``-sample projection (cached, read-only)."""
     w = scipy.signal.windows.tukey(n, _TAPER)
     w.flags.writeable = False
     return w
@@ -79,7 +80,8 @@ def taper(n: int) -> FloatArray:
 
 @dataclass(frozen=True, eq=False)
 class HarmonicFit:
-    """Harmonic model of step 3: ``coef[k, j, c]`` for ``m_j(t) e^{ikφ}`` (:func:`modulators`)."""
+    """The fitted model (module doc): ``coef[k, j, c]`` for ``m_j(t) e^{ikφ}``
+    (:func:`modulators`)."""
 
     coef: ComplexArray
     carriers: ComplexArray
@@ -106,7 +108,7 @@ def fit_harmonics(
     x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int
 ) -> HarmonicFit:
     """Least-squares amplitudes of the ``carriers`` of ``φ`` and of their slow modulations
-    (step 3)."""
+    (module doc)."""
     count = carriers.shape[0]
     weight = taper(x.shape[0])
     mods = modulators(phase, gear_teeth)
@@ -126,7 +128,7 @@ def fit_harmonics(
 
 
 def captured_power(x: FloatArray, carriers: ComplexArray) -> float:
-    """Power the carriers of a phase capture: the better the phase, the more (step 2). Under
+    """Power the carriers of a phase capture: the better the phase, the more. Under
     the taper, as the fit: untapered, a slightly wrong phase can capture more through the
     leakage between orders over a partial mesh period."""
     proj = carriers @ (taper(x.shape[0])[:, None] * x).astype(np.complex64)
