@@ -14,6 +14,8 @@ Run: ``.venv/bin/python benchmarks/bench_signal_diagnosis.py`` (pins itself to o
    κD continuous over its range, pick noise 1.5 % and 3.5 % with 3 % unflagged wrong picks and
    5 % split resonances; sequences of 10 nominal windows, 4 fault windows (random fault and
    severity), 6 nominal. False alarms per window; detection within two windows by band shift.
+   A third run lets the soil's κD walk 1.5 % per window with one ±25 % layer change in a
+   nominal stretch (the persistence filter tracks κD: what does a moving soil cost?).
 3. CPU time of the anomaly test per window (cache warm and a new depth node).
 """
 
@@ -172,10 +174,22 @@ def _picks(rng: np.random.Generator, f: np.ndarray, sigma: float) -> np.ndarray:
     return x
 
 
+def _soil_kd(rng: np.random.Generator, n: int, walk: float) -> np.ndarray:
+    """κD over ``n`` windows: drawn from its range; with ``walk`` > 0 a random walk of that
+    step (log) per window and one layer change (±25 % at a random nominal window), kept in
+    the range."""
+    kd = np.full(n, np.exp(rng.uniform(*np.log(KD_FACTOR_RANGE))))
+    if walk > 0:
+        kd = kd * np.exp(np.cumsum(np.r_[0.0, walk * rng.standard_normal(n - 1)]))
+        step = int(rng.choice([*range(2, 9), *range(16, 19)]))
+        kd[step:] *= 1.25 if rng.uniform() < 0.5 else 0.8
+    return np.clip(kd, *KD_FACTOR_RANGE)
+
+
 def synthetic(n_sequences: int = 150) -> None:
     print("\n## Synthetic windows (noise and κD not tuned on)")
     bins = ((0.0, 0.03), (0.03, 0.05), (0.05, 0.1), (0.1, math.inf))
-    for sigma in (0.015, 0.035):
+    for sigma, walk in ((0.015, 0.0), (0.035, 0.0), (0.015, 0.015)):
         rng = np.random.default_rng(2026)
         false = nominal = 0
         hits = {b: [0, 0] for b in bins}
@@ -183,8 +197,9 @@ def synthetic(n_sequences: int = 150) -> None:
             length = rng.uniform(1.0, 4.0)
             depth = length * rng.uniform(0.0, 0.9)
             cloud = condition_cloud(length, depth, SENSOR_M, PAPER_KD_N_PER_M2)
-            kd = np.exp(rng.uniform(*np.log(KD_FACTOR_RANGE)))
-            nominal_f = _nominal_hz(length, depth, np.array([kd]))[0]
+            soil = _soil_kd(rng, 20, walk)
+            nominal_f = _nominal_hz(length, depth, soil)
+            kd = soil[10]
             c = CONDITIONS[int(rng.integers(1, len(CONDITIONS)))]
             loc = length - depth * rng.uniform(0.0, 1.0) if c in LOCATED_CONDITIONS else np.nan
             batch = beam_batch(
@@ -196,8 +211,8 @@ def synthetic(n_sequences: int = 150) -> None:
             flags = []
             for k in range(20):
                 truth_fault = 10 <= k < 14
-                x = _picks(rng, fault_f if truth_fault else nominal_f, sigma)
-                p = hmm.update(assess_picks(x[0], x[1], cloud).likelihood_ratio)
+                x = _picks(rng, fault_f if truth_fault else nominal_f[k], sigma)
+                p = hmm.observe(assess_picks(x[0], x[1], cloud))
                 flags.append(p >= 0.5)
                 if not truth_fault and not 14 <= k < 16:  # two windows to clear
                     nominal += 1
@@ -205,8 +220,10 @@ def synthetic(n_sequences: int = 150) -> None:
             b = next(b for b in bins if b[0] <= shift < b[1])
             hits[b][1] += 1
             hits[b][0] += flags[10] or flags[11]
+        soil_text = f", soil κD walking {walk:.1%}/window + a ±25 % layer" if walk else ""
         print(
-            f"\npick noise σ = {sigma:.1%}: false alarms {false / nominal:.1%} of {nominal} windows"
+            f"\npick noise σ = {sigma:.1%}{soil_text}: false alarms {false / nominal:.1%} of "
+            f"{nominal} windows"
         )
         for (lo, hi), (h, n) in hits.items():
             label = (

@@ -102,38 +102,73 @@ def test_window_probability_is_calibrated_under_its_model() -> None:
     assert brier < 0.5 * y.mean() * (1 - y.mean())  # far better than the prior alone
 
 
+def _walk_kd(rng: np.random.Generator, n: int, step: float) -> np.ndarray:
+    """A soil's κD over ``n`` windows: drawn from its range, then a random walk of ``step``
+    (log) per window, reflected at the range's edges."""
+    lo, hi = np.log(KD_FACTOR_RANGE)
+    x = rng.uniform(lo, hi) + np.cumsum(np.r_[0.0, step * rng.standard_normal(n - 1)])
+    x = np.abs((x - lo) % (2 * (hi - lo)) - (hi - lo))  # reflect into [0, hi - lo]
+    return np.exp(lo + (hi - lo) - x)
+
+
 @pytest.mark.parametrize(("sigma", "wrong"), [(0.015, 0.02), (0.03, 0.04)])
 def test_false_alarms_on_nominal_windows_with_kd_drawn_from_its_range(
     sigma: float, wrong: float
 ) -> None:
     """Nominal windows with a continuous κD (not the model's grid) and a pick noise other than
-    the model's: ≤ 5 % of windows alone and ≤ 5 % of filtered windows are anomalous."""
+    the model's, ≤ 5 % anomalous: each window alone and the band filter with κD drawn afresh
+    every window; the whole filter (it tracks κD) on soils that walk 1.5 % per window."""
     rng = np.random.default_rng(11)
-    alone = filtered = total = 0
+    alone = band = filtered = total = 0
     for length, depth in STATES:
         kd = _draw_kd(rng, 60)
         f = _nominal_hz(length, depth, kd)
-        band = (0.5 * f.min(), 3.0 * f.max())
+        band_hz = (0.5 * f.min(), 3.0 * f.max())
         for run in range(3):
-            hmm = PersistenceFilter()
-            for row in f:
-                x, flagged = _noisy(rng, row, sigma, wrong, band)
-                a = assess_window(
-                    x[0],
-                    x[1],
-                    depth_m=depth,
-                    length_m=length,
-                    sensor_position_m=SENSOR_M,
-                    kd_n_per_m2=PAPER_KD_N_PER_M2,
-                    rules=_rules(flagged),
+            hmm, tracked = PersistenceFilter(), PersistenceFilter()
+            walk = _nominal_hz(length, depth, _walk_kd(rng, f.shape[0], 0.015))
+            for row, soil in zip(f, walk, strict=True):
+                a, b = (
+                    assess_window(
+                        x[0],
+                        x[1],
+                        depth_m=depth,
+                        length_m=length,
+                        sensor_position_m=SENSOR_M,
+                        kd_n_per_m2=PAPER_KD_N_PER_M2,
+                        rules=_rules(flagged),
+                    )
+                    for x, flagged in (
+                        _noisy(rng, row, sigma, wrong, band_hz),
+                        _noisy(rng, soil, sigma, wrong, band_hz),
+                    )
                 )
-                assert a is not None
+                assert a is not None and b is not None
                 alone += a.window_probability >= 0.5
-                filtered += hmm.update(a.likelihood_ratio) >= 0.5
+                hmm.observe(a)
+                band += hmm.band_probability >= 0.5
+                filtered += tracked.observe(b) >= 0.5
                 total += 1
             del run
     assert alone / total <= 0.05
+    assert band / total <= 0.05
     assert filtered / total <= 0.05
+
+
+def test_a_new_soil_layer_costs_at_most_one_window() -> None:
+    """κD stepping by ±25–35 % between two windows (a new layer) is nominal drilling: the κD
+    track may flag the step's window, never the ones after it."""
+    rng = np.random.default_rng(4)
+    for length, depth in STATES:
+        cloud = condition_cloud(length, depth, SENSOR_M, PAPER_KD_N_PER_M2)
+        for before, after in ((0.75, 1.25), (1.25, 0.75), (0.65, 1.35)):
+            f = _nominal_hz(length, depth, np.array([before] * 12 + [after] * 12))
+            hmm = PersistenceFilter()
+            flags = []
+            for row in f:
+                x = row * np.exp(0.015 * rng.standard_normal(2))
+                flags.append(hmm.observe(assess_picks(x[0], x[1], cloud)) >= 0.5)
+            assert not any(flags[:12]) and not any(flags[13:]), (length, depth, before, after)
 
 
 def test_nominal_drift_within_the_kd_range_is_not_flagged() -> None:
@@ -155,7 +190,7 @@ def test_nominal_drift_within_the_kd_range_is_not_flagged() -> None:
             kd_n_per_m2=PAPER_KD_N_PER_M2,
         )
         assert a is not None
-        assert hmm.update(a.likelihood_ratio) < 0.5
+        assert hmm.observe(a) < 0.5
 
 
 def test_a_fault_that_moves_the_modes_3_percent_is_flagged_within_two_windows() -> None:
@@ -173,10 +208,10 @@ def test_a_fault_that_moves_the_modes_3_percent_is_flagged_within_two_windows() 
         hmm = PersistenceFilter()
         for _ in range(10):
             x = nominal * np.exp(0.01 * rng.standard_normal(2))
-            assert hmm.update(assess_picks(x[0], x[1], cloud).likelihood_ratio) < 0.5
+            assert hmm.observe(assess_picks(x[0], x[1], cloud)) < 0.5
         for k in range(1, 3):
             x = fault * np.exp(0.01 * rng.standard_normal(2))
-            if hmm.update(assess_picks(x[0], x[1], cloud).likelihood_ratio) >= 0.5:
+            if hmm.observe(assess_picks(x[0], x[1], cloud)) >= 0.5:
                 delays.append(k)
                 break
     assert len(delays) == 20

@@ -150,5 +150,5 @@ def test_decimation_keeps_the_band_and_rejects_aliases() -> None:
 @given(st.floats(0.01, 1e5))
 def test_design_grid_rounds_up_by_at_most_a_hundredth_decade(f: float) -> None:
     g = design_grid_hz(f)
-    assert f <= g <= f * 10 ** 0.01 * (1 + 1e-12)
+    assert f <= g <= f * 10**0.01 * (1 + 1e-12)
     assert design_grid_hz(g) == pytest.approx(g)

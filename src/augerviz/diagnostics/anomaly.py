@@ -128,6 +128,11 @@ class SignalAssessment:
     kd_factor: float
     nominal_shift: float
     confident_likelihoods: dict[str, float]
+    #: ``e_k``: the picks' likelihood under nominal drilling at each point of the nominal
+    #: ``κD`` curve, scaled so that their mean is ``L_N`` (the persistence filter tracks κD).
+    nominal_likelihoods: FloatArray = field(default_factory=lambda: np.empty(0), compare=False)
+    #: ``L_A``.
+    anomalous_likelihood: float = math.nan
 
     def confidence_of(self, condition: str) -> tuple[float, tuple[str, ...]]:
         """``(P(condition | x)`` with equal priors and severe faults only, the alternatives)."""
@@ -218,6 +223,7 @@ def assess_picks(
         for k, name in enumerate(CONDITIONS[1:], start=1)
     }
     nominal_rows = np.flatnonzero(cloud.nominal)
+    per_kd = nominal_rows.size * wp[nominal_rows]
     best = nominal_rows[int(np.argmax(p[nominal_rows]))]
     kd_factor = _kd_factor(int(best - nominal_rows[0]), nominal_rows.size)
     return SignalAssessment(
@@ -228,6 +234,8 @@ def assess_picks(
         kd_factor=kd_factor,
         nominal_shift=nominal_shift(log_picks, cloud),
         confident_likelihoods={c: float(like_severe[k]) for k, c in enumerate(CONDITIONS)},
+        nominal_likelihoods=per_kd,
+        anomalous_likelihood=l_anomalous,
     )
 
 

@@ -1,63 +1,202 @@
-"""A fault persists, and so does nominal drilling: a two-state filter over windows.
+"""A fault persists, and so does nominal drilling — and its soil: a filter over windows.
 
-The anomaly test (:mod:`augerviz.diagnostics.anomaly`) gives each window a likelihood ratio
-``Λ_t = p(x_t | anomalous) / p(x_t | nominal)``. A hidden state (nominal / anomalous) evolves
-from window to window as a Markov chain: a nominal window is followed by an onset with
-probability ``h_on`` (``onset_probability``), an anomalous one clears with probability
-``h_off`` (``clear_probability``). The forward filter (a two-state HMM):
+The anomaly test (:mod:`augerviz.diagnostics.anomaly`) gives each window the likelihood of its
+picks under nominal drilling at every ``κD`` of the nominal curve, ``e_k`` (scaled so their
+mean is ``L_N``), and under the anomalous hypothesis, ``L_A``. A hidden state (nominal /
+anomalous) evolves from window to window as a Markov chain: a nominal window is followed by an
+onset with probability ``h_on`` (``onset_probability``), an anomalous one clears with
+probability ``h_off`` (``clear_probability``). Alongside it the soil's ``κD`` evolves whatever
+the state: a random walk of ``σ_κ`` (``kd_walk``, in ``log κD``) per window, and with
+probability ``ρ`` (``kd_jump_probability``) a jump anywhere in the range (a new layer). The
+forward filter over the joint state ``(nominal | anomalous) × κD_k``, ``α_N(k)``, ``α_A(k)``
+(together summing to 1):
 
-    q_t = P_{t−1} (1 − h_off) + (1 − P_{t−1}) h_on                          (P1)
-    P_t = q_t Λ_t / (q_t Λ_t + 1 − q_t)                                       (P2)
+    β = (1 − ρ) W α + ρ Σα / K           (W: the walk's kernel on the κD grid)    (P0)
+    q_N = (1 − h_on) β_N + h_off β_A,   q_A = h_on β_N + (1 − h_off) β_A          (P1)
+    α_N ∝ q_N(k) e_k,   α_A ∝ q_A(k) L_A,   P_t = Σ α_A                           (P2)
+
+so a window is judged against nominal drilling *at the κD the previous nominal windows have
+shown*, not over the whole ±40 % range: a fault that moves the modes by a few per cent inside
+the range (hard material raising the apparent stiffness) is a jump the soil did not make.
+When the ``e_k`` are equal (no κD information, :meth:`PersistenceFilter.update` with a
+likelihood ratio ``Λ``) the κD belief drops out and (P1)–(P2) reduce to the two-state filter
+
+    q_t = P_{t−1} (1 − h_off) + (1 − P_{t−1}) h_on,   P_t = q_t Λ / (q_t Λ + 1 − q_t).
 
 An onset is a jump the evidence must support: from ``P ≈ 0``, ``q ≈ h_on`` and the first
 anomalous window needs ``Λ ≥ (1 − h_on) / h_on`` (5.7 with the defaults) to reach 0.5 alone;
-a clear anomaly (``Λ`` in the thousands) still flags in its first window, a weaker one in
-its second. A window without data (no picks) only predicts (P1): the state is carried, the
-window says nothing. The stationary anomalous share ``h_on / (h_on + h_off)`` is 0.22, close to
-the anomaly test's own prior (0.2). The defaults were chosen on the library recordings
+a clear anomaly (``Λ`` in the thousands) still flags in its first window, a weaker one in its
+second. A window without data (no picks) only predicts (P0)–(P1): the state is carried, the
+window says nothing. The stationary anomalous share ``h_on / (h_on + h_off)`` is 0.22, close
+to the anomaly test's own prior (0.2). ``h_on``/``h_off`` were chosen on the library recordings
 (``benchmarks/bench_signal_diagnosis.py``): no clean nominal window above 0.5, every fault
-that moves the modes ≥ 3 % off the nominal band flagged within two windows (``h_off`` 0.52, set
-with the default identification: 0.50 kept one post-fault window of fault_tour anomalous).
+that moves the modes ≥ 3 % off the nominal band flagged within two windows (``h_off`` 0.52).
+The soil's walk (3 % per window) follows a κD that crosses its whole range in 30 windows
+(``tests/test_anomaly.py``); the jump probability bounds what a sudden layer change costs: at
+most a factor ``1/ρ`` on ``Λ`` for one window.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from augerviz.diagnostics.anomaly import SignalAssessment
+from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, NOMINAL_KD_POINTS
 
 __all__ = ["PersistenceFilter"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class _Chain:
+    """One forward filter (P0)–(P2) over ``(nominal | anomalous) × κD_k``."""
+
+    onset: float
+    clear: float
+    kd_walk: float
+    jump: float
+    probability: float = 0.0
+    nominal: FloatArray = field(init=False, repr=False)
+    anomalous: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.reset(self.probability)
+
+    def reset(self, probability: float) -> None:
+        uniform = np.full(NOMINAL_KD_POINTS, 1.0 / NOMINAL_KD_POINTS)
+        self.probability = probability
+        self.nominal = (1.0 - probability) * uniform
+        self.anomalous = probability * uniform
+
+    def update(self, nominal_likelihoods: FloatArray | None, anomalous_likelihood: float) -> float:
+        beta_n, beta_a = (self._drift(a) for a in (self.nominal, self.anomalous))
+        q_n = (1.0 - self.onset) * beta_n + self.clear * beta_a
+        q_a = self.onset * beta_n + (1.0 - self.clear) * beta_a
+        if nominal_likelihoods is not None:
+            post_n, post_a = q_n * nominal_likelihoods, q_a * anomalous_likelihood
+            total = float(post_n.sum() + post_a.sum())
+            if math.isfinite(total) and total > 0:
+                q_n, q_a = post_n / total, post_a / total
+        self.nominal, self.anomalous = q_n, q_a
+        self.probability = float(min(max(q_a.sum(), 0.0), 1.0))
+        return self.probability
+
+    def _drift(self, alpha: FloatArray) -> FloatArray:
+        """(P0): the walk, then the jump."""
+        walked = _walk_kernel(self.kd_walk) @ alpha
+        return (1.0 - self.jump) * walked + self.jump * alpha.sum() / alpha.size
 
 
 @dataclass
 class PersistenceFilter:
-    """The forward filter (P1)–(P2); ``probability`` is ``P(anomalous | windows so far)``."""
+    """Two forward filters over windows; ``probability`` is the larger of their
+    ``P(anomalous | windows so far)``: the *band* filter judges each window against nominal
+    drilling anywhere in the κD range (the ``e_k`` averaged), the *jump* filter against the
+    κD the previous windows have shown (P0)–(P2). The band filter keeps a fault that stays
+    outside the nominal band flagged; the jump filter sees an onset inside the band sooner,
+    then takes a lasting shift for a new soil (hard material *is* stiffer ground to two
+    frequencies) and lets it go."""
 
     onset_probability: float = 0.15
     clear_probability: float = 0.52
     probability: float = 0.0
+    kd_walk: float = 0.03
+    kd_jump_probability: float = 0.05
+    _band: _Chain = field(init=False, repr=False)
+    _jump: _Chain = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ("onset_probability", "clear_probability", "probability"):
+        for name in (
+            "onset_probability",
+            "clear_probability",
+            "probability",
+            "kd_jump_probability",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1.0):
                 raise ValueError(f"{name} = {v}: must be in [0, 1]")
+        if not (math.isfinite(self.kd_walk) and self.kd_walk >= 0.0):
+            raise ValueError(f"kd_walk = {self.kd_walk}: must be ≥ 0")
+        args = (self.onset_probability, self.clear_probability, self.kd_walk)
+        self._band = _Chain(*args, self.kd_jump_probability, self.probability)
+        self._jump = _Chain(*args, self.kd_jump_probability, self.probability)
+
+    @property
+    def band_probability(self) -> float:
+        return self._band.probability
+
+    @property
+    def jump_probability(self) -> float:
+        return self._jump.probability
+
+    @property
+    def kd_belief(self) -> FloatArray:
+        """The jump filter's ``P(κD_k | nominal, windows so far)`` on the nominal κD grid."""
+        n = self._jump.nominal
+        total = n.sum()
+        return n / total if total > 0 else np.full(n.size, 1.0 / n.size)
 
     def predict(self) -> float:
-        """(P1): the probability the next window is anomalous before seeing it."""
+        """(P1) of the two-state chain: the probability the next window is anomalous."""
         p = self.probability
         return p * (1.0 - self.clear_probability) + (1.0 - p) * self.onset_probability
 
     def update(self, likelihood_ratio: float | None) -> float:
-        """One window: (P1) then (P2) with its ``Λ`` (``None``: no data, predict only)."""
-        q = self.predict()
+        """One window judged by ``Λ`` alone (no κD information; ``None``: no data)."""
         if likelihood_ratio is None or math.isnan(likelihood_ratio):
-            self.probability = q
-        elif math.isinf(likelihood_ratio):
-            self.probability = 1.0
+            return self.update_window(None, 0.0)
+        if math.isinf(likelihood_ratio):
+            return self.update_window(np.zeros(NOMINAL_KD_POINTS), 1.0)
+        return self.update_window(np.ones(NOMINAL_KD_POINTS), max(likelihood_ratio, 0.0))
+
+    def update_window(
+        self, nominal_likelihoods: FloatArray | None, anomalous_likelihood: float
+    ) -> float:
+        """One window: ``e_k`` per κD point and ``L_A`` (``None``: no data, predict only)."""
+        if nominal_likelihoods is None:
+            self._band.update(None, 0.0)
+            self._jump.update(None, 0.0)
         else:
-            num = q * max(likelihood_ratio, 0.0)
-            self.probability = num / (num + 1.0 - q) if num + 1.0 - q > 0 else q
+            e = np.asarray(nominal_likelihoods, dtype=np.float64)
+            if e.shape != (NOMINAL_KD_POINTS,):
+                raise ValueError(
+                    f"nominal_likelihoods: shape {e.shape}, expected ({NOMINAL_KD_POINTS},)"
+                )
+            self._band.update(np.full(e.size, e.mean()), anomalous_likelihood)
+            self._jump.update(e, anomalous_likelihood)
+        self.probability = max(self._band.probability, self._jump.probability)
         return self.probability
 
+    def observe(self, assessment: SignalAssessment | None) -> float:
+        """One window as the anomaly test judged it (``None``: no picks, predict only)."""
+        if assessment is None:
+            return self.update_window(None, 0.0)
+        return self.update_window(assessment.nominal_likelihoods, assessment.anomalous_likelihood)
+
     def reset(self) -> None:
+        """Forget the windows: nominal, κD anywhere in its range."""
         self.probability = 0.0
+        self._band.reset(0.0)
+        self._jump.reset(0.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _walk_kernel(kd_walk: float) -> FloatArray:
+    """``W[i, j]``: from κD point ``j`` to ``i`` in one window (columns sum to 1: the range's
+    edges reflect, mass is kept)."""
+    n = NOMINAL_KD_POINTS
+    step = math.log(KD_FACTOR_RANGE[1] / KD_FACTOR_RANGE[0]) / (n - 1)
+    i = np.arange(n)
+    if kd_walk <= 0:
+        return np.eye(n)
+    z = (i[:, None] - i[None, :]) * step / kd_walk
+    w = np.exp(-0.5 * z * z)
+    w /= w.sum(axis=0, keepdims=True)
+    w.flags.writeable = False
+    return w

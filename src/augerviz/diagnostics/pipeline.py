@@ -321,8 +321,7 @@ class Pipeline:
             network, joint = _uniform(), _uniform()
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
         rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
-        ratio = None if assessment is None else assessment.likelihood_ratio
-        p_anomalous = self.persistence.update(ratio)
+        p_anomalous = self.persistence.observe(assessment)
         if assessment is None:
             rules += ("no_frequencies",)
             status, anomaly, likelihood, condition = "no_data", None, _uniform(), "nominal"
