@@ -131,3 +131,16 @@ def test_signal_source_flags_the_jam_and_not_the_nominal_windows(events) -> None
     assert scores["anomaly"].detected["jamming"]
     assert scores["anomaly"].delay_s["jamming"] <= 40.0
     assert scores["signal"].false_positive_rate <= 0.05
+
+
+def test_the_anomaly_probability_is_the_larger_of_band_and_kd_track(events) -> None:
+    evs, _ = events
+    records = [json.loads(e.to_json()) for e in evs if e.source == "signal"]
+    assert any(r["anomaly"] for r in records)
+    for r in records:
+        a = r["anomaly"]
+        if a is None:
+            continue
+        assert 0.0 <= a["band_probability"] <= 1.0 and 0.0 <= a["jump_probability"] <= 1.0
+        assert a["probability"] == max(a["band_probability"], a["jump_probability"])
+        assert (r["signal_status"] == "anomalous") == (a["probability"] >= 0.5)

@@ -13,10 +13,12 @@ A ``signal`` event adds (:mod:`augerviz.diagnostics.anomaly`,
 :mod:`augerviz.diagnostics.persistence`): a fourth method in ``probabilities``,
 ``likelihood`` — the fault models' likelihood of the picks (beyond the paper);
 ``signal_status`` — ``nominal``, ``anomalous`` or ``no_data`` (no two frequencies: the signal
-says nothing); ``anomaly`` — ``probability`` (over windows, the persistence filter),
-``window_probability`` (this window alone), ``likelihood_ratio``, ``nominal_shift`` (the picks'
-relative distance from the nominal band over the κD range), ``kd_factor`` (the κD that fits
-best ÷ the calibrated one), or null without data; ``signal_confidence`` — how well the two
+says nothing); ``anomaly`` — ``probability`` (over windows, the persistence filter: the larger
+of ``band_probability``, against nominal anywhere in the κD range, and ``jump_probability``,
+against the κD the previous windows have shown), ``window_probability`` (this window alone),
+``likelihood_ratio``, ``nominal_shift`` (the picks' relative distance from the nominal band over
+the κD range), ``kd_factor`` (the κD that fits best ÷ the calibrated one), or null without
+data; ``signal_confidence`` — how well the two
 frequencies single out the decided condition (0–1; about 1/3 where, say, hard material,
 corkscrewing and nominal shift the modes alike) and ``signal_alternatives`` — the conditions
 that explain the picks at least half as well. The signal event's ``condition`` is a fault

@@ -339,6 +339,8 @@ class Pipeline:
                 "likelihood_ratio": min(assessment.likelihood_ratio, MAX_LIKELIHOOD_RATIO),
                 "nominal_shift": assessment.nominal_shift,
                 "kd_factor": assessment.kd_factor,
+                "band_probability": self.persistence.band_probability,
+                "jump_probability": self.persistence.jump_probability,
             }
             if alternatives:
                 rules += (f"ambiguous:{condition}~{'/'.join(alternatives)}",)
