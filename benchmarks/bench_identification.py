@@ -33,7 +33,7 @@ import numpy as np
 
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.faults import state_batch
-from augerviz.models.modes import observed_modes
+from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import analyse_window, search_ranges_hz
 from augerviz.signals.mode_prior import mode_prior
@@ -63,6 +63,20 @@ class Case:
     sensor: float
     truth: np.ndarray
     model: str
+    #: The truth pair changes if the observability threshold moves by ±0.05 (a mode near it).
+    marginal: bool = False
+
+
+def marginal_truth(state: DrillState, cond: Condition, sensor_m: float) -> bool:
+    """Whether the observed pair differs at thresholds 0.25 / 0.35 from the one at 0.3: a mode
+    whose relative amplitude at the spot sits near the threshold, so the truth is decided by a
+    few per cent of observability no spectrum shows."""
+    batch = state_batch(state, cond)
+    pairs = {
+        tuple(np.round(observed_modes(batch, sensor_m, threshold=t).observed_hz[0, :2], 6))
+        for t in (OBSERVED_THRESHOLD - 0.05, OBSERVED_THRESHOLD, OBSERVED_THRESHOLD + 0.05)
+    }
+    return len(pairs) > 1
 
 
 def generator_case(rng: np.random.Generator) -> Case:
@@ -110,7 +124,16 @@ def generator_case(rng: np.random.Generator) -> Case:
     tel = Telemetry.from_rows(b.telemetry for b in blocks)
     i0 = round(2.0 * rate)
     # The generator's jam slows the drill itself; the truth follows its telemetry-free model.
-    return Case(x[i0 : i0 + round(20 * rate)], rate, tel, names, sensor, seen, "generator")
+    return Case(
+        x[i0 : i0 + round(20 * rate)],
+        rate,
+        tel,
+        names,
+        sensor,
+        seen,
+        "generator",
+        marginal_truth(state, cond, sensor),
+    )
 
 
 def independent_case(rng: np.random.Generator) -> Case:
@@ -123,6 +146,9 @@ def independent_case(rng: np.random.Generator) -> Case:
         w.sensor_position_m,
         np.array(w.f_true_hz),
         "independent",
+        w.drill_state is not None
+        and w.fault is not None
+        and marginal_truth(w.drill_state, w.fault, w.sensor_position_m),
     )
 
 
@@ -177,6 +203,7 @@ def main() -> None:
     if pyoma_fdd is None:
         print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
     rows: list[tuple[str, int, dict[str, bool], dict[str, float], dict[str, bool]]] = []
+    marginal: list[bool] = []
     for model, make in (("generator", generator_case), ("independent", independent_case)):
         for i in range(per_model):
             case = make(rng)
@@ -207,6 +234,7 @@ def main() -> None:
                 hits[m] = hit(f, case.truth)
                 wrong[m] = wrong_answer(f, case.truth)
             rows.append((model, case.samples.shape[1], hits, cpu, wrong))
+            marginal.append(case.marginal)
             if (i + 1) % 40 == 0:
                 print(f"  {model}: {i + 1}/{per_model}", file=sys.stderr, flush=True)
     print(f"\n{len(rows)} windows (20 s each), hit = f1 and f2 within 1.5 Hz (2 % above 75 Hz)\n")
@@ -234,6 +262,22 @@ def main() -> None:
             f"| {total:6.1%} | {wrongs['generator']:11.1%} | {wrongs['independent']:11.1%} "
             f"| {cpu_all:13.1f} | {cpu3:10.1f} |"
         )
+    print(
+        "\nHits where the truth is marginal (the observed pair changes when the 0.3 "
+        "observability threshold moves to 0.25 or 0.35) and elsewhere:\n"
+    )
+    print("| method       | model       | marginal windows | hits there | hits elsewhere |")
+    print("|--------------|-------------|-----------------:|-----------:|---------------:|")
+    for m in methods:
+        for model in ("generator", "independent"):
+            sel = [(r[2][m], g) for r, g in zip(rows, marginal, strict=True) if r[0] == model]
+            on = [h for h, g in sel if g]
+            off = [h for h, g in sel if not g]
+            there = f"{np.mean(on):.1%}" if on else "—"
+            print(
+                f"| {m:12s} | {model:11s} | {len(on):6d} of {len(sel):<6d} | {there:>10s} "
+                f"| {np.mean(off):14.1%} |"
+            )
     print(
         "\nCPU: time.process_time per window, one core, one BLAS thread; the machine is shared "
         "with other jobs, so these are upper bounds. '3-ch' = mean over the 3-channel windows "

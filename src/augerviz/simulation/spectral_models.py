@@ -196,7 +196,7 @@ class IndependentLDV:
 class IndependentWindow:
     """One labelled window: LDV ``samples`` ``(n, channels)``, the telemetry around it, the
     truth ``f_true_hz`` (the first two modes the laser sees, with the model error applied) and
-    the draw's parameters."""
+    the draw's parameters (``drill_state`` and ``fault``: the structural model's input)."""
 
     samples: FloatArray
     sample_rate_hz: float
@@ -209,6 +209,8 @@ class IndependentWindow:
     rotation_speed_rpm: float
     wander_rpm: float
     damping_ratios: tuple[float, float]
+    drill_state: DrillState | None = None
+    fault: Condition | None = None
 
 
 def _draw_condition(rng: np.random.Generator, state: DrillState) -> Condition:
@@ -299,4 +301,6 @@ def random_window(
         rotation_speed_rpm=rpm0,
         wander_rpm=wander,
         damping_ratios=(zetas[0], zetas[1]),
+        drill_state=state,
+        fault=cond,
     )
