@@ -10,11 +10,11 @@ from augerviz.exports import lazy_exports
 
 _EXPORTS = {
     "DEFAULT_WINDOW_S": "analysis",
-    "DrillReading": "analysis",
+    "DrillReading": "drill_reading",
     "WindowAnalysis": "analysis",
     "analyse_window": "analysis",
-    "drill_reading": "analysis",
-    "search_ranges_hz": "analysis",
+    "drill_reading": "drill_reading",
+    "search_ranges_hz": "search_ranges",
     "CrossSpectrum": "crossspectrum",
     "cross_spectrum": "crossspectrum",
     "DEFAULT_GEAR_TEETH": "harmonics",

@@ -24,7 +24,6 @@ Either way a window without a finite LDV sample has no frequencies: f1, f2 NaN, 
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -33,11 +32,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
-from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
-from augerviz.models.modes import observed_modes
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.crossspectrum import CrossSpectrum
+from augerviz.signals.drill_reading import DrillReading, drill_reading
 from augerviz.signals.harmonics import filter_window
 from augerviz.signals.identification import (
     DEFAULT_METHOD,
@@ -48,6 +46,7 @@ from augerviz.signals.identification import (
 from augerviz.signals.mode_prior import mode_prior
 from augerviz.signals.peaks import ModePick, PeakPick, pick_natural_frequencies
 from augerviz.signals.rotation import rpm_per_sample
+from augerviz.signals.search_ranges import Ranges, search_ranges_hz
 from augerviz.signals.spectrum import Spectrum, averaged_spectrum, select_channels
 
 __all__ = [
@@ -63,88 +62,11 @@ __all__ = [
 DEFAULT_WINDOW_S = 20.0
 #: LDV dropout above this fraction of a window marks its diagnosis degraded.
 DEGRADED_DROPOUT = 0.05
-_SEVERITIES = (0.5, 0.9, 1.0)
-_LOCATIONS = (0.05, 0.5, 0.95)
-_KD_SPREAD = (0.6, 1.0, 1.5)
-#: Ranges are computed on a 5 cm grid of depth and length (they carry a 6 % margin).
-_GRID_M = 0.05
-_MARGIN = 0.06
 #: Two picks closer than this are one resonance (its skirt, split by noise), not "two
 #: distinct frequencies" (a ζ = 1.5 % mode at 85 Hz is 2.6 Hz wide at half power).
 MIN_SEPARATION_HZ = 5.0
 
 FloatArray = NDArray[np.float64]
-Ranges = tuple[tuple[float, float], tuple[float, float]]
-
-
-@functools.lru_cache(maxsize=4096)
-def _ranges_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -> Ranges:
-    length, depth, sensor, kd = length_cm / 100, depth_cm / 100, sensor_cm / 100, kd_kilo * 1e3
-    rows = []
-    for name in CONDITIONS:
-        severities = (0.0,) if name == "nominal" else _SEVERITIES
-        spreads = _KD_SPREAD if name == "nominal" else _KD_SPREAD[::2]
-        fractions = _LOCATIONS if name in LOCATED_CONDITIONS else (math.nan,)
-        for s in severities:
-            for frac in fractions:
-                loc = length - depth + frac * depth if math.isfinite(frac) else math.nan
-                rows.extend((name, s, loc, kd * spread) for spread in spreads)
-    names, sev, loc, kds = zip(*rows, strict=True)
-    batch = beam_batch(length, depth, list(names), sev, loc, kd_n_per_m2=kds)
-    seen = observed_modes(batch, sensor).observed_hz
-    f1, f2 = seen[:, 0], seen[:, 1]
-    lo1, hi1 = np.nanmin(f1), np.nanmax(f1)
-    lo2, hi2 = np.nanmin(f2), np.nanmax(f2)
-    return (
-        (float(lo1 * (1 - _MARGIN)), float(hi1 * (1 + _MARGIN))),
-        (float(lo2 * (1 - _MARGIN)), float(hi2 * (1 + _MARGIN))),
-    )
-
-
-def search_ranges_hz(
-    length_m: float,
-    depth_m: float,
-    sensor_position_m: float,
-    kd_n_per_m2: float = PAPER_KD_N_PER_M2,
-) -> Ranges:
-    """Search ranges ``((lo₁, hi₁), (lo₂, hi₂))`` in Hz for the first two observed modes at
-    this depth and auger length: the envelope over all conditions (cached on a 5 cm grid)."""
-    length = max(_GRID_M, round(length_m / _GRID_M) * _GRID_M)
-    depth = min(max(round(depth_m / _GRID_M) * _GRID_M, 0.0), length)
-    sensor = min(max(sensor_position_m, 0.0), length - depth)
-    return _ranges_cached(
-        round(length * 100), round(depth * 100), round(sensor * 100), round(kd_n_per_m2 / 1e3)
-    )
-
-
-@dataclass(frozen=True)
-class DrillReading:
-    """The drill state over a window from the telemetry (NaN-means of its rows; the last
-    valid row before it when the window has none). ``gap``: a value had to be borrowed."""
-
-    depth_m: float
-    auger_length_m: float
-    rotation_speed_rpm: float
-    gap: bool
-
-
-def drill_reading(telemetry: Telemetry, start_s: float, stop_s: float) -> DrillReading:
-    """Depth, auger length and rotation speed over ``[start_s, stop_s)``."""
-    window = telemetry.window(start_s, stop_s)
-    values = []
-    gap = len(window) == 0
-    for name in ("depth_m", "auger_length_m", "rotation_speed_rpm"):
-        col = getattr(window, name) if len(window) else np.array([])
-        finite = col[np.isfinite(col)]
-        gap = gap or finite.size < col.size
-        if finite.size:
-            values.append(float(finite.mean()))
-            continue
-        history = getattr(telemetry, name)[telemetry.time_s < stop_s]
-        history = history[np.isfinite(history)]
-        values.append(float(history[-1]) if history.size else math.nan)
-        gap = True
-    return DrillReading(values[0], values[1], values[2], gap)
 
 
 @dataclass(frozen=True, eq=False)
