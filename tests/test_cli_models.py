@@ -115,7 +115,7 @@ def test_batch_rows_in_order(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 def test_batch_in_chunks_is_the_batch_in_one(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from augerviz.cli import models
+    from augerviz.cli import models_batch
 
     csv = tmp_path / "sweep.csv"
     csv.write_text(
@@ -124,7 +124,7 @@ def test_batch_in_chunks_is_the_batch_in_one(
     )
     args = ("frequencies", "--batch", str(csv), "--json")
     whole = run(capsys, *args)[1]
-    monkeypatch.setattr(models, "BATCH_CHUNK", 2)
+    monkeypatch.setattr(models_batch, "BATCH_CHUNK", 2)
     assert run(capsys, *args)[1] == whole
 
 

@@ -23,6 +23,7 @@ __all__ = ["main"]
 #: Sub-command modules, in help order.
 _MODULES = (
     "augerviz.cli.models",
+    "augerviz.cli.models_calibrate",
     "augerviz.cli.signals",
     "augerviz.cli.signals_io",
     "augerviz.cli.diagnostics",

@@ -1,4 +1,9 @@
-"""``augerviz frequencies`` and ``augerviz calibrate``: the models from the command line.
+"""``augerviz frequencies``: the natural frequencies of the tube model from the command line.
+
+The flags name the model's parameters (ranges checked, defaults resolved against the drill
+state); an answer that is not finite, or a beam that buckles, is refused with one line.
+``--batch`` (one parameter set per CSV row) is :mod:`augerviz.cli.models_batch`, ``augerviz
+calibrate`` is :mod:`augerviz.cli.models_calibrate`.
 
 Only numpy/scipy are imported here (never viser or torch): start-up time is part of the wait.
 """
@@ -6,21 +11,15 @@ Only numpy/scipy are imported here (never viser or torch): start-up time is part
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
-from augerviz.cli.interrupts import checkpoint, deferred
 from augerviz.errors import InputError
 from augerviz.json_values import json_number
 
 __all__ = ["register"]
-
-#: Rows solved per vectorised call of ``frequencies --batch``.
-BATCH_CHUNK = 20_000
 
 #: CSV columns of ``--batch``, named like the long flags.
 BATCH_COLUMNS = (
@@ -141,13 +140,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(handler=_frequencies)
 
-    c = sub.add_parser(
-        "calibrate",
-        help="calibrate κs, βs and κD from the paper's data and compare with Table 1",
-    )
-    c.add_argument("--json", action="store_true", help="print JSON")
-    c.set_defaults(handler=_calibrate)
-
 
 def _parameters(values: dict[str, Any]) -> tuple[Any, Any]:
     """``DrillState`` and ``Condition`` from flag-named values (``None`` = default)."""
@@ -229,6 +221,8 @@ def _frequencies(args: argparse.Namespace) -> int:
     if args.modes < 1 or args.modes > 12:
         raise InputError(f"modes = {args.modes}: must be between 1 and 12")
     if args.batch is not None:
+        from augerviz.cli.models_batch import _frequencies_batch
+
         return _frequencies_batch(args)
     state, condition = _parameters(vars(args))
     batch = _batch_of([(state, condition)], beam_batch)
@@ -284,175 +278,3 @@ def _batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
         bz_nm_per_rad=col(lambda s, c: c.bz_nm_per_rad),
         axial_load_n=col(lambda s, c: c.axial_load_n),
     )
-
-
-def _read_batch_csv(path: Path) -> tuple[list[dict[str, str]], list[int]]:
-    """Rows of a ``--batch`` CSV (non-empty cells by column) and each row's line number.
-
-    UTF-8 with or without a BOM; blank lines skipped; every row must have the header's fields,
-    and the header distinct known column names."""
-    rows: list[dict[str, str]] = []
-    lines: list[int] = []
-    try:
-        with path.open(newline="", encoding="utf-8-sig") as fh:
-            reader = csv.reader(fh)
-            header: list[str] | None = None
-            for row in reader:
-                if not row or not "".join(row).strip():
-                    continue
-                if header is None:
-                    header = [h.strip() for h in row]
-                    _check_batch_header(path, header)
-                    continue
-                if len(row) != len(header):
-                    raise InputError(
-                        f"{path} line {reader.line_num}: {len(row)} fields, the header has "
-                        f"{len(header)}"
-                    )
-                rows.append({k: v.strip() for k, v in zip(header, row, strict=True) if k})
-                lines.append(reader.line_num)
-                if len(rows) % 4096 == 0:
-                    checkpoint()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise InputError(f"{path}: not a CSV file ({exc})") from None
-    if header is None:
-        raise InputError(f"{path}: empty CSV, expected a header row")
-    return rows, lines
-
-
-def _check_batch_header(path: Path, header: list[str]) -> None:
-    named = [h for h in header if h]
-    unknown = sorted(set(named) - set(BATCH_COLUMNS))
-    if unknown:
-        raise InputError(
-            f"{path}: unknown column(s) {', '.join(unknown)}; expected " + ", ".join(BATCH_COLUMNS)
-        )
-    repeated = sorted({h for h in named if named.count(h) > 1})
-    if repeated:
-        raise InputError(f"{path}: column(s) {', '.join(repeated)} appear more than once")
-    if not named:
-        raise InputError(f"{path}: empty CSV, expected a header row")
-
-
-def _frequencies_batch(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from augerviz.models.faults import batch_frequencies_hz, beam_batch
-
-    if not args.json:
-        raise InputError("--batch prints JSON lines; add --json")
-    path: Path = args.batch
-    with deferred():  # Ctrl-C stops at the next chunk (cli.interrupts)
-        rows, row_lines = _read_batch_csv(path)
-        pairs, lines = [], []
-        for line, row in zip(row_lines, rows, strict=True):
-            values: dict[str, Any] = {}
-            for key, text in row.items():
-                if text == "":
-                    continue
-                if key == "fault":
-                    values[key] = text
-                    continue
-                try:
-                    values[key] = _number(text)
-                except argparse.ArgumentTypeError as exc:
-                    raise InputError(f"{path} line {line}: {key}: {exc}") from None
-            try:
-                pairs.append(_parameters(values))
-                lines.append(line)
-            except InputError as exc:
-                raise InputError(f"{path} line {line}: {exc}") from None
-        if not pairs:
-            return 0
-        from tqdm import tqdm
-
-        starts = range(0, len(pairs), BATCH_CHUNK)
-        batches = [_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
-        for a, batch in zip(starts, batches, strict=True):
-            _refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
-        # Every row is solved and checked before any output (a non-finite answer is an error
-        # naming its line); the solve goes in chunks, with progress on a terminal's stderr.
-        solved = []
-        with tqdm(
-            total=len(pairs),
-            unit="set",
-            file=sys.stderr,
-            disable=len(pairs) <= BATCH_CHUNK or not sys.stderr.isatty(),
-        ) as bar:
-            for a, batch in zip(starts, batches, strict=True):
-                checkpoint()
-                with np.errstate(all="ignore"):
-                    freqs = batch_frequencies_hz(batch, args.modes)
-                _refuse_non_finite(freqs, path, lines[a : a + BATCH_CHUNK])
-                solved.append(freqs)
-                bar.update(freqs.shape[0])
-        out = sys.stdout
-        for start, batch, freqs in zip(starts, batches, solved, strict=True):
-            checkpoint()
-            chunk = pairs[start : start + BATCH_CHUNK]
-            for i, (state, condition) in enumerate(chunk):
-                record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
-                record.update(_resolved_record(state, condition, batch, i))
-                out.write(json.dumps(record) + "\n")
-    return 0
-
-
-def _calibrate(args: argparse.Namespace) -> int:
-    from augerviz.models.calibration import calibrate
-    from augerviz.models.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
-
-    cal = calibrate()
-    table = [
-        {
-            "length_m": t.row.length_m,
-            "depth_m": t.row.depth_m,
-            "measured_mode1_hz": t.row.mode1_hz,
-            "measured_mode2_hz": t.row.mode2_hz,
-            "model_mode1_hz": t.model_mode1_hz,
-            "model_mode2_hz": t.model_mode2_hz,
-            "kd_fit_n_per_m2": json_number(t.kd_fit_n_per_m2),
-        }
-        for t in cal.table1
-    ]
-    if args.json:
-        print(
-            json.dumps(
-                {
-                    "ks_n_per_m": cal.ks_n_per_m,
-                    "bs_nm_per_rad": cal.bs_nm_per_rad,
-                    "kd_n_per_m2": cal.kd_n_per_m2,
-                    "paper": {
-                        "ks_n_per_m": PAPER_KS_N_PER_M,
-                        "bs_nm_per_rad": PAPER_BS_NM_PER_RAD,
-                        "kd_n_per_m2": PAPER_KD_N_PER_M2,
-                    },
-                    "table1": table,
-                }
-            )
-        )
-        return 0
-    rows = [
-        ("κs", cal.ks_n_per_m / 1e3, PAPER_KS_N_PER_M / 1e3, "kN/m"),
-        ("βs", cal.bs_nm_per_rad, PAPER_BS_NM_PER_RAD, "N·m/rad"),
-        ("κD", cal.kd_n_per_m2 / 1e3, PAPER_KD_N_PER_M2 / 1e3, "kN/m²"),
-    ]
-    print(f"{'':4}{'calibrated':>12}{'paper':>10}  unit")
-    for name, ours, paper, unit in rows:
-        print(f"{name:4}{ours:12.1f}{paper:10.1f}  {unit}   ({(ours / paper - 1) * 100:+.1f} %)")
-    print()
-    print("Table 1 vs nominal model (calibrated constants)")
-    print(
-        f"{'L m':>5}{'depth m':>9}{'f1 meas':>9}{'f1 model':>10}{'f2 meas':>9}{'f2 model':>10}"
-        f"{'κD fit kN/m²':>14}"
-    )
-    for t in table:
-        kd = t["kd_fit_n_per_m2"]
-        kd_text = f"{kd / 1e3:14.1f}" if isinstance(kd, float) else f"{'—':>14}"
-        print(
-            f"{t['length_m']:5.1f}{t['depth_m']:9.2f}{t['measured_mode1_hz']:9.1f}"
-            f"{t['model_mode1_hz']:10.1f}{t['measured_mode2_hz']:9.1f}"
-            f"{t['model_mode2_hz']:10.1f}{kd_text}"
-        )
-    return 0

@@ -24,9 +24,10 @@ never sees an empty file. A writer killed at any moment leaves the data of its l
 (SIGKILL or power loss: at most ``flush_every_s`` of data plus the block being appended).
 
 Everything appended is checked with the reader's own checks and messages
-(:mod:`augerviz.recording.validation`), the header on a one-sample in-memory probe file read
-back by :func:`~augerviz.recording.validation.load_header`; a refused block raises
-:class:`~augerviz.errors.InputError` and leaves the file as it was.
+(:mod:`augerviz.recording.validation`), the header as :mod:`augerviz.recording.header`
+describes; a refused block raises :class:`~augerviz.errors.InputError` and leaves the file as
+it was. A file whose writer died is made an ordinary complete file by
+:func:`~augerviz.recording.repair.repair_recording`.
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ import os
 import secrets
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any, NoReturn
@@ -46,9 +46,9 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from augerviz.errors import InputError
-from augerviz.recording.bounds import MAX_AUGER_LENGTH_M
+from augerviz.recording.header import RecordingHeader, _check_header, _layout
+from augerviz.recording.repair import _fsync_directory, repair_recording
 from augerviz.recording.types import (
-    DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
     Telemetry,
     TelemetrySample,
@@ -56,12 +56,8 @@ from augerviz.recording.types import (
     check_increasing,
     check_no_inf,
 )
-from augerviz.recording.validation import (
-    COMPLETE,
-    check_velocity_block,
-    load_header,
-)
-from augerviz.recording.writer import COMPRESSION, create_layout, create_truth_tables
+from augerviz.recording.validation import COMPLETE, check_velocity_block
+from augerviz.recording.writer import COMPRESSION, create_truth_tables
 
 __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "repair_recording"]
 
@@ -69,61 +65,6 @@ __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "r
 DEFAULT_FLUSH_EVERY_S = 1.0
 _TIME = "/telemetry/time_s"
 _COLUMNS = ("time_s", *TELEMETRY_FIELDS)
-
-
-@dataclass(frozen=True)
-class RecordingHeader:
-    """What a recording says about itself before any sample: the v1 root and LDV attributes."""
-
-    sample_rate_hz: float
-    channel_names: tuple[str, ...]
-    sensor_position_m: float
-    title: str
-    site: str
-    gear_teeth: int = DEFAULT_GEAR_TEETH
-    start_time_s: float = 0.0
-
-
-def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters: dict) -> None:
-    create_layout(
-        f,
-        names=tuple(header.channel_names),
-        rate_hz=header.sample_rate_hz,
-        position_m=header.sensor_position_m,
-        title=header.title,
-        site=header.site,
-        teeth=header.gear_teeth,
-        start_s=header.start_time_s,
-        dtype=dtype,
-        filters=filters,
-    )
-
-
-def _check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
-    """Raise the reader's error for a bad header: write it with one sample and one telemetry
-    row to an in-memory file and validate that file as the reader would."""
-    name = f"augerviz-header-probe-{secrets.token_hex(4)}"
-    try:
-        probe = h5py.File(name, "w", driver="core", backing_store=False)
-    except (OSError, ValueError) as exc:  # pragma: no cover - in-memory files always open
-        raise InputError(f"cannot check the header ({exc})") from None
-    with probe:
-        try:
-            _layout(probe, header, dtype, {})
-        except (TypeError, ValueError, UnicodeEncodeError) as exc:
-            raise InputError(f"the header cannot be stored ({exc})") from None
-        start_s = float(header.start_time_s)
-        probe["ldv/velocity"].resize(1, axis=0)
-        probe["ldv/velocity"][0] = 0.0  # written: the reader refuses unwritten chunks
-        for column in ("time_s", *TELEMETRY_FIELDS):
-            ds = probe[f"telemetry/{column}"]
-            ds.resize(1, axis=0)
-            # A drill the reader accepts whatever the header says (the longest auger).
-            if column == "time_s":
-                ds[0] = start_s if math.isfinite(start_s) else 0.0
-            else:
-                ds[0] = MAX_AUGER_LENGTH_M if column == "auger_length_m" else 0.0
-        load_header(probe, name)
 
 
 def _columns_of(
@@ -383,68 +324,3 @@ class LiveRecordingWriter:
             self.close(complete=False)
         except (InputError, OSError):
             self._abandon()
-
-
-def _fsync_directory(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:  # pragma: no cover - some platforms cannot open directories
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-def repair_recording(path: str | os.PathLike[str], *, min_idle_s: float = 2.0) -> bool:
-    """Make a live recording whose writer died a normal complete file; True if it was rewritten.
-
-    The reader opens such a file as it is (SWMR reading), but HDF5 tools that open files the
-    ordinary way refuse it while its superblock still says "open for write" (``h5clear -s``).
-    The repair copies every object and attribute into a new ordinary file with
-    ``complete = 1`` and renames it onto ``path`` (atomic). A complete file is left alone;
-    a file modified less than ``min_idle_s`` ago is refused (its writer may still be alive).
-    """
-    from augerviz.recording.reader import Recording
-
-    label = os.fspath(path)
-    with Recording.open(path) as recording:
-        complete = recording.info.complete
-    target = Path(path)
-    if complete and _opens_plainly(target):
-        return False
-    idle_s = time.time() - target.stat().st_mtime
-    if idle_s < min_idle_s:
-        raise InputError(
-            f"{label}: modified {idle_s:.1f} s ago, its writer may still be running; "
-            "stop it (or wait) before repairing"
-        )
-    tmp = target.with_name(f".{target.name}.{secrets.token_hex(4)}.tmp")
-    try:
-        with h5py.File(target, "r", swmr=True) as src, h5py.File(tmp, "x") as dst:
-            for key, value in src.attrs.items():
-                dst.attrs[key] = value
-            for name in src:
-                src.copy(src[name], dst, name=name)
-            dst.attrs[COMPLETE] = np.int64(1)
-        with open(tmp, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(tmp, target)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise InputError(f"{label}: cannot repair ({exc})") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_directory(target.parent)
-    return True
-
-
-def _opens_plainly(target: Path) -> bool:
-    try:
-        with h5py.File(target, "r"):
-            return True
-    except OSError:
-        return False
