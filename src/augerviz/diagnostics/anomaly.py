@@ -30,7 +30,9 @@ probability is
     P(anomalous | x) = π L_A / (π L_A + (1 − π) L_N)                         (A1)
 
 and the likelihood ratio ``Λ = L_A / L_N`` is what the persistence filter
-(:mod:`augerviz.diagnostics.persistence`) accumulates over windows. (A1) is calibrated under
+(:mod:`augerviz.diagnostics.persistence`) accumulates over windows — with, per point of the
+nominal κD curve, the picks' nominal likelihood ``e_k`` (mean ``L_N``), so it can also judge a
+window against the κD the previous windows have shown. (A1) is calibrated under
 this generative model (``tests/test_anomaly.py`` draws nominal windows with ``κD`` from its
 range and picks from the noise model, with and without faults, and checks both the
 reliability of (A1) and the false-alarm rate).
