@@ -10,8 +10,12 @@ handle properties; a background thread per session animates the chosen mode shap
 Roles (viser-like split):
 
 - :mod:`augerviz.explorer.controls` — the GUI elements and their values (:class:`Settings`);
-- :mod:`augerviz.explorer.scene` — the 3D scene, the animation thread and its fast path;
+- :mod:`augerviz.explorer.scene` — the 3D scene; :mod:`~augerviz.explorer.animation` its
+  animation thread, :mod:`~augerviz.explorer.poses` the frame's fast path,
+  :mod:`~augerviz.explorer.camera` the view that frames the tube;
 - :mod:`augerviz.explorer.plots` — the uPlot charts and the spectrum / diagnostics hooks;
+  :mod:`~augerviz.explorer.sweeps` the model sweeps they show, run off the GUI thread by
+  :mod:`~augerviz.explorer.worker`;
 - :mod:`augerviz.explorer.session` — one tab (:class:`ExplorerSession`) and the
   :class:`Driver` extension point;
 - this module — the app (:class:`ExplorerApp`) and the default modes.
@@ -23,7 +27,8 @@ time driving the session:
 - ``Synthetic`` (:class:`~augerviz.explorer.synthetic.SyntheticDriver`): a live synthetic
   LDV + telemetry stream from the sliders through the whole pipeline, savable as a recording;
 - ``Replay`` (:class:`~augerviz.explorer.replay.ReplayDriver`): a recording from
-  ``recordings/`` or uploaded, played through the pipeline (play, pause, speed, seek);
+  ``recordings/`` or uploaded (:mod:`~augerviz.explorer.recordings`), played through the
+  pipeline (play, pause, speed, seek);
 - ``Training`` (:class:`~augerviz.explorer.quiz.TrainingDriver`): diagnose a hidden scenario.
 
 A driver implements :class:`Driver`; it gets the session

@@ -8,8 +8,9 @@
   length, depth and supports (the paper's figure is the 1 m auger at 0.5 m depth).
 
 The sweeps are library calls (:func:`~augerviz.models.faults.batch_frequencies_hz` on a
-:func:`~augerviz.models.faults.beam_batch`), run off the GUI thread by a :class:`LatestOnlyWorker`
-so a slider drag never waits for a plot.
+:func:`~augerviz.models.faults.beam_batch`, :mod:`augerviz.explorer.sweeps`), run off the GUI
+thread by a :class:`~augerviz.explorer.worker.LatestOnlyWorker` so a slider drag never waits
+for a plot.
 
 Pipeline hooks (called by the Synthetic / Replay / Training drivers, never with made-up
 data): :meth:`PlotPanel.set_spectrum` / :meth:`PlotPanel.show_analysis` (the current
@@ -20,21 +21,24 @@ creates its tab on first use (:mod:`augerviz.explorer.timeline`).
 
 from __future__ import annotations
 
-import math
 import threading
-import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from augerviz.explorer.settings import Settings
+from augerviz.explorer.sweeps import (
+    DepthSweep,
+    FloatArray,
+    JamSensitivity,
+    depth_sweep,
+    foundation_cutoff_hz,
+    jam_sensitivity,
+)
 from augerviz.explorer.timeline import PLOT_PADDING, DiagnosisTimeline, SpectrumView
-from augerviz.models.faults import batch_frequencies_hz, beam_batch
-from augerviz.models.measurements import TABLE1
-from augerviz.models.tube import DEFAULT_TUBE, AugerTube
+from augerviz.explorer.worker import LatestOnlyWorker
 
 __all__ = [
     "DepthSweep",
@@ -46,154 +50,9 @@ __all__ = [
     "jam_sensitivity",
 ]
 
-FloatArray = NDArray[np.float64]
 _BLUE, _ORANGE = "#1f77b4", "#ff7f0e"
 _LOCATION_COLOURS = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a")
 _TRANSPARENT = "rgba(0,0,0,0)"
-
-
-# --------------------------------------------------------------------------- data
-
-
-@dataclass(frozen=True)
-class DepthSweep:
-    """Nominal f1, f2 against depth; measured and current points are nan elsewhere."""
-
-    depth_m: FloatArray
-    model_hz: FloatArray  # (n, 2)
-    measured_hz: FloatArray  # (n, 2)
-    current_hz: FloatArray  # (n, 2)
-
-
-def depth_sweep(settings: Settings, current_hz: ArrayLike | None = None, n: int = 81) -> DepthSweep:
-    """The depth sweep of the current settings (one batched solve)."""
-    L = settings.length_m
-    rows = [r for r in TABLE1 if abs(r.length_m - L) < 1e-9]
-    grid = np.unique(
-        np.round(
-            np.concatenate([np.linspace(0.0, L, n), [r.depth_m for r in rows], [settings.depth_m]]),
-            9,
-        )
-    )
-    grid = grid[(grid >= 0) & (grid <= L)]
-    batch = beam_batch(
-        L,
-        grid,
-        "nominal",
-        kd_n_per_m2=settings.kd_n_per_m2,
-        ks_n_per_m=settings.ks_n_per_m,
-        bs_nm_per_rad=settings.bs_nm_per_rad,
-    )
-    model = batch_frequencies_hz(batch, 2)
-    measured = np.full_like(model, np.nan)
-    for r in rows:
-        i = int(np.argmin(np.abs(grid - r.depth_m)))
-        measured[i] = (r.mode1_hz, r.mode2_hz)
-    current = np.full_like(model, np.nan)
-    if current_hz is not None:
-        i = int(np.argmin(np.abs(grid - settings.depth_m)))
-        current[i] = np.asarray(current_hz, float)[:2]
-    return DepthSweep(grid, model, measured, current)
-
-
-def foundation_cutoff_hz(kd_n_per_m2: float, tube: AugerTube = DEFAULT_TUBE) -> float:
-    """``√(κD/m) / 2π``: the frequency of a rigid slice of tube on the Winkler foundation
-    alone. Deep in the ground the buried part of every mode rings near it, so the f vs depth
-    curves level off there (93.6 Hz for the paper's κD = 1333 kN/m²)."""
-    return math.sqrt(max(kd_n_per_m2, 0.0) / tube.mass_per_length_kg_per_m) / (2.0 * math.pi)
-
-
-@dataclass(frozen=True)
-class JamSensitivity:
-    """``ratio[k, j, m]``: mode ``m`` at jam strength ``strength[j]``, location
-    ``locations_m[k]``, over nominal."""
-
-    strength: FloatArray
-    locations_m: FloatArray
-    ratio: FloatArray
-
-
-def jam_sensitivity(
-    settings: Settings, n_strength: int = 26, n_locations: int = 4
-) -> JamSensitivity:
-    """Fig. 13 for the current length, depth and supports (one batched solve)."""
-    L, depth = settings.length_m, settings.depth_m
-    strength = np.linspace(0.0, 1.0, n_strength)
-    locations = np.linspace(L - depth, L, n_locations)
-    s_grid, loc_grid = np.meshgrid(strength, locations)
-    common = {
-        "kd_n_per_m2": settings.kd_n_per_m2,
-        "ks_n_per_m": settings.ks_n_per_m,
-        "bs_nm_per_rad": settings.bs_nm_per_rad,
-    }
-    jam = batch_frequencies_hz(
-        beam_batch(L, depth, "jamming", s_grid.ravel(), loc_grid.ravel(), **common), 2
-    )
-    nominal = batch_frequencies_hz(beam_batch(L, depth, "nominal", **common), 2)[0]
-    ratio = (jam / nominal).reshape(n_locations, n_strength, 2)
-    return JamSensitivity(strength, locations, ratio)
-
-
-# --------------------------------------------------------------------------- worker
-
-
-class LatestOnlyWorker:
-    """One background thread running the most recently submitted job, ``delay`` seconds
-    after the last submission (older pending jobs are dropped): plots follow a slider drag
-    once it settles, without queueing up or competing with the drag for the interpreter."""
-
-    def __init__(self, name: str = "augerviz-plots", delay_s: float = 0.12) -> None:
-        self._cv = threading.Condition()
-        self._job: Callable[[], None] | None = None
-        self._due = 0.0
-        self._delay = delay_s
-        self._busy = False
-        self._closed = False
-        self.errors: list[BaseException] = []
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
-
-    def submit(self, job: Callable[[], None]) -> None:
-        with self._cv:
-            self._job = job
-            self._due = time.monotonic() + self._delay
-            self._cv.notify_all()
-
-    def wait_idle(self, timeout: float = 10.0) -> bool:
-        """Wait until no job is pending or running."""
-        with self._cv:
-            return self._cv.wait_for(lambda: self._job is None and not self._busy, timeout)
-
-    def close(self) -> None:
-        with self._cv:
-            self._closed = True
-            self._job = None
-            self._cv.notify_all()
-        self._thread.join(timeout=5.0)
-
-    def _take(self) -> Callable[[], None] | None:
-        """The next job once it is due (``None``: closed)."""
-        with self._cv:
-            while True:
-                self._cv.wait_for(lambda: self._job is not None or self._closed)
-                if self._closed:
-                    return None
-                wait = self._due - time.monotonic()
-                if wait <= 0:
-                    job, self._job, self._busy = self._job, None, True
-                    return job
-                self._cv.wait(wait)  # a newer submission pushes the due time
-
-    def _run(self) -> None:
-        while (job := self._take()) is not None:
-            try:
-                job()
-            except Exception as exc:  # keep the worker alive; surfaced to tests via .errors
-                self.errors.append(exc)
-            finally:
-                with self._cv:
-                    self._busy = False
-                    self._cv.notify_all()
 
 
 # --------------------------------------------------------------------------- panel

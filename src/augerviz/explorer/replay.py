@@ -1,8 +1,8 @@
 """The explorer's *Replay* mode: a recording played through the monitoring pipeline.
 
-The recording comes from ``recordings/`` (the dropdown lists its ``*.h5``; the file given to
-``augerviz serve --recording`` is preselected and opened first) or is uploaded from the
-browser. Play, pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
+The recording comes from ``recordings/`` or is uploaded from the browser (what is listed,
+how one is validated and opened, the uploads: :mod:`augerviz.explorer.recordings`). Play,
+pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
 pipeline at that time (a new :class:`~augerviz.diagnostics.pipeline.RecordingSource` with
 ``start_s``
 and a new :class:`~augerviz.diagnostics.pipeline.Pipeline`). As it plays, the drawn drill follows
@@ -12,25 +12,18 @@ tube colours follow the fused probabilities — localised mid-embedded, since a 
 does not know where a jam is (the recording's truth location is not used) — and the plots
 show the current window's spectrum and the diagnostics timeline, with the truth if the
 recording has one.
-
-Bad input never stops the server: a file that is not a valid recording (selected or
-uploaded) gives a notification with the reader's one-line error in that browser only.
-Uploads go to a private temporary directory (never into ``recordings/``), are validated
-there and deleted when the session ends; uploads above :data:`MAX_UPLOAD_BYTES` are refused
-as soon as the browser announces them (before they are buffered) and again on arrival; each
-is checked in a separate process within a budget (:class:`UploadIntake`), off viser's threads.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.errors import InputError
-from augerviz.explorer.live import LIVE_SPEED, LiveStream, live_start_s
+from augerviz.explorer.live import LiveStream
+from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -38,8 +31,7 @@ from augerviz.explorer.stream import (
     StreamContext,
     StreamPlayer,
 )
-from augerviz.explorer.upload_check import UploadChecker
-from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard, UploadIntake, UploadStore
+from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession
@@ -55,21 +47,12 @@ REPLAY_LABELS = {
     "speed": "Replay speed (×)",
     "time": "Time (s)",
 }
-_NONE = "(no recordings)"
 #: The readout's header in Replay: the model drawn is not the diagnosis (that is in the
 #: Replay status).
 READOUT_SUBJECT = "Nominal model at the recording's depth"
 
 
-def list_recordings(directory: str | Path) -> list[Path]:
-    """The ``*.h5`` files of ``directory`` (sorted; hidden and temporary files skipped)."""
-    base = Path(directory)
-    if not base.is_dir():
-        return []
-    return sorted(p for p in base.glob("*.h5") if p.is_file() and not p.name.startswith("."))
-
-
-class ReplayDriver(PlayerDriver):
+class ReplayDriver(RecordingChooser, PlayerDriver):
     """Replay mode of one session (see the module docstring)."""
 
     def __init__(self, context: StreamContext) -> None:
@@ -88,19 +71,6 @@ class ReplayDriver(PlayerDriver):
         self.gui: dict[str, Any] = {}
         #: The follower of a growing recording (Live mode), else None.
         self.live: LiveStream | None = None
-
-    @property
-    def uploads(self) -> UploadStore:
-        return self.intake.store
-
-    @property
-    def checker(self) -> UploadChecker:
-        return self.intake.checker
-
-    @property
-    def guarded(self) -> UploadGuard | None:
-        """The byte limits on the upload button (None: viser internals missing)."""
-        return self.intake.guard
 
     # ------------------------------------------------------------------ Driver
 
@@ -191,126 +161,6 @@ class ReplayDriver(PlayerDriver):
     def _set_quietly(self, name: str, value: Any) -> None:
         """Set a GUI value; the callbacks ignore it (``event.client is None``)."""
         self.gui[name].value = value
-
-    # ------------------------------------------------------------------ choosing
-
-    @property
-    def options(self) -> tuple[str, ...]:
-        return tuple(self.gui["recording"].options) if self.gui else ()
-
-    def refresh(self) -> None:
-        """Re-list ``recordings/`` (a saved synthetic session appears), keep the choice."""
-        paths = {p.name: p for p in list_recordings(self.context.recordings_dir)}
-        saved = self.context.save_dir
-        if saved.resolve() != self.context.recordings_dir.resolve():
-            paths.update({f"saved: {p.name}": p for p in list_recordings(saved)})
-        given = self.context.recording
-        if given is not None and given.resolve() not in {p.resolve() for p in paths.values()}:
-            paths[str(given)] = given
-        paths.update(self.uploads.paths)
-        with self._lock:
-            self._paths = paths
-        if self.gui:
-            current = self.gui["recording"].value
-            self.gui["recording"].options = tuple(paths) or (_NONE,)
-            if self.label in paths and current != self.label:
-                self._set_quietly("recording", self.label)
-
-    def _preselected(self) -> str | None:
-        given = self.context.recording
-        if given is not None:
-            for label, path in self._paths.items():
-                if path.resolve() == given.resolve():
-                    return label
-        return next(iter(self._paths), None)
-
-    def select(self, label: str) -> bool:
-        """Open the recording listed as ``label``; False (and a notification) if it is not
-        a valid recording — the previous one stays loaded."""
-        path = self._paths.get(label)
-        if path is None:
-            self._notify_error("Cannot open recording", f"{label}: not in the list")
-            return False
-        ok = self.open(path, label)
-        if not ok and self.label is not None:
-            self._set_quietly("recording", self.label)
-        return ok
-
-    def open(self, path: Path, label: str, shown: str | None = None) -> bool:
-        """Validate and load ``path`` (paused at its start); errors name it ``shown``."""
-        shown = shown or label
-        try:
-            source = RecordingSource(path)
-        except InputError as exc:
-            self._notify_error("Not a valid recording", str(exc).replace(str(path), shown))
-            return False
-        except Exception as exc:  # the reader should raise InputError; stay up regardless
-            self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
-            return False
-        self.stop_player()
-        with self._lock:
-            self.source, self.label, self._resume_s = source, label, None
-        if self.gui:
-            self._set_quietly("recording", label)
-            start, end = source.info.start_time_s, source.info.end_time_s
-            slider = self.gui["time"]
-            slider.min, slider.max = round(start), max(round(end), round(start) + 1)
-            self._set_quietly("time", float(round(start)))
-        assert self.feed is not None
-        self.feed.truth = self._truth_lookup(source)
-        self.feed.reset()
-        self._apply_first_reading(source)
-        if not source.info.complete:  # a growing recording: Live, pinned to the newest data
-            if self.gui:
-                self._set_quietly("speed", LIVE_SPEED)
-            self._start_player(live_start_s(source.info), playing=True)
-        else:
-            self._close_live()
-            self._start_player(source.info.start_time_s, playing=False)
-        self._show_status()
-        return True
-
-    @staticmethod
-    def _truth_lookup(source: RecordingSource) -> Any:
-        truth = source.truth
-        if truth is None:
-            return None
-
-        def at(time_s: float) -> tuple[str, float] | None:
-            state = truth.at(time_s)
-            return None if state is None else (state.condition, state.severity)
-
-        return at
-
-    def _apply_first_reading(self, source: RecordingSource) -> None:
-        tel = source.telemetry
-        for k in range(len(tel)):
-            row = tel.row(k)
-            values = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
-            if all(math.isfinite(v) for v in values):
-                assert self._session is not None
-                self._session.apply_reading(*values)
-                return
-
-    # ------------------------------------------------------------------ uploads
-
-    def upload(self, name: str, content: bytes) -> threading.Thread | None:
-        """Take an uploaded file (:meth:`UploadIntake.take`): size check, private copy, then
-        in the background a budgeted check and the opening; returns the check's thread."""
-        return self.intake.take(name, content)
-
-    def _accept_upload(self, label: str, path: Path, shown: str) -> bool:
-        with self._lock:
-            self._paths[label] = path
-        if not self._active:  # the user switched modes during the check: open it on return
-            self._ready = label
-            return True
-        if not self.open(path, label, shown=shown):
-            with self._lock:
-                self._paths.pop(label, None)
-            return False
-        self.refresh()
-        return True
 
     # ------------------------------------------------------------------ playing
 

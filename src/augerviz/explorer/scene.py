@@ -17,7 +17,8 @@ The geometry goes to the browser when the auger length changes; the mode shape, 
 weights, when it changes (by more than :data:`~augerviz.explorer.skinning.REWEIGHT_TOLERANCE`
 of the amplitude) and a displaced frame needs it. A frame of the animation is one bone
 translation per segment and the spin of ``/auger/tube``: a few hundred bytes, whatever the
-tube's vertex count.
+tube's vertex count, drawn by the animation thread (:mod:`augerviz.explorer.animation`)
+through viser's queue (:mod:`augerviz.explorer.poses`).
 """
 
 from __future__ import annotations
@@ -33,8 +34,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz.explorer.animation import Animator
+from augerviz.explorer.camera import camera_framing
 from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY
 from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh
+from augerviz.explorer.poses import _pose_mode_bones, _set_pose
 from augerviz.explorer.rig import (
     bit_marker,
     ground_pieces,
@@ -43,7 +47,6 @@ from augerviz.explorer.rig import (
     ldv_pieces,
     mast_piece,
 )
-from augerviz.explorer.settings import Settings
 from augerviz.explorer.skinning import (
     N_BONES,
     REWEIGHT_HOLD,
@@ -64,23 +67,6 @@ _HEAD = (60, 90, 135)
 _MAST = (95, 95, 100)
 _LDV = (40, 40, 45)
 _BEAM = (255, 30, 30)
-
-
-#: The app's initial camera (``ExplorerApp.start``), which frames the default 1 m auger 0.3 m
-#: deep; :func:`camera_framing` keeps its direction and scales it to other augers.
-_VIEW_POSITION = np.array([-1.3, -1.7, 0.75])
-_VIEW_LOOK_AT = np.array([0.0, 0.0, 0.05])
-
-
-def camera_framing(length_m: float, depth_m: float) -> tuple[NDArray[np.float64], ...]:
-    """``(position, look_at)`` of a camera that shows the whole tube, from the drill head
-    (``L − depth`` above ground) to the bit (``depth`` below): the initial view's direction,
-    looking at the tube's middle, its distance growing with the length beyond the 1 m auger
-    the initial view was chosen for (the tube then fills about 70 % of the view's height)."""
-    shift = np.array([0.0, 0.0, (length_m - 1.0) / 2.0 - (depth_m - 0.3)])
-    look_at = _VIEW_LOOK_AT + shift
-    scale = max(1.0, (length_m + 0.1) / 1.95)
-    return look_at + scale * (_VIEW_POSITION - _VIEW_LOOK_AT), look_at
 
 
 @dataclass(frozen=True)
@@ -332,107 +318,3 @@ class SessionScene:
                     self._bone = bone
         self.frame_cpu_s += time.thread_time() - t0
         self.frame_count += 1
-
-
-def _fast_path(impl: Any, message: str) -> tuple[Callable[[Any], None], Any] | None:
-    """viser's own scene-message queue and message class, for the frame's hot loop: its pose
-    setters validate and compare every value (``np.allclose``, ~25 µs a call); queueing the
-    same message directly costs ~3 µs (viser 1.x internals; ``None`` when they are not
-    there, and the caller uses the public setter)."""
-    from viser import _messages
-
-    queue = getattr(getattr(impl, "api", None), "_queue_scene_message", None)
-    cls = getattr(_messages, message, None)
-    return None if queue is None or cls is None else (queue, cls)
-
-
-def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
-    """Set the mode bone of every segment to ``position`` (and keep the handles' state)."""
-    p = (float(position[0]), float(position[1]), float(position[2]))
-    fast = _fast_path(handles[0]._impl, "SetBonePositionMessage") if handles else None
-    for handle in handles:  # one client's segments: one queue
-        bone = handle.bones[1]
-        if fast is None:
-            bone.position = p
-            continue
-        bone._impl.position[:] = p
-        fast[0](fast[1](bone._impl.name, bone._impl.bone_index, p))
-
-
-_POSE_MESSAGES = {"wxyz": "SetOrientationMessage", "position": "SetPositionMessage"}
-
-
-def _set_pose(frame: Any, attribute: str, value: ArrayLike) -> None:
-    """Set a frame's ``wxyz`` or ``position`` (and keep the handle's state), through
-    viser's queue when it is there (see :func:`_fast_path`)."""
-    pose = tuple(float(v) for v in np.asarray(value, float))
-    fast = _fast_path(frame._impl, _POSE_MESSAGES[attribute])
-    if fast is None:
-        setattr(frame, attribute, pose)
-        return
-    getattr(frame._impl, attribute)[:] = pose
-    fast[0](fast[1](frame._impl.name, pose))
-
-
-class Animator:
-    """A session's animation thread: at ``frame_rate_hz`` it calls ``tick(dt)`` (the mode's
-    driver) and, while *Animate* is on, draws a frame of the chosen mode shape at
-    ``amplitude × sin(phase)``, the phase advancing at the (slowed-down) display speed and
-    the tube turning at the set rpm (*Animate* off: the drawing stands still).
-    ``display()`` returns the current :class:`~augerviz.explorer.controls.Settings`."""
-
-    def __init__(
-        self,
-        scene: SessionScene,
-        display: Callable[[], Settings],
-        tick: Callable[[float], None],
-        frame_rate_hz: float,
-        name: str = "augerviz-anim",
-    ) -> None:
-        self._scene = scene
-        self._display = display
-        self._tick = tick
-        self._period = 1.0 / frame_rate_hz
-        self._redraw = threading.Event()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
-
-    def redraw(self) -> None:
-        """Draw one frame even if nothing moves (after a model change)."""
-        self._redraw.set()
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2.0)
-
-    def _run(self) -> None:
-        phase = angle = 0.0
-        last = next_t = time.perf_counter()
-        failures = 0
-        while not self._stop.is_set():
-            now = time.perf_counter()
-            dt, last = now - last, now
-            try:
-                self._tick(dt)
-                d = self._display()
-                moving = d.animate and d.amplitude_m > 0
-                turning = d.animate and d.rpm > 0
-                if moving:
-                    phase = (phase + 2.0 * math.pi * d.speed_hz * dt) % (2.0 * math.pi)
-                if turning:
-                    angle = (angle + 2.0 * math.pi * d.rpm / 60.0 * dt) % (2.0 * math.pi)
-                if moving or turning or self._redraw.is_set():
-                    self._redraw.clear()
-                    amp = d.amplitude_m * math.sin(phase) if moving else 0.0
-                    self._scene.render_frame(amp, angle)
-                failures = 0
-            except Exception:  # e.g. a disconnect racing the frame; give up after a few
-                failures += 1
-                if failures > 10:
-                    return
-            next_t += self._period
-            delay = next_t - time.perf_counter()
-            if delay < -self._period:  # fell behind: don't try to catch up
-                next_t = time.perf_counter()
-            self._stop.wait(max(delay, 0.0))
