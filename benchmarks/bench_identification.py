@@ -12,6 +12,10 @@ A window is a hit when f1 and f2 are both within 1.5 Hz of the truth (or within 
 independent model with its ±2 % model error applied). CPU time per window is
 ``time.process_time`` around the identification alone (the windows are synthesised outside
 it; the condition prior is cached per 5 cm of depth and warmed first, as in a recording).
+A second table splits the hits by whether the truth is *marginal*: the observed pair changes
+when the observability threshold that defines "seen" (0.3 of the best-seen mode) moves to 0.25
+or 0.35 — the lowest mode of a long auger often sits there, and which pair is "the truth" then
+hangs on a few per cent of mode-shape amplitude that no spectrum shows.
 
 The reference: least-squares subtraction of the gear-mesh harmonics at the telemetry rpm (no
 refinement, :func:`~augerviz.signals.order_tracking.subtract_orders` with ``refine=False``),
