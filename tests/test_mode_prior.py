@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
@@ -48,32 +47,13 @@ def _two_rows(modes_hz: np.ndarray) -> ModePrior:
     )
 
 
-def test_pair_density_without_explaining_is_the_pair_density_in_kernel_units() -> None:
-    """λ = 0: the pair density, each chosen peak's per-hertz density times √(2π) σ(f) (the
-    explaining kernel's units; an unseen slot unchanged)."""
+def test_pair_density_without_explaining_is_the_pair_density() -> None:
     prior = mode_prior(2.0, 0.45, 0.3)
     peaks = np.array([20.0, 27.0, 80.0, 140.0])
     grid = prior.log_pair_density(peaks, np.array([2.0, 1.0, 3.0, 0.5]), 0.0)
     cand = np.append(peaks, np.nan)
     a, b = np.meshgrid(cand, cand, indexing="ij")
-    unit = np.append(np.log(np.sqrt(2 * np.pi) * (0.03 * peaks + 0.3)), 0.0)
-    assert np.allclose(grid, prior.log_density(a, b) + unit[:, None] + unit[None, :])
-
-
-def test_labelling_a_peak_costs_nothing_by_its_width() -> None:
-    """One row seeing (10, 30) with a buried mode at 60, one seeing (30, 60) with a buried
-    mode at 10, equal weights, every peak strong and explained by both: neither pair may win
-    for its narrower σ (in per-hertz densities (10, 30) would, by σ(60)/σ(10) ≈ 3.5)."""
-    prior = ModePrior(
-        conditions=("a", "b"),
-        weights=np.array([0.475, 0.475]),
-        f1_hz=np.array([10.0, 30.0]),
-        f2_hz=np.array([30.0, 60.0]),
-        envelope_hz=((5.0, 40.0), (20.0, 90.0)),
-        modes_hz=np.array([[10.0, 30.0, 60.0], [10.0, 30.0, 60.0]]),
-    )
-    grid = prior.log_pair_density(np.array([10.0, 30.0, 60.0]), np.full(3, np.log(100.0)), 0.5)
-    assert grid[0, 1] == pytest.approx(grid[1, 2], abs=0.01)  # the uniform floor differs
+    assert np.allclose(grid, prior.log_density(a, b))
 
 
 def test_the_condition_that_explains_every_peak_wins() -> None:

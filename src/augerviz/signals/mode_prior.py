@@ -119,13 +119,7 @@ class ModePrior:
         buried mode's small peak, a third mode); each peak a row leaves unexplained costs it
         ``explain_weight · evidence`` (a strong peak is unlikely to be noise), so the pair is
         read off the condition that accounts for the whole spectrum, not only for two peaks.
-
-        The entries are in the units of the explaining kernel: a chosen peak's slot density
-        times ``√(2π) σ(f)``, the factor the same peak gets when a row explains it. So calling
-        a peak f1 or f2 rather than leaving it explained by the same mode costs nothing by
-        itself; in densities per hertz a pair of low peaks (narrow σ) would win for its σ
-        alone — the buried lowest mode of a long auger taken as f1. Without ``modes_hz``
-        this is :meth:`log_density` of the pairs in those units.
+        Without ``modes_hz`` this is :meth:`log_density` of the pairs.
         """
         c = np.asarray(frequency_hz, dtype=np.float64)
         e = np.asarray(evidence, dtype=np.float64)
@@ -135,11 +129,9 @@ class ModePrior:
             _slot_density(cand, self.f2_hz[:, None], _UNSEEN_DENSITY),
         ]
         uniform = self._uniform_density
-        unit = np.append(np.log(math.sqrt(2 * math.pi) * _sd(c)), 0.0)  # an unseen slot: 1
-        units = unit[:, None] + unit[None, :]
         if self.modes_hz.size == 0 or c.size == 0:
             mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
-            return np.log(mix + uniform) + units
+            return np.log(mix + uniform)
         mu = self.modes_hz[:, :, None]  # (R, K, 1)
         near = np.exp(-0.5 * ((c[None, None, :] - mu) / _sd(mu)) ** 2)
         explained = np.nan_to_num(near, nan=0.0).max(axis=1)  # (R, n)
@@ -154,7 +146,7 @@ class ModePrior:
         mix = np.einsum("r,ri,rj->ij", self.weights * np.exp(base - total), a, b)
         e_all = np.append(explain_weight * e, 0.0)
         floor = uniform * np.exp(base - everything + e_all[:, None] + e_all[None, :])
-        return np.log(mix + floor) - base + units
+        return np.log(mix + floor) - base
 
     def most_likely_condition(self, f1_hz: float, f2_hz: float) -> str:
         """The condition whose rows explain the pair best (posterior mass)."""
