@@ -10,6 +10,7 @@ import random
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -312,3 +313,81 @@ def test_on_a_finished_file_it_yields_the_chunks_of_recording_source(
     ]
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_array_equal(a.samples, b.samples)
+
+
+#: A live recording growing fast across several LDV chunks of the file (1 kHz × 3 channels,
+#: 16384 rows a chunk): 0.1 s blocks with a telemetry row each, a flush point every 0.2 s.
+_FAST = """
+import sys, time
+import numpy as np
+from augerviz.recording import RecordingHeader, RecordingWriter, TelemetrySample
+header = RecordingHeader(1000.0, ("x", "y", "z"), 0.3, "fast", "lab")
+rng = np.random.default_rng(7)
+with RecordingWriter.live(sys.argv[1], header, flush_every_s=0.2) as w:
+    for k in range(round(float(sys.argv[2]) * 10)):
+        row = TelemetrySample(k / 10, 1, 3, 20, 1, 1, 1, 0)
+        w.append(1e-4 * rng.standard_normal((100, 3)), row)
+        time.sleep(0.005)
+"""
+FOLLOWERS = 4
+
+
+def _merged(chunks: list[Any]) -> list[tuple[float, tuple[Any, ...], np.ndarray]]:
+    """Chunks with the rows handed on early (chunks without samples, at the start of the chunk
+    they belong to) joined to their chunk: what RecordingSource yields."""
+    out, rows, at = [], [], None
+    for c in chunks:
+        if not c.samples.size:
+            assert at in (None, c.start_time_s)
+            rows.extend(c.telemetry)
+            at = c.start_time_s
+            continue
+        assert at in (None, c.start_time_s)
+        out.append((c.start_time_s, (*rows, *c.telemetry), c.samples))
+        rows, at = [], None
+    assert not rows
+    return out
+
+
+def test_followers_in_threads_of_one_process(tmp_path: Path) -> None:
+    """Several followers of one growing file in threads of one process (the explorer's
+    browsers), started one after the other, each yield the chunks of RecordingSource on the
+    finished file. HDF5 shares one open file per process: followers refreshing their own opens
+    of a dataset broke each other's reads past its first chunk ("can't insert duplicate key",
+    or another chunk's samples)."""
+    from augerviz.diagnostics import follow
+    from augerviz.diagnostics.pipeline import RecordingSource
+
+    path = tmp_path / "live.h5"
+    writer = _spawn(sys.executable, "-c", _FAST, str(path), "50")
+    got: dict[int, list[Any]] = {}
+    errors: dict[int, BaseException] = {}
+
+    def run(k: int) -> None:
+        try:
+            time.sleep(0.4 * k)
+            source = follow.FollowSource(path, chunk_s=0.5, poll_s=0.005, idle_timeout_s=30)
+            source.wait()
+            got[k] = list(source.chunks())
+        except BaseException as exc:  # reported below, with the others
+            errors[k] = exc
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(FOLLOWERS)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=TIMEOUT_S)
+    _, w_err = writer.communicate(timeout=TIMEOUT_S)
+    assert writer.returncode == 0, w_err
+    assert not errors, errors
+    assert not follow._SHARED  # the last follower closed the shared handle
+    expected = [
+        (c.start_time_s, c.telemetry, c.samples)
+        for c in RecordingSource(path, chunk_s=0.5).chunks()
+    ]
+    assert len(expected) == 100
+    for k in range(FOLLOWERS):
+        chunks = _merged(got[k])
+        assert [(t, rows) for t, rows, _ in chunks] == [(t, rows) for t, rows, _ in expected]
+        for (_, _, a), (_, _, b) in zip(chunks, expected, strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -20,8 +20,19 @@ after ``idle_timeout_s``
 without growth (``None``: wait for ever): then :attr:`FollowSource.stale` is set and the file
 is finished as it is (the same events as ``diagnose`` on it). A file that is not a v1
 recording, whose header changes, that shrinks or is replaced by another, or whose new rows are
-invalid raises :class:`~augerviz.errors.InputError` ``"<path>: <problem>"``. Memory is bounded:
-only the rows not yet handed on and one chunk are held.
+invalid raises :class:`~augerviz.errors.InputError` ``"<path>: <problem>"``, and so does a read
+that fails (``"<path>: cannot read the growing file (…)"``). Memory is bounded: only the rows not
+yet handed on and one chunk are held.
+
+Several followers of one file in a process (the explorer's browsers, each in its own thread)
+share one read handle of it, with each dataset opened once, and take turns on the file's lock
+(:class:`~augerviz.recording.reader.FileGuard`) for every refresh-and-read: HDF5 shares one
+open file per process, and refreshing a dataset that is open more than once there leaves the
+other opens' chunk geometry stale (HDF5's ``H5D_mult_refresh_reopen`` reloads the extent and
+the layout but not the chunk counts) — reads then fail with "can't insert duplicate key" or,
+worse, return another chunk's samples. The reader's :class:`~augerviz.recording.reader.Recording`
+(the validation in :meth:`FollowSource.wait`, the explorer opening the growing file) and the
+readiness probe use the same lock, and a refresh first closes the recordings' LDV dataset.
 """
 
 from __future__ import annotations
@@ -30,8 +41,10 @@ import math
 import os
 import threading
 import time
+import weakref
 from collections import deque
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +53,14 @@ import numpy as np
 
 from augerviz.diagnostics.pipeline import Chunk
 from augerviz.errors import InputError
-from augerviz.recording.reader import Recording, RecordingInfo, TelemetrySample, Truth
+from augerviz.recording.reader import (
+    FileGuard,
+    Recording,
+    RecordingInfo,
+    TelemetrySample,
+    Truth,
+    file_guard,
+)
 from augerviz.recording.types import TELEMETRY_FIELDS, check_increasing, check_no_inf
 from augerviz.recording.validation import COMPLETE, VELOCITY, check_velocity_block
 
@@ -84,17 +104,137 @@ def _open_for_write(path: Path) -> bool | None:
     return bool(head[11] & _WRITE_FLAGS)
 
 
-def _header_attrs(f: h5py.File) -> dict[str, Any]:
+def _header_attrs(f: h5py.File, velocity: h5py.Dataset) -> dict[str, Any]:
     """Every header attribute (root and LDV) but ``complete``, comparable across opens."""
     out: dict[str, Any] = {}
-    for where, obj in (("/", f), (VELOCITY, f[VELOCITY])):
+    for where, obj in (("/", f), (VELOCITY, velocity)):
         for key, value in obj.attrs.items():
             if where == "/" and key == COMPLETE:
                 continue
             out[f"{where}:{key}"] = np.asarray(value).tolist()
-    out["shape[1]"] = f[VELOCITY].shape[1]
-    out["dtype"] = str(f[VELOCITY].dtype)
+    out["shape[1]"] = velocity.shape[1]
+    out["dtype"] = str(velocity.dtype)
     return out
+
+
+class _ReplacedError(OSError):
+    """The path names another file than the one a handle was being opened for."""
+
+
+class _SharedFile:
+    """The followers' one read handle of a file (by device and inode) in this process, each
+    dataset opened once, used under the file's lock. Reference-counted: :func:`_attach`,
+    :func:`_release`."""
+
+    def __init__(self, identity: tuple[int, int]) -> None:
+        self.identity = identity
+        self.guard = file_guard(identity)
+        self.lock = self.guard.lock
+        self.users = 0
+        self._path: Path | None = None
+        self._file: h5py.File | None = None
+        self._datasets: dict[str, h5py.Dataset] = {}
+
+    def file(self, path: Path | None = None) -> h5py.File:
+        """The handle, opened (SWMR) from ``path`` the first time; raises :class:`_ReplacedError`
+        if ``path`` then names another file. Call with :attr:`lock` held."""
+        if self._file is None:
+            path = path or self._path
+            if path is None:
+                raise _ReplacedError("the file is no longer open")
+            f = h5py.File(path, "r", swmr=True)
+            try:
+                st = os.fstat(f.id.get_vfd_handle())
+                opened = (st.st_dev, st.st_ino)
+            except (OSError, TypeError, ValueError):
+                opened = _identity(path)
+            if opened != self.identity:
+                f.close()
+                raise _ReplacedError("replaced while it was being opened")
+            self._path, self._file = path, f
+        return self._file
+
+    def dataset(self, name: str) -> h5py.Dataset:
+        """The dataset ``name``, opened once (KeyError if missing or not a dataset)."""
+        ds = self._datasets.get(name)
+        if ds is None:
+            obj = self.file()[name]
+            if not isinstance(obj, h5py.Dataset):
+                raise KeyError(f"{name} is not a dataset")
+            ds = self._datasets[name] = obj
+        return ds
+
+    def reopen(self) -> h5py.File:
+        """Close the handle and open it again: HDF5 shows a changed root attribute only on a
+        fresh open (and not even then while something else in this process holds the file
+        open). Call with :attr:`lock` held."""
+        self.close()
+        return self.file()
+
+    def close(self) -> None:
+        self._datasets.clear()
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+_SHARED: dict[tuple[int, int], _SharedFile] = {}
+#: Guards :data:`_SHARED` and the reference counts; taken after a file's lock, never before
+#: (reentrant: a follower collected without :meth:`FollowSource.close` releases its handle
+#: from the garbage collector, which may run anywhere).
+_SHARED_LOCK = threading.RLock()
+_ATTACH_TRIES = 3
+
+
+def _entry(identity: tuple[int, int]) -> _SharedFile:
+    with _SHARED_LOCK:
+        shared = _SHARED.get(identity)
+        if shared is None:
+            shared = _SHARED[identity] = _SharedFile(identity)
+        shared.users += 1
+        return shared
+
+
+def _release(shared: _SharedFile) -> None:
+    """Drop one reference; the last one closes the handle (under the file's lock: no new
+    handle of the file refreshes a dataset before this one's are closed)."""
+    with shared.lock:
+        with _SHARED_LOCK:
+            shared.users -= 1
+            if shared.users > 0:
+                return
+            if _SHARED.get(shared.identity) is shared:
+                del _SHARED[shared.identity]
+        shared.close()
+
+
+def _attach(path: Path) -> _SharedFile:
+    """A reference to the shared handle of the file now at ``path``, opened (OSError)."""
+    for _ in range(_ATTACH_TRIES):
+        identity = _identity(path)
+        if identity is None:
+            raise FileNotFoundError(f"cannot stat {path}")
+        shared = _entry(identity)
+        try:
+            with shared.lock:
+                shared.file(path)
+        except _ReplacedError:
+            _release(shared)
+            continue
+        except BaseException:
+            _release(shared)
+            raise
+        return shared
+    raise OSError("the file keeps being replaced")
+
+
+@contextmanager
+def _guarded(path: Path) -> Iterator[None]:
+    """Hold the lock of the file now at ``path`` (its guard is kept meanwhile)."""
+    identity = _identity(path)
+    guard = FileGuard() if identity is None else file_guard(identity)
+    with guard.lock:
+        yield
 
 
 class FollowSource:
@@ -140,7 +280,8 @@ class FollowSource:
         #: Samples and telemetry rows in the file at the last look.
         self.n_samples = 0
         self.telemetry_rows = 0
-        self._file: h5py.File | None = None
+        self._shared: _SharedFile | None = None
+        self._detach: weakref.finalize | None = None
         self._identity: tuple[int, int] | None = None
         self._stat: tuple[int, int] | None = None
         self._header: dict[str, Any] = {}
@@ -204,7 +345,8 @@ class FollowSource:
         if size == 0:
             return f"waiting: {self.label} is still empty"
         try:
-            with h5py.File(self.path, "r", swmr=True) as f:
+            # The lock first: the file's datasets are closed (with it) before it is let go.
+            with _guarded(self.path), h5py.File(self.path, "r", swmr=True) as f:
                 if f.attrs.get(COMPLETE, 1) != 0:
                     return None
                 velocity, time_s = f.get(VELOCITY), f.get("/telemetry/time_s")
@@ -235,26 +377,37 @@ class FollowSource:
         self._last_growth = self._clock()
         return info
 
-    def _open(self) -> h5py.File:
-        if self._file is not None:
-            self._file.close()
+    def _open(self, *, fresh: bool = False) -> bool:
+        """Take the shared handle of the file now at the path (another file: another handle)
+        and check its header against the one followed so far; ``fresh``: open the handle
+        again first. Returns the root attribute ``complete`` (1 if absent) as seen now."""
         try:
-            self._file = h5py.File(self.path, "r", swmr=True)
-            header = _header_attrs(self._file)
-        except (OSError, KeyError) as exc:
+            shared = _attach(self.path)
+        except OSError as exc:
             raise self._fail(f"cannot follow ({_one_line(exc)})") from None
+        self.close()
+        self._shared = shared
+        self._detach = weakref.finalize(self, _release, shared)
+        with shared.lock:
+            try:
+                f = shared.reopen() if fresh else shared.file()
+                header = _header_attrs(f, shared.dataset(VELOCITY))
+                complete = bool(f.attrs.get(COMPLETE, 1))
+            except (OSError, KeyError) as exc:
+                raise self._fail(f"cannot follow ({_one_line(exc)})") from None
         if self._header and header != self._header:
             keys = header.keys() | self._header.keys()
             changed = sorted(k for k in keys if header.get(k) != self._header.get(k))
             raise self._fail(f"the header changed while following ({', '.join(changed)})")
         self._header = header
-        self._identity = _identity(self.path)
-        return self._file
+        self._identity = shared.identity
+        return complete
 
     def close(self) -> None:
-        if self._file is not None:
-            self._file.close()
-            self._file = None
+        """Let go of the shared handle (the last follower of the file closes it)."""
+        detach, self._detach, self._shared = self._detach, None, None
+        if detach is not None:
+            detach()
 
     # ----------------------------------------------------------------- looking
     def _look(self) -> None:
@@ -269,26 +422,29 @@ class FollowSource:
         if stat == self._stat and not (recheck and not self.complete):
             return  # unchanged since the last look
         self._stat = stat
-        f = self._file
-        if f is None or _identity(self.path) not in (None, self._identity):
-            f = self._open()  # replaced by another file: the header check decides
-        velocity = f[VELOCITY]
-        try:
-            velocity.refresh()
-            n = int(velocity.shape[0])
-            tables = [f[f"/telemetry/{c}"] for c in _COLUMNS]
-            for ds in tables:
-                ds.refresh()
-            m = min(int(ds.shape[0]) for ds in tables)
-        except (OSError, KeyError) as exc:
-            raise self._fail(f"cannot read the growing file ({_one_line(exc)})") from None
-        if n < self.n_samples or m < self.telemetry_rows:
-            raise self._fail(
-                f"the file shrank ({self.n_samples} → {n} samples, "
-                f"{self.telemetry_rows} → {m} telemetry rows): replaced or rewritten?"
-            )
-        if m > self.telemetry_rows:
-            self._take_rows(tables, self.telemetry_rows, m)
+        if self._shared is None or _identity(self.path) not in (None, self._identity):
+            self._open()  # replaced by another file: the header check decides
+        shared = self._shared
+        assert shared is not None
+        with shared.lock:  # the other followers of the file refresh and read it in turn
+            try:
+                shared.guard.close_readers()  # then no dataset is open twice while refreshed
+                velocity = shared.dataset(VELOCITY)
+                velocity.refresh()
+                n = int(velocity.shape[0])
+                tables = [shared.dataset(f"/telemetry/{c}") for c in _COLUMNS]
+                for ds in tables:
+                    ds.refresh()
+                m = min(int(ds.shape[0]) for ds in tables)
+            except (OSError, KeyError) as exc:
+                raise self._fail(f"cannot read the growing file ({_one_line(exc)})") from None
+            if n < self.n_samples or m < self.telemetry_rows:
+                raise self._fail(
+                    f"the file shrank ({self.n_samples} → {n} samples, "
+                    f"{self.telemetry_rows} → {m} telemetry rows): replaced or rewritten?"
+                )
+            if m > self.telemetry_rows:
+                self._take_rows(tables, self.telemetry_rows, m)
         grew = n > self.n_samples or m > self.telemetry_rows
         self.n_samples, self.telemetry_rows = n, m
         if grew:
@@ -297,18 +453,25 @@ class FollowSource:
             # No growth: perhaps the writer closed the file. Its superblock says so at once;
             # the root attribute ``complete`` shows only on a fresh open — and not even then
             # while this process has the file open elsewhere (HDF5 shares one open file per
-            # process, with its cached metadata: the explorer's browsers).
+            # process, with its cached metadata): the followers' shared handle is opened
+            # again, but another open of the file in this process still hides it.
             writing = _open_for_write(self.path)
             if writing is not True:
-                self.complete = bool(self._open().attrs.get(COMPLETE, 1))
+                self.complete = self._open(fresh=True)
                 self.closed = writing is False
             self._checked_complete = self._clock()
 
     def _take_rows(self, tables: list[h5py.Dataset], start: int, stop: int) -> None:
-        columns = {
-            c: np.asarray(ds[start:stop], dtype=np.float64)
-            for c, ds in zip(_COLUMNS, tables, strict=True)
-        }
+        """Rows ``start:stop`` of the telemetry (call with the shared lock held)."""
+        try:
+            columns = {
+                c: np.asarray(ds[start:stop], dtype=np.float64)
+                for c, ds in zip(_COLUMNS, tables, strict=True)
+            }
+        except OSError as exc:
+            raise self._fail(f"cannot read the growing file ({_one_line(exc)})") from None
+        if any(column.shape[0] != stop - start for column in columns.values()):
+            raise self._fail("the file shrank while being read: replaced or rewritten?")
         time_s = columns["time_s"]
         try:
             if start:
@@ -333,8 +496,15 @@ class FollowSource:
         return tuple(rows)
 
     def _samples(self, start: int, stop: int) -> np.ndarray:
-        assert self._file is not None and self.info is not None
-        block = np.asarray(self._file[VELOCITY][start:stop], dtype=np.float64)
+        shared = self._shared
+        assert shared is not None and self.info is not None
+        with shared.lock:
+            try:
+                block = np.asarray(shared.dataset(VELOCITY)[start:stop], dtype=np.float64)
+            except (OSError, KeyError) as exc:
+                raise self._fail(f"cannot read the growing file ({_one_line(exc)})") from None
+        if block.shape[0] != stop - start:
+            raise self._fail("the file shrank while being read: replaced or rewritten?")
         try:
             check_velocity_block(block, start, self.info.sample_rate_hz, self.info.start_time_s)
         except InputError as exc:

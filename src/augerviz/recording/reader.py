@@ -39,7 +39,10 @@ are held in memory; LDV samples are read on demand by h5py slicing (:meth:`Recor
 atomic: a temporary file in the same directory, renamed with ``os.replace`` once complete.
 Files are opened for SWMR reading, so a live recording opens while it is written, and after
 its writer was killed (its superblock still says "open for write", which ordinary HDF5 opens
-refuse; ``augerviz info --repair`` rewrites such a file).
+refuse; ``augerviz info --repair`` rewrites such a file). The validation and every read are
+made under the file's :class:`FileGuard`, which lets a follower of the growing file in the same
+process (:mod:`augerviz.diagnostics.follow`) close the recording's LDV dataset before it
+refreshes its own (the recording opens it again at its next read).
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+import weakref
 from collections import OrderedDict
 from collections.abc import Iterator
 from dataclasses import replace
@@ -106,6 +110,50 @@ _VALIDATED_MAX = 16
 _VALIDATED_LOCK = threading.Lock()
 
 
+class FileGuard:
+    """This process's guard of one file (device, inode).
+
+    HDF5 shares one open file per process, and a SWMR refresh of a dataset that is open more
+    than once in it leaves the other opens with a stale chunk geometry (HDF5 reloads the
+    extent and the layout, not the chunk counts): their reads fail with "can't insert duplicate
+    key" or return another chunk's samples. So datasets of a file that may grow are opened,
+    read and closed with :attr:`lock` held, and a refresh is made with it held after
+    :meth:`close_readers`."""
+
+    def __init__(self) -> None:
+        self.lock = threading.RLock()
+        self._readers: weakref.WeakSet[Recording] = weakref.WeakSet()
+
+    def close_readers(self) -> None:
+        """Close the LDV dataset the recordings of the file hold open (each opens it again at
+        its next read). Call with :attr:`lock` held."""
+        for recording in list(self._readers):
+            recording._drop_velocity()
+
+
+_GUARDS: weakref.WeakValueDictionary[tuple[int, int], FileGuard] = weakref.WeakValueDictionary()
+_GUARDS_LOCK = threading.Lock()
+
+
+def file_guard(identity: tuple[int, int]) -> FileGuard:
+    """The :class:`FileGuard` of the file with this (device, inode) in this process (kept
+    while someone holds it)."""
+    with _GUARDS_LOCK:
+        guard = _GUARDS.get(identity)
+        if guard is None:
+            guard = _GUARDS[identity] = FileGuard()
+        return guard
+
+
+def _guard_of(file: h5py.File) -> FileGuard:
+    """:func:`file_guard` of an open file (a guard of its own if its inode is not known)."""
+    try:
+        st = os.fstat(file.id.get_vfd_handle())
+    except (OSError, TypeError, ValueError):
+        return FileGuard()
+    return file_guard((st.st_dev, st.st_ino))
+
+
 def _identity(target: Path) -> tuple[int, int, int, int] | None:
     try:
         st = target.stat()
@@ -149,7 +197,9 @@ class Recording:
         self, file: h5py.File, info: RecordingInfo, telemetry: Telemetry, truth: Truth | None
     ) -> None:
         self._file = file
-        self._velocity: h5py.Dataset = file[VELOCITY]
+        self._guard = _guard_of(file)
+        #: The LDV dataset while it is open (see :class:`FileGuard`).
+        self._velocity: h5py.Dataset | None = None
         self.info = info
         self.telemetry = telemetry
         self.truth = truth
@@ -192,20 +242,22 @@ class Recording:
             ) from None
         # The cache is only trusted if the file did not change while it was being opened.
         key = before if before is not None and _identity(target) == before else None
-        try:
-            info, telemetry, truth = _header(file, label, key, should_stop, max_values)
-            return cls(file, info, telemetry, truth)
-        except InputError as exc:
-            file.close()
-            raise type(exc)(f"{label}: {_one_line(exc)}") from None
-        except (OSError, KeyError, RuntimeError, ValueError) as exc:
-            file.close()
-            raise InputError(
-                f"{label}: cannot read the HDF5 data, truncated or corrupt ({_one_line(exc)})"
-            ) from None
-        except BaseException:
-            file.close()
-            raise
+        guard = _guard_of(file)  # (held: the registry keeps a guard only while it is held)
+        with guard.lock:  # every dataset the validation opens is closed inside
+            try:
+                info, telemetry, truth = _header(file, label, key, should_stop, max_values)
+                return cls(file, info, telemetry, truth)
+            except InputError as exc:
+                file.close()
+                raise type(exc)(f"{label}: {_one_line(exc)}") from None
+            except (OSError, KeyError, RuntimeError, ValueError) as exc:
+                file.close()
+                raise InputError(
+                    f"{label}: cannot read the HDF5 data, truncated or corrupt ({_one_line(exc)})"
+                ) from None
+            except BaseException:
+                file.close()
+                raise
 
     @property
     def path(self) -> str:
@@ -220,7 +272,16 @@ class Recording:
         return self.info.n_samples
 
     def close(self) -> None:
-        self._file.close()
+        with self._guard.lock:
+            self._drop_velocity()
+            self._file.close()
+
+    def _drop_velocity(self) -> None:
+        """Close the LDV dataset (call with the guard's lock held)."""
+        velocity, self._velocity = self._velocity, None
+        self._guard._readers.discard(self)
+        if velocity is not None and velocity.id.valid:
+            velocity.id.close()
 
     @property
     def closed(self) -> bool:
@@ -259,7 +320,11 @@ class Recording:
             raise InputError(f"{self.path}: sample range {start}:{stop} outside 0:{self.n_samples}")
         if self.closed:
             raise InputError(f"{self.path}: recording is closed")
-        return np.asarray(self._velocity[start:stop], dtype=np.float64)
+        with self._guard.lock:
+            if self._velocity is None:
+                self._velocity = self._file[VELOCITY]
+                self._guard._readers.add(self)
+            return np.asarray(self._velocity[start:stop], dtype=np.float64)
 
     def read_ldv(
         self, start_s: float | None = None, stop_s: float | None = None

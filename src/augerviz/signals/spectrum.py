@@ -196,7 +196,10 @@ def design_grid_hz(frequency_hz: float) -> float:
     :func:`decimate_for_band` instead of designing a filter per window."""
     if not (math.isfinite(frequency_hz) and frequency_hz > 0.0):
         return frequency_hz
-    return float(10.0 ** (math.ceil(math.log10(frequency_hz) * 100.0 - 1e-9) / 100.0))
+    # The tolerance keeps a grid point itself; one a hair above it goes up a step (never down).
+    step = math.ceil(math.log10(frequency_hz) * 100.0 - 1e-9)
+    grid = float(10.0 ** (step / 100.0))
+    return grid if grid >= frequency_hz else float(10.0 ** ((step + 1) / 100.0))
 
 
 def select_channels(
