@@ -357,6 +357,7 @@ def test_followers_in_threads_of_one_process(tmp_path: Path) -> None:
     or another chunk's samples)."""
     from augerviz.diagnostics import follow
     from augerviz.diagnostics.pipeline import RecordingSource
+    from augerviz.recording.shared_file import shared_handles
 
     path = tmp_path / "live.h5"
     writer = _spawn(sys.executable, "-c", _FAST, str(path), "50")
@@ -380,7 +381,7 @@ def test_followers_in_threads_of_one_process(tmp_path: Path) -> None:
     _, w_err = writer.communicate(timeout=TIMEOUT_S)
     assert writer.returncode == 0, w_err
     assert not errors, errors
-    assert not follow._SHARED  # the last follower closed the shared handle
+    assert shared_handles() == 0  # the last follower closed the shared handle
     expected = [
         (c.start_time_s, c.telemetry, c.samples)
         for c in RecordingSource(path, chunk_s=0.5).chunks()

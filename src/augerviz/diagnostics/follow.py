@@ -25,14 +25,15 @@ that fails (``"<path>: cannot read the growing file (…)"``). Memory is bounded
 yet handed on and one chunk are held.
 
 Several followers of one file in a process (the explorer's browsers, each in its own thread)
-share one read handle of it, with each dataset opened once, and take turns on the file's lock
-(:class:`~augerviz.recording.reader.FileGuard`) for every refresh-and-read: HDF5 shares one
-open file per process, and refreshing a dataset that is open more than once there leaves the
-other opens' chunk geometry stale (HDF5's ``H5D_mult_refresh_reopen`` reloads the extent and
-the layout but not the chunk counts) — reads then fail with "can't insert duplicate key" or,
-worse, return another chunk's samples. The reader's :class:`~augerviz.recording.reader.Recording`
-(the validation in :meth:`FollowSource.wait`, the explorer opening the growing file) and the
-readiness probe use the same lock, and a refresh first closes the recordings' LDV dataset.
+share one read handle of it (:mod:`augerviz.recording.shared_file`), with each dataset
+opened once, and take turns on the file's lock (:class:`~augerviz.recording.reader.FileGuard`)
+for every refresh-and-read: HDF5 shares one open file per process, and refreshing a dataset
+that is open more than once there leaves the other opens' chunk geometry stale (HDF5's
+``H5D_mult_refresh_reopen`` reloads the extent and the layout but not the chunk counts) —
+reads then fail with "can't insert duplicate key" or, worse, return another chunk's samples.
+The reader's :class:`~augerviz.recording.reader.Recording` (the validation in
+:meth:`FollowSource.wait`, the explorer opening the growing file) and the readiness probe use
+the same lock, and a refresh first closes the recordings' LDV dataset.
 """
 
 from __future__ import annotations
@@ -44,7 +45,6 @@ import time
 import weakref
 from collections import deque
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -53,13 +53,13 @@ import numpy as np
 
 from augerviz.diagnostics.pipeline import Chunk
 from augerviz.errors import InputError
-from augerviz.recording.reader import (
-    FileGuard,
-    Recording,
-    RecordingInfo,
-    TelemetrySample,
-    Truth,
-    file_guard,
+from augerviz.recording.reader import Recording, RecordingInfo, TelemetrySample, Truth
+from augerviz.recording.shared_file import (
+    SharedFile,
+    attach,
+    file_identity,
+    guarded,
+    release,
 )
 from augerviz.recording.types import TELEMETRY_FIELDS, check_increasing, check_no_inf
 from augerviz.recording.validation import COMPLETE, VELOCITY, check_velocity_block
@@ -80,14 +80,6 @@ _WRITE_FLAGS = 0x01 | 0x04  # opened for writing, opened for SWMR writing
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
-
-
-def _identity(path: Path) -> tuple[int, int] | None:
-    try:
-        st = path.stat()
-    except OSError:
-        return None
-    return (st.st_dev, st.st_ino)
 
 
 def _open_for_write(path: Path) -> bool | None:
@@ -115,126 +107,6 @@ def _header_attrs(f: h5py.File, velocity: h5py.Dataset) -> dict[str, Any]:
     out["shape[1]"] = velocity.shape[1]
     out["dtype"] = str(velocity.dtype)
     return out
-
-
-class _ReplacedError(OSError):
-    """The path names another file than the one a handle was being opened for."""
-
-
-class _SharedFile:
-    """The followers' one read handle of a file (by device and inode) in this process, each
-    dataset opened once, used under the file's lock. Reference-counted: :func:`_attach`,
-    :func:`_release`."""
-
-    def __init__(self, identity: tuple[int, int]) -> None:
-        self.identity = identity
-        self.guard = file_guard(identity)
-        self.lock = self.guard.lock
-        self.users = 0
-        self._path: Path | None = None
-        self._file: h5py.File | None = None
-        self._datasets: dict[str, h5py.Dataset] = {}
-
-    def file(self, path: Path | None = None) -> h5py.File:
-        """The handle, opened (SWMR) from ``path`` the first time; raises :class:`_ReplacedError`
-        if ``path`` then names another file. Call with :attr:`lock` held."""
-        if self._file is None:
-            path = path or self._path
-            if path is None:
-                raise _ReplacedError("the file is no longer open")
-            f = h5py.File(path, "r", swmr=True)
-            try:
-                st = os.fstat(f.id.get_vfd_handle())
-                opened = (st.st_dev, st.st_ino)
-            except (OSError, TypeError, ValueError):
-                opened = _identity(path)
-            if opened != self.identity:
-                f.close()
-                raise _ReplacedError("replaced while it was being opened")
-            self._path, self._file = path, f
-        return self._file
-
-    def dataset(self, name: str) -> h5py.Dataset:
-        """The dataset ``name``, opened once (KeyError if missing or not a dataset)."""
-        ds = self._datasets.get(name)
-        if ds is None:
-            obj = self.file()[name]
-            if not isinstance(obj, h5py.Dataset):
-                raise KeyError(f"{name} is not a dataset")
-            ds = self._datasets[name] = obj
-        return ds
-
-    def reopen(self) -> h5py.File:
-        """Close the handle and open it again: HDF5 shows a changed root attribute only on a
-        fresh open (and not even then while something else in this process holds the file
-        open). Call with :attr:`lock` held."""
-        self.close()
-        return self.file()
-
-    def close(self) -> None:
-        self._datasets.clear()
-        if self._file is not None:
-            self._file.close()
-            self._file = None
-
-
-_SHARED: dict[tuple[int, int], _SharedFile] = {}
-#: Guards :data:`_SHARED` and the reference counts; taken after a file's lock, never before
-#: (reentrant: a follower collected without :meth:`FollowSource.close` releases its handle
-#: from the garbage collector, which may run anywhere).
-_SHARED_LOCK = threading.RLock()
-_ATTACH_TRIES = 3
-
-
-def _entry(identity: tuple[int, int]) -> _SharedFile:
-    with _SHARED_LOCK:
-        shared = _SHARED.get(identity)
-        if shared is None:
-            shared = _SHARED[identity] = _SharedFile(identity)
-        shared.users += 1
-        return shared
-
-
-def _release(shared: _SharedFile) -> None:
-    """Drop one reference; the last one closes the handle (under the file's lock: no new
-    handle of the file refreshes a dataset before this one's are closed)."""
-    with shared.lock:
-        with _SHARED_LOCK:
-            shared.users -= 1
-            if shared.users > 0:
-                return
-            if _SHARED.get(shared.identity) is shared:
-                del _SHARED[shared.identity]
-        shared.close()
-
-
-def _attach(path: Path) -> _SharedFile:
-    """A reference to the shared handle of the file now at ``path``, opened (OSError)."""
-    for _ in range(_ATTACH_TRIES):
-        identity = _identity(path)
-        if identity is None:
-            raise FileNotFoundError(f"cannot stat {path}")
-        shared = _entry(identity)
-        try:
-            with shared.lock:
-                shared.file(path)
-        except _ReplacedError:
-            _release(shared)
-            continue
-        except BaseException:
-            _release(shared)
-            raise
-        return shared
-    raise OSError("the file keeps being replaced")
-
-
-@contextmanager
-def _guarded(path: Path) -> Iterator[None]:
-    """Hold the lock of the file now at ``path`` (its guard is kept meanwhile)."""
-    identity = _identity(path)
-    guard = FileGuard() if identity is None else file_guard(identity)
-    with guard.lock:
-        yield
 
 
 class FollowSource:
@@ -280,7 +152,7 @@ class FollowSource:
         #: Samples and telemetry rows in the file at the last look.
         self.n_samples = 0
         self.telemetry_rows = 0
-        self._shared: _SharedFile | None = None
+        self._shared: SharedFile | None = None
         self._detach: weakref.finalize | None = None
         self._identity: tuple[int, int] | None = None
         self._stat: tuple[int, int] | None = None
@@ -346,7 +218,7 @@ class FollowSource:
             return f"waiting: {self.label} is still empty"
         try:
             # The lock first: the file's datasets are closed (with it) before it is let go.
-            with _guarded(self.path), h5py.File(self.path, "r", swmr=True) as f:
+            with guarded(self.path), h5py.File(self.path, "r", swmr=True) as f:
                 if f.attrs.get(COMPLETE, 1) != 0:
                     return None
                 velocity, time_s = f.get(VELOCITY), f.get("/telemetry/time_s")
@@ -382,12 +254,12 @@ class FollowSource:
         and check its header against the one followed so far; ``fresh``: open the handle
         again first. Returns the root attribute ``complete`` (1 if absent) as seen now."""
         try:
-            shared = _attach(self.path)
+            shared = attach(self.path)
         except OSError as exc:
             raise self._fail(f"cannot follow ({_one_line(exc)})") from None
         self.close()
         self._shared = shared
-        self._detach = weakref.finalize(self, _release, shared)
+        self._detach = weakref.finalize(self, release, shared)
         with shared.lock:
             try:
                 f = shared.reopen() if fresh else shared.file()
@@ -422,7 +294,7 @@ class FollowSource:
         if stat == self._stat and not (recheck and not self.complete):
             return  # unchanged since the last look
         self._stat = stat
-        if self._shared is None or _identity(self.path) not in (None, self._identity):
+        if self._shared is None or file_identity(self.path) not in (None, self._identity):
             self._open()  # replaced by another file: the header check decides
         shared = self._shared
         assert shared is not None
