@@ -244,6 +244,23 @@ def test_repair_leaves_a_complete_file_alone(tmp_path: Path) -> None:
     assert path.read_bytes() == before
 
 
+def test_repair_cuts_a_table_left_ragged_by_a_kill(tmp_path: Path) -> None:
+    """A writer killed between extending two telemetry columns leaves them of unequal length
+    (the reader reads their common length); the repaired, complete file agrees."""
+    path = tmp_path / "live.h5"
+    with RecordingWriter.live(path, HEADER) as writer:
+        writer.append(np.ones((700, 2)), _row(HEADER.start_time_s))
+        writer.append(np.ones((100, 2)), _row(HEADER.start_time_s + 1.5))
+        writer.close(complete=False)
+    with h5py.File(path, "r+") as f:  # the kill: time_s got its row, this column did not
+        f["/telemetry/bit_torque_Nm"].resize((1,))
+    with Recording.open(path) as rec:
+        assert not rec.info.complete and rec.info.telemetry_rows == 1
+    assert repair_recording(path, min_idle_s=0.0) is True
+    with Recording.open(path) as rec:
+        assert rec.info.complete and rec.info.telemetry_rows == 1 and rec.info.n_samples == 800
+
+
 def test_repair_marks_a_cut_short_file_complete(tmp_path: Path) -> None:
     path = tmp_path / "live.h5"
     with RecordingWriter.live(path, HEADER) as writer:

@@ -18,6 +18,9 @@ from augerviz.recording.validation import COMPLETE
 
 __all__ = ["repair_recording"]
 
+#: The tables a live writer extends column by column.
+TABLES = ("/telemetry", "/truth")
+
 
 def _fsync_directory(directory: Path) -> None:
     try:
@@ -62,6 +65,8 @@ def repair_recording(path: str | os.PathLike[str], *, min_idle_s: float = 2.0) -
                 dst.attrs[key] = value
             for name in src:
                 src.copy(src[name], dst, name=name)
+            for group in TABLES:
+                _cut_to_common_length(dst, group)
             dst.attrs[COMPLETE] = np.int64(1)
         with open(tmp, "rb") as handle:
             os.fsync(handle.fileno())
@@ -74,6 +79,22 @@ def repair_recording(path: str | os.PathLike[str], *, min_idle_s: float = 2.0) -
         raise
     _fsync_directory(target.parent)
     return True
+
+
+def _cut_to_common_length(f: h5py.File, group: str) -> None:
+    """A live writer extends a table's columns one after the other, and one killed between two
+    leaves them of unequal length; the reader takes their common length while the file is
+    incomplete, a complete file must agree: the longer columns are cut to it."""
+    table = f.get(group)
+    if not isinstance(table, h5py.Group):
+        return
+    columns = [ds for ds in table.values() if isinstance(ds, h5py.Dataset) and ds.ndim == 1]
+    if not columns:
+        return
+    rows = min(ds.shape[0] for ds in columns)
+    for ds in columns:
+        if ds.shape[0] > rows:
+            ds.resize((rows,))
 
 
 def _opens_plainly(target: Path) -> bool:
