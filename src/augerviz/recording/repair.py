@@ -14,12 +14,9 @@ import h5py
 import numpy as np
 
 from augerviz.errors import InputError
-from augerviz.recording.validation import COMPLETE
+from augerviz.recording.validation import COMPLETE, TABLES, common_rows
 
 __all__ = ["repair_recording"]
-
-#: The tables a live writer extends column by column.
-TABLES = ("/telemetry", "/truth")
 
 
 def _fsync_directory(directory: Path) -> None:
@@ -85,15 +82,12 @@ def _cut_to_common_length(f: h5py.File, group: str) -> None:
     """A live writer extends a table's columns one after the other, and one killed between two
     leaves them of unequal length; the reader takes their common length while the file is
     incomplete, a complete file must agree: the longer columns are cut to it."""
-    table = f.get(group)
-    if not isinstance(table, h5py.Group):
+    rows = common_rows(f, group)
+    if rows is None:
         return
-    columns = [ds for ds in table.values() if isinstance(ds, h5py.Dataset) and ds.ndim == 1]
-    if not columns:
-        return
-    rows = min(ds.shape[0] for ds in columns)
-    for ds in columns:
-        if ds.shape[0] > rows:
+    for name in TABLES[group]:
+        ds = f.get(f"{group}/{name}")
+        if isinstance(ds, h5py.Dataset) and ds.ndim == 1 and ds.shape[0] > rows:
             ds.resize((rows,))
 
 

@@ -48,8 +48,10 @@ from augerviz.recording.types import (
 )
 
 __all__ = [
+    "TABLES",
     "NanRunCounter",
     "check_velocity_block",
+    "common_rows",
     "load_header",
     "read_complete",
     "scan_block_rows",
@@ -280,22 +282,33 @@ def _vector(
     return np.asarray(ds[()], dtype=np.float64)
 
 
-def _live_rows(f: h5py.File, group: str, names: tuple[str, ...], complete: bool) -> int | None:
-    """Rows to read of a table of an incomplete (live) file: its columns are extended one
-    after the other (and a killed writer may stop between two), so up to their common
-    length; None for a complete file, whose columns must agree."""
-    if complete:
-        return None
+#: The tables and their columns, which a live writer extends one after the other.
+TABLES: dict[str, tuple[str, ...]] = {
+    "/telemetry": ("time_s", *TELEMETRY_FIELDS),
+    "/truth": ("time_s", "condition", "severity", "location_m"),
+}
+
+
+def common_rows(f: h5py.File, group: str) -> int | None:
+    """The common length of the 1-D columns of table ``group`` (:data:`TABLES`) that ``f``
+    holds; None if it holds none."""
     lengths = []
-    for name in names:
+    for name in TABLES[group]:
         ds = f.get(f"{group}/{name}")
         if isinstance(ds, h5py.Dataset) and ds.ndim == 1:
             lengths.append(ds.shape[0])
     return min(lengths) if lengths else None
 
 
+def _live_rows(f: h5py.File, group: str, complete: bool) -> int | None:
+    """Rows to read of a table of an incomplete (live) file: its columns are extended one
+    after the other (and a killed writer may stop between two), so up to their common
+    length; None for a complete file, whose columns must agree."""
+    return None if complete else common_rows(f, group)
+
+
 def _telemetry(f: h5py.File, complete: bool = True) -> tuple[Telemetry, dict[str, NanGaps]]:
-    live = _live_rows(f, "/telemetry", ("time_s", *TELEMETRY_FIELDS), complete)
+    live = _live_rows(f, "/telemetry", complete)
     time_s = _vector(f, "/telemetry/time_s", None, live)
     if time_s.size == 0:
         raise InputError("/telemetry/time_s has zero rows")
@@ -313,7 +326,7 @@ def _telemetry(f: h5py.File, complete: bool = True) -> tuple[Telemetry, dict[str
 def _truth(f: h5py.File, complete: bool = True) -> Truth | None:
     if "truth" not in f:
         return None
-    live = _live_rows(f, "/truth", ("time_s", "condition", "severity", "location_m"), complete)
+    live = _live_rows(f, "/truth", complete)
     time_s = _vector(f, "/truth/time_s", None, live)
     check_increasing("/truth/time_s", time_s)
     severity = _vector(f, "/truth/severity", time_s.size, live)
