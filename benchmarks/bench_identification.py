@@ -2,16 +2,20 @@
 """Frequency identification on randomised windows of both spectral models: the paper's picker,
 a pyOMA2 FDD reference and the default (``oma``), side by side.
 
-Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL]`` (default 160 per
-model, 320 windows; pins itself to one core and one BLAS thread). Needs the benchmark extra for
+Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL] [--seed S]`` (default
+160 per model, 320 windows, seed 2026; pins itself to one core and one BLAS thread; other seeds
+draw other windows, to see the spread of a 320-window figure). Needs the benchmark extra for
 the reference: ``pip install -e ".[bench]"`` (pyOMA2, PyPI ``pyoma-2``); without it the
 reference column is skipped.
 
 A window is a hit when f1 and f2 are both within 1.5 Hz of the truth (or within 2 % above
 75 Hz). The truth is the first two modes the laser sees (:func:`observed_modes`; for the
 independent model with its ±2 % model error applied). CPU time per window is
-``time.process_time`` around the identification alone (the windows are synthesised outside
-it; the condition prior is cached per 5 cm of depth and warmed first, as in a recording).
+``time.process_time`` around the identification alone (with ``--repeat K`` the least of K runs:
+this VM's speed drifts by tens of per cent; the paper's picker caches its filter designs, so its
+second run is the cheaper); the windows are synthesised outside it, and the
+condition prior is cached per depth node and per millimetre between nodes, and warmed first,
+as in a recording.
 A second table splits the hits by whether the truth is *marginal*: the observed pair changes
 when the observability threshold that defines "seen" (0.3 of the best-seen mode) moves to 0.25
 or 0.35 — the lowest mode of a long auger often sits there, and which pair is "the truth" then
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import _pin
 
+import argparse
 import math
 import sys
 import time
@@ -188,6 +193,22 @@ def reference_fdd(case: Case, start_s: float) -> tuple[float, float]:
     return (float(fn[0]), float(fn[1]))
 
 
+def identify(case: Case, start_s: float, method: str) -> tuple[float, float]:
+    """``(f1, f2)`` of one window by ``method`` (``"pyoma2 FDD"`` or an analysis method)."""
+    if method == "pyoma2 FDD":
+        return reference_fdd(case, start_s)
+    a = analyse_window(
+        case.samples,
+        case.rate,
+        start_s,
+        case.telemetry,
+        channel_names=case.names,
+        sensor_position_m=case.sensor,
+        method=method,
+    )
+    return (a.f1_hz, a.f2_hz)
+
+
 def wrong_answer(f: tuple[float, float], truth: np.ndarray) -> bool:
     """A false alarm of the picker: both frequencies given as an answer, and not a hit (a
     window answered with null is a miss, not a wrong answer)."""
@@ -200,9 +221,18 @@ def hit(f: tuple[float, float], truth: np.ndarray) -> bool:
 
 
 def main() -> None:
-    per_model = int(sys.argv[1]) if len(sys.argv) > 1 else 160
-    print(f"machine: {_pin.machine()}")
-    rng = np.random.default_rng(2026)
+    parser = argparse.ArgumentParser(description="frequency identification, three methods")
+    parser.add_argument("per_model", nargs="?", type=int, default=160, help="windows per model")
+    parser.add_argument(
+        "--seed", type=int, default=2026, help="draw (2026: the README's; others to cross-check)"
+    )
+    parser.add_argument(
+        "--repeat", type=int, default=1, help="time each window this many times, keep the least"
+    )
+    args = parser.parse_args()
+    per_model = args.per_model
+    print(f"machine: {_pin.machine()}, seed {args.seed}")
+    rng = np.random.default_rng(args.seed)
     methods = ["paper", "oma"] + (["pyoma2 FDD"] if pyoma_fdd is not None else [])
     if pyoma_fdd is None:
         print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
@@ -220,21 +250,11 @@ def main() -> None:
             wrong: dict[str, bool] = {}
             cpu: dict[str, float] = {}
             for m in methods:
-                t0 = time.process_time()
-                if m == "pyoma2 FDD":
-                    f = reference_fdd(case, start)
-                else:
-                    a = analyse_window(
-                        case.samples,
-                        case.rate,
-                        start,
-                        tel,
-                        channel_names=case.names,
-                        sensor_position_m=case.sensor,
-                        method=m,
-                    )
-                    f = (a.f1_hz, a.f2_hz)
-                cpu[m] = time.process_time() - t0
+                cpu[m] = math.inf
+                for _ in range(args.repeat):  # the least of the repeats (module doc)
+                    t0 = time.process_time()
+                    f = identify(case, start, m)
+                    cpu[m] = min(cpu[m], time.process_time() - t0)
                 hits[m] = hit(f, case.truth)
                 wrong[m] = wrong_answer(f, case.truth)
             rows.append((model, case.samples.shape[1], hits, cpu, wrong))
@@ -283,7 +303,8 @@ def main() -> None:
                 f"| {np.mean(off):14.1%} |"
             )
     print(
-        "\nCPU: time.process_time per window, one core, one BLAS thread; the machine is shared "
+        f"\nCPU: time.process_time per window (least of {args.repeat}), one core, one BLAS thread; "
+        "the machine is shared "
         "with other jobs, so these are upper bounds. '3-ch' = mean over the 3-channel windows "
         "(1–10 kHz). 'wrong' = windows answered with two frequencies that miss (a false "
         "alarm of the picker; an answer of null is a miss, not a wrong answer)."

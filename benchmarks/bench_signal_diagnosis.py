@@ -246,7 +246,7 @@ def timing() -> None:
     for k in range(5):
         condition_cloud(3.1, 0.5 + 0.05 * k, SENSOR_M, PAPER_KD_N_PER_M2)
     node = (time.process_time() - t0) / 6
-    print(f"per window, model cloud cached: {1e3 * warm:.2f} ms; a new 5 cm depth node: ", end="")
+    print(f"per window, model cloud cached: {1e3 * warm:.2f} ms; a new depth node: ", end="")
     print(f"{1e3 * node:.0f} ms")
 
 

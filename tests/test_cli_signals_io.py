@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import augerviz.cli
+import augerviz.cli.parser
 from augerviz.cli import main
 from augerviz.recording.reader import Telemetry, Truth, write_recording
 
@@ -20,9 +20,11 @@ MODULE = "augerviz.cli.signals_io"
 
 @pytest.fixture(autouse=True)
 def registered(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Until ``augerviz.cli._MODULES`` lists this module, register it for the tests."""
-    if MODULE not in augerviz.cli._MODULES:
-        monkeypatch.setattr(augerviz.cli, "_MODULES", (*augerviz.cli._MODULES, MODULE))
+    """Until ``augerviz.cli.parser._MODULES`` lists this module, register it for the tests."""
+    if MODULE not in augerviz.cli.parser._MODULES:
+        monkeypatch.setattr(
+            augerviz.cli.parser, "_MODULES", (*augerviz.cli.parser._MODULES, MODULE)
+        )
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

@@ -272,3 +272,54 @@ def test_a_lone_mode_of_a_jam_goes_to_the_first_slot() -> None:
         )
     assert abs(a.f1_hz - 85.0) < 1.5
     assert not (abs(a.f2_hz - 85.0) < 5.0)
+
+
+def test_a_window_one_centimetre_deep() -> None:
+    """The first centimetre of soil doubles a short auger's first mode (9.0 Hz with the tip
+    free, 18.4 Hz at 1 cm on a 1 m auger). With the prior on a 5 cm depth grid, a window 1.2 cm
+    deep was judged against the free tip: a weak disturbance near 9.5 Hz was taken for f1
+    and the real mode near 20 Hz left to a fault's rows. The prior now follows the depth."""
+    from augerviz.models.faults import Condition, DrillState, state_batch
+    from augerviz.models.modes import observed_modes
+
+    seen = observed_modes(state_batch(DrillState(1.0, 0.012), Condition()), 0.25)
+    f1, f2 = (float(v) for v in seen.observed_hz[0])
+    x, tel = _window(
+        [(f1, 0.02, 1.0), (f2, 0.015, 0.25), (9.5, 0.03, 0.1)],
+        length_m=1.0,
+        depth_m=0.012,
+        rpm=12.0,
+        seed=3,
+    )
+    _, oma = _both(x, tel)
+    assert _hit(oma, (f1, f2)), (oma.f1_hz, oma.f2_hz, f1, f2)
+
+
+def test_weak_peaks_at_the_nominal_pair_do_not_outweigh_a_fault() -> None:
+    """A jam on a 2.5 m auger 1.23 m deep moves the modes to 53.8 / 137.5 Hz, both clear
+    (SNR ≈ 60 and 25); two faint maxima (SNR ≈ 3) sit where nominal drilling puts its pair,
+    38.8 / 90.1 Hz. Nominal's half of the prior on one κD curve outscored the jam's sparser
+    rows, and the faint pair was taken (39.3 / 89.1 Hz); a chosen peak under 7.8 dB now pays
+    for being as likely a noise maximum as a mode."""
+    from augerviz.models.faults import Condition, DrillState, state_batch
+    from augerviz.models.modes import observed_modes
+
+    length, depth = 2.5, 1.23
+    state = DrillState(length, depth)
+    nominal = observed_modes(state_batch(state, Condition()), 0.25).observed_hz[0]
+    jam = observed_modes(state_batch(state, Condition("jamming", 0.8, 1.41)), 0.25)
+    truth = (float(jam.observed_hz[0, 0]), float(jam.observed_hz[0, 1]))
+    x, tel = _window(
+        [
+            (truth[0], 0.02, 1.0),
+            (truth[1], 0.015, 0.4),
+            (float(nominal[0]), 0.03, 0.06),
+            (float(nominal[1]), 0.03, 0.06),
+        ],
+        length_m=length,
+        depth_m=depth,
+        rpm=20.0,
+        seed=5,
+    )
+    _, oma = _both(x, tel)
+    assert _hit(oma, truth), (oma.f1_hz, oma.f2_hz, truth)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import h5py
@@ -90,6 +92,67 @@ def test_a_complete_growing_file_reads_like_one_written_in_one_go(tmp_path: Path
     with h5py.File(tmp_path / "live.h5", "r") as f:  # a clean close: ordinary HDF5 opens it
         assert f.attrs["complete"] == 1
         assert f["ldv/velocity"].chunks is not None and f["ldv/velocity"].maxshape[0] is None
+
+
+#: A live recording (1 kHz, 2 channels, a telemetry row a second) written in another process:
+#: 19 s, a flush point, then — once the file ``argv[2]`` exists — the 20th second and a clean
+#: close.
+_PAUSED_WRITER = """
+import sys, time
+from pathlib import Path
+import numpy as np
+from augerviz.recording import RecordingHeader, RecordingWriter, TelemetrySample
+header = RecordingHeader(1000.0, ("x", "y"), 0.3, "paused", "lab")
+rng = np.random.default_rng(0)
+with RecordingWriter.live(sys.argv[1], header) as w:
+    for k in range(20):
+        if k == 19:
+            w.flush()
+            print("flushed", flush=True)
+            while not Path(sys.argv[2]).exists():
+                time.sleep(0.01)
+        w.append(rng.standard_normal((1000, 2)), TelemetrySample(k, 1, 3, 20, 1, 1, 1, 0))
+"""
+
+
+def test_a_file_finished_while_a_follower_held_it_reads_in_full_once_let_go(
+    tmp_path: Path,
+) -> None:
+    """HDF5 shares one open file per process: opened while a follower holds it, a live file
+    its writer has since finished shows the follower's view (its length then, not complete).
+    The reader cached that view under the finished file's size and time, and every later open
+    in the process read 19000 of its 20000 samples, as not complete."""
+    from augerviz.recording.shared_file import attach, release
+
+    path, go = tmp_path / "live.h5", tmp_path / "go"
+    writer = subprocess.Popen(
+        [sys.executable, "-c", _PAUSED_WRITER, str(path), str(go)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert writer.stdout is not None and writer.stdout.readline() == "flushed\n"
+        with Recording.open(path) as rec:
+            assert (rec.info.n_samples, rec.info.complete) == (19_000, False)
+        shared = attach(path)  # a follower (diagnostics.follow) of the growing file
+        try:
+            with shared.lock:
+                assert shared.dataset("/ldv/velocity").shape[0] == 19_000
+            go.touch()
+            _, err = writer.communicate(timeout=120)
+            assert writer.returncode == 0, err
+            with Recording.open(path) as rec:  # the follower's view (what this test is about)
+                assert (rec.info.n_samples, rec.info.complete) == (19_000, False)
+        finally:
+            release(shared)
+    finally:
+        if writer.poll() is None:
+            writer.kill()
+        writer.communicate()
+    with Recording.open(path) as rec:
+        assert (rec.info.n_samples, rec.info.telemetry_rows) == (20_000, 20)
+        assert rec.info.complete
 
 
 def test_every_flush_point_is_a_valid_incomplete_recording(tmp_path: Path) -> None:

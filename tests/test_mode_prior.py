@@ -71,3 +71,28 @@ def test_the_condition_that_explains_every_peak_wins() -> None:
     # A pair is never worse for explaining more: B's score does not depend on A's modes.
     other = _two_rows(np.array([[10.0, 30.0, 60.0], [10.0, 30.0, 60.0]]))
     assert other.log_pair_density(peaks, strong, 0.5)[0, 1] > grid[0, 1]
+
+
+def test_prior_follows_the_model_between_depth_nodes() -> None:
+    """A window 1 cm deep on a 1 m auger: nominal f1 is 18.4 Hz, not the free tip's 9 Hz that a
+    5 cm depth grid gave; at any depth the nominal rows sit within 0.5 % of the model solved
+    there, and what they see is what the model sees."""
+    rng = np.random.default_rng(4)
+    for length, depth in [(1.0, 0.01), (1.5, 0.013)] + [
+        (float(rng.choice([1.0, 2.0, 3.75])), float(rng.uniform(0.0, 0.6))) for _ in range(4)
+    ]:
+        prior = mode_prior(length, depth, 0.25)
+        nominal = np.flatnonzero(np.array(prior.conditions) == "nominal")
+        middle = nominal[nominal.size // 2]  # κD × 1.0
+        exact = observed_modes(state_batch(DrillState(length, depth), Condition()), 0.25)
+        got = np.array([prior.f1_hz[middle], prior.f2_hz[middle]])
+        assert np.allclose(got, exact.observed_hz[0], rtol=0.005), (length, depth)
+    shallow = mode_prior(1.0, 0.01, 0.25)
+    assert abs(shallow.f1_hz[np.array(shallow.conditions) == "nominal"][8] - 18.4) < 0.3
+
+
+def test_prior_at_a_node_is_the_node_and_is_cached() -> None:
+    assert mode_prior(1.0, 0.05, 0.25) is mode_prior(1.0, 0.0502, 0.25)  # to the millimetre
+    between = mode_prior(1.0, 0.056, 0.25)
+    assert between is mode_prior(1.0, 0.056, 0.25)
+    assert between.observability.shape == between.modes_hz.shape

@@ -244,10 +244,11 @@ def test_shipped_inference_is_fast(shipped) -> None:
 
 
 def test_quick_cli_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from augerviz.cli import _Parser, diagnostics_train
+    from augerviz.cli import diagnostics_train
+    from augerviz.cli.parser import Parser
 
-    parser = _Parser(prog="augerviz")
-    diagnostics_train.register(parser.add_subparsers(dest="command", parser_class=_Parser))
+    parser = Parser(prog="augerviz")
+    diagnostics_train.register(parser.add_subparsers(dest="command", parser_class=Parser))
     args = parser.parse_args(
         [
             "train",

@@ -645,6 +645,30 @@ def test_reopening_an_unchanged_file_does_not_scan_it_again(
     assert again == dataclasses.replace(first, path=str(path))
 
 
+def test_only_an_open_that_has_the_file_to_itself_caches_its_header(
+    tmp_path: Path, monkeypatch: Any
+) -> None:
+    """HDF5 shows an open of a file held open elsewhere in the process the holders' view of it
+    (possibly older than the file): that is not cached. An unchanged file held elsewhere (the
+    replay's seek while another browser replays it) is still not scanned again."""
+    from augerviz.recording import reader as recording
+
+    path = write(tmp_path / "r.h5")
+    calls: list[str] = []
+    real = recording.load_header
+    monkeypatch.setattr(
+        recording, "load_header", lambda f, label, **kw: calls.append(label) or real(f, label, **kw)
+    )
+    with h5py.File(path, "r", swmr=True):  # held elsewhere: validated, not cached
+        validate_recording(path)
+    assert len(calls) == 1
+    first = validate_recording(path)  # alone: validated and cached
+    assert len(calls) == 2
+    with Recording.open(path):  # held elsewhere: read from the cache
+        assert validate_recording(path) == first
+    assert len(calls) == 2
+
+
 def test_a_file_changed_after_validation_is_validated_again(tmp_path: Path) -> None:
     path = write(tmp_path / "r.h5")
     validate_recording(path)

@@ -1,58 +1,32 @@
 """The ``augerviz`` command line.
 
-Each sub-command lives in a module of this package that exposes ``register(subparsers)``;
-modules import their heavy dependencies (viser, torch, h5py) inside the handlers only, so
-``augerviz frequencies`` starts without loading the explorer or the networks.
+Each sub-command lives in a module of this package that exposes ``register(subparsers)``
+(listed in :mod:`augerviz.cli.parser`); modules import their heavy dependencies (viser, torch,
+h5py) inside the handlers only, so ``augerviz frequencies`` starts without loading the explorer
+or the networks.
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
-import importlib
 import os
 import signal
 import sys
 from collections.abc import Sequence
 
-from augerviz import __version__
+# Only what main needs to install its signal handlers: the parser, the commands and their
+# dependencies are imported after, inside them (a signal during the imports is one line).
+from augerviz.cli.interrupts import Interrupted, handled
 from augerviz.errors import InputError
 
 __all__ = ["main"]
 
-#: Sub-command modules, in help order.
-_MODULES = (
-    "augerviz.cli.models",
-    "augerviz.cli.models_calibrate",
-    "augerviz.cli.signals",
-    "augerviz.cli.signals_io",
-    "augerviz.cli.diagnostics",
-    "augerviz.cli.diagnostics_train",
-    "augerviz.cli.explorer",
-)
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit code 2, as for every bad input
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="augerviz",
-        description="Structural health monitoring of a Mars drill auger tube.",
-    )
-    parser.add_argument("--version", action="version", version=f"augerviz {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in _MODULES:
-        importlib.import_module(name).register(sub)
-    return parser
-
 
 def _say(command: str, message: str) -> None:
     """One line on stderr (which may itself be closed: then nothing)."""
+    who = f"augerviz {command}" if command else "augerviz"
     with contextlib.suppress(OSError, ValueError):
-        print(f"augerviz {command}: {' '.join(message.split())}", file=sys.stderr, flush=True)
+        print(f"{who}: {' '.join(message.split())}", file=sys.stderr, flush=True)
 
 
 def _quiet_stdout() -> None:
@@ -72,13 +46,20 @@ def _quiet_stdout() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command. Bad input, a full disk or an unwritable output: one line, exit 2. A
     closed stdout (``| head``) is a consumer that has seen enough: exit 0, silently. SIGINT /
-    SIGTERM: one line, exit 130 / 143, the old output file left as it was."""
-    from augerviz.cli.interrupts import Interrupted, handled
+    SIGTERM: one line, exit 130 / 143, the old output file left as it was.
 
-    words = sys.argv[1:] if argv is None else list(argv)
-    command = next((w for w in words if not w.startswith("-")), "")  # named before parsing
+    Without ``argv`` it is the program (``sys.exit(main())``): a signal after the command
+    ended is too late to change its outcome and is ignored.
+    In-process callers pass ``argv`` and get their own signal handlers back."""
+    command = ""
     try:
-        with handled():
+        # Signals are handled from the first line; one that comes before the handlers are
+        # in raises Python's own KeyboardInterrupt, caught below as well.
+        with handled(ends_process=argv is None):
+            words = sys.argv[1:] if argv is None else list(argv)
+            command = next((w for w in words if not w.startswith("-")), "")  # before parsing
+            from augerviz.cli.parser import build_parser
+
             args = build_parser().parse_args(argv)
             command = args.command
             rc = int(args.handler(args) or 0)

@@ -242,12 +242,21 @@ def observed_frequencies_hz(batch: Any, sensor_m: FloatArray) -> FloatArray:
     """The first two frequencies the LDV sees (:func:`augerviz.models.modes.observed_modes`): the
     networks must learn what the peak picking measures, not buried modes it never sees.
     Where fewer than two are seen, the model's own next modes stand in."""
+    return observed_mode_numbers(batch, sensor_m)[0]
+
+
+def observed_mode_numbers(batch: Any, sensor_m: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+    """:func:`observed_frequencies_hz` and, per frequency, which of the model's modes it is
+    (0 = the lowest): between two solved depths a frequency may be interpolated only where
+    both see the same mode."""
     seen = observed_modes(batch, sensor_m)
     out = seen.observed_hz.copy()
     missing = ~np.isfinite(out)
     if missing.any():
         out[missing] = seen.frequencies_hz[:, :2][missing]
-    return out
+    gap = np.abs(seen.frequencies_hz[:, :, None] - out[:, None, :])  # (B, K, 2)
+    number = np.argmin(np.where(np.isfinite(gap), gap, np.inf), axis=1)
+    return out, number.astype(np.int64)
 
 
 def _solve(db: Database, rows: NDArray[np.intp], nominal: bool) -> FloatArray:

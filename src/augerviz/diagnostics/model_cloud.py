@@ -17,9 +17,11 @@ Grid (documented, fixed):
 - fault severity ``s`` on ``SEVERITIES`` (``s = 1`` is the rigid limit), location (binding,
   jamming) at ``LOCATION_FRACTIONS`` of the embedded part below the surface.
 
-Solved on a depth grid of ``DEPTH_GRID_M`` (cached per auger length, sensor position and
-``κD``) and interpolated linearly in depth: ~40 ms per grid node, a node serves 5 cm of
-drilling (≈ 100 s at the library's rates of penetration).
+Solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (cached per auger length,
+sensor position and ``κD``) and interpolated linearly in depth: ~40 ms per node; nodes are
+2 mm apart at the surface, where the first centimetre of soil doubles a short auger's first
+mode, and 5 cm apart (≈ 100 s of drilling at the library's rates of penetration) from 35 cm
+down.
 """
 
 from __future__ import annotations
@@ -31,11 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from augerviz.diagnostics.database import observed_frequencies_hz
+from augerviz.diagnostics.database import observed_mode_numbers
+from augerviz.models.depth_nodes import depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 
 __all__ = [
-    "DEPTH_GRID_M",
     "KD_FACTOR_RANGE",
     "SEVERITIES",
     "ConditionCloud",
@@ -51,7 +53,6 @@ NOMINAL_KD_POINTS = 41
 FAULT_KD_FACTORS = (0.6, 0.92, 1.4)
 SEVERITIES = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0)
 LOCATION_FRACTIONS = (0.03, 0.2, 0.5, 0.8)
-DEPTH_GRID_M = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,15 +87,19 @@ def _grid() -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray]:
 _FAULT_GRID = _grid()
 _NOMINAL_KD = np.exp(np.linspace(*np.log(KD_FACTOR_RANGE), NOMINAL_KD_NODES))
 _NOMINAL_KD_FINE = np.exp(np.linspace(*np.log(KD_FACTOR_RANGE), NOMINAL_KD_POINTS))
+_NEAREST_KD_NODE = np.abs(np.log(_NOMINAL_KD_FINE[:, None] / _NOMINAL_KD[None, :])).argmin(axis=1)
 
 
 @functools.lru_cache(maxsize=512)
-def _node(length_cm: int, depth_cm: int, sensor_mm: int, kd_kilo: int) -> FloatArray:
-    """``log f`` of every cloud point (nominal first) at one grid node, ``(P, 2)``."""
-    length, depth = length_cm / 100.0, min(depth_cm / 100.0, length_cm / 100.0)
+def _node(
+    length_cm: int, depth_mm: int, sensor_mm: int, kd_kilo: int
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """``log f`` of every cloud point (nominal first) at one depth node, ``(P, 2)``, and which
+    of the model's modes each is (a fine nominal point: that of its nearer solved ``κD``)."""
+    length, depth = length_cm / 100.0, min(depth_mm / 1000.0, length_cm / 100.0)
     sensor, kd = sensor_mm / 1000.0, kd_kilo * 1e3
     n = _NOMINAL_KD.size
-    f = observed_frequencies_hz(
+    f, number = observed_mode_numbers(
         beam_batch(np.full(n, length), np.full(n, depth), 0, kd_n_per_m2=kd * _NOMINAL_KD),
         np.full(n, sensor),
     )
@@ -102,8 +107,10 @@ def _node(length_cm: int, depth_cm: int, sensor_mm: int, kd_kilo: int) -> FloatA
         [np.interp(np.log(_NOMINAL_KD_FINE), np.log(_NOMINAL_KD), np.log(f[:, i])) for i in (0, 1)],
         axis=1,
     )
+    numbers = [number[_NEAREST_KD_NODE]]
     cond, sev, frac, kdf = _FAULT_GRID
     out = np.empty((cond.size, 2))
+    fault_numbers = np.empty((cond.size, 2), np.int64)
     surface = length - depth
     for index in np.unique(cond):
         rows = np.flatnonzero(cond == index)
@@ -116,8 +123,12 @@ def _node(length_cm: int, depth_cm: int, sensor_mm: int, kd_kilo: int) -> FloatA
             location,
             kd_n_per_m2=kd * kdf[rows],
         )
-        out[rows] = np.log(observed_frequencies_hz(batch, np.full(rows.size, sensor)))
-    return np.concatenate([log_nominal, out])
+        f, fault_numbers[rows] = observed_mode_numbers(batch, np.full(rows.size, sensor))
+        out[rows] = np.log(f)
+    numbers.append(fault_numbers)
+    log_f, modes = np.concatenate([log_nominal, out]), np.concatenate(numbers)
+    log_f.flags.writeable = modes.flags.writeable = False
+    return log_f, modes
 
 
 def _weights(condition: NDArray[np.int64], good: NDArray[np.bool_]) -> FloatArray:
@@ -135,17 +146,16 @@ def condition_cloud(
     """The model cloud at this drill state (module docstring), interpolated in depth."""
     length_cm = max(1, round(length_m * 100.0))
     length = length_cm / 100.0
-    depth = min(max(depth_m, 0.0), length)
-    step = DEPTH_GRID_M
-    lo = math.floor(depth / step) * step
-    hi = min(lo + step, length)
+    lo, hi, t = depth_bracket(depth_m, length)
     key = (round(sensor_position_m * 1000.0), round(kd_n_per_m2 / 1e3))
-    a = _node(length_cm, round(lo * 100.0), *key)
-    if hi - lo < 1e-9:
+    a, modes_a = _node(length_cm, lo, *key)
+    if t <= 0.0:
         log_f = a
     else:
-        t = (depth - lo) / (hi - lo)
-        log_f = (1.0 - t) * a + t * _node(length_cm, round(hi * 100.0), *key)
+        b, modes_b = _node(length_cm, hi, *key)
+        # Where the nodes see different modes (one crossed the observability threshold
+        # between them), a value in between is no mode at all: the nearer node's stands.
+        log_f = np.where(modes_a == modes_b, (1.0 - t) * a + t * b, a if t < 0.5 else b)
     cond = np.concatenate([np.zeros(NOMINAL_KD_POINTS, np.int64), _FAULT_GRID[0]])
     severity = np.concatenate([np.zeros(NOMINAL_KD_POINTS), _FAULT_GRID[1]])
     good = np.isfinite(log_f).all(axis=1)

@@ -32,6 +32,7 @@ __all__ = [
     "mode_values",
     "observability",
     "observed_modes",
+    "seen_frequencies",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -226,13 +227,25 @@ def observed_modes(
         alphas = natural_alphas(sub, n_search)
         freqs[rows] = frequencies_from_alphas(sub, alphas)
         obs[rows] = _batch_observability(sub, alphas, sensor[rows], n_points)
+    return ObservedModes(freqs, obs, seen_frequencies(freqs, obs, n_observed, threshold))
+
+
+def seen_frequencies(
+    frequencies_hz: FloatArray,
+    observability: FloatArray,
+    n_observed: int = 2,
+    threshold: float = OBSERVED_THRESHOLD,
+) -> FloatArray:
+    """The first ``n_observed`` of each row's modes ``(B, K)`` whose observability reaches
+    ``threshold`` times the row's best (``nan`` if fewer): what :func:`observed_modes` reports,
+    for modes and observabilities got another way (interpolated between solved depths)."""
+    obs = np.asarray(observability, dtype=np.float64)
     # Relative to the best-seen mode, as the 30 % rule compares a peak with the window's
     # largest (every mode is excited alike by the drilling, so its peak scales with this).
     best = np.nanmax(np.where(np.isfinite(obs), obs, 0.0), axis=1, keepdims=True)
-    seen = np.where(obs >= threshold * best, freqs, np.nan)
+    seen = np.where(obs >= threshold * best, frequencies_hz, np.nan)
     order = np.argsort(np.isnan(seen), axis=1, kind="stable")
-    observed = np.take_along_axis(seen, order, axis=1)[:, :n_observed]
-    return ObservedModes(freqs, obs, observed)
+    return np.take_along_axis(seen, order, axis=1)[:, :n_observed]
 
 
 def _batch_observability(

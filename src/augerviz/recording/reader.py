@@ -104,7 +104,8 @@ _INDEX_TOLERANCE = 1e-6  # samples: a time within this of a sample instant count
 _Header = tuple[RecordingInfo, Telemetry, Truth | None]
 #: Headers of files validated in this process, by file identity (device, inode, size,
 #: modification time): re-opening an unchanged file — every seek of the explorer's replay —
-#: skips the scan of every LDV sample; a rewritten or replaced file is validated again.
+#: skips the scan of every LDV sample; a rewritten or replaced file is validated again. Only
+#: an open that has the file to itself in this process stores one (see :func:`_alone`).
 _VALIDATED: OrderedDict[tuple[int, int, int, int], _Header] = OrderedDict()
 _VALIDATED_MAX = 16
 _VALIDATED_LOCK = threading.Lock()
@@ -162,14 +163,32 @@ def _identity(target: Path) -> tuple[int, int, int, int] | None:
     return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
 
 
+def _alone(file: h5py.File) -> bool:
+    """Whether nothing else of this file is open in this process (a follower's handle, another
+    recording, a writer). HDF5 shares one open file per process: an open of a file held open
+    elsewhere is shown the holders' view of it — their cached metadata, from when they opened
+    it — not the file as it is now. A live file finished since, say, reads as it was then:
+    19000 of 20000 rows and ``complete = 0``, which must not be cached under the finished
+    file's size and time. (Reading the cache stays right: an entry for the file as it is now
+    was stored by an open that had it to itself after its last change, so whatever holds it
+    open in this process now opened it after that, and sees it as it is.)"""
+    try:
+        return int(h5py.h5f.get_obj_count(file.id, h5py.h5f.OBJ_ALL)) == 1
+    except (OSError, RuntimeError, ValueError):
+        return False  # cannot tell: do not cache
+
+
 def _header(
     file: h5py.File,
     label: str,
     key: tuple[int, int, int, int] | None,
     should_stop: StopCheck | None,
     max_values: int,
+    *,
+    store: bool,
 ) -> _Header:
-    """:func:`load_header`, or the cached header of the same unchanged file."""
+    """:func:`load_header`, or the cached header of the same unchanged file; ``store``: cache
+    what was loaded."""
     with _VALIDATED_LOCK:
         cached = _VALIDATED.get(key) if key is not None else None
         if cached is not None:
@@ -178,7 +197,7 @@ def _header(
         info, telemetry, truth = cached
         return replace(info, path=label), telemetry, truth
     header = load_header(file, label, should_stop=should_stop, max_values=max_values)
-    if key is not None:
+    if key is not None and store:
         with _VALIDATED_LOCK:
             _VALIDATED[key] = header
             while len(_VALIDATED) > _VALIDATED_MAX:
@@ -245,7 +264,9 @@ class Recording:
         guard = _guard_of(file)  # (held: the registry keeps a guard only while it is held)
         with guard.lock:  # every dataset the validation opens is closed inside
             try:
-                info, telemetry, truth = _header(file, label, key, should_stop, max_values)
+                info, telemetry, truth = _header(
+                    file, label, key, should_stop, max_values, store=_alone(file)
+                )
                 return cls(file, info, telemetry, truth)
             except InputError as exc:
                 file.close()

@@ -235,11 +235,24 @@ def _no_data_pick(ranges: Ranges) -> PeakPick:
     return PeakPick(math.nan, math.nan, (math.nan, math.nan), ("no_data",), (none, none2), 0, 0)
 
 
+def _channel_dropout(x: FloatArray) -> tuple[float, ...]:
+    """The fraction of NaN/Inf samples per channel, counted once (a 3-channel 10 kHz window
+    holds 600,000 samples): a channel whose sum is finite has none."""
+    if not x.shape[0]:
+        return ()
+    with np.errstate(over="ignore", invalid="ignore"):
+        clean = np.isfinite(x.sum(axis=0))
+    return tuple(
+        0.0 if ok else float(1.0 - np.count_nonzero(np.isfinite(x[:, c])) / x.shape[0])
+        for c, ok in enumerate(clean)
+    )
+
+
 def _spectrum_of(
     cs: CrossSpectrum | None,
     names: tuple[str, ...],
     band: tuple[float, float],
-    dropout: FloatArray,
+    channel_dropout: tuple[float, ...],
 ) -> Spectrum:
     """The :class:`Spectrum` view of a cross spectrum (``combined`` = √(s₁ / band max))."""
     if cs is None:
@@ -262,8 +275,8 @@ def _spectrum_of(
         resolution_hz=cs.resolution_hz,
         n_segments=cs.n_segments,
         band_hz=band,
-        dropout_fraction=float(dropout.mean()) if dropout.size else 0.0,
-        channel_dropout_fraction=tuple(float(v) for v in dropout.mean(axis=0)),
+        dropout_fraction=float(np.mean(channel_dropout)) if channel_dropout else 0.0,
+        channel_dropout_fraction=channel_dropout,
     )
 
 
@@ -340,7 +353,7 @@ def _analyse_oma(
         if channel_names is not None
         else tuple(f"channel_{i}" for i in range(x.shape[1]))
     )
-    dropout = ~np.isfinite(x)
+    channel_dropout = _channel_dropout(x)
     track = modal.track
     harmonics = track.harmonics_hz if track is not None else np.empty(0)
     duration = x.shape[0] / sample_rate_hz
@@ -352,9 +365,9 @@ def _analyse_oma(
         harmonics_hz=harmonics,
         search_ranges_hz=ranges,
         pick=pick,
-        raw=_spectrum_of(modal.raw, names, modal.band_hz, dropout),
-        filtered=_spectrum_of(modal.cross, names, modal.band_hz, dropout),
-        dropout_fraction=float(dropout.mean()) if x.size else 0.0,
+        raw=_spectrum_of(modal.raw, names, modal.band_hz, channel_dropout),
+        filtered=_spectrum_of(modal.cross, names, modal.band_hz, channel_dropout),
+        dropout_fraction=float(np.mean(channel_dropout)) if x.size else 0.0,
         method="oma",
         modal=modal,
     )

@@ -84,8 +84,8 @@ def cross_spectrum(
     step = max(1, nperseg - round(overlap * nperseg))
     window = scipy.signal.get_window("hann", nperseg)
     segments = sliding_window_view(x, nperseg, axis=0)[::step]  # (k, channels, nperseg)
-    segments = segments - segments.mean(axis=2, keepdims=True)
     spectra = np.fft.rfft(segments * window, axis=2)  # (k, channels, bins)
+    _remove_segment_means(spectra, x, nperseg, step, window)
     scale = 2.0 / (rate * float(window @ window))
     frequency = np.fft.rfftfreq(nperseg, 1.0 / rate)
     psd = scale * np.mean(np.abs(spectra) ** 2, axis=0).T  # (bins, channels)
@@ -100,14 +100,12 @@ def cross_spectrum(
     if len(chosen) == 1 or not decompose:
         values = scale * np.mean(np.abs(sub) ** 2, axis=(0, 1))[:, None]
     else:
-        matrix = scale * np.einsum("kif,kjf->fij", sub, sub.conj()) / sub.shape[0]
-        if len(chosen) == 2:
-            # [[a, b], [b̄, d]]: λ = (a + d)/2 ± √(((a − d)/2)² + |b|²), closed form.
-            a, d = matrix[:, 0, 0].real, matrix[:, 1, 1].real
-            root = np.sqrt(0.25 * (a - d) ** 2 + np.abs(matrix[:, 0, 1]) ** 2)
-            values = np.stack([0.5 * (a + d) + root, 0.5 * (a + d) - root], axis=1)
-        else:
-            values = np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen
+        # Decomposed in the band only (nothing is searched outside it; a display there gets
+        # the normalised auto-spectra, largest first): half the bins or fewer, the costliest
+        # step of a 3-channel window.
+        values = np.sort(scale * np.mean(np.abs(sub) ** 2, axis=0).T, axis=1)[:, ::-1]
+        where = in_band if band_hz is not None else np.ones_like(in_band)
+        values[where] = scale * _singular_values(sub[:, :, where])
     return CrossSpectrum(
         frequency_hz=frequency,
         psd=psd,
@@ -116,3 +114,34 @@ def cross_spectrum(
         n_segments=segments.shape[0],
         channels=chosen,
     )
+
+
+def _singular_values(sub: NDArray[np.complex128]) -> FloatArray:
+    """Descending singular values of the Welch matrix of scaled segment spectra
+    ``(k, channels, bins)`` at each bin, ``(bins, channels)``."""
+    matrix = np.einsum("kif,kjf->fij", sub, sub.conj()) / sub.shape[0]
+    if sub.shape[1] == 2:
+        # [[a, b], [b̄, d]]: λ = (a + d)/2 ± √(((a − d)/2)² + |b|²), closed form.
+        a, d = matrix[:, 0, 0].real, matrix[:, 1, 1].real
+        root = np.sqrt(0.25 * (a - d) ** 2 + np.abs(matrix[:, 0, 1]) ** 2)
+        return np.stack([0.5 * (a + d) + root, 0.5 * (a + d) - root], axis=1)
+    return np.linalg.eigvalsh(matrix)[:, ::-1]  # Hermitian PSD: singular = eigen
+
+
+def _remove_segment_means(
+    spectra: NDArray[np.complex128],
+    x: FloatArray,
+    nperseg: int,
+    step: int,
+    window: FloatArray,
+) -> None:
+    """Welch's constant detrend, applied to the segment spectra in place: the spectrum of
+    ``(segment − mean) · w`` is that of ``segment · w`` less ``mean · W``, and a periodic Hann
+    window's ``W`` is non-zero on two bins only — two bins to correct instead of a pass over
+    every (strided) sample of every segment. The means come from one running sum."""
+    total = np.concatenate([np.zeros((1, x.shape[1])), np.cumsum(x, axis=0)])
+    starts = np.arange(spectra.shape[0]) * step
+    means = (total[starts + nperseg] - total[starts]) / nperseg  # (k, channels)
+    w = np.fft.rfft(window)
+    bins = np.flatnonzero(np.abs(w) > 1e-12 * np.abs(w[0]))
+    spectra[:, :, bins] -= means[:, :, None] * w[None, None, bins]

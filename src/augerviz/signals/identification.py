@@ -17,8 +17,9 @@ window:
    fraction of the global maximum — a mode at 5 % of the strongest peak is still a mode.
    Maxima within 1.5 % of a stronger one are its flanks.
 5. The pair ``f1 < f2`` (either may be unseen) maximising
-   ``ln p(f1, f2, the other peaks | depth) + ½ (ln SNR₁ + ln SNR₂) + ln prior from the
-   previous window``: ``p`` the ranked condition prior
+   ``ln p(f1, f2, the other peaks | depth) + ½ (ln SNR₁ + ln SNR₂) − 2 Σ max(0, ln 6 − ln SNRᵢ)
+   + ln prior from the previous window`` (a chosen peak under 7.8 dB is as likely one of the
+   window's noise maxima as a mode, and pays for it): ``p`` the ranked condition prior
    (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal with the κD
    uncertainty first), each of its rows explaining the peaks on *any* of its modes (a buried
    mode with little amplitude at the laser, which the definition of "seen" leaves out, still
@@ -91,6 +92,9 @@ _LINE_ZETA = 0.005
 _SMOOTH_REL = 0.01
 _MERGE_REL = 0.015
 _EXPLAIN_WEIGHT = 0.5
+#: Below this SNR (7.8 dB) a chosen peak pays ``_WEAK_PENALTY`` per unit of ``ln SNR`` short.
+_WEAK_LOG_SNR = math.log(6.0)
+_WEAK_PENALTY = 2.0
 
 
 @dataclass(frozen=True)
@@ -228,7 +232,11 @@ def _choose(
     valid = (i != j) | (i == f.size - 1)
     valid &= ~(np.isfinite(a) & np.isfinite(b) & (b - a < _MIN_SEPARATION_HZ))
     density = prior.log_pair_density(f[:-1], ev[:-1], _EXPLAIN_WEIGHT)
-    score = density + _EVIDENCE_WEIGHT * (ev[i] + ev[j])
+    # A weak chosen peak is as likely a noise maximum as a mode: a window holds several of
+    # SNR 2.5–5, and one of them near where nominal drilling puts a mode outscored a fault's
+    # real but sparser-prior pair (module doc, step 5).
+    weak = np.append(np.maximum(0.0, _WEAK_LOG_SNR - ev[:-1]), 0.0)
+    score = density + _EVIDENCE_WEIGHT * (ev[i] + ev[j]) - _WEAK_PENALTY * (weak[i] + weak[j])
     if previous_hz is not None:
         for cand, prev in ((a, previous_hz[0]), (b, previous_hz[1])):
             if math.isfinite(prev):
@@ -315,9 +323,9 @@ def identify_modes(
         x = x[:, None]
     band = modal_band_hz(prior, sample_rate_hz)
     chosen = select_channels(channel_names, x.shape[1])
-    if x.shape[0] < 16 or not np.isfinite(x[:, list(chosen)]).any():
+    filled, dropout = fill_dropouts(x)
+    if x.shape[0] < 16 or dropout[:, list(chosen)].all():
         return _none("no_data", band)
-    filled, _ = fill_dropouts(x)
     xd, rate, q = decimate_for_band(filled, sample_rate_hz, design_grid_hz(band[1]))
     rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
     rpm_d = _per_decimated(rpm, x.shape[0], q, xd.shape[0])

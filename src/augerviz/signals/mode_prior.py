@@ -18,6 +18,11 @@ the envelope (a state between the grid rows is not impossible). :meth:`ModePrior
 scores a candidate pair; :attr:`ModePrior.nominal_ranges_hz` are the informative ranges (the
 nominal pairs ± 3 σ) that ``spectrum`` prints; :meth:`ModePrior.condition_ranges_hz` the
 ranges per condition, nominal first.
+
+Depth: the rows are solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (2 mm
+apart at the surface, 5 cm from 35 cm down) and interpolated to the window's depth, to the
+millimetre. A 5 cm grid rounded a window 1 cm deep on a 1 m auger to the free tip: the first
+mode at 9 Hz instead of 18.4 Hz, and the peak at 18 Hz left to a fault's rows.
 """
 
 from __future__ import annotations
@@ -30,8 +35,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz.models.depth_nodes import depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
-from augerviz.models.modes import observed_modes
+from augerviz.models.modes import observed_modes, seen_frequencies
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 
 __all__ = ["ModePrior", "mode_prior"]
@@ -47,7 +53,7 @@ _NOMINAL_MASS = 0.5
 _UNIFORM_MASS = 0.05
 _REL_SD = 0.03
 _ABS_SD_HZ = 0.3
-_GRID_M = 0.05
+_LENGTH_GRID_M = 0.05
 _UNSEEN_DENSITY = 1e-5
 #: An unseen f1 is a hundred times less likely than an unseen f2: the lower mode is the stronger
 #: (modal amplitudes fall with frequency), an f2 may be weak or beyond the band.
@@ -59,7 +65,8 @@ class ModePrior:
     """Prior rows: ``conditions[r]``, ``weights[r]`` (sum 1 − uniform mass), observed modes
     ``f1_hz[r]``, ``f2_hz[r]`` (NaN: not seen), the envelope ``((lo₁, hi₁), (lo₂, hi₂))``, and
     every mode of the row, ``modes_hz[r, k]`` (seen or not: a buried mode still leaves a small
-    peak, which the row then explains; empty columns when not given)."""
+    peak, which the row then explains; empty columns when not given) and its observability at
+    the LDV, ``observability[r, k]`` (the amplitude there relative to the mode's largest)."""
 
     conditions: tuple[str, ...]
     weights: FloatArray
@@ -67,6 +74,7 @@ class ModePrior:
     f2_hz: FloatArray
     envelope_hz: Ranges
     modes_hz: FloatArray = dataclasses.field(default_factory=lambda: np.empty((0, 0)))
+    observability: FloatArray = dataclasses.field(default_factory=lambda: np.empty((0, 0)))
 
     @property
     def nominal_ranges_hz(self) -> Ranges:
@@ -79,16 +87,10 @@ class ModePrior:
         names = np.array(self.conditions)
         for name in dict.fromkeys(self.conditions):
             rows = names == name
-            pair = []
-            for column in (self.f1_hz[rows], self.f2_hz[rows]):
-                f = column[np.isfinite(column)]
-                if not f.size:
-                    pair.append((math.nan, math.nan))
-                    continue
-                lo, hi = float(f.min()), float(f.max())
-                pair.append(
-                    (max(lo - 3 * _sd(lo), 0.0), hi + 3 * _sd(hi)),
-                )
+            pair = [
+                _padded_range(c) or (math.nan, math.nan)
+                for c in (self.f1_hz[rows], self.f2_hz[rows])
+            ]
             out[name] = (pair[0], pair[1])
         return out
 
@@ -176,9 +178,32 @@ def _slot_density(cand: FloatArray, mu: FloatArray, unseen: float) -> FloatArray
     return np.where(np.isnan(cand), unseen, g)
 
 
+def _padded_range(f: FloatArray) -> tuple[float, float] | None:
+    """The span of the finite ``f`` ± 3 σ of the model uncertainty (``None`` if none is)."""
+    finite = f[np.isfinite(f)]
+    if not finite.size:
+        return None
+    lo, hi = float(finite.min()), float(finite.max())
+    return (max(lo - 3 * float(_sd(lo)), 0.0), hi + 3 * float(_sd(hi)))
+
+
+def _envelope(f1: FloatArray, f2: FloatArray) -> Ranges:
+    env = [_padded_range(f) for f in (f1, f2)]
+    unseen = (max(1.0 - 3 * float(_sd(1.0)), 0.0), 2.0 + 3 * float(_sd(2.0)))
+    return (env[0] or unseen, env[1] or unseen)
+
+
+def _frozen(*arrays: FloatArray) -> None:
+    for a in arrays:
+        a.flags.writeable = False
+
+
 @functools.lru_cache(maxsize=1024)
-def _prior_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
-    length, depth, sensor, kd = length_cm / 100, depth_cm / 100, sensor_cm / 100, kd_kilo * 1e3
+def _node(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
+    """The prior solved at one depth node (:mod:`augerviz.models.depth_nodes`)."""
+    length, depth, sensor, kd = length_cm / 100, depth_mm / 1000, sensor_cm / 100, kd_kilo * 1e3
+    depth = min(depth, length)
+    sensor = min(sensor, length - depth)
     rows: list[tuple[str, float, float, float]] = []
     weights: list[float] = []
     per_fault = (1.0 - _NOMINAL_MASS) / (len(CONDITIONS) - 1)
@@ -199,15 +224,33 @@ def _prior_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -
     seen = observed.observed_hz
     f1, f2 = np.array(seen[:, 0], dtype=float), np.array(seen[:, 1], dtype=float)
     every = np.array(observed.frequencies_hz, dtype=float)
+    obs = np.array(observed.observability, dtype=float)
     w = np.array(weights) * (1.0 - _UNIFORM_MASS)
-    env = []
-    for f in (f1, f2):
-        finite = f[np.isfinite(f)]
-        lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 2.0)
-        env.append((max(lo - 3 * float(_sd(lo)), 0.0), hi + 3 * float(_sd(hi))))
-    for a in (w, f1, f2, every):
-        a.flags.writeable = False
-    return ModePrior(tuple(names), w, f1, f2, (env[0], env[1]), every)
+    _frozen(w, f1, f2, every, obs)
+    return ModePrior(tuple(names), w, f1, f2, _envelope(f1, f2), every, obs)
+
+
+@functools.lru_cache(maxsize=256)
+def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
+    """The prior between two depth nodes: every row's modes and observabilities interpolated
+    linearly in depth (the rows of two nodes are the same conditions, severities, location
+    fractions and κD); what the laser sees is the nearer node's choice of modes (an
+    observability interpolated across a threshold crossing is no better than either node's).
+    """
+    lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
+    a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
+    b = _node(length_cm, hi_mm, sensor_cm, kd_kilo)
+    every = (1.0 - t) * a.modes_hz + t * b.modes_hz
+    obs = (1.0 - t) * a.observability + t * b.observability
+    # A mode the solver missed at one node (NaN) is taken from the other.
+    every = np.where(np.isnan(every), np.fmax(a.modes_hz, b.modes_hz), every)
+    obs = np.where(np.isnan(obs), np.fmax(a.observability, b.observability), obs)
+    seen = seen_frequencies(every, a.observability if t < 0.5 else b.observability)
+    f1, f2 = np.array(seen[:, 0]), np.array(seen[:, 1])
+    _frozen(f1, f2, every, obs)
+    return dataclasses.replace(
+        a, f1_hz=f1, f2_hz=f2, envelope_hz=_envelope(f1, f2), modes_hz=every, observability=obs
+    )
 
 
 def mode_prior(
@@ -216,10 +259,17 @@ def mode_prior(
     sensor_position_m: float,
     kd_n_per_m2: float = PAPER_KD_N_PER_M2,
 ) -> ModePrior:
-    """The ranked prior at this auger length, depth and LDV spot (cached on a 5 cm grid)."""
-    length = max(_GRID_M, round(length_m / _GRID_M) * _GRID_M)
-    depth = min(max(round(depth_m / _GRID_M) * _GRID_M, 0.0), length)
-    sensor = min(max(sensor_position_m, 0.0), length - depth)
-    return _prior_cached(
-        round(length * 100), round(depth * 100), round(sensor * 100), round(kd_n_per_m2 / 1e3)
-    )
+    """The ranked prior at this auger length, depth and LDV spot: solved on the depth nodes
+    of :func:`~augerviz.models.depth_nodes.depth_bracket` (fine near the surface, where the
+    modes move fastest with depth) and interpolated to the millimetre between them; cached."""
+    length = max(_LENGTH_GRID_M, round(length_m / _LENGTH_GRID_M) * _LENGTH_GRID_M)
+    length_cm = round(length * 100)
+    depth_mm = min(max(round(depth_m * 1000.0), 0), length_cm * 10)
+    lo, hi, t = depth_bracket(depth_mm / 1000, length)
+    sensor_cm = round(min(max(sensor_position_m, 0.0), length - depth_mm / 1000) * 100)
+    kd_kilo = round(kd_n_per_m2 / 1e3)
+    if t <= 0.0:
+        return _node(length_cm, lo, sensor_cm, kd_kilo)
+    if t >= 1.0:
+        return _node(length_cm, hi, sensor_cm, kd_kilo)
+    return _between(length_cm, depth_mm, sensor_cm, kd_kilo)
