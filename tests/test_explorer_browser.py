@@ -281,7 +281,7 @@ def _shows_its_data(chart: dict) -> bool:
 def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Issue #12.1: Replay fault_tour.h5 at 50×, open the Diagnostics tab at once; the
+    """Issue #12.1: Replay fault_tour.h5 at 25×, open the Diagnostics tab at once; the
     plotted series (read from the page's uPlot instances) keep growing and stay in view,
     also after a tab switch and a seek."""
     _need_browser()
@@ -293,7 +293,9 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
         page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
         _choose(page, R["recording"], "fault_tour.h5")
         page.get_by_text("All six faults").first.wait_for(timeout=20_000)
-        _set_number(page, R["speed"], 50)
+        # 25x: the 600 s recording lasts 24 s, twice what the checks below take on a loaded
+        # machine (at 50x it ended before the tab switches while another job held a core).
+        _set_number(page, R["speed"], 25)
         page.get_by_role("button", name=R["play"]).click(force=True)
         tab = page.get_by_role("tab", name="Diagnostics")
         tab.wait_for(timeout=20_000)  # created with the first diagnosis

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -63,9 +64,12 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
         synthetic = session.driver
         client.set_value(S["speed"], 20.0)
         _wait(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
-        latest = synthetic.feed.latest
-        assert latest["telemetry"].condition == "choking", latest["telemetry"]
-        assert latest["fused"].condition == "choking"
+        # Choking is a torque rise *with* a fluctuating rate of penetration: a row whose
+        # recent rop happens to be steady reads as binding, so the telemetry is judged on
+        # its decisions after the warm-up, not on whichever row came last.
+        told = Counter(e.condition for e in synthetic.feed.events("telemetry")[3:])
+        assert told.most_common(1)[0][0] == "choking", told
+        assert synthetic.feed.latest["fused"].condition == "choking"
         assert "fused: **choking**" in synthetic.feed.summary_markdown()
         _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
 

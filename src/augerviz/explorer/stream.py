@@ -270,6 +270,12 @@ class DiagnosisFeed:
         """Diagnostic events received since the last :meth:`reset`."""
         return sum(self.counts.values())
 
+    def events(self, source: str) -> list[Diagnostic]:
+        """The events of one system (``"signal"``, ``"telemetry"``, ``"fused"``) the timeline
+        still holds, oldest first."""
+        with self._lock:
+            return list(self._history.get(source, ()))
+
     def reset(self, after_s: float | None = None, *, counts: bool = True) -> None:
         """Forget the stream (``after_s``: keep what came before a seek time — the timeline,
         the latest decision of each system and the count of events, so that the status and
