@@ -19,7 +19,8 @@ as in a recording.
 A second table splits the hits by whether the truth is *marginal*: the observed pair changes
 when the observability threshold that defines "seen" (0.3 of the best-seen mode) moves to 0.25
 or 0.35 — the lowest mode of a long auger often sits there, and which pair is "the truth" then
-hangs on a few per cent of mode-shape amplitude that no spectrum shows.
+hangs on a few per cent of mode-shape amplitude that no spectrum shows. A third table scores
+the windows on a *knife edge* (the pair changes at 0.28 or 0.32) as hits by either pair.
 
 The reference: least-squares subtraction of the gear-mesh harmonics at the telemetry rpm (no
 refinement, :func:`~augerviz.signals.order_tracking.subtract_orders` with ``refine=False``),
@@ -74,6 +75,9 @@ class Case:
     model: str
     #: The truth pair changes if the observability threshold moves by ±0.05 (a mode near it).
     marginal: bool = False
+    #: The pairs at thresholds 0.28 / 0.32 where they differ from the truth: a mode within
+    #: 0.02 of the threshold (a knife edge: 7 % of its amplitude, which no spectrum shows).
+    knife_edge: tuple[tuple[float, float], ...] = ()
 
 
 def marginal_truth(state: DrillState, cond: Condition, sensor_m: float) -> bool:
@@ -86,6 +90,29 @@ def marginal_truth(state: DrillState, cond: Condition, sensor_m: float) -> bool:
         for t in (OBSERVED_THRESHOLD - 0.05, OBSERVED_THRESHOLD, OBSERVED_THRESHOLD + 0.05)
     }
     return len(pairs) > 1
+
+
+def knife_edge_pairs(
+    state: DrillState, cond: Condition, sensor_m: float, truth: np.ndarray
+) -> tuple[tuple[float, float], ...]:
+    """The observed pairs at thresholds ``0.3 ± 0.02`` that differ from the truth's modes; a
+    mode of the truth keeps its value in ``truth`` (the independent model's model error)."""
+    batch = state_batch(state, cond)
+    exact = observed_modes(batch, sensor_m).observed_hz[0, :2]
+    out: list[tuple[float, float]] = []
+    for t in (OBSERVED_THRESHOLD - 0.02, OBSERVED_THRESHOLD + 0.02):
+        pair = observed_modes(batch, sensor_m, threshold=t).observed_hz[0, :2]
+        if np.allclose(pair, exact, equal_nan=True):
+            continue
+        moved = tuple(
+            float(truth[int(np.argmin(np.abs(exact - f)))])
+            if np.any(np.abs(exact - f) < 1e-6)
+            else float(f)
+            for f in pair
+        )
+        if all(math.isfinite(f) for f in moved):
+            out.append((moved[0], moved[1]))
+    return tuple(out)
 
 
 def generator_case(rng: np.random.Generator) -> Case:
@@ -142,11 +169,16 @@ def generator_case(rng: np.random.Generator) -> Case:
         seen,
         "generator",
         marginal_truth(state, cond, sensor),
+        knife_edge_pairs(state, cond, sensor, seen),
     )
 
 
 def independent_case(rng: np.random.Generator) -> Case:
     w = random_window(rng)
+    marginal, knife = False, ()
+    if w.drill_state is not None and w.fault is not None:
+        marginal = marginal_truth(w.drill_state, w.fault, w.sensor_position_m)
+        knife = knife_edge_pairs(w.drill_state, w.fault, w.sensor_position_m, np.array(w.f_true_hz))
     return Case(
         w.samples,
         w.sample_rate_hz,
@@ -155,9 +187,8 @@ def independent_case(rng: np.random.Generator) -> Case:
         w.sensor_position_m,
         np.array(w.f_true_hz),
         "independent",
-        w.drill_state is not None
-        and w.fault is not None
-        and marginal_truth(w.drill_state, w.fault, w.sensor_position_m),
+        marginal,
+        knife,
     )
 
 
@@ -238,6 +269,7 @@ def main() -> None:
         print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
     rows: list[tuple[str, int, dict[str, bool], dict[str, float], dict[str, bool]]] = []
     marginal: list[bool] = []
+    either: list[tuple[bool, dict[str, bool]]] = []  # (on a knife edge, hit by either pair)
     for model, make in (("generator", generator_case), ("independent", independent_case)):
         for i in range(per_model):
             case = make(rng)
@@ -248,6 +280,7 @@ def main() -> None:
             start = 2.0 if model == "generator" else 0.0
             hits: dict[str, bool] = {}
             wrong: dict[str, bool] = {}
+            tolerant: dict[str, bool] = {}
             cpu: dict[str, float] = {}
             for m in methods:
                 cpu[m] = math.inf
@@ -257,8 +290,10 @@ def main() -> None:
                     cpu[m] = min(cpu[m], time.process_time() - t0)
                 hits[m] = hit(f, case.truth)
                 wrong[m] = wrong_answer(f, case.truth)
+                tolerant[m] = hits[m] or any(hit(f, np.array(p)) for p in case.knife_edge)
             rows.append((model, case.samples.shape[1], hits, cpu, wrong))
             marginal.append(case.marginal)
+            either.append((bool(case.knife_edge), tolerant))
             if (i + 1) % 40 == 0:
                 print(f"  {model}: {i + 1}/{per_model}", file=sys.stderr, flush=True)
     print(f"\n{len(rows)} windows (20 s each), hit = f1 and f2 within 1.5 Hz (2 % above 75 Hz)\n")
@@ -302,6 +337,18 @@ def main() -> None:
                 f"| {m:12s} | {model:11s} | {len(on):6d} of {len(sel):<6d} | {there:>10s} "
                 f"| {np.mean(off):14.1%} |"
             )
+    print(
+        "\nWith either pair a hit where a mode's relative observability is within 0.02 of "
+        "the 0.3 threshold at the true state (the pair at 0.28 or 0.32 differs: a knife "
+        "edge, 7 % of that mode's amplitude):\n"
+    )
+    print("| method       | knife-edge windows | strict hits, all | either pair there, all |")
+    print("|--------------|-------------------:|-----------------:|-----------------------:|")
+    edge = sum(e for e, _ in either)
+    for m in methods:
+        strict = np.mean([r[2][m] for r in rows])
+        tol = np.mean([t[m] for _, t in either])
+        print(f"| {m:12s} | {edge:8d} of {len(rows):<7d} | {strict:16.1%} | {tol:22.1%} |")
     print(
         f"\nCPU: time.process_time per window (least of {args.repeat}), one core, one BLAS thread; "
         "the machine is shared "

@@ -55,7 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
-from augerviz.signals.mode_prior import ModePrior
+from augerviz.signals.mode_prior import ModePrior, model_sd_hz
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.resonance import Resonance, fit_resonance
 from augerviz.signals.spectrum import (
@@ -289,7 +289,7 @@ def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
     target = prior.f1_hz if slot == 0 else prior.f2_hz
     w = prior.weights.copy()
     if math.isfinite(other_hz):
-        sd = 0.03 * mus + 0.3
+        sd = model_sd_hz(mus)
         w = w * np.exp(-0.5 * ((other_hz - mus) / sd) ** 2)
     w = np.where(np.isfinite(target), w, 0.0)
     return float(target[int(np.argmax(w))]) if w.max() > 0 else math.nan

@@ -13,11 +13,11 @@ the observed ``(f1, f2)`` pairs (:func:`augerviz.models.modes.observed_modes`) o
   and jamming),
   the other half shared equally among the faults,
 
-each pair blurred by a model uncertainty ``σ = 3 % · f + 0.3 Hz``, plus a 5 % uniform floor over
-the envelope (a state between the grid rows is not impossible). :meth:`ModePrior.log_density`
-scores a candidate pair; :attr:`ModePrior.nominal_ranges_hz` are the informative ranges (the
-nominal pairs ± 3 σ) that ``spectrum`` prints; :meth:`ModePrior.condition_ranges_hz` the
-ranges per condition, nominal first.
+each pair blurred by a model uncertainty ``σ = 2 % · f + 0.3 Hz`` (:func:`model_sd_hz`), plus
+a 5 % uniform floor over the envelope (a state between the grid rows is not impossible).
+:meth:`ModePrior.log_density` scores a candidate pair; :attr:`ModePrior.nominal_ranges_hz`
+are the informative ranges (the nominal pairs ± 3 σ) that ``spectrum`` prints;
+:meth:`ModePrior.condition_ranges_hz` the ranges per condition, nominal first.
 
 Depth: the rows are solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (2 mm
 apart at the surface, 5 cm from 35 cm down) and interpolated to the window's depth, to the
@@ -40,7 +40,7 @@ from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes, seen_frequencies
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 
-__all__ = ["ModePrior", "mode_prior"]
+__all__ = ["ModePrior", "mode_prior", "model_sd_hz"]
 
 FloatArray = NDArray[np.float64]
 Ranges = tuple[tuple[float, float], tuple[float, float]]
@@ -51,7 +51,7 @@ _SEVERITIES = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
 _LOCATIONS = (0.05, 0.5, 0.95)
 _NOMINAL_MASS = 0.5
 _UNIFORM_MASS = 0.05
-_REL_SD = 0.03
+_REL_SD = 0.02
 _ABS_SD_HZ = 0.3
 _LENGTH_GRID_M = 0.05
 _UNSEEN_DENSITY = 1e-5
@@ -135,7 +135,7 @@ class ModePrior:
             mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
             return np.log(mix + uniform)
         mu = self.modes_hz[:, :, None]  # (R, K, 1)
-        near = np.exp(-0.5 * ((c[None, None, :] - mu) / _sd(mu)) ** 2)
+        near = np.exp(-0.5 * ((c[None, None, :] - mu) / model_sd_hz(mu)) ** 2)
         explained = np.nan_to_num(near, nan=0.0).max(axis=1)  # (R, n)
         cost = explain_weight * (1.0 - explained) * e[None, :]  # (R, n)
         total = cost.sum(axis=1)  # (R,)
@@ -164,7 +164,11 @@ class ModePrior:
         return best
 
 
-def _sd(f: FloatArray | float) -> FloatArray:
+def model_sd_hz(f: FloatArray | float) -> FloatArray:
+    """The model uncertainty of a mode the prior puts at ``f`` (module doc). Hits on 1,200
+    dev windows of both spectral models (seeds 7, 5, 11, 99) with 4 / 3 / 2 / 1.5 / 1 %:
+    1,122 / 1,130 / 1,135 / 1,135 / 1,128 — wider lets rows far off in κD explain the peaks
+    as well as the right ones; narrower is sharper than the independent model's ±2 % error."""
     return _REL_SD * np.asarray(f) + _ABS_SD_HZ
 
 
@@ -172,7 +176,7 @@ def _slot_density(cand: FloatArray, mu: FloatArray, unseen: float) -> FloatArray
     """Density of candidate frequencies for one mode slot under rows of means ``mu``
     (broadcast): the model-error Gaussian, 0 where a row does not see the mode, ``unseen``
     for a NaN candidate."""
-    sd = _sd(mu)
+    sd = model_sd_hz(mu)
     g = np.exp(-0.5 * ((cand - mu) / sd) ** 2) / (math.sqrt(2 * math.pi) * sd)
     g = np.where(np.isfinite(mu), g, 0.0)
     return np.where(np.isnan(cand), unseen, g)
@@ -184,12 +188,12 @@ def _padded_range(f: FloatArray) -> tuple[float, float] | None:
     if not finite.size:
         return None
     lo, hi = float(finite.min()), float(finite.max())
-    return (max(lo - 3 * float(_sd(lo)), 0.0), hi + 3 * float(_sd(hi)))
+    return (max(lo - 3 * float(model_sd_hz(lo)), 0.0), hi + 3 * float(model_sd_hz(hi)))
 
 
 def _envelope(f1: FloatArray, f2: FloatArray) -> Ranges:
     env = [_padded_range(f) for f in (f1, f2)]
-    unseen = (max(1.0 - 3 * float(_sd(1.0)), 0.0), 2.0 + 3 * float(_sd(2.0)))
+    unseen = (max(1.0 - 3 * float(model_sd_hz(1.0)), 0.0), 2.0 + 3 * float(model_sd_hz(2.0)))
     return (env[0] or unseen, env[1] or unseen)
 
 
