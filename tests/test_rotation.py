@@ -66,6 +66,36 @@ def test_rpm_is_held_from_row_to_row() -> None:
     assert np.isnan(rpm_per_sample([], [], 0.0, 3, 1.0)).all()
 
 
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(
+    rows=st.lists(st.integers(-40, 400), max_size=8),
+    on_sample=st.booleans(),
+    start=st.sampled_from([0.0, -2.0, 0.1, 1.0, 123.456]),
+    rate=st.sampled_from([1.0, 7.3, 100.0, 2500.0, 10000.0]),
+    n=st.integers(0, 400),
+)
+def test_held_rpm_is_the_last_row_at_or_before_each_sample(
+    rows: list[int], on_sample: bool, start: float, rate: float, n: int
+) -> None:
+    """Sample by sample, against the definition (rows found by boundary, not per sample: a
+    row exactly on a sample time starts there; equal row times, the later row)."""
+    t_rows = np.sort(np.array(rows, dtype=float)) * (1.0 / rate if on_sample else 0.1) + (
+        start if on_sample else 0.0
+    )
+    rpm_rows = np.arange(1.0, t_rows.size + 1.0)
+    got = rpm_per_sample(t_rows, rpm_rows, start, n, rate, fallback_rpm=-1.0)
+    for i in range(n):
+        t = start + i / rate
+        at = [r for tr, r in zip(t_rows, rpm_rows, strict=True) if tr <= t]
+        assert got[i] == (at[-1] if at else -1.0)
+    between = rpm_per_sample(t_rows, rpm_rows, start, n, rate, fallback_rpm=-1.0, interpolate=True)
+    if n and t_rows.size:
+        t = start + np.arange(n) / rate
+        upto = int(np.searchsorted(t_rows, t[-1], side="right"))
+        want = np.interp(t, t_rows[:upto], rpm_rows[:upto]) if upto else np.full(n, -1.0)
+        np.testing.assert_array_equal(between, np.where(t >= t_rows[0], want, -1.0))
+
+
 def test_interpolated_rpm_reads_only_rows_up_to_the_last_sample() -> None:
     """Between rows the speed is interpolated; a row after the window's last sample is not
     read (a live follower has not seen it yet), so the window ends on the last row's value."""

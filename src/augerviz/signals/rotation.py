@@ -55,19 +55,39 @@ def rpm_per_sample(
     rpm = np.asarray(row_rpm, dtype=float)
     keep = np.isfinite(t_rows) & np.isfinite(rpm)
     t_rows, rpm = t_rows[keep], rpm[keep]
-    t = start_time_s + np.arange(n_samples) / sample_rate_hz
-    if not t_rows.size:
-        return np.full(n_samples, fallback_rpm)
-    idx = np.searchsorted(t_rows, t, side="right") - 1
+    n = int(n_samples)
+    if not t_rows.size or n <= 0:
+        return np.full(max(n, 0), fallback_rpm)
+    # Sample i is at start + i / rate; row j holds from the first sample at or after it. The
+    # rows are few and the samples many (200,000 in a 10 kHz window): find the row
+    # boundaries among the samples, not every sample among the rows.
+    bounds = [_first_sample_at(float(tr), start_time_s, sample_rate_hz, n) for tr in t_rows]
     if interpolate:
         # Only rows up to the window's last sample: a live follower has not read the next
         # one yet, and the window must be analysed the same live and afterwards.
-        upto = int(np.searchsorted(t_rows, t[-1], side="right")) if t.size else 0
+        last = start_time_s + (n - 1) / sample_rate_hz
+        upto = int(np.searchsorted(t_rows, last, side="right"))
+        out = np.full(n, fallback_rpm)
         if upto == 0:
-            return np.full(n_samples, fallback_rpm)
-        between = np.interp(t, t_rows[:upto], rpm[:upto])
-        return np.where(idx >= 0, between, fallback_rpm)
-    return np.where(idx >= 0, rpm[np.clip(idx, 0, None)], fallback_rpm)
+            return out
+        first = bounds[0]
+        t = start_time_s + np.arange(first, n) / sample_rate_hz
+        out[first:] = np.interp(t, t_rows[:upto], rpm[:upto])
+        return out
+    lengths = np.diff(np.array([0, *bounds, n]))
+    return np.repeat(np.concatenate([[fallback_rpm], rpm]), lengths)
+
+
+def _first_sample_at(t_s: float, start_s: float, rate_hz: float, n: int) -> int:
+    """The first ``i`` in ``[0, n]`` with ``start_s + i / rate_hz ≥ t_s``, evaluated as the
+    window's sample times are (so a row exactly on a sample starts there)."""
+    guess = (t_s - start_s) * rate_hz
+    i = min(max(math.ceil(guess), 0), n) if math.isfinite(guess) else (0 if guess < 0 else n)
+    while i > 0 and start_s + (i - 1) / rate_hz >= t_s:
+        i -= 1
+    while i < n and start_s + i / rate_hz < t_s:
+        i += 1
+    return i
 
 
 def rotation_runs(
