@@ -167,8 +167,8 @@ class ModePrior:
 def model_sd_hz(f: FloatArray | float) -> FloatArray:
     """The model uncertainty of a mode the prior puts at ``f`` (module doc). Hits on 1,200
     dev windows of both spectral models (seeds 7, 5, 11, 99) with 4 / 3 / 2 / 1.5 / 1 %:
-    1,122 / 1,130 / 1,135 / 1,135 / 1,128 — wider lets rows far off in κD explain the peaks
-    as well as the right ones; narrower is sharper than the independent model's ±2 % error."""
+    1,122 / 1,130 / 1,135 / 1,135 / 1,128 — wider blurs rows of different κD together;
+    narrower is sharper than the independent model's ±2 % error."""
     return _REL_SD * np.asarray(f) + _ABS_SD_HZ
 
 
