@@ -43,7 +43,7 @@ import numpy as np
 
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.faults import state_batch
-from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes
+from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes, seen_frequencies
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import analyse_window, search_ranges_hz
 from augerviz.signals.mode_prior import mode_prior
@@ -80,16 +80,25 @@ class Case:
     knife_edge: tuple[tuple[float, float], ...] = ()
 
 
+def pairs_at(
+    state: DrillState, cond: Condition, sensor_m: float, thresholds: tuple[float, ...]
+) -> list[np.ndarray]:
+    """The observed pair at each observability threshold, the model solved once
+    (:func:`seen_frequencies` on its modes)."""
+    modes = observed_modes(state_batch(state, cond), sensor_m)
+    return [
+        seen_frequencies(modes.frequencies_hz, modes.observability, threshold=t)[0, :2]
+        for t in thresholds
+    ]
+
+
 def marginal_truth(state: DrillState, cond: Condition, sensor_m: float) -> bool:
     """Whether the observed pair differs at thresholds 0.25 / 0.35 from the one at 0.3: a mode
     whose relative amplitude at the spot sits near the threshold, so the truth is decided by a
     few per cent of observability no spectrum shows."""
-    batch = state_batch(state, cond)
-    pairs = {
-        tuple(np.round(observed_modes(batch, sensor_m, threshold=t).observed_hz[0, :2], 6))
-        for t in (OBSERVED_THRESHOLD - 0.05, OBSERVED_THRESHOLD, OBSERVED_THRESHOLD + 0.05)
-    }
-    return len(pairs) > 1
+    t = OBSERVED_THRESHOLD
+    pairs = pairs_at(state, cond, sensor_m, (t - 0.05, t, t + 0.05))
+    return len({tuple(np.round(p, 6)) for p in pairs}) > 1
 
 
 def knife_edge_pairs(
@@ -97,11 +106,10 @@ def knife_edge_pairs(
 ) -> tuple[tuple[float, float], ...]:
     """The observed pairs at thresholds ``0.3 ± 0.02`` that differ from the truth's modes; a
     mode of the truth keeps its value in ``truth`` (the independent model's model error)."""
-    batch = state_batch(state, cond)
-    exact = observed_modes(batch, sensor_m).observed_hz[0, :2]
+    t = OBSERVED_THRESHOLD
+    exact, *others = pairs_at(state, cond, sensor_m, (t, t - 0.02, t + 0.02))
     out: list[tuple[float, float]] = []
-    for t in (OBSERVED_THRESHOLD - 0.02, OBSERVED_THRESHOLD + 0.02):
-        pair = observed_modes(batch, sensor_m, threshold=t).observed_hz[0, :2]
+    for pair in others:
         if np.allclose(pair, exact, equal_nan=True):
             continue
         moved = tuple(

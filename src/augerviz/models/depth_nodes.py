@@ -6,8 +6,9 @@ auger the first mode goes 9.0 → 18.4 → 34.6 Hz at 0 / 1 / 5 cm deep, and 44.
 10 to 20 cm; deeper it moves by a few per cent per 5 cm. A uniform 5 cm grid rounds a window
 1 cm deep to the free tip, a factor of two in frequency. The nodes here are spaced in
 proportion to the depth (20 % of ``depth + 1 cm``, at least 2 mm, at most 5 cm), so that
-interpolating linearly between two neighbours stays well inside the models' 3 % uncertainty;
-about 33 nodes serve the first metre (20 on the 5 cm grid), 5 cm steps beyond 35 cm.
+interpolating linearly between two neighbours stays well inside the models' uncertainty (2 %
+of the frequency in the condition prior); about 33 nodes serve the first metre (20 on the
+5 cm grid), 5 cm steps beyond 35 cm.
 """
 
 from __future__ import annotations
