@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 import scipy.signal
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike, NDArray
@@ -80,7 +81,7 @@ def cross_spectrum(
         raise InputError(f"sample_rate_hz must be finite and > 0, got {sample_rate_hz}")
     chosen = tuple(range(x.shape[1])) if channels is None else tuple(channels)
     n = x.shape[0]
-    nperseg = min(n, int(np.ceil(rate / resolution_hz)))
+    nperseg = min(n, scipy.fft.next_fast_len(int(np.ceil(rate / resolution_hz)), real=True))
     step = max(1, nperseg - round(overlap * nperseg))
     window = scipy.signal.get_window("hann", nperseg)
     segments = sliding_window_view(x, nperseg, axis=0)[::step]  # (k, channels, nperseg)

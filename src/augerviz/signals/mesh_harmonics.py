@@ -28,6 +28,7 @@ __all__ = [
     "fit_harmonics",
     "mesh_carriers",
     "modulators",
+    "phasor",
     "taper",
 ]
 
@@ -42,12 +43,25 @@ _RIDGE = 1e-9
 _MIN_TURNS = 2.0
 
 
+def phasor(angle_rad: FloatArray) -> ComplexArray:
+    """``e^{iθ}`` in complex64, the carriers' precision (|error| ≲ 3·10⁻⁷). The angle is
+    reduced to one turn in float64 first, so a window's thousands of radians keep it; float32
+    cos and sin then cost a fifth of a complex128 ``exp``, and every carrier, modulation and
+    demodulation of a window starts here."""
+    turns = np.asarray(angle_rad, dtype=np.float64) * (0.5 / math.pi)
+    reduced = ((turns - np.floor(turns)) * (2.0 * math.pi)).astype(np.float32)
+    out = np.empty(reduced.shape, np.complex64)
+    out.real = np.cos(reduced)
+    out.imag = np.sin(reduced)
+    return out
+
+
 def mesh_carriers(phase: FloatArray, count: int) -> ComplexArray:
     """``e^{−i k φ(t)}`` for ``k = 1 … count``, ``(count, n)``, by doubling products
     (``E_{j+k} = E_j E_k``: log₂ sequential steps, so rounding does not pile up over the
     orders; complex64: the subtraction needs ~10⁻⁶, and the matrix is the memory traffic)."""
     out = np.empty((count, phase.size), np.complex64)
-    out[0] = np.exp(-1j * phase)
+    out[0] = phasor(-phase)
     k = 1
     while k < count:
         m = min(k, count - k)
@@ -64,10 +78,10 @@ def modulators(phase: FloatArray, gear_teeth: int) -> ComplexArray:
     n = phase.size
     turns = abs(float(phase[-1] - phase[0])) / (2.0 * math.pi * gear_teeth)
     if turns >= _MIN_TURNS:
-        shaft = np.exp(1j * phase / gear_teeth)
-        return np.stack([np.conj(shaft), np.ones(n), shaft], axis=1)
+        shaft = phasor(phase / gear_teeth)
+        return np.stack([np.conj(shaft), np.ones(n, np.complex64), shaft], axis=1)
     u = np.linspace(-1.0, 1.0, n)
-    return np.stack([u, np.ones(n), 1.5 * u * u - 0.5], axis=1).astype(complex)
+    return np.stack([u, np.ones(n), 1.5 * u * u - 0.5], axis=1).astype(np.complex64)
 
 
 @functools.lru_cache(maxsize=16)
@@ -124,7 +138,7 @@ def fit_harmonics(
     gram = (np.conj(mods).T * weight) @ mods / total
     gram += _RIDGE * np.eye(3)
     coef = np.einsum("ij,kjc->kic", np.linalg.inv(gram), proj) * (2.0 / total)
-    return HarmonicFit(coef, carriers, mods.astype(np.complex64))
+    return HarmonicFit(coef, carriers, mods)
 
 
 def captured_power(x: FloatArray, carriers: ComplexArray) -> float:

@@ -46,7 +46,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
-from augerviz.signals.mesh_harmonics import captured_power, fit_harmonics, mesh_carriers
+from augerviz.signals.mesh_harmonics import captured_power, fit_harmonics, mesh_carriers, phasor
 from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
 
 __all__ = [
@@ -136,8 +136,8 @@ def _refine_phase(
         return phase
     drift = 0.0
     total = 0.0
-    base = np.exp(-1j * phase)
-    power = np.ones(n, complex)
+    base = phasor(-phase)
+    power = np.ones(n, np.complex64)
     wanted = set(int(k) for k in orders)
     for k in range(1, int(orders.max()) + 1):
         power *= base  # e^{−i k φ} by recurrence

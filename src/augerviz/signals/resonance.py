@@ -143,9 +143,16 @@ def _model(f: FloatArray, p: FloatArray) -> tuple[FloatArray, FloatArray]:
 def _levenberg_marquardt(
     f: FloatArray, y: FloatArray, x0: FloatArray, f0_bounds: tuple[float, float]
 ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
-    """Least squares of ``ln S − y`` (analytic Jacobian; ``f₀`` and ``ζ`` kept in bounds)."""
-    lo_zeta, hi_zeta = math.log(_ZETA_BOUNDS[0]), math.log(_ZETA_BOUNDS[1])
-    p = x0.astype(np.float64).copy()
+    """Least squares of ``ln S − y`` (analytic Jacobian) within bounds: ``f₀`` in
+    ``f0_bounds``, ``ζ`` in ``_ZETA_BOUNDS``, the amplitude within e^±12 of the first guess
+    and the floor within e^(−2…+3) of the running-percentile estimate (a fit must not explain
+    the floor away). A parameter on a bound that the descent pushes outward is held there and
+    the step solved for the others (an active set): clipping the full step instead turns the
+    remaining ones' steps into a zigzag that had not converged in 15 iterations on half the
+    fits."""
+    lower = np.array([f0_bounds[0], math.log(_ZETA_BOUNDS[0]), x0[2] - 12.0, x0[3] - 2.0])
+    upper = np.array([f0_bounds[1], math.log(_ZETA_BOUNDS[1]), x0[2] + 12.0, x0[3] + 3.0])
+    p = np.clip(x0.astype(np.float64), lower, upper)
     model, jac = _model(f, p)
     r = model - y
     cost = float(r @ r)
@@ -153,19 +160,19 @@ def _levenberg_marquardt(
     for _ in range(_MAX_ITERATIONS):
         a = jac.T @ jac
         g = jac.T @ r
+        free = ~(((p <= lower) & (g > 0.0)) | ((p >= upper) & (g < 0.0)))
+        if not free.any():
+            break
+        a_free = a[np.ix_(free, free)]
+        damping = np.diag(np.diag(a_free) + 1e-12)
         step_ok = False
         for _ in range(8):
+            step = np.zeros(4)
             try:
-                step = np.linalg.solve(a + lam * np.diag(np.diag(a) + 1e-12), -g)
+                step[free] = np.linalg.solve(a_free + lam * damping, -g[free])
             except np.linalg.LinAlgError:
                 return None
-            q = p + step
-            q[0] = min(max(q[0], f0_bounds[0]), f0_bounds[1])
-            q[1] = min(max(q[1], lo_zeta), hi_zeta)
-            # Amplitude within e^±12 of the first guess; the floor within e^(−2…+3) of the
-            # running-percentile estimate (a fit must not explain the floor away).
-            q[2] = min(max(q[2], x0[2] - 12.0), x0[2] + 12.0)
-            q[3] = min(max(q[3], x0[3] - 2.0), x0[3] + 3.0)
+            q = np.clip(p + step, lower, upper)
             m_new, j_new = _model(f, q)
             r_new = m_new - y
             c_new = float(r_new @ r_new)
