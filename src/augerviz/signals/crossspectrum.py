@@ -9,8 +9,10 @@ is the standard way to let them. Each channel is first divided by its median PSD
 (≈ its noise floor), so a channel with a higher gain does not dominate and a channel that sees a
 mode with a higher signal-to-noise ratio does.
 
-Hann segments, 50 % overlap, as :func:`augerviz.signals.spectrum.averaged_spectrum`; ``s₁`` is
-a PSD in units of the normalised channels (dimensionless per hertz).
+Hann segments, 50 % overlap, as :func:`augerviz.signals.spectrum.averaged_spectrum`, but each
+segment rounded up to a fast FFT length (factors 2, 3 and 5: a 6,667-sample segment costs four
+times a 6,750-sample one, the resolution moving by ≤ 2 %); ``s₁`` is a PSD in units of the
+normalised channels (dimensionless per hertz).
 """
 
 from __future__ import annotations
