@@ -108,13 +108,14 @@ class HarmonicFit:
         if derivative:
             blocks.append(1j * np.arange(1, k + 1)[:, None, None] * self.coef)
         stacked = np.concatenate(blocks, axis=2).reshape(k, -1).astype(np.complex64)
-        # conj(E)ᵀ S = conj(Eᵀ conj(S)): conjugate the small matrices, not the carriers.
-        z = np.conj(self.carriers.T @ np.conj(stacked))  # (n, 3 · blocks · c)
-        z = z.reshape(z.shape[0], 3, len(blocks) * c)
+        # Sᴴ E is the conjugate of the synthesis conj(E)ᵀ S, laid out along time: a third
+        # cheaper than the (n, ·) product, and Re(conj(z) m) = Re(z conj(m)) needs no conj
+        # of it.
+        zt = (np.conj(stacked).T @ self.carriers).reshape(3, len(blocks) * c, -1)
         m = self.modulators  # its middle column is 1 (:func:`modulators`)
-        total = (z[:, 0] * m[:, [0]] + z[:, 1] + z[:, 2] * m[:, [2]]).real
-        fitted = np.asarray(total[:, :c], dtype=np.float64)
-        slope = np.asarray(total[:, c:], dtype=np.float64) if derivative else None
+        total = zt[1].real + (zt[0] * np.conj(m[:, 0]) + zt[2] * np.conj(m[:, 2])).real
+        fitted = np.ascontiguousarray(total[:c].T, dtype=np.float64)
+        slope = np.ascontiguousarray(total[c:].T, dtype=np.float64) if derivative else None
         return fitted, slope
 
 
@@ -135,7 +136,9 @@ def fit_harmonics(
     # Gram of one order's three regressors, the same for every order (the orders are
     # orthogonal under the taper): G_{jj'} = Σ w m̄_j m_j' / Σ w.
     total = float(weight.sum())
-    gram = (np.conj(mods).T * weight) @ mods / total
+    # complex64, as the projection: a 3 × 3 product over the window, 10⁻⁷ relative.
+    weighted = mods * weight.astype(np.float32)[:, None]
+    gram = (np.conj(weighted).T @ mods).astype(np.complex128) / total
     gram += _RIDGE * np.eye(3)
     coef = np.einsum("ij,kjc->kic", np.linalg.inv(gram), proj) * (2.0 / total)
     return HarmonicFit(coef, carriers, mods)

@@ -325,7 +325,9 @@ def subtract_orders(
             alternative = mesh_phase_rad(alternative_rpm, n, sample_rate_hz, gear_teeth)
         # The channel with the most power carries the refinement (the phase is common), at
         # a rate just above its highest order (the phase is slow; every sample costs).
-        ref = x[:, [int(np.argmax(np.var(x, axis=0)))]]
+        # Column by column: numpy's axis-0 variance of an (n, 3) window walks it with a
+        # stride, at 6x the cost.
+        ref = x[:, [int(np.argmax([np.var(x[:, c]) for c in range(x.shape[1])]))]]
         high = design_grid_hz(min(count, max(_NEWTON_ORDERS)) * mesh_hz)
         ref_d, rate_d, q = decimate_for_band(ref, sample_rate_hz, high, oversample=_REF_OVERSAMPLE)
         starts = [phase0] if alternative is None else [phase0, alternative]

@@ -21,14 +21,15 @@ sensor) does not dominate, and the normalised PSDs are averaged; ``combined = sq
 again an amplitude, dimensionless, at most 1 inside the band, and a mode seen strongly by any
 one channel keeps a peak.
 
-Decimation (:func:`decimate_for_band`, used by :func:`augerviz.signals.harmonics.filter_window`).
-The
-band of interest (the models' first two modes) lies well under 300 Hz while the LDVs sample at
-1–10 kHz, so the window is first decimated to a rate of ≥ 4× the top of the band: zero-phase
-8th-order Butterworth anti-alias (``sosfiltfilt``, cut-off at the geometric mean of the band top
-and the first alias, ≥ 76 dB against aliasing into the band, < 0.02 % loss in it), then every
-``q``-th sample. That makes the notches cheaper and better conditioned (higher normalised
-frequency).
+Decimation (:func:`decimate_for_band`, used by :func:`augerviz.signals.harmonics.filter_window`
+and the default identification). The band of interest (the models' first two modes) lies well
+under 300 Hz while the LDVs sample at 1–10 kHz, so the window is first decimated to a rate of
+≥ 4× the top of the band: a linear-phase (zero-phase once its delay is taken out) Kaiser FIR,
+passband to the band top, stopband from the first alias (``rate/q − top``), 90 dB, evaluated
+at the kept samples only (polyphase, :func:`scipy.signal.upfirdn`; the window's ends
+odd-reflected, as ``sosfiltfilt`` pads). That makes the notches cheaper and better conditioned
+(higher normalised frequency), and costs a third of the 8th-order Butterworth ``sosfiltfilt``
+it replaced, which filtered every sample twice to keep one in ``q``.
 
 No I/O, no printing: numpy and scipy only.
 """
@@ -69,7 +70,9 @@ DEFAULT_RESOLUTION_HZ = 0.25
 DEFAULT_OVERLAP = 0.5
 #: Decimate to at least this many times the top of the band of interest.
 _OVERSAMPLE = 4.0
-_ANTI_ALIAS_ORDER = 8
+#: Anti-alias stopband attenuation (dB): aliases of harmonics 40 dB over the floor stay
+#: 50 dB under it.
+_ANTI_ALIAS_DB = 90.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,13 +156,19 @@ def zero_phase_filter(sos: FloatArray, x: FloatArray) -> FloatArray:
 
 
 @functools.lru_cache(maxsize=256)
-def _anti_alias_sos(sample_rate_hz: float, cutoff_hz: float) -> FloatArray:
-    sos = scipy.signal.butter(
-        _ANTI_ALIAS_ORDER, cutoff_hz, btype="lowpass", fs=sample_rate_hz, output="sos"
+def _anti_alias_taps(sample_rate_hz: float, q: int, top_hz: float) -> FloatArray:
+    """Kaiser lowpass taps (odd count): passband to ``top_hz``, ``_ANTI_ALIAS_DB`` down from
+    the first frequency that aliases into it after keeping one sample in ``q``."""
+    stop_hz = sample_rate_hz / q - top_hz
+    count, beta = scipy.signal.kaiserord(
+        _ANTI_ALIAS_DB, (stop_hz - top_hz) / (0.5 * sample_rate_hz)
     )
-    sos = np.asarray(sos, dtype=np.float64)
-    sos.flags.writeable = False
-    return sos
+    taps = scipy.signal.firwin(
+        count | 1, 0.5 * (top_hz + stop_hz), window=("kaiser", beta), fs=sample_rate_hz
+    )
+    taps = np.asarray(taps, dtype=np.float64)
+    taps.flags.writeable = False
+    return taps
 
 
 def decimate_for_band(
@@ -172,9 +181,10 @@ def decimate_for_band(
     """Decimate by the largest integer ``q`` keeping the rate ≥ ``oversample`` (default 4) ×
     ``max_frequency_hz``.
 
-    Returns ``(samples, new_rate_hz, q)``; ``q = 1`` returns a copy. Zero-phase 8th-order
-    Butterworth anti-alias, cut-off ``sqrt(f_max (rate/q − f_max))`` (the first frequency that
-    aliases into ``[0, f_max]`` is ``rate/q − f_max``). Input must be free of NaN.
+    Returns ``(samples, new_rate_hz, q)``; ``q = 1`` returns a copy. Output sample ``i`` is
+    the anti-aliased input at sample ``i q`` (module doc: a zero-phase Kaiser FIR, 90 dB
+    from ``rate/q − f_max``, the first frequency that aliases into ``[0, f_max]``). Input must
+    be free of NaN.
     """
     rate = _check_rate(sample_rate_hz)
     top = float(max_frequency_hz)
@@ -184,10 +194,16 @@ def decimate_for_band(
     q = int(rate // (oversample * top))
     if q < 2 or x.shape[0] < 4 * q:
         return np.array(x, copy=True), rate, 1
-    new_rate = rate / q
-    cutoff = float(np.sqrt(top * (new_rate - top)))
-    smoothed = zero_phase_filter(_anti_alias_sos(rate, round(cutoff, 6)), x)
-    return np.ascontiguousarray(smoothed[::q]), new_rate, q
+    taps = _anti_alias_taps(rate, q, round(top, 6))
+    delay = (taps.size - 1) // 2
+    # Enough extra lead that the centre of kept output i (input sample i q) falls on upfirdn's
+    # grid of every q-th full-rate output.
+    lead = delay + (-2 * delay) % q
+    widths = ((lead, delay),) + ((0, 0),) * (x.ndim - 1)
+    padded = np.pad(x, widths, mode="reflect", reflect_type="odd")
+    kept = scipy.signal.upfirdn(taps, padded, down=q, axis=0)
+    first = (lead + delay) // q
+    return np.ascontiguousarray(kept[first : first + -(-x.shape[0] // q)]), rate / q, q
 
 
 def design_grid_hz(frequency_hz: float) -> float:
