@@ -146,6 +146,33 @@ def test_decimation_keeps_the_band_and_rejects_aliases() -> None:
     assert one == 1 and same_rate == 1000.0 and np.array_equal(same, x)
 
 
+def test_decimated_sample_i_is_the_input_at_i_q() -> None:
+    # The order tracking reads the telemetry's speed at every q-th sample: the FIR's delay
+    # must be taken out exactly, with no phase lag in the band.
+    rate = 10000.0
+    t = np.arange(200_000) / rate
+    band = np.stack([np.sin(2 * np.pi * 37.3 * t), np.cos(2 * np.pi * 210.0 * t + 0.4)], axis=1)
+    alias = 3.0 * np.sin(2 * np.pi * (10000.0 / 7 - 100.0) * t)  # lands on 100 Hz after q = 7
+    y, new_rate, q = decimate_for_band(band + alias[:, None], rate, 336.0)
+    assert q == 7 and new_rate == pytest.approx(rate / 7) and y.shape == band[::7].shape
+    interior = slice(20, -20)
+    assert np.abs(y - band[::7])[interior].max() < 3e-4  # 3e-5 ripple + 3.0 x 90 dB
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(8, 3000), st.integers(2, 30))
+def test_decimation_keeps_every_qth_sample_of_any_length(n: int, q: int) -> None:
+    rate = 4.0 * 50.0 * q  # q = rate // (4 · 50 Hz)
+    x = np.cos(2 * np.pi * 5.0 * np.arange(n) / rate)
+    y, _, got = decimate_for_band(x, rate, 50.0)
+    if n < 4 * q:
+        assert got == 1 and np.array_equal(y, x)
+        return
+    assert got == q and y.shape == x[::q].shape and np.all(np.isfinite(y))
+    inner = slice(min(3, y.size // 3), y.size - min(3, y.size // 3))
+    assert np.abs(y - x[::q])[inner].max() < 0.05
+
+
 @settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.floats(0.01, 1e5))
 def test_design_grid_rounds_up_by_at_most_a_hundredth_decade(f: float) -> None:
