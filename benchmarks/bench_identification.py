@@ -60,6 +60,8 @@ try:  # the benchmark extra
     from pyoma2.functions import fdd as pyoma_fdd
 
     logging.getLogger("pyoma2").setLevel(logging.WARNING)
+    # FDD_mpe wraps its two-peak loop in a tqdm bar: a line of output per window.
+    pyoma_fdd.tqdm = lambda items, *args, **kwargs: items
 except ImportError:  # pragma: no cover - reported in the output
     pyoma_fdd = None
 
