@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -30,3 +31,30 @@ def test_too_few_bins_keeps_the_peak() -> None:
     f = np.arange(0.5, 1.75, 0.25)  # five bins: nothing to fit
     fit = fit_resonance(f, np.ones_like(f) + (f == 1.0), 1.0, 1.0)
     assert not fit.converged and fit.frequency_hz == 1.0
+
+
+def test_a_parameter_held_on_its_bound_does_not_stall_the_others(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A floor guessed 20x too high is held on its bound (e⁻² of the guess, where the descent
+    pushes it down) while f₀, ζ and the amplitude converge: ≤ 16 model evaluations (clipping
+    the whole step instead zigzagged for 29–33, the iteration limit, on these windows)."""
+    from augerviz.signals import resonance
+
+    model = resonance._model
+    calls: list[int] = []
+
+    def counted(f: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        calls.append(1)
+        return model(f, p)
+
+    monkeypatch.setattr(resonance, "_model", counted)
+    f = np.arange(0.0, 200.0, 0.25)
+    true = resonance_psd(f, 101.3, 0.015, (2 * 0.015) ** 2 * 50, 1.0)
+    for seed in range(20):
+        noisy = true * np.random.default_rng(seed).chisquare(18, f.size) / 18
+        calls.clear()
+        fit = fit_resonance(f, noisy, 101.25, 20.0)
+        assert fit.converged
+        assert len(calls) <= 16
+        assert abs(fit.frequency_hz - 101.3) < 0.4
