@@ -38,6 +38,7 @@ def _window(
     harmonic_gain: float = 3.0,
     seed: int = 0,
     channels: int = 2,
+    orders: int = 10,
 ) -> tuple[np.ndarray, Telemetry]:
     """20 s of ``channels`` LDV channels: resonances ``(f, ζ, RMS gain)``, gear-mesh harmonics
     (Eq. 10) at the true speed (``rpm`` may be a function of time: a wander), 2 % noise; the
@@ -49,7 +50,7 @@ def _window(
     for f, zeta, gain in modes:
         x += gain * _resonance(rng, n, f, zeta)[:, None] * rng.uniform(0.7, 1.3, channels)
     speed = rpm(t) if callable(rpm) else np.full(n, float(rpm))
-    k = 10
+    k = orders
     mesh = gear_mesh_signal(
         t,
         speed,
@@ -135,6 +136,24 @@ def test_class3_mode_next_to_a_harmonic() -> None:
     paper, oma = _both(x, tel)
     assert not _hit(paper, truth, tol_hz=0.5)
     assert abs(oma.f1_hz - truth[0]) < 0.5 and abs(oma.f2_hz - truth[1]) < 1.5
+
+
+def test_a_low_mode_on_a_harmonic_of_a_dense_comb_is_kept() -> None:
+    """0.59 rpm: the mesh harmonics 0.88 Hz apart (3.6 bins) and a 10.56 Hz mode on the 12th.
+    The fit, blind to the bins beside every harmonic, calls it narrower than the resolution;
+    that verdict is no evidence of a line there, and the mode stays a candidate (it was
+    dropped: f1 became the 31 Hz mode)."""
+    truth = (10.56, 31.17)  # 3.75 m auger 0.75 m deep, nominal at κD × 1
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
+        length_m=3.75,
+        depth_m=0.75,
+        rpm=truth[0] / 12 * 60 / 90,
+        seed=3,
+        orders=64,
+    )
+    _, oma = _both(x, tel)
+    assert _hit(oma, truth)
 
 
 def test_class4_one_resonance_is_not_two_peaks() -> None:

@@ -30,7 +30,9 @@ window:
    must pay for).
 6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`):
    sub-bin frequency, damping ratio, standard error; a chosen peak narrower than the
-   resolution is a line (a sideband, pickup), dropped, and the pair chosen again.
+   resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless it
+   sits on a harmonic of a comb under 5 bins apart, where the fit, blind beside every
+   harmonic, cannot tell (the detected peak then stands).
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
@@ -89,6 +91,8 @@ _MIN_SEPARATION_HZ = 1.0
 _NOTCH_EVIDENCE_HZ = 1.5
 _LINE_WIDTH_BINS = 1.2
 _LINE_ZETA = 0.005
+#: Harmonics closer than this many bins leave a resonance fit blind around each of them.
+_DENSE_COMB_BINS = 5.0
 _SMOOTH_REL = 0.01
 _MERGE_REL = 0.015
 _EXPLAIN_WEIGHT = 0.5
@@ -208,7 +212,9 @@ def _fit(
     )
     width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
     if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
-        return None  # narrower than the analysis resolves: a line (a sideband, pickup)
+        if not _blind_on_harmonic(peak.frequency_hz, harmonics_hz, df):
+            return None  # narrower than the analysis resolves: a line (a sideband, pickup)
+        return dataclasses.replace(peak, damping_ratio=fit.damping_ratio)
     if (
         not fit.converged
         or abs(fit.frequency_hz - peak.frequency_hz) > _MERGE_REL * (peak.frequency_hz) + 2.0 * df
@@ -217,6 +223,16 @@ def _fit(
         return dataclasses.replace(peak, damping_ratio=fit.damping_ratio)
     # The evidence is the detected peak over the local floor, not the fit's own floor.
     return dataclasses.replace(fit, snr=peak.snr)
+
+
+def _blind_on_harmonic(frequency_hz: float, harmonics_hz: FloatArray, df: float) -> bool:
+    """A peak on a subtracted harmonic of a comb denser than ``_DENSE_COMB_BINS``: the fit
+    leaves out the bins beside every harmonic (most of them, in such a comb), so its
+    "narrower than the resolution" is no evidence of a line there. At 0.5–0.7 rpm the low
+    mode of a long auger sits on one harmonic or another, and was dropped as a line."""
+    if harmonics_hz.size < 2 or float(harmonics_hz[1] - harmonics_hz[0]) >= _DENSE_COMB_BINS * df:
+        return False
+    return bool(np.abs(harmonics_hz - frequency_hz).min() < 1.01 * df)
 
 
 def _choose(
