@@ -155,7 +155,7 @@ def zero_phase_filter(sos: FloatArray, x: FloatArray) -> FloatArray:
     return scipy.signal.sosfiltfilt(np.array(sos, copy=True), x, axis=0, padlen=padlen)
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=64)  # ~30–300 taps each; a band top of 0.1 Hz at 10 kHz: 285,000
 def _anti_alias_taps(sample_rate_hz: float, q: int, top_hz: float) -> FloatArray:
     """Kaiser lowpass taps (odd count): passband to ``top_hz``, ``_ANTI_ALIAS_DB`` down from
     the first frequency that aliases into it after keeping one sample in ``q``."""
