@@ -10,7 +10,8 @@ position can see (:func:`augerviz.models.modes.observed_modes`) — and the peak
 paper's 30 % / nearest-harmonic rule (:mod:`augerviz.signals.peaks`). In the search ranges the
 *first* pair of peaks above the 30 % threshold is taken (``selection="first"``), matching
 the models' definition of the observed modes: on a long, deeply embedded auger the third mode
-can be stronger at the sensor than the second. That is ``method="paper"``, kept bit for bit.
+can be stronger at the sensor than the second. That is ``method="paper"``, its rules kept
+as they were (the anti-alias decimation before the notches is the one both methods share).
 
 The default, ``method="oma"`` (:mod:`augerviz.signals.identification`), subtracts the harmonics
 instead of notching them, combines the channels through their cross-spectral matrix, fits a
@@ -141,7 +142,7 @@ def analyse_window(
     """Harmonic filter, spectrum and peak picking of one window (Sec. III.D.1–2).
 
     ``method``: ``"oma"`` (default, module doc) or ``"paper"`` (the paper's filter and 30 %
-    rule, bit for bit). ``previous``: the previous window's analysis, a prior for ``"oma"``
+    rule, unchanged). ``previous``: the previous window's analysis, a prior for ``"oma"``
     (ignored by ``"paper"``).
 
     ``track_rpm``: notch each run of nearly constant rotation speed inside the window with its
