@@ -61,7 +61,6 @@ def rpm_per_sample(
     # Sample i is at start + i / rate; row j holds from the first sample at or after it. The
     # rows are few and the samples many (200,000 in a 10 kHz window): find the row
     # boundaries among the samples, not every sample among the rows.
-    bounds = [_first_sample_at(float(tr), start_time_s, sample_rate_hz, n) for tr in t_rows]
     if interpolate:
         # Only rows up to the window's last sample: a live follower has not read the next
         # one yet, and the window must be analysed the same live and afterwards.
@@ -70,10 +69,11 @@ def rpm_per_sample(
         out = np.full(n, fallback_rpm)
         if upto == 0:
             return out
-        first = bounds[0]
+        first = _first_sample_at(float(t_rows[0]), start_time_s, sample_rate_hz, n)
         t = start_time_s + np.arange(first, n) / sample_rate_hz
         out[first:] = np.interp(t, t_rows[:upto], rpm[:upto])
         return out
+    bounds = [_first_sample_at(float(tr), start_time_s, sample_rate_hz, n) for tr in t_rows]
     lengths = np.diff(np.array([0, *bounds, n]))
     return np.repeat(np.concatenate([[fallback_rpm], rpm]), lengths)
 
