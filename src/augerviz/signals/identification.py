@@ -91,6 +91,8 @@ _MIN_SEPARATION_HZ = 1.0
 _NOTCH_EVIDENCE_HZ = 1.5
 _LINE_WIDTH_BINS = 1.2
 _LINE_ZETA = 0.005
+#: The resonance fit leaves out the bins within this many bins of a subtracted harmonic.
+_EXCLUDE_BINS = 1.01
 #: Harmonics closer than this many bins leave a resonance fit blind around each of them.
 _DENSE_COMB_BINS = 5.0
 _SMOOTH_REL = 0.01
@@ -208,7 +210,7 @@ def _fit(
         peak.frequency_hz,
         peak.floor,
         exclude_hz=harmonics_hz,
-        exclude_width_hz=1.01 * df,
+        exclude_width_hz=_EXCLUDE_BINS * df,
     )
     width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
     if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
@@ -232,7 +234,7 @@ def _blind_on_harmonic(frequency_hz: float, harmonics_hz: FloatArray, df: float)
     mode of a long auger sits on one harmonic or another, and was dropped as a line."""
     if harmonics_hz.size < 2 or float(harmonics_hz[1] - harmonics_hz[0]) >= _DENSE_COMB_BINS * df:
         return False
-    return bool(np.abs(harmonics_hz - frequency_hz).min() < 1.01 * df)
+    return bool(np.abs(harmonics_hz - frequency_hz).min() < _EXCLUDE_BINS * df)
 
 
 def _choose(
