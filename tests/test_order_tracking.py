@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from augerviz.errors import InputError
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.order_tracking import mesh_phase_rad, subtract_orders
+from augerviz.signals.rotation import rpm_per_sample
 
 RATE = 1200.0
 
@@ -48,6 +49,30 @@ def test_a_wandering_speed_is_tracked() -> None:
     tracked = subtract_orders(x + noise, RATE, 20.1, 90, 400.0)
     assert np.std(tracked.samples[:, 0] - noise) < 0.2 * np.std(fixed.samples[:, 0] - noise)
     assert tracked.phase_correction_rad > 1.0
+
+
+@pytest.mark.parametrize(("rpm", "seed"), [(10.0, 4), (25.0, 0)])
+def test_a_random_walk_of_the_speed_is_followed(rpm: float, seed: int) -> None:
+    """A speed wandering as a sinusoid plus a random walk of 0.1 s steps (the independent
+    spectral model's) and read once a second: the residual is within 5x the noise (half-second
+    knots alone left 6-14x: the walk bends the phase faster than they follow)."""
+    rng = np.random.default_rng(seed)
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    walk = np.interp(t, np.arange(0, 20.1, 0.1), np.cumsum(rng.normal(0.0, 0.008, 201)))
+    true_rpm = rpm + 0.4 * np.sin(2 * np.pi * t / 7.0 + 1.0) + 0.3 * np.clip(walk, -0.4, 0.4)
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    top = 0.45 * RATE
+    levels = np.arange(1, min(40, int(top / (1.5 * true_rpm.max()))) + 1) ** -0.6
+    x = sum(lv * np.cos(k * phase + rng.uniform(0, 6)) for k, lv in enumerate(levels, 1))
+    noise = 0.01 * rng.standard_normal(n)
+    rows = np.arange(-2.0, 22.0, 1.0)
+    row_rpm = np.interp(rows, t, true_rpm)
+    held = rpm_per_sample(rows, row_rpm, 0.0, n, RATE)
+    between = rpm_per_sample(rows, row_rpm, 0.0, n, RATE, interpolate=True)
+    track = subtract_orders(x + noise, RATE, held, 90, top, alternative_rpm=between)
+    inner = slice(round(RATE), -round(RATE))
+    assert np.std(track.samples[inner, 0] - noise[inner]) < 5.0 * np.std(noise)
 
 
 def test_a_mode_next_to_a_harmonic_survives() -> None:

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "HarmonicFit",
+    "captured_by_order",
     "captured_power",
     "fit_harmonics",
     "mesh_carriers",
@@ -111,23 +112,38 @@ class HarmonicFit:
         # Sᴴ E is the conjugate of the synthesis conj(E)ᵀ S, laid out along time: a third
         # cheaper than the (n, ·) product, and Re(conj(z) m) = Re(z conj(m)) needs no conj
         # of it.
-        zt = (np.conj(stacked).T @ self.carriers).reshape(3, len(blocks) * c, -1)
-        m = self.modulators  # its middle column is 1 (:func:`modulators`)
-        total = zt[1].real + (zt[0] * np.conj(m[:, 0]) + zt[2] * np.conj(m[:, 2])).real
+        m = self.modulators
+        zt = (np.conj(stacked).T @ self.carriers).reshape(m.shape[1], len(blocks) * c, -1)
+        if m.shape[1] == 1:  # the carriers alone (``fit_harmonics(modulated=False)``)
+            total = zt[0].real
+        else:  # the middle modulator is 1 (:func:`modulators`)
+            total = zt[1].real + (zt[0] * np.conj(m[:, 0]) + zt[2] * np.conj(m[:, 2])).real
         fitted = np.ascontiguousarray(total[:c].T, dtype=np.float64)
         slope = np.ascontiguousarray(total[c:].T, dtype=np.float64) if derivative else None
         return fitted, slope
 
 
 def fit_harmonics(
-    x: FloatArray, phase: FloatArray, carriers: ComplexArray, gear_teeth: int
+    x: FloatArray,
+    phase: FloatArray,
+    carriers: ComplexArray,
+    gear_teeth: int,
+    *,
+    modulated: bool = True,
 ) -> HarmonicFit:
     """Least-squares amplitudes of the ``carriers`` of ``φ`` and of their slow modulations
-    (module doc)."""
+    (module doc); ``modulated=False``: of the carriers alone, one constant amplitude an order
+    (the model a phase is refined on: a slow phase error ``δ(t)`` is, to first order, the
+    amplitude drift ``i n δ(t)`` of every order, which the modulations would absorb)."""
     count = carriers.shape[0]
     weight = taper(x.shape[0])
-    mods = modulators(phase, gear_teeth)
     wx = (weight[:, None] * x).astype(np.complex64)
+    total = float(weight.sum())
+    if not modulated:
+        proj = (carriers @ wx).astype(np.complex128)
+        ones = np.ones((x.shape[0], 1), np.complex64)
+        return HarmonicFit(proj[:, None, :] * (2.0 / total), carriers, ones)
+    mods = modulators(phase, gear_teeth)
     low = np.conj(mods[:, [0]]).astype(np.complex64)
     high = np.conj(mods[:, [2]]).astype(np.complex64)
     # Demodulate by each modulator first: one product with the carriers serves all three.
@@ -135,7 +151,6 @@ def fit_harmonics(
     proj = proj.reshape(count, 3, x.shape[1]).astype(np.complex128)
     # Gram of one order's three regressors, the same for every order (the orders are
     # orthogonal under the taper): G_{jj'} = Σ w m̄_j m_j' / Σ w.
-    total = float(weight.sum())
     # complex64, as the projection: a 3 × 3 product over the window, 10⁻⁷ relative.
     weighted = mods * weight.astype(np.float32)[:, None]
     gram = (np.conj(weighted).T @ mods).astype(np.complex128) / total
@@ -148,5 +163,10 @@ def captured_power(x: FloatArray, carriers: ComplexArray) -> float:
     """Power the carriers of a phase capture: the better the phase, the more. Under
     the taper, as the fit: untapered, a slightly wrong phase can capture more through the
     leakage between orders over a partial mesh period."""
+    return float(np.sum(captured_by_order(x, carriers)))
+
+
+def captured_by_order(x: FloatArray, carriers: ComplexArray) -> FloatArray:
+    """:func:`captured_power` order by order, ``(count,)``."""
     proj = carriers @ (taper(x.shape[0])[:, None] * x).astype(np.complex64)
-    return float(np.sum(np.abs(proj) ** 2))
+    return np.asarray(np.sum(np.abs(proj) ** 2, axis=1), dtype=np.float64)

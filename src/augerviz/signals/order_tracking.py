@@ -16,12 +16,18 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    ``z_n(t) = x(t) e^{−i n φ(t)}``, averaged over ``k/f_mesh`` ≥ 1 s (a boxcar whose nulls
    fall on the other harmonics), its unwrapped phase ``n δφ(t)`` pooled with weights
    ``n² |z_n|²`` over orders ≤ 1, 3, 8 (coarse: it tolerates a large speed error); then
-   Gauss–Newton on the whole harmonic model, ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
-   cubic spline on 0.5 s knots and a curvature penalty, over orders ≤ 8 and ≤ 32 (fine: a
-   held telemetry row bends the phase at every row). A refined phase is kept only if its
-   carriers capture more of the (tapered) signal than the best so far, so a strong mode next
-   to a harmonic does not turn into phase noise; knots of 0.5 s cannot follow the beat of a
-   mode more than a hertz from a harmonic.
+   Gauss–Newton on the carriers ``h(φ) = Re Σ a_n e^{i n φ}`` (constant amplitudes: the
+   slow modulations of step 3 would absorb a slow phase error, ``n δ(t)`` being an amplitude
+   drift of every order, and the step then leaves it: 0.015 rad after four steps on a
+   wandering 10 rpm window, 0.0005 rad on the carriers alone),
+   ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a cubic spline on 0.5 s knots and a
+   curvature penalty, over orders ≤ 8 and ≤ 32 (fine: a held telemetry row bends the phase
+   at every row). A refined phase is kept only if its carriers capture more of the (tapered)
+   signal than the best so far, so a strong mode next to a harmonic does not turn into phase
+   noise; knots of 0.5 s cannot follow the beat of a mode more than a hertz from a harmonic.
+   Last, one pass on 0.25 s knots (a random walk of the speed bends the phase faster),
+   kept only if *most* orders capture more: knots this fine can follow a mode's beat, which
+   raises the captured power of its own order and puts phase noise on the others.
 3. Amplitudes by least squares on the carriers ``e^{i n φ(t)}`` and their slow modulations,
    per channel: the shaft-rate sidebands ``e^{i(nφ ± φ/Q)}`` (a gear's amplitude modulation
    once per turn) when the window holds two shaft turns, else a linear and a quadratic
@@ -46,7 +52,13 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
-from augerviz.signals.mesh_harmonics import captured_power, fit_harmonics, mesh_carriers, phasor
+from augerviz.signals.mesh_harmonics import (
+    captured_by_order,
+    captured_power,
+    fit_harmonics,
+    mesh_carriers,
+    phasor,
+)
 from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
 
 __all__ = [
@@ -74,8 +86,11 @@ _NEWTON_ORDERS = (8, 32)
 _REF_OVERSAMPLE = 3.0
 #: Orders whose captured power judges a phase (the low orders carry most of it).
 _CHECK_ORDERS = 12
-#: Knot spacing of the Gauss–Newton phase correction (s).
+#: Knot spacing of the Gauss–Newton phase correction (s), and of its last, finer pass.
 _KNOT_S = 0.5
+_FINE_KNOT_S = 0.25
+#: Orders under this fraction of the strongest order's captured power do not vote on a step.
+_VOTER_LEVEL = 1e-3
 #: Curvature penalty of the correction, relative to the mean normal-matrix diagonal.
 _SMOOTHNESS = 0.05
 #: The boxcar is evaluated this many times per its length (unwrapping needs < π a step).
@@ -189,16 +204,18 @@ def _gauss_newton(
     carriers: ComplexArray,
     gear_teeth: int,
     rate: float,
+    *,
+    knot_s: float = _KNOT_S,
 ) -> FloatArray:
     """One Gauss–Newton step on the phase: ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
     cubic spline on knots every ``_KNOT_S`` and a curvature penalty (step 2): smooth enough
     not to follow the beat of a mode a hertz from a harmonic, fine enough for a wander of a
     few seconds' period."""
-    fit = fit_harmonics(x, phase, carriers, gear_teeth)
+    fit = fit_harmonics(x, phase, carriers, gear_teeth, modulated=False)
     fitted, slope = fit.synthesize(derivative=True)
     assert slope is not None
     n = x.shape[0]
-    knot = max(2, round(_KNOT_S * rate))
+    knot = max(2, round(knot_s * rate))
     intervals = math.ceil(n / knot)
     m = intervals + 3
     pieces = _cubic_bspline(knot)
@@ -280,7 +297,28 @@ def _refined_phase(
         phase = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, rate)
         if (power := captured(phase)) > best_power:
             best, best_power = phase, power
+    # Last, the same on knots a quarter of a second apart, orders ≤ 32: a random walk of
+    # the speed bends the phase faster than half-second knots follow (the residual of a
+    # wandering mesh's harmonics fell from 12 to 5 dB over the noise, median of 60 windows).
+    # Knots this fine can also follow the beat of a mode a hertz from a harmonic, which
+    # captures *more* power at that order: the step is kept only if most orders capture more.
+    limit = min(count, max(_NEWTON_ORDERS))
+    fine = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, rate, knot_s=_FINE_KNOT_S)
+    if _most_orders_gain(ref, carriers_of(best, limit), carriers_of(fine, limit)):
+        best = fine
     return start, best
+
+
+def _most_orders_gain(x: FloatArray, before: ComplexArray, after: ComplexArray) -> bool:
+    """Whether more than half of the orders capture more of ``x`` with the carriers ``after``
+    than ``before`` (:func:`~augerviz.signals.mesh_harmonics.captured_by_order`):
+    a better speed raises most orders; a phase bent by one mode's beat raises that order and
+    puts phase noise on the others. Orders ``_VOTER_LEVEL`` under the strongest do not vote."""
+    was = captured_by_order(x, before)
+    gain = captured_by_order(x, after) - was
+    # An order 30 dB under the strongest is noise at the laser: its vote is a coin.
+    voters = was >= _VOTER_LEVEL * float(was.max())
+    return bool(np.mean(gain[voters] > 0) > 0.5)
 
 
 def subtract_orders(
