@@ -208,7 +208,7 @@ def _gauss_newton(
     knot_s: float = _KNOT_S,
 ) -> FloatArray:
     """One Gauss–Newton step on the phase: ``x − h(φ + δ) ≈ r − h′(φ) δ`` with ``δ(t)`` a
-    cubic spline on knots every ``_KNOT_S`` and a curvature penalty (step 2): smooth enough
+    cubic spline on knots every ``knot_s`` and a curvature penalty (step 2): smooth enough
     not to follow the beat of a mode a hertz from a harmonic, fine enough for a wander of a
     few seconds' period."""
     fit = fit_harmonics(x, phase, carriers, gear_teeth, modulated=False)
