@@ -190,16 +190,14 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         _choose(page, R["recording"], JAM)
         page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
         _set_number(page, R["speed"], 100)
+        # Growth is counted from before Play: at 100x the 4-minute recording can end within
+        # the seconds a software-WebGL page takes to show an update, so "more than the
+        # count read a moment ago" could wait for an event that never comes.
+        before = _received(page)
         page.get_by_role("button", name=R["play"]).click(force=True)
         page.wait_for_function(
-            "() => { const m = /Diagnostics received: (\\d+)/"
-            ".exec(document.body.innerText); return m && +m[1] >= 40; }",
-            timeout=30_000,
-        )
-        first = _received(page)
-        page.wait_for_function(
             f"() => {{ const m = /Diagnostics received: (\\d+)/"
-            f".exec(document.body.innerText); return m && +m[1] > {first}; }}",
+            f".exec(document.body.innerText); return m && +m[1] >= {before + 40}; }}",
             timeout=30_000,
         )
         replay = session.driver
