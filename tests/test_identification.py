@@ -342,3 +342,23 @@ def test_weak_peaks_at_the_nominal_pair_do_not_outweigh_a_fault() -> None:
     )
     _, oma = _both(x, tel)
     assert _hit(oma, truth), (oma.f1_hz, oma.f2_hz, truth)
+
+
+def test_a_strong_unseen_low_mode_does_not_outbid_the_pair_by_its_snr() -> None:
+    """A 3.75 m auger 6 cm deep (hard material, the independent model, seed 5472): its lowest
+    mode, 7.9 Hz, sits at 0.29 of the best-seen mode's amplitude at the laser (under the 0.3
+    that defines "seen"), yet 33 dB over the floor on a displacement-like spectrum. Its SNR
+    alone outbid the true pair: (7.9, 23.9) was returned for (23.9, 46.6). Past 25 dB, more
+    SNR says nothing about which slot a peak fills."""
+    w = random_window(np.random.default_rng(5472))
+    a = analyse_window(
+        w.samples,
+        w.sample_rate_hz,
+        0.0,
+        w.telemetry,
+        channel_names=w.channel_names,
+        sensor_position_m=w.sensor_position_m,
+        gear_teeth=w.gear_teeth,
+    )
+    assert any(abs(r.frequency_hz - 7.9) < 0.5 and r.snr > 1000 for r in a.modal.candidates)
+    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
