@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.signal
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -141,3 +142,39 @@ def test_the_telemetry_reading_the_gearbox_followed_is_chosen() -> None:
     chosen = subtract_orders(x, RATE, held, 90, 0.45 * RATE, refine=True, alternative_rpm=between)
     plain = subtract_orders(x, RATE, held, 90, 0.45 * RATE, refine=False)
     assert np.std(chosen.samples[:, 0]) < 0.1 * np.std(plain.samples[:, 0])
+
+
+@pytest.mark.xfail(strict=True, reason="known gap (session 10 note): a strong mode beside order 1")
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_strong_mode_beside_the_first_harmonic_does_not_pull_the_phase(seed: int) -> None:
+    """The independent model's seed 5106: a 1 m auger's first mode 0.7 Hz above the first
+    mesh harmonic (22.8 rpm, wandering), four times the mesh's amplitude there. Demodulating
+    order 1 follows the mode's beat too; passed on to the orders ≤ 3 pass, the phase went
+    0.34 → 0.56 rad off, Gauss–Newton could not recover it, and the 2nd, 4th and 5th
+    harmonics stayed in the spectrum as its strongest peaks (SNR ≈ 6,000). Here the phase
+    ends 0.07 / 0.31 / 9.0 rad off (seeds 0 / 1 / 2); without the mode, ≤ 0.01 rad. Keeping
+    each demodulation pass only if it captures more power made it worse (2.7 rad on seed 0:
+    locked onto the mode, its power counted as the harmonic's). The likely cure is weighting
+    each order by the inverse of the broadband power around it (a whitened, generalised
+    least squares), which the pooled weights ``n² |z_n|²`` and the Gauss–Newton sums lack."""
+    rng = np.random.default_rng(seed)
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    walk = np.interp(t, np.arange(0, 20.1, 0.1), np.cumsum(rng.normal(0.0, 0.008, 201)))
+    true_rpm = 22.8 + 0.4 * np.sin(2 * np.pi * t / 7.0 + 1.0) + 0.3 * np.clip(walk, -0.4, 0.4)
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    levels = np.arange(1, 11) ** -0.6
+    x = sum(lv * np.cos(k * phase + rng.uniform(0, 6)) for k, lv in enumerate(levels, 1))
+    wn, zeta = 2 * np.pi * (22.8 * 1.5 + 0.7), 0.015
+    r = np.exp(-zeta * wn / RATE)
+    a1, a2 = -2 * r * np.cos(wn * np.sqrt(1 - zeta**2) / RATE), r * r
+    mode = scipy.signal.lfilter([1.0], [1.0, a1, a2], rng.standard_normal(n))
+    x = x + 3.0 * mode / np.std(mode) + 0.01 * rng.standard_normal(n)
+    rows = np.arange(-2.0, 22.0, 1.0)
+    row_rpm = np.interp(rows, t, true_rpm)
+    held = rpm_per_sample(rows, row_rpm, 0.0, n, RATE)
+    between = rpm_per_sample(rows, row_rpm, 0.0, n, RATE, interpolate=True)
+    track = subtract_orders(x, RATE, held, 90, 0.45 * RATE, alternative_rpm=between)
+    error = track.mesh_phase_rad - phase
+    inner = slice(round(RATE), -round(RATE))
+    assert np.std(error[inner]) < 0.05
