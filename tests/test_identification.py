@@ -14,7 +14,7 @@ from augerviz.errors import InputError
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
-from augerviz.simulation.spectral_models import random_window
+from augerviz.simulation.spectral_models import IndependentWindow, random_window
 
 RATE = 2000.0
 DURATION_S = 20.0
@@ -82,6 +82,20 @@ def _both(x: np.ndarray, tel: Telemetry) -> tuple[WindowAnalysis, WindowAnalysis
         for m in ("paper", "oma")
     ]
     return run[0], run[1]
+
+
+def _analyse(w: IndependentWindow, method: str = "oma") -> WindowAnalysis:
+    """A window of the independent spectral model, analysed as a recording would be."""
+    return analyse_window(
+        w.samples,
+        w.sample_rate_hz,
+        0.0,
+        w.telemetry,
+        channel_names=w.channel_names,
+        sensor_position_m=w.sensor_position_m,
+        gear_teeth=w.gear_teeth,
+        method=method,
+    )
 
 
 def _hit(a: WindowAnalysis, truth: tuple[float, float], tol_hz: float = 1.5) -> bool:
@@ -231,15 +245,7 @@ def test_windows_of_the_second_spectral_model(seed: int) -> None:
     far from any harmonic."""
     rng = np.random.default_rng(1000 + seed)
     w = random_window(rng, near_harmonic=False)
-    a = analyse_window(
-        w.samples,
-        w.sample_rate_hz,
-        0.0,
-        w.telemetry,
-        channel_names=w.channel_names,
-        sensor_position_m=w.sensor_position_m,
-        gear_teeth=w.gear_teeth,
-    )
+    a = _analyse(w)
     f = np.array([a.f1_hz, a.f2_hz])
     assert not (np.all(np.isfinite(f)) and f[0] >= f[1])
     assert a.method == "oma" and len(a.uncertainty_hz) == 2
@@ -255,15 +261,7 @@ def test_second_spectral_model_accuracy() -> None:
         truth = np.array(w.f_true_hz)
         tol = np.maximum(1.5, np.where(truth > 75.0, 0.02 * truth, 0.0))
         for method in hits:
-            a = analyse_window(
-                w.samples,
-                w.sample_rate_hz,
-                0.0,
-                w.telemetry,
-                channel_names=w.channel_names,
-                sensor_position_m=w.sensor_position_m,
-                method=method,
-            )
+            a = _analyse(w, method)
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
     assert hits["oma"] >= hits["paper"] + 8
     assert hits["oma"] >= 13  # 14 of 16 measured; 9 with session 3's picker
@@ -351,14 +349,6 @@ def test_a_strong_unseen_low_mode_does_not_outbid_the_pair_by_its_snr() -> None:
     alone outbid the true pair: (7.9, 23.9) was returned for (23.9, 46.6). Past 25 dB, more
     SNR says nothing about which slot a peak fills."""
     w = random_window(np.random.default_rng(5472))
-    a = analyse_window(
-        w.samples,
-        w.sample_rate_hz,
-        0.0,
-        w.telemetry,
-        channel_names=w.channel_names,
-        sensor_position_m=w.sensor_position_m,
-        gear_teeth=w.gear_teeth,
-    )
+    a = _analyse(w)
     assert any(abs(r.frequency_hz - 7.9) < 0.5 and r.snr > 1000 for r in a.modal.candidates)
     assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
