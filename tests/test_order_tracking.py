@@ -154,9 +154,10 @@ def test_a_strong_mode_beside_the_first_harmonic_does_not_pull_the_phase(seed: i
     harmonics stayed in the spectrum as its strongest peaks (SNR ≈ 6,000). Here the phase
     ends 0.07 / 0.31 / 9.0 rad off (seeds 0 / 1 / 2); without the mode, ≤ 0.01 rad. Keeping
     each demodulation pass only if it captures more power made it worse (2.7 rad on seed 0:
-    locked onto the mode, its power counted as the harmonic's). The likely cure is weighting
-    each order by the inverse of the broadband power around it (a whitened, generalised
-    least squares), which the pooled weights ``n² |z_n|²`` and the Gauss–Newton sums lack."""
+    locked onto the mode, its power counted as the harmonic's). Weighting each order by the
+    inverse of the broadband power beside it (a whitened least squares, in the Gauss–Newton
+    sums and the captured-power test) passes this test (≤ 0.004 rad) but lost dev windows
+    under 1 rpm: see the README's session-10 paragraph."""
     rng = np.random.default_rng(seed)
     n = round(20 * RATE)
     t = np.arange(n) / RATE
