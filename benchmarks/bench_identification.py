@@ -2,9 +2,11 @@
 """Frequency identification on randomised windows of both spectral models: the paper's picker,
 a pyOMA2 FDD reference and the default (``oma``), side by side.
 
-Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL] [--seed S]`` (default
-160 per model, 320 windows, seed 2026; pins itself to one core and one BLAS thread; other seeds
-draw other windows, to see the spread of a 320-window figure). Needs the benchmark extra for
+Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL] [--seed S]
+[--methods paper,oma,pyoma2]`` (default 160 per model, 320 windows, seed 2026, all three
+methods; pins itself to one core and one BLAS thread; other seeds draw other windows, to see
+the spread of a 320-window figure; ``500 --seed 3 --methods oma`` a large fresh draw of the
+default alone). Needs the benchmark extra for
 the reference: ``pip install -e ".[bench]"`` (pyOMA2, PyPI ``pyoma-2``); without it the
 reference column is skipped.
 
@@ -270,13 +272,25 @@ def main() -> None:
     parser.add_argument(
         "--repeat", type=int, default=1, help="time each window this many times, keep the least"
     )
+    parser.add_argument(
+        "--methods",
+        default="paper,oma,pyoma2",
+        help="comma-separated subset of paper, oma, pyoma2 (e.g. a large draw of oma alone)",
+    )
     args = parser.parse_args()
+    asked = [m.strip() for m in args.methods.split(",") if m.strip()]
+    unknown = sorted(set(asked) - {"paper", "oma", "pyoma2"})
+    if unknown or not asked:
+        parser.error(f"--methods: unknown {', '.join(unknown) or '(none given)'}")
     per_model = args.per_model
     print(f"machine: {_pin.machine()}, seed {args.seed}")
     rng = np.random.default_rng(args.seed)
-    methods = ["paper", "oma"] + (["pyoma2 FDD"] if pyoma_fdd is not None else [])
-    if pyoma_fdd is None:
-        print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
+    methods = [m for m in ("paper", "oma") if m in asked]
+    if "pyoma2" in asked:
+        if pyoma_fdd is None:
+            print("pyOMA2 not installed (pip install -e '.[bench]'): reference skipped")
+        else:
+            methods.append("pyoma2 FDD")
     rows: list[tuple[str, int, dict[str, bool], dict[str, float], dict[str, bool]]] = []
     marginal: list[bool] = []
     either: list[tuple[bool, dict[str, bool]]] = []  # (on a knife edge, hit by either pair)
