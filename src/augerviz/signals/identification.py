@@ -16,32 +16,32 @@ window:
    and ≥ 4 dB over the local noise floor (a running 30th percentile over ±15 Hz), not a
    fraction of the global maximum — a mode at 5 % of the strongest peak is still a mode.
    Maxima within 1.5 % of a stronger one are its flanks.
-5. The pair ``f1 < f2`` (either may be unseen) maximising ``ln p(f1, f2, the other peaks |
-   depth) + ½ (e₁ + e₂) − 2 Σ max(0, ln 6 − ln SNRᵢ) + ln prior from the previous window``, ``eᵢ
-   = min(ln SNRᵢ, ln 300)`` (a chosen peak under 7.8 dB is as likely one of the window's noise
-   maxima as a mode, and pays for it; one over 25 dB is a mode beyond doubt, and more SNR says
-   nothing about which slot it fills — a long auger's lowest mode, under the observability
-   threshold but 25–35 dB over the floor on a displacement-like spectrum, outbid the true pair
-   by its SNR alone): ``p`` the ranked condition prior
-   (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal with the κD
-   uncertainty first), each of its rows explaining the peaks on *any* of its modes (a buried
-   mode with little amplitude at the laser, which the definition of "seen" leaves out, still
-   shows a small peak) and paying for the strong peaks it leaves unexplained — so the pair is
-   read off the condition that accounts for the whole spectrum; the previous window's modes,
+5. The pair ``f1 < f2`` (either may be unseen) maximising
+   ``ln p(f1, f2, the other peaks | depth) + ½ (e₁ + e₂) − 2 Σ max(0, ln 6 − ln SNRᵢ)
+   + ln prior from the previous window``, with ``eᵢ = min(ln SNRᵢ, ln 300)`` (a chosen peak
+   under 7.8 dB is as likely one of the window's noise maxima as a mode, and pays for it; one
+   over 25 dB is a mode beyond doubt, and more SNR says nothing about which slot it fills — a
+   long auger's lowest mode, under the observability threshold but 25–35 dB over the floor on
+   a displacement-like spectrum, outbid the true pair by its SNR alone): ``p`` the ranked
+   condition prior (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal
+   with the κD uncertainty first), each of its rows explaining the peaks on *any* of its modes
+   (a buried mode with little amplitude at the laser, which the definition of "seen" leaves out,
+   still shows a small peak) and paying for the strong peaks it leaves unexplained — so the pair
+   is read off the condition that accounts for the whole spectrum; the previous window's modes,
    when given, as ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz``
    (frequencies drift slowly; a fault onset is a jump the evidence must pay for).
 6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`): sub-bin
    frequency, damping ratio, standard error. Under an SNR of 20 (13 dB) the frequency is the
    mean of the fitted centre and the detected (smoothed, parabola-refined) maximum: on 1,200 dev
    windows of both spectral models, chosen peaks of SNR 8–12 missed their mode by an RMS 0.58 Hz
-   fitted, 0.58 Hz detected, 0.46 Hz with the mean (our generator; the independent model 0.93 /
-   0.74 / 0.66 Hz), of SNR 12–20 by 0.54 / 0.54 / 0.47 Hz (independent 0.97 / 0.94 / 0.83 Hz),
-   and on the independent model's weak second modes three fits moved 1.2–1.5 % off a correct
-   maximum (a harmonic or residue in the ±4 % span), out of the 2 % tolerance. Over SNR 20 the
-   fit alone is best (RMS 0.26 against 0.38 Hz detected, SNR 20–50). A chosen peak narrower than
-   the resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless it
-   sits on a harmonic of a comb under 5 bins apart, where the fit, blind beside every harmonic,
-   cannot tell (the detected peak then stands).
+   fitted, 0.58 Hz detected, 0.46 Hz with the mean (our generator; the independent model
+   0.93 / 0.74 / 0.66 Hz), of SNR 12–20 by 0.54 / 0.54 / 0.47 Hz (independent 0.97 / 0.94 /
+   0.83 Hz), and on the independent model's weak second modes three fits moved 1.2–1.5 % off
+   a correct maximum (a harmonic or residue in the ±4 % span), out of the 2 % tolerance. Over
+   SNR 20 the fit alone is best (RMS 0.26 against 0.38 Hz detected, SNR 20–50). A chosen peak
+   narrower than the resolution is a line (a sideband, pickup), dropped, and the pair chosen
+   again — unless it sits on a harmonic of a comb under 5 bins apart, where the fit, blind
+   beside every harmonic, cannot tell (the detected peak then stands).
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
