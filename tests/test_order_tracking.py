@@ -10,10 +10,37 @@ from hypothesis import strategies as st
 
 from augerviz.errors import InputError
 from augerviz.signals.harmonics import gear_mesh_signal
-from augerviz.signals.order_tracking import mesh_phase_rad, subtract_orders
+from augerviz.signals.order_tracking import OrderTrack, mesh_phase_rad, subtract_orders
 from augerviz.signals.rotation import rpm_per_sample
 
 RATE = 1200.0
+
+
+def _wandering_mesh(
+    rng: np.random.Generator, rpm: float, n: int, top_hz: float, max_orders: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(true rpm, mesh phase, harmonics)`` of a speed wandering as a sinusoid plus a random
+    walk in 0.1 s steps (the independent spectral model's): up to ``max_orders`` harmonics
+    falling as ``n^-0.6``, none above ``top_hz`` at the fastest speed."""
+    t = np.arange(n) / RATE
+    walk = np.interp(t, np.arange(0, 20.1, 0.1), np.cumsum(rng.normal(0.0, 0.008, 201)))
+    true_rpm = rpm + 0.4 * np.sin(2 * np.pi * t / 7.0 + 1.0) + 0.3 * np.clip(walk, -0.4, 0.4)
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    orders = min(max_orders, int(top_hz / (1.5 * true_rpm.max())))
+    levels = np.arange(1, orders + 1) ** -0.6
+    x = sum(lv * np.cos(k * phase + rng.uniform(0, 6)) for k, lv in enumerate(levels, 1))
+    return true_rpm, phase, np.asarray(x)
+
+
+def _tracked_from_telemetry(x: np.ndarray, true_rpm: np.ndarray, top_hz: float) -> OrderTrack:
+    """``subtract_orders`` given the speed as telemetry reads it: once a second, held and
+    interpolated."""
+    n = x.shape[0]
+    rows = np.arange(-2.0, 22.0, 1.0)
+    row_rpm = np.interp(rows, np.arange(n) / RATE, true_rpm)
+    held = rpm_per_sample(rows, row_rpm, 0.0, n, RATE)
+    between = rpm_per_sample(rows, row_rpm, 0.0, n, RATE, interpolate=True)
+    return subtract_orders(x, RATE, held, 90, top_hz, alternative_rpm=between)
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
@@ -59,19 +86,10 @@ def test_a_random_walk_of_the_speed_is_followed(rpm: float, seed: int) -> None:
     knots alone left 6-14x: the walk bends the phase faster than they follow)."""
     rng = np.random.default_rng(seed)
     n = round(20 * RATE)
-    t = np.arange(n) / RATE
-    walk = np.interp(t, np.arange(0, 20.1, 0.1), np.cumsum(rng.normal(0.0, 0.008, 201)))
-    true_rpm = rpm + 0.4 * np.sin(2 * np.pi * t / 7.0 + 1.0) + 0.3 * np.clip(walk, -0.4, 0.4)
-    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
     top = 0.45 * RATE
-    levels = np.arange(1, min(40, int(top / (1.5 * true_rpm.max()))) + 1) ** -0.6
-    x = sum(lv * np.cos(k * phase + rng.uniform(0, 6)) for k, lv in enumerate(levels, 1))
+    true_rpm, _, x = _wandering_mesh(rng, rpm, n, top, 40)
     noise = 0.01 * rng.standard_normal(n)
-    rows = np.arange(-2.0, 22.0, 1.0)
-    row_rpm = np.interp(rows, t, true_rpm)
-    held = rpm_per_sample(rows, row_rpm, 0.0, n, RATE)
-    between = rpm_per_sample(rows, row_rpm, 0.0, n, RATE, interpolate=True)
-    track = subtract_orders(x + noise, RATE, held, 90, top, alternative_rpm=between)
+    track = _tracked_from_telemetry(x + noise, true_rpm, top)
     inner = slice(round(RATE), -round(RATE))
     assert np.std(track.samples[inner, 0] - noise[inner]) < 5.0 * np.std(noise)
 
@@ -160,22 +178,13 @@ def test_a_strong_mode_beside_the_first_harmonic_does_not_pull_the_phase(seed: i
     under 1 rpm: see the README's session-10 paragraph."""
     rng = np.random.default_rng(seed)
     n = round(20 * RATE)
-    t = np.arange(n) / RATE
-    walk = np.interp(t, np.arange(0, 20.1, 0.1), np.cumsum(rng.normal(0.0, 0.008, 201)))
-    true_rpm = 22.8 + 0.4 * np.sin(2 * np.pi * t / 7.0 + 1.0) + 0.3 * np.clip(walk, -0.4, 0.4)
-    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
-    levels = np.arange(1, 11) ** -0.6
-    x = sum(lv * np.cos(k * phase + rng.uniform(0, 6)) for k, lv in enumerate(levels, 1))
+    true_rpm, phase, x = _wandering_mesh(rng, 22.8, n, 0.45 * RATE, 10)
     wn, zeta = 2 * np.pi * (22.8 * 1.5 + 0.7), 0.015
     r = np.exp(-zeta * wn / RATE)
     a1, a2 = -2 * r * np.cos(wn * np.sqrt(1 - zeta**2) / RATE), r * r
     mode = scipy.signal.lfilter([1.0], [1.0, a1, a2], rng.standard_normal(n))
     x = x + 3.0 * mode / np.std(mode) + 0.01 * rng.standard_normal(n)
-    rows = np.arange(-2.0, 22.0, 1.0)
-    row_rpm = np.interp(rows, t, true_rpm)
-    held = rpm_per_sample(rows, row_rpm, 0.0, n, RATE)
-    between = rpm_per_sample(rows, row_rpm, 0.0, n, RATE, interpolate=True)
-    track = subtract_orders(x, RATE, held, 90, 0.45 * RATE, alternative_rpm=between)
+    track = _tracked_from_telemetry(x, true_rpm, 0.45 * RATE)
     error = track.mesh_phase_rad - phase
     inner = slice(round(RATE), -round(RATE))
     assert np.std(error[inner]) < 0.05
