@@ -170,6 +170,27 @@ def test_a_low_mode_on_a_harmonic_of_a_dense_comb_is_kept() -> None:
     assert _hit(oma, truth)
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_mode_on_a_harmonic_of_a_sparser_comb_is_not_a_line(seed: int) -> None:
+    """1.006 rpm: harmonics 1.51 Hz apart (6 bins, not a dense comb) and the 10.56 Hz mode on
+    the 7th. The fit leaves out the bins beside the harmonic, and its centre falls in one of
+    them: a needle there (ζ at its 0.02 % bound) has no bin to contradict it, so it is no
+    evidence of a line. It was dropped as one on these seeds (f1 became 13.6, 28.3 or the
+    31 Hz mode)."""
+    truth = (10.56, 31.17)  # 3.75 m auger 0.75 m deep, nominal at κD × 1
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
+        length_m=3.75,
+        depth_m=0.75,
+        rpm=truth[0] / 7 * 60 / 90,
+        seed=seed,
+        orders=64,
+    )
+    _, oma = _both(x, tel)
+    assert _hit(oma, truth)
+    assert "spectral_line" not in oma.rules
+
+
 def test_class4_one_resonance_is_not_two_peaks() -> None:
     """A clean 85 Hz resonance (ζ = 2.5 %), rotation nearly stopped, on the 3.75 m auger
     jammed at 2.77 m: the paper's picker takes two maxima on its flanks as f1 and f2."""

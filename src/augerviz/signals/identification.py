@@ -40,8 +40,11 @@ window:
    a correct maximum (a harmonic or residue in the ±4 % span), out of the 2 % tolerance. Over
    SNR 20 the fit alone is best (RMS 0.26 against 0.38 Hz detected, SNR 20–50). A chosen peak
    narrower than the resolution is a line (a sideband, pickup), dropped, and the pair chosen
-   again — unless it sits on a harmonic of a comb under 5 bins apart, where the fit, blind
-   beside every harmonic, cannot tell (the detected peak then stands).
+   again — unless the fit could not see it: it sits on a harmonic of a comb under 5 bins
+   apart, where the fit is blind beside every harmonic, or the bin at the fitted centre is one
+   the fit left out beside a harmonic (a needle there has no bin to contradict it: at 1–2 rpm
+   modes on a harmonic fitted as ζ = 0.02 % and were dropped, 5 of 1,000 dev windows); the
+   detected peak then stands.
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
@@ -228,7 +231,10 @@ def _fit(
     )
     width_hz = 2.0 * fit.damping_ratio * fit.frequency_hz
     if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
-        if not _blind_on_harmonic(peak.frequency_hz, harmonics_hz, df):
+        if not (
+            _blind_on_harmonic(peak.frequency_hz, harmonics_hz, df)
+            or _in_excluded_bin(fit.frequency_hz, f[sel], harmonics_hz, df)
+        ):
             return None  # narrower than the analysis resolves: a line (a sideband, pickup)
         return dataclasses.replace(peak, damping_ratio=fit.damping_ratio)
     if (
@@ -244,6 +250,18 @@ def _fit(
         return dataclasses.replace(fit, frequency_hz=centre, snr=peak.snr)
     # The evidence is the detected peak over the local floor, not the fit's own floor.
     return dataclasses.replace(fit, snr=peak.snr)
+
+
+def _in_excluded_bin(
+    frequency_hz: float, grid_hz: FloatArray, harmonics_hz: FloatArray, df: float
+) -> bool:
+    """Whether the bin nearest ``frequency_hz`` on ``grid_hz`` is one the fit left out beside
+    a harmonic: a fitted needle there has no bin to contradict its narrowness (module doc,
+    step 6)."""
+    if harmonics_hz.size == 0 or grid_hz.size == 0:
+        return False
+    k = int(np.clip(round((frequency_hz - float(grid_hz[0])) / df), 0, grid_hz.size - 1))
+    return bool(np.abs(harmonics_hz - float(grid_hz[k])).min() < _EXCLUDE_BINS * df)
 
 
 def _blind_on_harmonic(frequency_hz: float, harmonics_hz: FloatArray, df: float) -> bool:
