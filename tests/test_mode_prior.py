@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
@@ -89,6 +90,26 @@ def test_prior_follows_the_model_between_depth_nodes() -> None:
         assert np.allclose(got, exact.observed_hz[0], rtol=0.005), (length, depth)
     shallow = mode_prior(1.0, 0.01, 0.25)
     assert abs(shallow.f1_hz[np.array(shallow.conditions) == "nominal"][8] - 18.4) < 0.3
+
+
+@pytest.mark.parametrize(
+    ("length_m", "depth_m", "sensor_m"),
+    [(3.0, 2.0862, 0.2), (3.0, 2.1136, 0.3), (3.75, 0.8806, 0.2), (3.75, 2.7164, 0.3)],
+)
+def test_what_the_laser_sees_between_nodes_is_read_at_the_depth(
+    length_m: float, depth_m: float, sensor_m: float
+) -> None:
+    """Depths where a mode crosses the 0.3 threshold between two nodes 5 cm apart: the
+    nominal κD × 1 row sees the pair the model sees at the exact depth (the nearer node's
+    choice, used before, gave another second mode on the 3 m auger, and the 11.5 Hz buried
+    mode as f1 on the 3.75 m one at 0.88 m)."""
+    prior = mode_prior(length_m, depth_m, sensor_m)
+    nominal = np.flatnonzero(np.array(prior.conditions) == "nominal")
+    middle = nominal[nominal.size // 2]  # κD × 1.0
+    state = DrillState(length_m, depth_m)
+    exact = observed_modes(state_batch(state, Condition()), sensor_m).observed_hz[0]
+    got = np.array([prior.f1_hz[middle], prior.f2_hz[middle]])
+    assert np.allclose(got, exact, rtol=0.005)
 
 
 def test_prior_at_a_node_is_the_node_and_is_cached() -> None:

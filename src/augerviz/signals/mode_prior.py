@@ -21,8 +21,10 @@ are the informative ranges (the nominal pairs ± 3 σ) that ``spectrum`` prints;
 
 Depth: the rows are solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (2 mm
 apart at the surface, 5 cm from 35 cm down) and interpolated to the window's depth, to the
-millimetre. A 5 cm grid rounded a window 1 cm deep on a 1 m auger to the free tip: the first
-mode at 9 Hz instead of 18.4 Hz, and the peak at 18 Hz left to a fault's rows.
+millimetre — the frequencies and the observabilities, and what the laser sees is read off the
+interpolated observabilities. A 5 cm grid rounded a window 1 cm deep on a 1 m auger to the
+free tip: the first mode at 9 Hz instead of 18.4 Hz, and the peak at 18 Hz left to a fault's
+rows.
 """
 
 from __future__ import annotations
@@ -238,8 +240,12 @@ def _node(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePr
 def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
     """The prior between two depth nodes: every row's modes and observabilities interpolated
     linearly in depth (the rows of two nodes are the same conditions, severities, location
-    fractions and κD); what the laser sees is the nearer node's choice of modes (an
-    observability interpolated across a threshold crossing is no better than either node's).
+    fractions and κD), and what the laser sees read off the interpolated observabilities.
+    The nearer node's choice, used before, is wrong wherever a mode crosses the threshold
+    between the nodes (5 cm apart below 35 cm): of 838 depths on 2–3.75 m augers, the nominal
+    κD × 1 row saw another pair than the model at the exact depth at 7 with the nearer node's
+    choice, at 3 with the interpolated one; on the dev windows +16 −3 (most of them marginal:
+    a mode near the threshold at the true state).
     """
     lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
     a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
@@ -249,7 +255,7 @@ def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> Mod
     # A mode the solver missed at one node (NaN) is taken from the other.
     every = np.where(np.isnan(every), np.fmax(a.modes_hz, b.modes_hz), every)
     obs = np.where(np.isnan(obs), np.fmax(a.observability, b.observability), obs)
-    seen = seen_frequencies(every, a.observability if t < 0.5 else b.observability)
+    seen = seen_frequencies(every, obs)
     f1, f2 = np.array(seen[:, 0]), np.array(seen[:, 1])
     _frozen(f1, f2, every, obs)
     return dataclasses.replace(
