@@ -152,22 +152,31 @@ def test_class3_mode_next_to_a_harmonic() -> None:
     assert abs(oma.f1_hz - truth[0]) < 0.5 and abs(oma.f2_hz - truth[1]) < 1.5
 
 
+#: A 3.75 m auger 0.75 m deep, nominal at κD × 1: its first two observed modes.
+_LONG_AUGER_HZ = (10.56, 31.17)
+
+
+def _first_mode_on_harmonic(order: int, seed: int) -> WindowAnalysis:
+    """The long auger's window with its first mode on the mesh harmonic ``order`` (64
+    harmonics), analysed by the default method."""
+    truth = _LONG_AUGER_HZ
+    x, tel = _window(
+        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
+        length_m=3.75,
+        depth_m=0.75,
+        rpm=truth[0] / order * 60 / 90,
+        seed=seed,
+        orders=64,
+    )
+    return _both(x, tel)[1]
+
+
 def test_a_low_mode_on_a_harmonic_of_a_dense_comb_is_kept() -> None:
     """0.59 rpm: the mesh harmonics 0.88 Hz apart (3.6 bins) and a 10.56 Hz mode on the 12th.
     The fit, blind to the bins beside every harmonic, calls it narrower than the resolution;
     that verdict is no evidence of a line there, and the mode stays a candidate (it was
     dropped: f1 became the 31 Hz mode)."""
-    truth = (10.56, 31.17)  # 3.75 m auger 0.75 m deep, nominal at κD × 1
-    x, tel = _window(
-        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
-        length_m=3.75,
-        depth_m=0.75,
-        rpm=truth[0] / 12 * 60 / 90,
-        seed=3,
-        orders=64,
-    )
-    _, oma = _both(x, tel)
-    assert _hit(oma, truth)
+    assert _hit(_first_mode_on_harmonic(12, seed=3), _LONG_AUGER_HZ)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -177,17 +186,8 @@ def test_a_mode_on_a_harmonic_of_a_sparser_comb_is_not_a_line(seed: int) -> None
     them: a needle there (ζ at its 0.02 % bound) has no bin to contradict it, so it is no
     evidence of a line. It was dropped as one on these seeds (f1 became 13.6, 28.3 or the
     31 Hz mode)."""
-    truth = (10.56, 31.17)  # 3.75 m auger 0.75 m deep, nominal at κD × 1
-    x, tel = _window(
-        [(truth[0], 0.015, 1.0), (truth[1], 0.015, 0.8)],
-        length_m=3.75,
-        depth_m=0.75,
-        rpm=truth[0] / 7 * 60 / 90,
-        seed=seed,
-        orders=64,
-    )
-    _, oma = _both(x, tel)
-    assert _hit(oma, truth)
+    oma = _first_mode_on_harmonic(7, seed=seed)
+    assert _hit(oma, _LONG_AUGER_HZ)
     assert "spectral_line" not in oma.rules
 
 
