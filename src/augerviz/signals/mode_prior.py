@@ -244,8 +244,8 @@ def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> Mod
     The nearer node's choice, used before, is wrong wherever a mode crosses the threshold
     between the nodes (5 cm apart below 35 cm): of 838 depths on 2–3.75 m augers, the nominal
     κD × 1 row saw another pair than the model at the exact depth at 7 with the nearer node's
-    choice, at 3 with the interpolated one; on the dev windows +16 −3 (most of them marginal:
-    a mode near the threshold at the true state).
+    choice, at 3 with the interpolated one (``benchmarks/bench_mode_prior_depth.py``); on the
+    dev windows +16 −3 (most of them marginal: a mode near the threshold at the true state).
     """
     lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
     a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
