@@ -14,6 +14,8 @@ from augerviz.errors import InputError
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
+from augerviz.signals.identification import identify_modes
+from augerviz.signals.mode_prior import ModePrior
 from augerviz.simulation.spectral_models import IndependentWindow, random_window
 
 RATE = 2000.0
@@ -373,3 +375,26 @@ def test_a_strong_unseen_low_mode_does_not_outbid_the_pair_by_its_snr() -> None:
     a = _analyse(w)
     assert any(abs(r.frequency_hz - 7.9) < 0.5 and r.snr > 1000 for r in a.modal.candidates)
     assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+
+
+def test_the_notch_fallback_expects_f2_above_f1() -> None:
+    """One mode at 85.1 Hz, the second unseen, harmonics every 14.4 Hz (9.6 rpm). The row
+    that best explains f1 (a jam's pair 82.5 / 84.9 Hz) puts its f2 *below* the f1 found, 1.5 Hz
+    from the 86.4 Hz harmonic: that is no evidence of a mode inside the harmonic (it gave
+    f2 = 86.4 Hz, 1.3 Hz above f1, on the bundled jam recording). Only rows with f2 at least
+    1 Hz above f1 count: here the other row's 189.5 Hz, 2.3 Hz from any harmonic, so f2 is
+    left unseen."""
+    x, _ = _window(
+        [(85.1, 0.015, 1.0)], length_m=3.75, depth_m=2.78, rpm=9.6, harmonic_gain=0.0, seed=1
+    )
+    prior = ModePrior(
+        conditions=("nominal", "jamming"),
+        weights=np.array([0.2, 0.75]),
+        f1_hz=np.array([85.0, 82.5]),
+        f2_hz=np.array([189.5, 84.9]),
+        envelope_hz=((40.0, 90.0), (60.0, 200.0)),
+    )
+    result = identify_modes(x, RATE, 9.6, prior, channel_names=("lateral_0", "lateral_1"))
+    assert abs(result.f1_hz - 85.1) < 0.5
+    assert math.isnan(result.f2_hz)
+    assert "nearest_harmonic_f2" not in result.rules

@@ -340,13 +340,17 @@ def _select(
 
 
 def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
-    """Where the prior expects the unseen mode ``slot`` given the other one (best row)."""
+    """Where the prior expects the unseen mode ``slot`` given the other one (best row); only
+    rows that put it on its own side of the other mode, ``_MIN_SEPARATION_HZ`` away, count (a
+    jam row with modes at 82.5 and 84.9 Hz, given f1 = 85.1 Hz, expected f2 *at* f1)."""
     mus = prior.f2_hz if slot == 0 else prior.f1_hz
     target = prior.f1_hz if slot == 0 else prior.f2_hz
     w = prior.weights.copy()
     if math.isfinite(other_hz):
         sd = model_sd_hz(mus)
         w = w * np.exp(-0.5 * ((other_hz - mus) / sd) ** 2)
+        gap = (other_hz - target) if slot == 0 else (target - other_hz)
+        w = np.where(gap >= _MIN_SEPARATION_HZ, w, 0.0)
     w = np.where(np.isfinite(target), w, 0.0)
     return float(target[int(np.argmax(w))]) if w.max() > 0 else math.nan
 
