@@ -221,8 +221,9 @@ def _fit(
     f = cs.frequency_hz
     df = cs.resolution_hz
     sel = (f >= band[0]) & (f <= band[1])
+    grid = f[sel]
     fit = fit_resonance(
-        f[sel],
+        grid,
         cs.first[sel],
         peak.frequency_hz,
         peak.floor,
@@ -233,7 +234,7 @@ def _fit(
     if fit.converged and fit.damping_ratio < _LINE_ZETA and width_hz < _LINE_WIDTH_BINS * df:
         if not (
             _blind_on_harmonic(peak.frequency_hz, harmonics_hz, df)
-            or _in_excluded_bin(fit.frequency_hz, f[sel], harmonics_hz, df)
+            or _in_excluded_bin(fit.frequency_hz, grid, harmonics_hz, df)
         ):
             return None  # narrower than the analysis resolves: a line (a sideband, pickup)
         return dataclasses.replace(peak, damping_ratio=fit.damping_ratio)
