@@ -74,6 +74,18 @@ def test_the_condition_that_explains_every_peak_wins() -> None:
     assert other.log_pair_density(peaks, strong, 0.5)[0, 1] > grid[0, 1]
 
 
+def _nominal_pair_and_model(
+    length_m: float, depth_m: float, sensor_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The prior's nominal κD × 1 pair at this depth, and the pair the model sees there."""
+    prior = mode_prior(length_m, depth_m, sensor_m)
+    nominal = np.flatnonzero(np.array(prior.conditions) == "nominal")
+    middle = nominal[nominal.size // 2]  # κD × 1.0
+    state = DrillState(length_m, depth_m)
+    exact = observed_modes(state_batch(state, Condition()), sensor_m).observed_hz[0]
+    return np.array([prior.f1_hz[middle], prior.f2_hz[middle]]), exact
+
+
 def test_prior_follows_the_model_between_depth_nodes() -> None:
     """A window 1 cm deep on a 1 m auger: nominal f1 is 18.4 Hz, not the free tip's 9 Hz that a
     5 cm depth grid gave; at any depth the nominal rows sit within 0.5 % of the model solved
@@ -82,12 +94,8 @@ def test_prior_follows_the_model_between_depth_nodes() -> None:
     for length, depth in [(1.0, 0.01), (1.5, 0.013)] + [
         (float(rng.choice([1.0, 2.0, 3.75])), float(rng.uniform(0.0, 0.6))) for _ in range(4)
     ]:
-        prior = mode_prior(length, depth, 0.25)
-        nominal = np.flatnonzero(np.array(prior.conditions) == "nominal")
-        middle = nominal[nominal.size // 2]  # κD × 1.0
-        exact = observed_modes(state_batch(DrillState(length, depth), Condition()), 0.25)
-        got = np.array([prior.f1_hz[middle], prior.f2_hz[middle]])
-        assert np.allclose(got, exact.observed_hz[0], rtol=0.005), (length, depth)
+        got, exact = _nominal_pair_and_model(length, depth, 0.25)
+        assert np.allclose(got, exact, rtol=0.005), (length, depth)
     shallow = mode_prior(1.0, 0.01, 0.25)
     assert abs(shallow.f1_hz[np.array(shallow.conditions) == "nominal"][8] - 18.4) < 0.3
 
@@ -103,12 +111,7 @@ def test_what_the_laser_sees_between_nodes_is_read_at_the_depth(
     nominal κD × 1 row sees the pair the model sees at the exact depth (the nearer node's
     choice, used before, gave another second mode on the 3 m auger, and the 11.5 Hz buried
     mode as f1 on the 3.75 m one at 0.88 m)."""
-    prior = mode_prior(length_m, depth_m, sensor_m)
-    nominal = np.flatnonzero(np.array(prior.conditions) == "nominal")
-    middle = nominal[nominal.size // 2]  # κD × 1.0
-    state = DrillState(length_m, depth_m)
-    exact = observed_modes(state_batch(state, Condition()), sensor_m).observed_hz[0]
-    got = np.array([prior.f1_hz[middle], prior.f2_hz[middle]])
+    got, exact = _nominal_pair_and_model(length_m, depth_m, sensor_m)
     assert np.allclose(got, exact, rtol=0.005)
 
 
