@@ -69,8 +69,11 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
         # its decisions after the warm-up, not on whichever row came last.
         told = Counter(e.condition for e in synthetic.feed.events("telemetry")[3:])
         assert told.most_common(1)[0][0] == "choking", told
-        assert synthetic.feed.latest["fused"].condition == "choking"
-        assert "fused: **choking**" in synthetic.feed.summary_markdown()
+        # The same holds for the fused decision (about 3 % of choking rows read as binding):
+        # the readout is awaited on a choking row, not asserted on whichever came last.
+        fused = Counter(e.condition for e in synthetic.feed.events("fused")[3:])
+        assert fused.most_common(1)[0][0] == "choking", fused
+        _wait(lambda: "fused: **choking**" in synthetic.feed.summary_markdown(), timeout=30.0)
         _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
 
 
