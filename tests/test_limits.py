@@ -71,6 +71,31 @@ def test_choking_needs_a_sustained_rise_and_fluctuating_rop() -> None:
     assert decided[-1] == "choking"
 
 
+def test_a_choking_diagnosis_survives_a_few_steadier_rop_samples() -> None:
+    """The spread of four rop samples is noisy: one steadier stretch (10 % of the baseline)
+    under a still-risen torque keeps the choking; the same stretch after nominal drilling
+    is not choking (it never fluctuated by 15 %)."""
+    steadier = [0.45 if i % 2 else 0.55 for i in range(4)]
+    choked, fresh = TelemetryMonitor(), TelemetryMonitor()
+    t = warm(choked)
+    warm(fresh)
+    for i in range(6):
+        rop = 0.5 if i % 2 else 0.1
+        last = choked.update(sample(t + 2 * i, auger_torque_Nm=30.0, rate_of_penetration_mm_s=rop))
+    assert last.condition == "choking"
+    t += 12.0
+    kept = [
+        choked.update(sample(t + 2 * i, auger_torque_Nm=30.0, rate_of_penetration_mm_s=r))
+        for i, r in enumerate(steadier)
+    ]
+    assert [d.condition for d in kept] == ["choking"] * 4
+    new = [
+        fresh.update(sample(t + 2 * i, auger_torque_Nm=30.0, rate_of_penetration_mm_s=r))
+        for i, r in enumerate(steadier)
+    ]
+    assert [d.condition for d in new] == ["binding"] * 4
+
+
 def test_gap_is_degraded_not_a_crash() -> None:
     m = TelemetryMonitor()
     t = warm(m)

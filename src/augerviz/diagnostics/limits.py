@@ -79,6 +79,11 @@ class _Bound:
 
 
 _NM = _Bound(0.0, 1e4, low_open=True)
+#: A rate of penetration whose recent spread exceeds this fraction of its baseline fluctuates
+#: (choking); once choking is the diagnosis it stays so down to the second, lower bar.
+_ROP_FLUCTUATING = 0.15
+_ROP_STILL_FLUCTUATING = 0.08
+_CHOKING_ESTABLISHED_ROWS = 2
 #: What each limit may be (checked on construction and for every key of a limits file).
 _BOUNDS: dict[str, _Bound] = {
     "auger_torque_spike_nm": _NM,
@@ -268,6 +273,7 @@ class TelemetryMonitor:
         }
         self._recent_torque: deque[float] = deque(maxlen=self.limits.sustained_samples)
         self._recent_rop: deque[float] = deque(maxlen=self.limits.sustained_samples)
+        self._choking_rows = 0
 
     def _baseline(self, key: str) -> float:
         # statistics.median on the ≤ 30 learnt values: np.median's array round trip cost
@@ -338,7 +344,14 @@ class TelemetryMonitor:
             )
             probs["jamming"] = max(probs["jamming"], stall)
             rules.append("stall")
-        if self._rop_fluctuation(rop_base) > 0.15:
+        # An established choking (decided on consecutive rows) persists down to about half the
+        # fluctuation that starts one: the spread of four rop samples is itself noisy, and at
+        # severity 0.5 (0.8) 15 % (3 %) of choking rows fell under 0.15 and read as binding;
+        # under the lower bar 3 % (0.4 %). One choking row is not enough: a binding's step
+        # down in rop reads as a fluctuation for a row or two.
+        established = self._choking_rows >= _CHOKING_ESTABLISHED_ROWS
+        bar = _ROP_STILL_FLUCTUATING if established else _ROP_FLUCTUATING
+        if self._rop_fluctuation(rop_base) > bar:
             probs["choking"] = signature(
                 _ramp(recent_torque - torque_base, lim.auger_torque_rise_nm),
                 _over(recent_torque, lim.max_auger_torque_nm, lim.auger_torque_rise_nm),
@@ -387,6 +400,7 @@ class TelemetryMonitor:
         probs["nominal"] = 1.0 - worst
         fault = max(CONDITIONS[1:], key=lambda c: probs[c])
         condition = fault if probs[fault] >= lim.decision_probability else "nominal"
+        self._choking_rows = self._choking_rows + 1 if condition == "choking" else 0
         if condition == "nominal" and not degraded and not breaches:
             # Only nominal drilling within the specification teaches the baselines.
             for key, values in self._base.items():
