@@ -71,7 +71,7 @@ from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mode_prior import ModePrior, model_sd_hz
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
-from augerviz.signals.resonance import Resonance, fit_resonance
+from augerviz.signals.resonance import Resonance, excluded_bins, fit_resonance
 from augerviz.signals.spectrum import (
     decimate_for_band,
     design_grid_hz,
@@ -259,10 +259,10 @@ def _in_excluded_bin(
     """Whether the bin nearest ``frequency_hz`` on ``grid_hz`` is one the fit left out beside
     a harmonic: a fitted needle there has no bin to contradict its narrowness (module doc,
     step 6)."""
-    if harmonics_hz.size == 0 or grid_hz.size == 0:
+    if grid_hz.size == 0:
         return False
     k = int(np.clip(round((frequency_hz - float(grid_hz[0])) / df), 0, grid_hz.size - 1))
-    return bool(np.abs(harmonics_hz - float(grid_hz[k])).min() < _EXCLUDE_BINS * df)
+    return bool(excluded_bins(grid_hz[k : k + 1], harmonics_hz, _EXCLUDE_BINS * df)[0])
 
 
 def _blind_on_harmonic(frequency_hz: float, harmonics_hz: FloatArray, df: float) -> bool:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Resonance", "fit_resonance", "resonance_psd"]
+__all__ = ["Resonance", "excluded_bins", "fit_resonance", "resonance_psd"]
 
 FloatArray = NDArray[np.float64]
 
@@ -52,6 +52,18 @@ def resonance_psd(
     """``A / ((1 − r²)² + (2ζr)²) + B`` with ``r = f/f₀`` (module doc)."""
     r = np.asarray(frequency_hz, dtype=np.float64) / f0_hz
     return amplitude / ((1.0 - r * r) ** 2 + (2.0 * damping_ratio * r) ** 2) + floor
+
+
+def excluded_bins(
+    frequency_hz: FloatArray, exclude_hz: ArrayLike, exclude_width_hz: float
+) -> NDArray[np.bool_]:
+    """The bins of ``frequency_hz`` that :func:`fit_resonance` leaves out: closer than
+    ``exclude_width_hz`` to any of ``exclude_hz``."""
+    f = np.asarray(frequency_hz, dtype=np.float64)
+    excluded = np.asarray(exclude_hz, dtype=np.float64).ravel()
+    if not excluded.size or exclude_width_hz <= 0.0:
+        return np.zeros(f.shape, dtype=bool)
+    return np.abs(f[:, None] - excluded[None, :]).min(axis=1) < exclude_width_hz
 
 
 def fit_resonance(
@@ -89,10 +101,7 @@ def fit_resonance(
     span = max(3.0 * width, 8.0 * df, 0.04 * peak_hz)
     span = min(span, 0.3 * peak_hz) if peak_hz > 20.0 * df else span
     sel = (frequency_hz >= peak_hz - span) & (frequency_hz <= peak_hz + span) & (psd > 0.0)
-    excluded = np.asarray(exclude_hz, dtype=np.float64).ravel()
-    if excluded.size and exclude_width_hz > 0.0:
-        near = np.abs(frequency_hz[:, None] - excluded[None, :]).min(axis=1) < exclude_width_hz
-        sel &= ~near
+    sel &= ~excluded_bins(frequency_hz, exclude_hz, exclude_width_hz)
     f = frequency_hz[sel]
     y = np.log(psd[sel])
     fallback = Resonance(
