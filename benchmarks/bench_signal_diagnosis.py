@@ -10,6 +10,9 @@ Run: ``.venv/bin/python benchmarks/bench_signal_diagnosis.py`` (pins itself to o
    calibrated κD, and the distance from the nominal band over the κD range (the qualifying
    one: an episode at ≥ 3 % must be flagged within two windows, delay ≤ 40 s) — with the
    anomaly test's delay, the likelihood method's and the networks' naming, the fused decision.
+   A qualifying episode whose band shift is < 3 % at a threshold of 0.28 or 0.32 is a knife
+   edge (which two modes are "the first two seen" is decided by 2 % of observability): it is
+   marked, and a second verdict excuses it.
 2. Synthetic windows with a noise and κD the detector was not tuned on: random drill states,
    κD continuous over its range, pick noise 1.5 % and 3.5 % with 3 % unflagged wrong picks and
    5 % split resonances; sequences of 10 nominal windows, 4 fault windows (random fault and
@@ -31,13 +34,14 @@ from pathlib import Path
 import numpy as np
 
 from augerviz.diagnostics.anomaly import assess_picks, nominal_shift
-from augerviz.diagnostics.database import observed_frequencies_hz
+from augerviz.diagnostics.database import observed_frequencies_hz, with_stand_ins
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, condition_cloud
 from augerviz.diagnostics.networks import load_networks
 from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.diagnostics.scorecard import score_timeline
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
+from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,6 +56,21 @@ def _observed(
         length, depth, condition, kw.get("severity", 0.0), kw.get("location", np.nan)
     )
     return observed_frequencies_hz(batch, np.array([sensor]))[0]
+
+
+def _knife_edge_pairs(
+    length: float, depth: float, sensor: float, condition: str, **kw: float
+) -> list[np.ndarray]:
+    """The pairs the LDV sees at thresholds 0.3 ± 0.02 (bench_identification's knife edge: a
+    mode within 7 % of its amplitude of the threshold, which no spectrum shows)."""
+    batch = beam_batch(
+        length, depth, condition, kw.get("severity", 0.0), kw.get("location", np.nan)
+    )
+    out = []
+    for threshold in (OBSERVED_THRESHOLD - 0.02, OBSERVED_THRESHOLD + 0.02):
+        seen = observed_modes(batch, np.array([sensor]), threshold=threshold)
+        out.append(with_stand_ins(seen.observed_hz, seen.frequencies_hz)[0])
+    return out
 
 
 def episode_shifts(source: RecordingSource, window_s: float) -> list[dict[str, object]]:
@@ -79,14 +98,29 @@ def episode_shifts(source: RecordingSource, window_s: float) -> list[dict[str, o
                 "severity": state.severity,
                 "shift": float(np.max(np.abs(np.log(fault / nominal)))),
                 "band_shift": nominal_shift(np.log(fault), cloud),
+                # The least band shift of the pairs at a threshold 0.02 either side: where it
+                # is < 3 % the episode's qualifying shift is the choice of its second seen mode.
+                "edge_band_shift": min(
+                    nominal_shift(np.log(pair), cloud)
+                    for pair in _knife_edge_pairs(
+                        length,
+                        depth,
+                        sensor,
+                        state.condition,
+                        severity=state.severity,
+                        location=loc,
+                    )
+                ),
             }
         )
     return out
 
 
-def library(networks: object) -> bool:
+def library(networks: object) -> tuple[bool, bool]:
+    """Each recording's table; whether every goal is met, strictly and with knife-edge
+    episodes excused."""
     print("\n## Library recordings (the signal source alone, the anomaly test, fused)")
-    ok = True
+    ok = edge_ok = True
     rows = []
     for path in sorted(glob.glob(str(ROOT / "recordings" / "*.h5"))):
         source = RecordingSource(path)
@@ -142,8 +176,12 @@ def library(networks: object) -> bool:
             mark = ""
             if qualifies:
                 hit = delay is not None and delay <= 2 * pipe.window_s
+                edge = float(ep["edge_band_shift"]) < QUALIFYING_SHIFT  # type: ignore[arg-type]
                 ok &= hit
+                edge_ok &= hit or edge
                 mark = " ✓" if hit else " ✗ (qualifies)"
+                if edge and not hit:
+                    mark += f" — a knife edge: {100 * ep['edge_band_shift']:.1f} % at 0.3 ± 0.02"  # type: ignore[operator]
             print(
                 f"  {c:14s} {ep['severity']:4.2f} {100 * ep['shift']:5.1f}% "  # type: ignore[operator]
                 f"{100 * ep['band_shift']:5.1f}% {cell('anomaly'):>8s} {cell('signal'):>7s} "  # type: ignore[operator]
@@ -153,8 +191,9 @@ def library(networks: object) -> bool:
             rows.append((name, c, qualifies, delay))
         fused_all = all(scores["fused"].detected.values())
         ok &= fused_all
+        edge_ok &= fused_all
         print(f"  fused: every fault detected: {fused_all}")
-    return ok
+    return ok, edge_ok
 
 
 def _nominal_hz(length: float, depth: float, kd_factor: np.ndarray) -> np.ndarray:
@@ -252,10 +291,14 @@ def timing() -> None:
 
 def main() -> None:
     print(f"machine: {_pin.machine()}")
-    ok = library(load_networks(None))
+    ok, edge_ok = library(load_networks(None))
     synthetic()
     timing()
     print(f"\nlibrary goals met: {ok}")
+    print(
+        "with knife-edge episodes excused (a qualifying band shift at the 0.3 threshold only, "
+        f"not at 0.28 or 0.32): {edge_ok}"
+    )
 
 
 if __name__ == "__main__":

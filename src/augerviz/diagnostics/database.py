@@ -71,6 +71,7 @@ __all__ = [
     "sample_parameters",
     "sensor_positions_m",
     "split_rows",
+    "with_stand_ins",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -242,21 +243,18 @@ def observed_frequencies_hz(batch: Any, sensor_m: FloatArray) -> FloatArray:
     """The first two frequencies the LDV sees (:func:`augerviz.models.modes.observed_modes`): the
     networks must learn what the peak picking measures, not buried modes it never sees.
     Where fewer than two are seen, the model's own next modes stand in."""
-    return observed_mode_numbers(batch, sensor_m)[0]
-
-
-def observed_mode_numbers(batch: Any, sensor_m: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
-    """:func:`observed_frequencies_hz` and, per frequency, which of the model's modes it is
-    (0 = the lowest): between two solved depths a frequency may be interpolated only where
-    both see the same mode."""
     seen = observed_modes(batch, sensor_m)
-    out = seen.observed_hz.copy()
+    return with_stand_ins(seen.observed_hz, seen.frequencies_hz)
+
+
+def with_stand_ins(observed_hz: FloatArray, frequencies_hz: FloatArray) -> FloatArray:
+    """The seen pair ``(B, 2)`` with each unseen slot (NaN) filled by the model's mode of that
+    rank among all of its modes ``(B, K)`` (:func:`observed_frequencies_hz`'s convention)."""
+    out = np.array(observed_hz, dtype=np.float64)
     missing = ~np.isfinite(out)
     if missing.any():
-        out[missing] = seen.frequencies_hz[:, :2][missing]
-    gap = np.abs(seen.frequencies_hz[:, :, None] - out[:, None, :])  # (B, K, 2)
-    number = np.argmin(np.where(np.isfinite(gap), gap, np.inf), axis=1)
-    return out, number.astype(np.int64)
+        out[missing] = np.asarray(frequencies_hz, dtype=np.float64)[:, :2][missing]
+    return out
 
 
 def _solve(db: Database, rows: NDArray[np.intp], nominal: bool) -> FloatArray:

@@ -12,13 +12,16 @@ Grid (documented, fixed):
 - ``κD`` log-uniform over ``KD_FACTOR_RANGE`` × the calibrated modulus — the networks'
   training range (:class:`augerviz.diagnostics.database.DatabaseSpec`, ±40 %). Nominal:
   ``NOMINAL_KD_NODES`` solved points, interpolated linearly in ``log κD`` to
-  ``NOMINAL_KD_POINTS`` (the nominal curve must be smooth on the scale of the pick noise);
+  ``NOMINAL_KD_POINTS`` (the nominal curve must be smooth on the scale of the pick noise),
+  every mode and its observability, and what the laser sees read off them;
   faults: ``FAULT_KD_FACTORS``.
 - fault severity ``s`` on ``SEVERITIES`` (``s = 1`` is the rigid limit), location (binding,
   jamming) at ``LOCATION_FRACTIONS`` of the embedded part below the surface.
 
 Solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (cached per auger length,
-sensor position and ``κD``) and interpolated linearly in depth: ~40 ms per node; nodes are
+sensor position and ``κD``) and interpolated linearly in depth the same way (every mode, its
+observability, then the seen pair; as :mod:`augerviz.signals.mode_prior` does): ~40 ms per
+node; nodes are
 2 mm apart at the surface, where the first centimetre of soil doubles a short auger's first
 mode, and 5 cm apart (≈ 100 s of drilling at the library's rates of penetration) from 35 cm
 down.
@@ -33,9 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from augerviz.diagnostics.database import observed_mode_numbers
+from augerviz.diagnostics.database import with_stand_ins
 from augerviz.models.depth_nodes import depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
+from augerviz.models.modes import observed_modes, seen_frequencies
 
 __all__ = [
     "KD_FACTOR_RANGE",
@@ -90,45 +94,49 @@ _NOMINAL_KD_FINE = np.exp(np.linspace(*np.log(KD_FACTOR_RANGE), NOMINAL_KD_POINT
 _NEAREST_KD_NODE = np.abs(np.log(_NOMINAL_KD_FINE[:, None] / _NOMINAL_KD[None, :])).argmin(axis=1)
 
 
+def _along_kd(values: FloatArray) -> FloatArray:
+    """Every mode's ``values`` at the solved nominal ``κD`` ``(N, K)``, interpolated mode by mode
+    in ``log κD`` to the fine points ``(NOMINAL_KD_POINTS, K)`` (a mode the solver missed at a
+    node: the nearer node's value)."""
+    x, fine = np.log(_NOMINAL_KD), np.log(_NOMINAL_KD_FINE)
+    out = np.stack([np.interp(fine, x, values[:, k]) for k in range(values.shape[1])], axis=1)
+    return np.where(np.isnan(out), values[_NEAREST_KD_NODE], out)
+
+
 @functools.lru_cache(maxsize=512)
 def _node(
     length_cm: int, depth_mm: int, sensor_mm: int, kd_kilo: int
-) -> tuple[FloatArray, NDArray[np.int64]]:
-    """``log f`` of every cloud point (nominal first) at one depth node, ``(P, 2)``, and which
-    of the model's modes each is (a fine nominal point: that of its nearer solved ``κD``)."""
+) -> tuple[FloatArray, FloatArray]:
+    """Every mode's ``log f`` and observability for every cloud point (nominal first) at one
+    depth node, ``(P, K)`` each."""
     length, depth = length_cm / 100.0, min(depth_mm / 1000.0, length_cm / 100.0)
     sensor, kd = sensor_mm / 1000.0, kd_kilo * 1e3
     n = _NOMINAL_KD.size
-    f, number = observed_mode_numbers(
+    nominal = observed_modes(
         beam_batch(np.full(n, length), np.full(n, depth), 0, kd_n_per_m2=kd * _NOMINAL_KD),
         np.full(n, sensor),
     )
-    log_nominal = np.stack(
-        [np.interp(np.log(_NOMINAL_KD_FINE), np.log(_NOMINAL_KD), np.log(f[:, i])) for i in (0, 1)],
-        axis=1,
-    )
-    numbers = [number[_NEAREST_KD_NODE]]
+    log_f = [_along_kd(np.log(nominal.frequencies_hz))]
+    obs = [_along_kd(nominal.observability)]
     cond, sev, frac, kdf = _FAULT_GRID
-    out = np.empty((cond.size, 2))
-    fault_numbers = np.empty((cond.size, 2), np.int64)
     surface = length - depth
+    faults = np.empty((cond.size, log_f[0].shape[1]))
+    fault_obs = np.empty_like(faults)
     for index in np.unique(cond):
         rows = np.flatnonzero(cond == index)
-        location = surface + frac[rows] * depth
         batch = beam_batch(
             np.full(rows.size, length),
             np.full(rows.size, depth),
             int(index),
             sev[rows],
-            location,
+            surface + frac[rows] * depth,
             kd_n_per_m2=kd * kdf[rows],
         )
-        f, fault_numbers[rows] = observed_mode_numbers(batch, np.full(rows.size, sensor))
-        out[rows] = np.log(f)
-    numbers.append(fault_numbers)
-    log_f, modes = np.concatenate([log_nominal, out]), np.concatenate(numbers)
-    log_f.flags.writeable = modes.flags.writeable = False
-    return log_f, modes
+        modes = observed_modes(batch, np.full(rows.size, sensor))
+        faults[rows], fault_obs[rows] = np.log(modes.frequencies_hz), modes.observability
+    every, seen = np.concatenate([*log_f, faults]), np.concatenate([*obs, fault_obs])
+    every.flags.writeable = seen.flags.writeable = False
+    return every, seen
 
 
 def _weights(condition: NDArray[np.int64], good: NDArray[np.bool_]) -> FloatArray:
@@ -148,14 +156,20 @@ def condition_cloud(
     length = length_cm / 100.0
     lo, hi, t = depth_bracket(depth_m, length)
     key = (round(sensor_position_m * 1000.0), round(kd_n_per_m2 / 1e3))
-    a, modes_a = _node(length_cm, lo, *key)
-    if t <= 0.0:
-        log_f = a
-    else:
-        b, modes_b = _node(length_cm, hi, *key)
-        # Where the nodes see different modes (one crossed the observability threshold
-        # between them), a value in between is no mode at all: the nearer node's stands.
-        log_f = np.where(modes_a == modes_b, (1.0 - t) * a + t * b, a if t < 0.5 else b)
+    log_every, obs = _node(length_cm, lo, *key)
+    if t > 0.0:
+        # Every mode and its observability interpolated in depth, and what the laser sees
+        # read off the result: where a mode crosses the threshold between two nodes (5 cm
+        # apart below 35 cm) a slot-by-slot interpolation made values of no mode at all, and
+        # the nearer node's pair is another pair than the model's at the depth.
+        b_every, b_obs = _node(length_cm, hi, *key)
+        mixed = (1.0 - t) * log_every + t * b_every
+        mixed_obs = (1.0 - t) * obs + t * b_obs
+        log_every = np.where(np.isnan(mixed), np.fmax(log_every, b_every), mixed)
+        obs = np.where(np.isnan(mixed_obs), np.fmax(obs, b_obs), mixed_obs)
+    every = np.exp(log_every)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))
     cond = np.concatenate([np.zeros(NOMINAL_KD_POINTS, np.int64), _FAULT_GRID[0]])
     severity = np.concatenate([np.zeros(NOMINAL_KD_POINTS), _FAULT_GRID[1]])
     good = np.isfinite(log_f).all(axis=1)
