@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.diagnostics.database import with_stand_ins
-from augerviz.models.depth_nodes import depth_bracket
+from augerviz.models.depth_nodes import between_nodes, depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes, seen_frequencies
 
@@ -163,10 +163,7 @@ def condition_cloud(
         # apart below 35 cm) a slot-by-slot interpolation made values of no mode at all, and
         # the nearer node's pair is another pair than the model's at the depth.
         b_every, b_obs = _node(length_cm, hi, *key)
-        mixed = (1.0 - t) * log_every + t * b_every
-        mixed_obs = (1.0 - t) * obs + t * b_obs
-        log_every = np.where(np.isnan(mixed), np.fmax(log_every, b_every), mixed)
-        obs = np.where(np.isnan(mixed_obs), np.fmax(obs, b_obs), mixed_obs)
+        log_every, obs = between_nodes(log_every, b_every, t), between_nodes(obs, b_obs, t)
     every = np.exp(log_every)
     with np.errstate(divide="ignore", invalid="ignore"):
         log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))

@@ -17,7 +17,10 @@ import bisect
 import functools
 import math
 
-__all__ = ["DEPTH_NODE_MAX_STEP_M", "depth_bracket", "depth_nodes_mm"]
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["DEPTH_NODE_MAX_STEP_M", "between_nodes", "depth_bracket", "depth_nodes_mm"]
 
 #: Above ~35 cm the nodes are this far apart (the former uniform grid).
 DEPTH_NODE_MAX_STEP_M = 0.05
@@ -51,3 +54,12 @@ def depth_bracket(depth_m: float, bottom_m: float = math.inf) -> tuple[int, int,
     if hi <= lo:
         return lo, lo, 0.0
     return lo, hi, (depth_mm - lo) / (hi - lo)
+
+
+def between_nodes(
+    lower: NDArray[np.float64], upper: NDArray[np.float64], t: float
+) -> NDArray[np.float64]:
+    """``(1 − t)·lower + t·upper`` elementwise (``t`` from :func:`depth_bracket`); where one
+    node lacks a value (NaN: a mode the solver missed there) the other node's stands."""
+    mixed = (1.0 - t) * lower + t * upper
+    return np.where(np.isnan(mixed), np.fmax(lower, upper), mixed)

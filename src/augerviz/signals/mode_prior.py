@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from augerviz.models.depth_nodes import depth_bracket
+from augerviz.models.depth_nodes import between_nodes, depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes, seen_frequencies
 from augerviz.models.tube import PAPER_KD_N_PER_M2
@@ -250,11 +250,8 @@ def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> Mod
     lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
     a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
     b = _node(length_cm, hi_mm, sensor_cm, kd_kilo)
-    every = (1.0 - t) * a.modes_hz + t * b.modes_hz
-    obs = (1.0 - t) * a.observability + t * b.observability
-    # A mode the solver missed at one node (NaN) is taken from the other.
-    every = np.where(np.isnan(every), np.fmax(a.modes_hz, b.modes_hz), every)
-    obs = np.where(np.isnan(obs), np.fmax(a.observability, b.observability), obs)
+    every = between_nodes(a.modes_hz, b.modes_hz, t)
+    obs = between_nodes(a.observability, b.observability, t)
     seen = seen_frequencies(every, obs)
     f1, f2 = np.array(seen[:, 0]), np.array(seen[:, 1])
     _frozen(f1, f2, every, obs)
