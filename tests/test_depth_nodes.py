@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from augerviz.models.depth_nodes import DEPTH_NODE_MAX_STEP_M, depth_bracket, depth_nodes_mm
+from augerviz.models.depth_nodes import (
+    DEPTH_NODE_MAX_STEP_M,
+    between_nodes,
+    depth_bracket,
+    depth_nodes_mm,
+)
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
 
@@ -49,3 +55,13 @@ def test_an_augers_length_is_its_last_node() -> None:
     assert depth_bracket(0.999, 1.0) == (998, 1000, 0.5)
     assert depth_bracket(1.2, 1.0) == (998, 1000, 1.0)
     assert depth_bracket(0.05, 0.05) == (50, 50, 0.0)
+
+
+def test_between_nodes_blends_and_keeps_what_one_node_lacks() -> None:
+    lower = np.array([10.0, np.nan, 30.0, np.nan])
+    upper = np.array([20.0, 5.0, np.nan, np.nan])
+    got = between_nodes(lower, upper, 0.25)
+    assert got[0] == pytest.approx(12.5)
+    assert got[1] == 5.0 and got[2] == 30.0  # the solver missed the mode at one node
+    assert np.isnan(got[3])
+    assert np.array_equal(between_nodes(lower, upper, 0.0)[[0, 2]], lower[[0, 2]])
