@@ -41,7 +41,7 @@ from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.diagnostics.scorecard import score_timeline
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
-from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes
+from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes, seen_frequencies
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,28 +49,32 @@ QUALIFYING_SHIFT = 0.03
 SENSOR_M = 0.25
 
 
+#: The observability thresholds of a knife edge (bench_identification's: a mode within 7 % of
+#: its amplitude of the threshold, which no spectrum shows); the first is the definition.
+_THRESHOLDS = (OBSERVED_THRESHOLD, OBSERVED_THRESHOLD - 0.02, OBSERVED_THRESHOLD + 0.02)
+
+
 def _observed(
-    length: float, depth: float, sensor: float, condition: str, **kw: float
-) -> np.ndarray:
-    batch = beam_batch(
-        length, depth, condition, kw.get("severity", 0.0), kw.get("location", np.nan)
-    )
-    return observed_frequencies_hz(batch, np.array([sensor]))[0]
-
-
-def _knife_edge_pairs(
-    length: float, depth: float, sensor: float, condition: str, **kw: float
+    length: float,
+    depth: float,
+    sensor: float,
+    condition: str,
+    thresholds: tuple[float, ...] = _THRESHOLDS[:1],
+    **kw: float,
 ) -> list[np.ndarray]:
-    """The pairs the LDV sees at thresholds 0.3 ± 0.02 (bench_identification's knife edge: a
-    mode within 7 % of its amplitude of the threshold, which no spectrum shows)."""
+    """The pair the LDV sees (:func:`observed_frequencies_hz`'s stand-ins for an unseen slot)
+    at each observability threshold, the model solved once."""
     batch = beam_batch(
         length, depth, condition, kw.get("severity", 0.0), kw.get("location", np.nan)
     )
-    out = []
-    for threshold in (OBSERVED_THRESHOLD - 0.02, OBSERVED_THRESHOLD + 0.02):
-        seen = observed_modes(batch, np.array([sensor]), threshold=threshold)
-        out.append(with_stand_ins(seen.observed_hz, seen.frequencies_hz)[0])
-    return out
+    modes = observed_modes(batch, np.array([sensor]))
+    return [
+        with_stand_ins(
+            seen_frequencies(modes.frequencies_hz, modes.observability, threshold=t),
+            modes.frequencies_hz,
+        )[0]
+        for t in thresholds
+    ]
 
 
 def episode_shifts(source: RecordingSource, window_s: float) -> list[dict[str, object]]:
@@ -85,10 +89,16 @@ def episode_shifts(source: RecordingSource, window_s: float) -> list[dict[str, o
         if state.condition in LOCATED_CONDITIONS and not math.isfinite(loc):
             loc = length - depth + 0.1 * depth  # the synthesiser's default
         sensor = source.sensor_position_m
-        fault = _observed(
-            length, depth, sensor, state.condition, severity=state.severity, location=loc
+        fault, *edges = _observed(
+            length,
+            depth,
+            sensor,
+            state.condition,
+            _THRESHOLDS,
+            severity=state.severity,
+            location=loc,
         )
-        nominal = _observed(length, depth, sensor, "nominal")
+        (nominal,) = _observed(length, depth, sensor, "nominal")
         cloud = condition_cloud(length, depth, sensor, PAPER_KD_N_PER_M2)
         out.append(
             {
@@ -100,17 +110,7 @@ def episode_shifts(source: RecordingSource, window_s: float) -> list[dict[str, o
                 "band_shift": nominal_shift(np.log(fault), cloud),
                 # The least band shift of the pairs at a threshold 0.02 either side: where it
                 # is < 3 % the episode's qualifying shift is the choice of its second seen mode.
-                "edge_band_shift": min(
-                    nominal_shift(np.log(pair), cloud)
-                    for pair in _knife_edge_pairs(
-                        length,
-                        depth,
-                        sensor,
-                        state.condition,
-                        severity=state.severity,
-                        location=loc,
-                    )
-                ),
+                "edge_band_shift": min(nominal_shift(np.log(pair), cloud) for pair in edges),
             }
         )
     return out
