@@ -165,8 +165,7 @@ def condition_cloud(
         b_every, b_obs = _node(length_cm, hi, *key)
         log_every, obs = between_nodes(log_every, b_every, t), between_nodes(obs, b_obs, t)
     every = np.exp(log_every)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))
+    log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))
     cond = np.concatenate([np.zeros(NOMINAL_KD_POINTS, np.int64), _FAULT_GRID[0]])
     severity = np.concatenate([np.zeros(NOMINAL_KD_POINTS), _FAULT_GRID[1]])
     good = np.isfinite(log_f).all(axis=1)
