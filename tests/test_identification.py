@@ -398,3 +398,29 @@ def test_the_notch_fallback_expects_f2_above_f1() -> None:
     assert abs(result.f1_hz - 85.1) < 0.5
     assert math.isnan(result.f2_hz)
     assert "nearest_harmonic_f2" not in result.rules
+
+
+def test_maxima_on_a_strong_modes_skirt_are_not_modes_of_their_own() -> None:
+    """Corkscrewing on a 3 m auger 0.5 m deep (the independent model, seed 10): the 42.8 Hz
+    mode's skirt holds maxima at 38.5, 39.4 and 40.9 Hz that stand 11–15 dB over the local
+    floor but only 3–5 dB over their own base. Counted at their SNR (at the weight of 1 a
+    row now pays), a row that leaves them unexplained paid as for three modes, and the row
+    that puts f1 on the skirt (40.9 Hz) won: what a row pays for an unexplained peak is its
+    height over its base."""
+    w = random_window(np.random.default_rng(10))
+    a = _analyse(w)
+    skirt = [r for r in a.modal.candidates if 38.0 < r.frequency_hz < 41.5]
+    assert skirt and all(r.snr > 10.0 and r.prominence < 4.0 for r in skirt)
+    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+
+
+def test_a_binding_between_the_prior_rows_of_old_is_found() -> None:
+    """A binding at 72 % of the buried length of a 1.5 m auger 0.62 m deep (severity 0.69,
+    the independent model, seed 65): (64.8, 166.4) Hz. With the located faults' rows at 5, 50
+    and 95 % of the buried length none of them held this pair, and nominal drilling's rows
+    took a faint maximum at 118 Hz (SNR 4) as f2, leaving the clear 166 Hz peak (SNR 15)
+    unexplained."""
+    w = random_window(np.random.default_rng(65))
+    assert w.condition == "binding"
+    a = _analyse(w)
+    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)

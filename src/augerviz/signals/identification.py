@@ -26,8 +26,14 @@ window:
    condition prior (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal
    with the κD uncertainty first), each of its rows explaining the peaks on *any* of its modes
    (a buried mode with little amplitude at the laser, which the definition of "seen" leaves out,
-   still shows a small peak) and paying for the strong peaks it leaves unexplained — so the pair
-   is read off the condition that accounts for the whole spectrum; the previous window's modes,
+   still shows a small peak) and paying ``ln min(SNR, prominence)`` for each peak it leaves
+   unexplained — the peak's height over its own base, not over the floor: a maximum on the
+   skirt of a strong resonance stands high over the floor but little over its base, and is no
+   mode of its own — so the pair is read off the condition that accounts for the whole
+   spectrum (on 2,000 dev windows, seeds 3 and 12, the cost at a weight of 1 with the
+   prominence: +20 −5 against ½ ln SNR, with the located faults' rows at seven locations;
+   at ln SNR a weight of 1 broke windows whose strong mode's skirt held maxima of SNR
+   10–100); the previous window's modes,
    when given, as ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz``
    (frequencies drift slowly; a fault onset is a jump the evidence must pay for).
 6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`): sub-bin
@@ -114,7 +120,7 @@ _SMOOTH_REL = 0.01
 #: maximum's (module doc, step 6).
 _FIT_MIN_SNR = 20.0
 _MERGE_REL = 0.015
-_EXPLAIN_WEIGHT = 0.5
+_EXPLAIN_WEIGHT = 1.0
 #: Below this SNR (7.8 dB) a chosen peak pays ``_WEAK_PENALTY`` per unit of ``ln SNR`` short.
 _WEAK_LOG_SNR = math.log(6.0)
 _WEAK_PENALTY = 2.0
@@ -191,11 +197,12 @@ def _peaks(cs: CrossSpectrum, band: tuple[float, float], rules: list[str]) -> li
     ls = np.log(np.maximum(_smooth_constant_q(cs.first, f, df)[a:b], 1e-300))
     size = max(5, 2 * round(_FLOOR_HALF_WIDTH_HZ / df) + 1)
     floor = scipy.ndimage.percentile_filter(ls, _FLOOR_PERCENTILE, size=size, mode="nearest")
-    peaks, _ = scipy.signal.find_peaks(ls, prominence=_PROMINENCE)
-    peaks = peaks[(peaks > 0) & (peaks < ls.size - 1)]
+    peaks, found = scipy.signal.find_peaks(ls, prominence=_PROMINENCE)
+    inner = (peaks > 0) & (peaks < ls.size - 1)
+    peaks, prominence = peaks[inner], found["prominences"][inner]
     snr = np.exp(ls[peaks] - floor[peaks])
     keep = snr >= _MIN_SNR
-    peaks, snr = peaks[keep], snr[keep]
+    peaks, snr, prominence = peaks[keep], snr[keep], prominence[keep]
     out: list[Resonance] = []
     for i in np.argsort(-snr):
         k = int(peaks[i])
@@ -208,7 +215,11 @@ def _peaks(cs: CrossSpectrum, band: tuple[float, float], rules: list[str]) -> li
             continue
         level = float(np.exp(floor[k]))
         peak = level * (float(snr[i]) - 1.0)
-        out.append(Resonance(fk, math.nan, 0.5 * df, peak, level, float(snr[i]), False))
+        out.append(
+            Resonance(
+                fk, math.nan, 0.5 * df, peak, level, float(snr[i]), False, math.exp(prominence[i])
+            )
+        )
         if len(out) == _MAX_CANDIDATES:
             break
     return out
@@ -248,9 +259,11 @@ def _fit(
         # A weak peak's fitted centre and its smoothed maximum err about equally and partly
         # independently: their mean errs less than either (module doc, step 6).
         centre = 0.5 * (fit.frequency_hz + peak.frequency_hz)
-        return dataclasses.replace(fit, frequency_hz=centre, snr=peak.snr)
+        return dataclasses.replace(
+            fit, frequency_hz=centre, snr=peak.snr, prominence=peak.prominence
+        )
     # The evidence is the detected peak over the local floor, not the fit's own floor.
-    return dataclasses.replace(fit, snr=peak.snr)
+    return dataclasses.replace(fit, snr=peak.snr, prominence=peak.prominence)
 
 
 def _in_excluded_bin(
@@ -275,6 +288,17 @@ def _blind_on_harmonic(frequency_hz: float, harmonics_hz: FloatArray, df: float)
     return bool(np.abs(harmonics_hz - frequency_hz).min() < _EXCLUDE_BINS * df)
 
 
+def _explained_evidence(peaks: list[Resonance]) -> FloatArray:
+    """What leaving each peak unexplained costs a prior row, ``ln min(SNR, prominence)``
+    (module doc, step 5): a maximum on the skirt of a strong resonance stands high over the
+    local floor but little over its own base, and is no evidence of a mode of its own."""
+    out = np.empty(len(peaks))
+    for k, r in enumerate(peaks):
+        height = min(r.snr, r.prominence) if math.isfinite(r.prominence) else r.snr
+        out[k] = math.log(max(height, 1.0))
+    return out
+
+
 def _choose(
     peaks: list[Resonance],
     prior: ModePrior,
@@ -287,7 +311,7 @@ def _choose(
     a, b = f[i], f[j]
     valid = (i != j) | (i == f.size - 1)
     valid &= ~(np.isfinite(a) & np.isfinite(b) & (b - a < _MIN_SEPARATION_HZ))
-    density = prior.log_pair_density(f[:-1], ev[:-1], _EXPLAIN_WEIGHT)
+    density = prior.log_pair_density(f[:-1], _explained_evidence(peaks), _EXPLAIN_WEIGHT)
     # A weak chosen peak is as likely a noise maximum as a mode: a window holds several of
     # SNR 2.5–5, and one of them near where nominal drilling puts a mode outscored a fault's
     # real but sparser-prior pair (module doc, step 5).

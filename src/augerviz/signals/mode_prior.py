@@ -9,8 +9,10 @@ the observed ``(f1, f2)`` pairs (:func:`augerviz.models.modes.observed_modes`) o
 - nominal drilling over the κD uncertainty (κD × 0.6–1.4, the training database's range, in 17
   steps: the second seen mode can switch between two neighbours as κD moves), half
   of the prior mass, and
-- each of the six faults at six severities 0.25–1 and five κD (and three locations for binding
-  and jamming),
+- each of the six faults at six severities 0.25–1 and five κD (and seven locations for binding
+  and jamming, 5–95 % of the buried length: a located fault's seen pair jumps with its
+  location, and three locations left a binding between them to nominal drilling's rows —
+  a fifth of the dev windows' bindings were missed),
   the other half shared equally among the faults,
 
 each pair blurred by a model uncertainty ``σ = 2 % · f + 0.3 Hz`` (:func:`model_sd_hz`), plus
@@ -50,7 +52,7 @@ Ranges = tuple[tuple[float, float], tuple[float, float]]
 _NOMINAL_KD = tuple(float(v) for v in np.linspace(0.6, 1.4, 17))
 _FAULT_KD = (0.6, 0.8, 1.0, 1.2, 1.4)
 _SEVERITIES = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
-_LOCATIONS = (0.05, 0.5, 0.95)
+_LOCATIONS = tuple(float(v) for v in np.linspace(0.05, 0.95, 7))
 _NOMINAL_MASS = 0.5
 _UNIFORM_MASS = 0.05
 _REL_SD = 0.02

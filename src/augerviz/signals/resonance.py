@@ -34,8 +34,9 @@ _MAX_ITERATIONS = 15
 @dataclass(frozen=True)
 class Resonance:
     """A fitted mode: ``frequency_hz`` ± ``frequency_sd_hz``, ``damping_ratio``, peak PSD above
-    the floor (``peak``), the floor ``floor``, ``snr = (peak + floor)/floor``, and whether the
-    least-squares converged inside the fit range (else the input peak is kept)."""
+    the floor (``peak``), the floor ``floor``, ``snr = (peak + floor)/floor``, whether the
+    least-squares converged inside the fit range (else the input peak is kept), and the
+    detected peak's ``prominence``."""
 
     frequency_hz: float
     damping_ratio: float
@@ -44,6 +45,9 @@ class Resonance:
     floor: float
     snr: float
     converged: bool
+    #: A detected peak's height over the higher of the two minima that separate it from
+    #: higher ground (its topographic prominence), as a power ratio; NaN when not measured.
+    prominence: float = math.nan
 
 
 def resonance_psd(
