@@ -238,7 +238,9 @@ def _node(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePr
     return ModePrior(tuple(names), w, f1, f2, _envelope(f1, f2), every, obs)
 
 
-@functools.lru_cache(maxsize=256)
+# A recording walks down in depth: the millimetres between nodes are rarely revisited, and
+# each entry holds every row's modes (~70 kB at 557 rows; 256 of them were 18 MB).
+@functools.lru_cache(maxsize=32)
 def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
     """The prior between two depth nodes: every row's modes and observabilities interpolated
     linearly in depth (the rows of two nodes are the same conditions, severities, location
