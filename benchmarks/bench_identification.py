@@ -6,7 +6,8 @@ Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL] [--seed
 [--methods paper,oma,pyoma2]`` (default 160 per model, 320 windows, seed 2026, all three
 methods; pins itself to one core and one BLAS thread; other seeds draw other windows, to see
 the spread of a 320-window figure; ``500 --seed 3 --methods oma`` a large fresh draw of the
-default alone). Needs the benchmark extra for
+default alone; ``500 --seed 5 --methods oma --skip-generator 150`` seed 5 without the
+150 generator windows the old dev set shares with it). Needs the benchmark extra for
 the reference: ``pip install -e ".[bench]"`` (pyOMA2, PyPI ``pyoma-2``); without it the
 reference column is skipped.
 
@@ -277,6 +278,13 @@ def main() -> None:
         default="paper,oma,pyoma2",
         help="comma-separated subset of paper, oma, pyoma2 (e.g. a large draw of oma alone)",
     )
+    parser.add_argument(
+        "--skip-generator",
+        type=int,
+        default=0,
+        help="draw but do not score the first K generator windows (seed 5's first 150 are "
+        "the old dev set's)",
+    )
     args = parser.parse_args()
     asked = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = sorted(set(asked) - {"paper", "oma", "pyoma2"})
@@ -297,6 +305,8 @@ def main() -> None:
     for model, make in (("generator", generator_case), ("independent", independent_case)):
         for i in range(per_model):
             case = make(rng)
+            if model == "generator" and i < args.skip_generator:
+                continue  # drawn all the same: the later windows stay the seed's
             tel = case.telemetry
             mode_prior(  # warm the per-depth cache, as a recording does after its first window
                 float(np.nanmean(tel.auger_length_m)), float(np.nanmean(tel.depth_m)), case.sensor
