@@ -210,13 +210,34 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         end = time.monotonic() + 20.0
         while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
             time.sleep(0.05)
+
+        def latest_fused() -> tuple[str, float]:
+            event = replay.feed.latest.get("fused")
+            return (event.condition, event.time_s) if event is not None else ("", -1.0)
+
+        # The 100x run may have been inside the jam: until the seek has reset the stream,
+        # its latest decision (and the page's status) is from after 146 s.
+        end = time.monotonic() + 20.0
+        while latest_fused()[1] >= 146.0 and time.monotonic() < end:
+            time.sleep(0.05)
         page.get_by_role("button", name=R["play"]).click(force=True)
+        # The jam's first fused event is at 150 s.
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end:
+            condition, at_s = latest_fused()
+            if condition == "jamming" and at_s >= 146.0:
+                break
+            time.sleep(0.05)
         page.wait_for_function(
             "() => document.body.innerText.includes('fused: jamming')", timeout=30_000
         )
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]
+        end = time.monotonic() + 10.0  # pausing flushes what the stream holds
         colours = session.scene.segment_colours.astype(int)
+        while not (np.abs(colours - red).sum(axis=1) < 150).any() and time.monotonic() < end:
+            time.sleep(0.05)
+            colours = session.scene.segment_colours.astype(int)
         assert (np.abs(colours - red).sum(axis=1) < 150).any(), colours
 
         # The picture for the README: mid-replay, coloured tube, Fig. 21 timeline.
