@@ -21,6 +21,7 @@ import pytest
 pytest.importorskip("viser")
 
 from augerviz.explorer.app import LABELS, ExplorerApp
+from augerviz.explorer.colours import FAULT_COLOURS
 from augerviz.explorer.replay import REPLAY_LABELS as R
 from augerviz.explorer.replay import ReplayDriver
 from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
@@ -238,6 +239,10 @@ def test_replay_readouts_agree_with_each_other() -> None:
             session.plots.timeline.count(s) for s in ("signal", "telemetry", "fused")
         )
         assert replay.feed.latest["fused"].time_s < 100.0
+        # The tube shows that decision too, not the jam the seek dropped (the seek came while
+        # paused: no event follows to redraw it).
+        red = np.asarray(FAULT_COLOURS["jamming"])
+        _wait(lambda: not (np.abs(session.scene.segment_colours - red).sum(axis=1) < 150).any())
         # Back in Explore, the header is the imposed condition again.
         session.set_driver("Explore")
         assert session.readout_text.startswith("**nominal drilling**")

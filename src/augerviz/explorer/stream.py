@@ -290,6 +290,9 @@ class DiagnosisFeed:
                 self.counts = Counter({k: len(v) for k, v in self._history.items() if v})
             self._analysis = self._previous = self._shown_analysis = None
             self._reading = None
+            # The next flush redraws the tube in the kept decision's colours: a seek while
+            # paused left the colours of the decisions it dropped.
+            self._dirty = True
         self._session.plots.clear_diagnosis(after_s)
 
     def handle(self, chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> bool:
