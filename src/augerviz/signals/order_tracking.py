@@ -15,7 +15,11 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    decimated to 3× its 32nd order: first demodulation — each harmonic ``n`` demodulated,
    ``z_n(t) = x(t) e^{−i n φ(t)}``, averaged over ``k/f_mesh`` ≥ 1 s (a boxcar whose nulls
    fall on the other harmonics), its unwrapped phase ``n δφ(t)`` pooled with weights
-   ``n² |z_n|²`` over orders ≤ 1, 3, 8 (coarse: it tolerates a large speed error); then
+   ``n² |z_n|²`` over orders ≤ 1, 3, 8 (coarse: it tolerates a large speed error), bridged
+   across the hops where ``|z_n|`` dips under 0.3 of its median (a strong mode about a hertz
+   from the harmonic beats with it and cancels it there: unwrapping the angle through those
+   dips slipped the order-1 phase by 4 rad halfway through a window, and the later passes
+   locked onto the slipped phase; on 2,000 dev windows +3, on 3,000 test windows +4); then
    Gauss–Newton on the carriers ``h(φ) = Re Σ a_n e^{i n φ}`` (constant amplitudes: the
    slow modulations of step 3 would absorb a slow phase error, ``n δ(t)`` being an amplitude
    drift of every order, and the step then leaves it: 0.015 rad after four steps on a
@@ -52,12 +56,12 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
+from augerviz.signals.demodulation import demodulation_pass
 from augerviz.signals.mesh_harmonics import (
     captured_by_order,
     captured_power,
     fit_harmonics,
     mesh_carriers,
-    phasor,
 )
 from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
 
@@ -93,8 +97,6 @@ _FINE_KNOT_S = 0.25
 _VOTER_LEVEL = 1e-3
 #: Curvature penalty of the correction, relative to the mean normal-matrix diagonal.
 _SMOOTHNESS = 0.05
-#: The boxcar is evaluated this many times per its length (unwrapping needs < π a step).
-_HOPS_PER_BOXCAR = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,60 +132,6 @@ def mesh_phase_rad(
         phase[0] = 0.0
         phase[1:] = np.cumsum(mesh_hz[:-1]) * (2.0 * math.pi / sample_rate_hz)
     return phase
-
-
-def _moving_means(z: ComplexArray, hops: int, hop: int) -> ComplexArray:
-    """Means of ``z`` (samples, channels) over ``hops · hop`` samples, every ``hop`` samples."""
-    m = z.shape[0] // hop
-    blocks = z[: m * hop].reshape(m, hop, z.shape[1]).sum(axis=1)
-    c = np.concatenate([np.zeros((1, z.shape[1]), complex), np.cumsum(blocks, axis=0)])
-    return (c[hops:] - c[:-hops]) / (hops * hop)
-
-
-def _refine_phase(
-    x: FloatArray, phase: FloatArray, orders: NDArray[np.int64], width: int
-) -> FloatArray:
-    """One refinement pass: the pooled phase drift of ``orders`` (module doc, step 2)."""
-    n = x.shape[0]
-    hop = max(1, width // _HOPS_PER_BOXCAR)
-    width = hop * _HOPS_PER_BOXCAR
-    if n < width + 2 * hop or orders.size == 0:
-        return phase
-    drift = 0.0
-    total = 0.0
-    base = phasor(-phase)
-    power = np.ones(n, np.complex64)
-    wanted = set(int(k) for k in orders)
-    for k in range(1, int(orders.max()) + 1):
-        power *= base  # e^{−i k φ} by recurrence
-        if k not in wanted:
-            continue
-        z = _moving_means(x * power[:, None], _HOPS_PER_BOXCAR, hop)  # (m, channels)
-        ref = z.mean(axis=0)
-        theta = np.unwrap(np.angle(z * np.conj(np.where(ref == 0, 1.0, ref))), axis=0)
-        w = k * k * np.mean(np.abs(z) ** 2, axis=0)  # (channels,)
-        drift = drift + (theta / k) @ w
-        total += float(w.sum())
-    if total <= 0.0:
-        return phase
-    drift = drift / total
-    # A second boxcar (triangular overall): its sidelobes keep a strong mode a few hertz from
-    # a harmonic from leaking into the phase as a modulation (sidebands after subtraction).
-    h = _HOPS_PER_BOXCAR
-    padded = np.pad(drift, (h // 2, h - 1 - h // 2), mode="reflect", reflect_type="odd")
-    drift = np.convolve(padded, np.ones(h) / h, mode="valid")
-    drift -= drift.mean()
-    centres = np.arange(drift.size) * hop + 0.5 * (width - 1)
-    out = phase + np.interp(np.arange(n), centres, drift)
-    # Beyond the first and last boxcar centre the drift continues at its end slopes.
-    edge = min(drift.size - 1, _HOPS_PER_BOXCAR)
-    head = np.arange(0, int(centres[0]) + 1)
-    tail = np.arange(int(centres[-1]) + 1, n)
-    out[head] += (head - centres[0]) * (drift[edge] - drift[0]) / (centres[edge] - centres[0])
-    out[tail] += (
-        (tail - centres[-1]) * (drift[-1] - drift[-1 - edge]) / (centres[-1] - centres[-1 - edge])
-    )
-    return out
 
 
 @functools.lru_cache(maxsize=8)
@@ -290,7 +238,7 @@ def _refined_phase(
     width = max(1, round(periods / mesh_hz * rate))
     phase = best
     for limit in _REFINE_ORDERS:
-        phase = _refine_phase(ref, phase, orders[orders <= limit], width)
+        phase = demodulation_pass(ref, phase, orders[orders <= limit], width)
     if (power := captured(phase)) > best_power:
         best, best_power = phase, power
     for limit in sorted({min(limit, count) for limit in _NEWTON_ORDERS}):
