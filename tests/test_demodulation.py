@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from augerviz.signals.analysis import analyse_window
 from augerviz.signals.demodulation import _bridged_phase
 from augerviz.simulation.spectral_models import random_window
+from test_identification import _analyse
 
 
 def test_the_angle_is_bridged_across_a_dip() -> None:
@@ -37,15 +37,7 @@ def test_a_mode_beside_a_harmonic_leaves_no_residues() -> None:
     harmonics stayed in the spectrum as its strongest peaks (SNR 130–610; f2 was taken at the
     6th, 118.7 Hz)."""
     w = random_window(np.random.default_rng(1188))
-    a = analyse_window(
-        w.samples,
-        w.sample_rate_hz,
-        0.0,
-        w.telemetry,
-        channel_names=w.channel_names,
-        sensor_position_m=w.sensor_position_m,
-        gear_teeth=w.gear_teeth,
-    )
+    a = _analyse(w)
     assert a.modal is not None and a.modal.track is not None
     mesh_hz = a.modal.track.mesh_frequency_hz
     for r in a.modal.candidates:
