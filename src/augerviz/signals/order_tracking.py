@@ -19,7 +19,8 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    across the hops where ``|z_n|`` dips under 0.3 of its median (a strong mode about a hertz
    from the harmonic beats with it and cancels it there: unwrapping the angle through those
    dips slipped the order-1 phase by 4 rad halfway through a window, and the later passes
-   locked onto the slipped phase; on 2,000 dev windows +3, on 3,000 test windows +4); then
+   locked onto the slipped phase; :mod:`augerviz.signals.demodulation`; on 2,000 dev
+   windows +3 −0, on 5,850 test windows +2 net); then
    Gauss–Newton on the carriers ``h(φ) = Re Σ a_n e^{i n φ}`` (constant amplitudes: the
    slow modulations of step 3 would absorb a slow phase error, ``n δ(t)`` being an amplitude
    drift of every order, and the step then leaves it: 0.015 rad after four steps on a
