@@ -7,7 +7,7 @@ import numpy as np
 
 from augerviz.signals.demodulation import _bridged_phase
 from augerviz.simulation.spectral_models import random_window
-from test_identification import _analyse
+from test_identification import _analyse, _hit
 
 
 def test_the_angle_is_bridged_across_a_dip() -> None:
@@ -44,5 +44,4 @@ def test_a_mode_beside_a_harmonic_leaves_no_residues() -> None:
         order = round(r.frequency_hz / mesh_hz)
         on_harmonic = order >= 1 and abs(r.frequency_hz - order * mesh_hz) < 1.0
         assert not (on_harmonic and r.snr > 100.0), (r.frequency_hz, r.snr)
-    truth = np.array(w.f_true_hz)
-    assert np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= np.maximum(1.5, 0.02 * truth))
+    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
