@@ -19,7 +19,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from augerviz.signals.analysis import analyse_window
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
+from augerviz.recording.source import RecordingSource
 from augerviz.recording.reader import Recording
 from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
 from augerviz.simulation.simulation import simulate

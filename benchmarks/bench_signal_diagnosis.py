@@ -38,7 +38,8 @@ from augerviz.diagnostics.database import observed_frequencies_hz, with_stand_in
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, condition_cloud
 from augerviz.diagnostics.networks import load_networks
 from augerviz.diagnostics.persistence import PersistenceFilter
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
+from augerviz.recording.source import RecordingSource
 from augerviz.diagnostics.scorecard import score_timeline
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes, seen_frequencies

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from augerviz.diagnostics.networks import load_networks
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
+from augerviz.recording.source import RecordingSource
 
 DEFAULT = Path(__file__).resolve().parents[1] / "recordings" / "devon2006_jam.h5"
 

@@ -166,7 +166,8 @@ def test_samples_beyond_the_limits_are_not_learnt() -> None:
 
 def test_a_recording_that_starts_mid_fault_is_diagnosed(tmp_path: Path) -> None:
     """Library level, end to end: a recording that starts in choking at 0.8."""
-    from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+    from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.source import RecordingSource
     from augerviz.simulation.scenarios import FaultEpisode, Scenario
     from augerviz.simulation.simulation import simulate
 

@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 
 from augerviz.diagnostics.diagnosis import Diagnostic
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource, SyntheticSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.diagnostics.scorecard import score_timeline
 from augerviz.models.faults import CONDITIONS
+from augerviz.recording.source import RecordingSource
 from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
 from augerviz.simulation.simulation import simulate
 from augerviz.simulation.synthesis import SignalSynthesizer
+from augerviz.simulation.synthetic_source import SyntheticSource
 
 KEYS = {
     "time_s",

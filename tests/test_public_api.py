@@ -42,6 +42,10 @@ DOCUMENTED = {
         "validate_recording",
         "import_csv",
         "import_uff58",
+        "Chunk",
+        "Source",
+        "RecordingSource",
+        "FollowSource",
     ],
     "simulation": [
         "LIBRARY",
@@ -50,6 +54,7 @@ DOCUMENTED = {
         "load_scenario",
         "simulate",
         "SignalSynthesizer",
+        "SyntheticSource",
     ],
     "signals": [
         "analyse_window",
@@ -62,8 +67,6 @@ DOCUMENTED = {
     "diagnostics": [
         "load_networks",
         "Pipeline",
-        "RecordingSource",
-        "SyntheticSource",
         "TelemetryMonitor",
         "TelemetryLimits",
         "load_limits",

@@ -83,7 +83,8 @@ def _diagnose(args: argparse.Namespace) -> int:
 
     from augerviz.diagnostics.limits import load_limits
     from augerviz.diagnostics.networks import load_networks
-    from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+    from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.source import RecordingSource
 
     if not (math.isfinite(args.window) and 1.0 <= args.window <= 600.0):
         raise InputError(f"window = {args.window}: must be between 1 and 600 s")

@@ -54,8 +54,8 @@ def follow(
 ) -> int:
     """``diagnose LIVE.h5 --follow``: the events of ``diagnose`` on the finished file, each as
     soon as its data is in the file. Ctrl-C stops with a summary on stderr (exit 130)."""
-    from augerviz.diagnostics.follow import FollowSource
     from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.follower import FollowSource
 
     timeout = args.idle_timeout
     if not (math.isfinite(timeout) and timeout >= 0.0):

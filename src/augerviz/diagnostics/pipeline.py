@@ -1,30 +1,29 @@
 """The automation loop of Sec. III.D.4: sources in, diagnostic events out.
 
-A source yields :class:`Chunk` s — a stretch of LDV samples and the telemetry rows in it — from
-a recording being replayed (:class:`RecordingSource`, at any speed or as fast as possible) or
-a live synthetic stream (:class:`SyntheticSource`). The :class:`Pipeline` buffers the LDV and
-every analysis window (default 20 s) runs the signal-based system: harmonic filter, peak
-picking (:mod:`augerviz.signals.analysis`), the anomaly test against nominal drilling and the
-fault models' likelihood (:mod:`augerviz.diagnostics.anomaly`) with the persistence filter over
-windows (:mod:`augerviz.diagnostics.persistence`), the per-condition networks and the joint
-classifier (:mod:`augerviz.diagnostics.networks`), the heuristic filter
-(:mod:`augerviz.diagnostics.heuristics`). The signal event decides a fault only where the
-window is anomalous. Every telemetry
-sample (2 s) runs the telemetry system (:mod:`augerviz.diagnostics.limits`) and the fused decision
-(:mod:`augerviz.diagnostics.diagnosis`). Subscribers — the explorer, a drill-executive stand-in
-that logs
-JSON lines, the scorecard — receive every event.
+A source (:class:`~augerviz.recording.source.Source`) yields
+:class:`~augerviz.recording.source.Chunk` s — a stretch of LDV samples and the telemetry rows in
+it — from a recording being replayed (:class:`~augerviz.recording.source.RecordingSource`, at any
+speed or as fast as possible), a growing file (:class:`~augerviz.recording.follower.FollowSource`)
+or a live synthetic stream (:class:`~augerviz.simulation.synthetic_source.SyntheticSource`).
+The :class:`Pipeline` buffers the LDV and every analysis window (default 20 s) runs the
+signal-based system: harmonic filter, peak picking (:mod:`augerviz.signals.analysis`), the
+anomaly test against nominal drilling and the fault models' likelihood
+(:mod:`augerviz.diagnostics.anomaly`) with the persistence filter over windows
+(:mod:`augerviz.diagnostics.persistence`), the per-condition networks and the joint classifier
+(:mod:`augerviz.diagnostics.networks`), the heuristic filter
+(:mod:`augerviz.diagnostics.heuristics`). The signal event decides a fault only where the window
+is anomalous. Every telemetry sample (2 s) runs the telemetry system
+(:mod:`augerviz.diagnostics.limits`) and the fused decision (:mod:`augerviz.diagnostics.diagnosis`).
+Subscribers — the explorer, a drill-executive stand-in that logs JSON lines, the scorecard —
+receive every event.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections import deque
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
-from pathlib import Path
-from typing import Any, Protocol
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,113 +35,18 @@ from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, Tel
 from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.models.faults import CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
-from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
+from augerviz.recording.source import Chunk, Source
+from augerviz.recording.telemetry import Telemetry, TelemetrySample
 from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
 from augerviz.signals.identification import DEFAULT_METHOD
 
-__all__ = ["Chunk", "Pipeline", "RecordingSource", "Source", "SyntheticSource"]
+__all__ = ["Pipeline"]
 
 FloatArray = NDArray[np.float64]
-_TELEMETRY_FIELDS = tuple(f.name for f in fields(TelemetrySample))
-#: Blocks a live synthetic stream keeps (its truth and model frequencies, ~48 kB each).
-LIVE_BLOCKS_KEPT = 64
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
 #: A likelihood ratio is reported up to this (beyond, the window is simply anomalous).
 MAX_LIKELIHOOD_RATIO = 1e12
-
-
-@dataclass(frozen=True)
-class Chunk:
-    """LDV samples starting at ``start_time_s`` and the telemetry rows of the same span."""
-
-    start_time_s: float
-    samples: FloatArray
-    telemetry: tuple[TelemetrySample, ...]
-
-
-class Source(Protocol):
-    """What the pipeline consumes: the stream's parameters and its chunks."""
-
-    sample_rate_hz: float
-    channel_names: tuple[str, ...]
-    sensor_position_m: float
-    gear_teeth: int
-
-    def chunks(self) -> Iterator[Chunk]: ...
-
-
-class RecordingSource:
-    """Replay a recording in 2 s chunks, streamed window by window from the file."""
-
-    def __init__(self, path: str | Path, chunk_s: float = 2.0, start_s: float | None = None):
-        self.path = Path(path)
-        with Recording.open(self.path) as rec:  # validates once, up front
-            self.info: RecordingInfo = rec.info
-            self.telemetry: Telemetry = rec.telemetry
-            self.truth: Truth | None = rec.truth
-        self.sample_rate_hz = self.info.sample_rate_hz
-        self.channel_names = tuple(self.info.channel_names)
-        self.sensor_position_m = self.info.sensor_position_m
-        self.gear_teeth = self.info.gear_teeth
-        self.chunk_s = chunk_s
-        self.start_s = self.info.start_time_s if start_s is None else start_s
-
-    @property
-    def duration_s(self) -> float:
-        return self.info.duration_s
-
-    def chunks(self) -> Iterator[Chunk]:
-        rate = self.sample_rate_hz
-        step = max(1, round(self.chunk_s * rate))
-        t_tel = self.telemetry.time_s
-        with Recording.open(self.path) as rec:
-            first = max(0, round((self.start_s - self.info.start_time_s) * rate))
-            for i in range(first, self.info.n_samples, step):
-                stop = min(i + step, self.info.n_samples)
-                t0 = self.info.start_time_s + i / rate
-                t1 = self.info.start_time_s + stop / rate
-                if stop == self.info.n_samples:
-                    t1 = math.inf
-                idx = np.flatnonzero((t_tel >= t0) & (t_tel < t1))
-                yield Chunk(
-                    t0, rec.read_samples(i, stop), tuple(self.telemetry.row(int(k)) for k in idx)
-                )
-
-
-class SyntheticSource:
-    """A live synthetic stream: the generator's blocks, optionally steered by a callback
-    returning a :class:`~augerviz.simulation.synthesis.Steering` (the explorer's sliders) for each
-    block."""
-
-    def __init__(
-        self,
-        synthesizer: Any,
-        steer: Callable[[], Any] | None = None,
-        n_blocks: int | None = None,
-        keep_blocks: int | None = None,
-    ):
-        sc = synthesizer.scenario
-        self.synthesizer = synthesizer
-        self.steer = steer
-        self.n_blocks = n_blocks
-        self.sample_rate_hz = sc.sample_rate_hz
-        self.channel_names = tuple(sc.channel_names)
-        self.sensor_position_m = sc.sensor_position_m
-        self.gear_teeth = sc.gear_teeth
-        # A finite stream keeps all its blocks; a live one (hours) only the latest.
-        if keep_blocks is None and n_blocks is None:
-            keep_blocks = LIVE_BLOCKS_KEPT
-        self.blocks: deque[Any] = deque(maxlen=keep_blocks)
-
-    def chunks(self) -> Iterator[Chunk]:
-        i = 0
-        while self.n_blocks is None or i < self.n_blocks:
-            block = self.synthesizer.block(i, self.steer() if self.steer else None)
-            self.blocks.append(block)
-            row = TelemetrySample(*(getattr(block.telemetry, f) for f in _TELEMETRY_FIELDS))
-            yield Chunk(block.start_time_s, block.samples, (row,))
-            i += 1
 
 
 def _uniform(probability: float = 1.0) -> dict[str, float]:

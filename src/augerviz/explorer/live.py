@@ -3,8 +3,8 @@
 A recording not marked complete (being written by ``augerviz simulate --realtime`` or an
 acquisition using :class:`~augerviz.recording.live.LiveRecordingWriter`, picked in Replay or
 given to ``augerviz serve --follow``) is played from a
-:class:`~augerviz.diagnostics.follow.FollowSource` instead of a
-:class:`~augerviz.diagnostics.pipeline.RecordingSource`: it starts two analysis windows before
+:class:`~augerviz.recording.follower.FollowSource` instead of a
+:class:`~augerviz.recording.source.RecordingSource`: it starts two analysis windows before
 the newest sample and plays at the top speed, so each chunk is fed as soon as it is in the
 file — the timeline, the spectrum and the tube colours update as windows complete. Every
 browser has its own follower (its own SWMR reader), so several may watch one file.
@@ -17,8 +17,8 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from augerviz.diagnostics.follow import FollowSource
 from augerviz.diagnostics.pipeline import Pipeline
+from augerviz.recording.follower import FollowSource
 from augerviz.recording.reader import RecordingInfo
 from augerviz.signals.analysis import DEFAULT_WINDOW_S
 

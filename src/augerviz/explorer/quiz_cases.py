@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 
 from augerviz.diagnostics.diagnosis import Diagnostic
-from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
 from augerviz.signals.identification import DEFAULT_METHOD
 from augerviz.simulation.scenarios import FaultEpisode, Scenario
 from augerviz.simulation.synthesis import SignalSynthesizer, TelemetryRow
+from augerviz.simulation.synthetic_source import SyntheticSource
 
 __all__ = [
     "ONSET_S",

@@ -23,12 +23,12 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from augerviz.diagnostics.pipeline import RecordingSource
 from augerviz.errors import InputError
 from augerviz.explorer.live import LIVE_SPEED, live_start_s
 from augerviz.explorer.stream import DiagnosisFeed, StreamContext
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
+from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession

@@ -3,7 +3,7 @@
 The recording comes from ``recordings/`` or is uploaded from the browser (what is listed,
 how one is validated and opened, the uploads: :mod:`augerviz.explorer.recordings`). Play,
 pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
-pipeline at that time (a new :class:`~augerviz.diagnostics.pipeline.RecordingSource` with
+pipeline at that time (a new :class:`~augerviz.recording.source.RecordingSource` with
 ``start_s``
 and a new :class:`~augerviz.diagnostics.pipeline.Pipeline`). As it plays, the drawn drill follows
 the
@@ -20,7 +20,7 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.live import LiveStream
 from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
@@ -32,6 +32,7 @@ from augerviz.explorer.stream import (
     StreamPlayer,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
+from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession

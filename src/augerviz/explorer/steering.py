@@ -69,7 +69,7 @@ def session_scenario(settings: Settings, seed: int | None = None) -> Scenario:
 class SteeredSynthesizer:
     """A :class:`~augerviz.simulation.synthesis.SignalSynthesizer` steered by ``settings()`` (the
     session's sliders): pass :meth:`steer` to
-    :class:`~augerviz.diagnostics.pipeline.SyntheticSource`.
+    :class:`~augerviz.simulation.synthetic_source.SyntheticSource`.
     ``on_block`` gets every block produced."""
 
     def __init__(

@@ -27,9 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from augerviz.diagnostics.diagnosis import Diagnostic
-from augerviz.diagnostics.pipeline import Chunk, Pipeline
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.timeline import TIMELINE_POINTS
+from augerviz.recording.source import Chunk
 
 __all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer"]
 

@@ -2,10 +2,9 @@
 
 Every 2 s of wall time (÷ the speed-up) the synthetic generator
 (:class:`~augerviz.simulation.synthesis.SignalSynthesizer`, via
-:class:`~augerviz.diagnostics.pipeline.SyntheticSource`) produces one block from the session's
-current
-sliders — auger length, depth, κD, the imposed condition, the rotation speed as the
-commanded rpm — and the whole monitoring pipeline runs on it (harmonic filter, peak picking,
+:class:`~augerviz.simulation.synthetic_source.SyntheticSource`) produces one block from the
+session's current sliders — auger length, depth, κD, the imposed condition, the rotation speed as
+the commanded rpm — and the whole monitoring pipeline runs on it (harmonic filter, peak picking,
 networks, heuristic filter, telemetry system, fusion): probabilities → tube colours, the
 spectrum and the diagnostics timeline, in real time. A slider change acts on the next block.
 
@@ -28,7 +27,7 @@ from itertools import chain
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.steering import (
     MAX_SAVED_S,
@@ -43,6 +42,7 @@ from augerviz.explorer.stream import (
     StreamContext,
     StreamPlayer,
 )
+from augerviz.simulation.synthetic_source import SyntheticSource
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession

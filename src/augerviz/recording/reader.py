@@ -41,7 +41,7 @@ Files are opened for SWMR reading, so a live recording opens while it is written
 its writer was killed (its superblock still says "open for write", which ordinary HDF5 opens
 refuse; ``augerviz info --repair`` rewrites such a file). The validation and every read are
 made under the file's :class:`FileGuard`, which lets a follower of the growing file in the same
-process (:mod:`augerviz.diagnostics.follow`) close the recording's LDV dataset before it
+process (:mod:`augerviz.recording.follower`) close the recording's LDV dataset before it
 refreshes its own (the recording opens it again at its next read).
 """
 

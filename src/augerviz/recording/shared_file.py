@@ -4,7 +4,7 @@ HDF5 shares one open file per process, and refreshing (SWMR) a dataset that is o
 once there leaves the other opens' chunk geometry stale: their reads fail with "can't insert
 duplicate key" or return another chunk's samples (see
 :class:`~augerviz.recording.reader.FileGuard`). So the followers of a file
-(:class:`augerviz.diagnostics.follow.FollowSource`) share one :class:`SharedFile` per file
+(:class:`augerviz.recording.follower.FollowSource`) share one :class:`SharedFile` per file
 (device and inode), each dataset opened once, reference-counted (:func:`attach`,
 :func:`release`), and use it under the file's lock.
 """

@@ -1,4 +1,4 @@
-"""Following a live recording (diagnostics/follow.py, ``diagnose --follow``, ``simulate
+"""Following a live recording (recording/follower.py, ``diagnose --follow``, ``simulate
 --realtime``) with real writer and follower processes, and real SIGKILLs of the writer."""
 
 from __future__ import annotations
@@ -285,9 +285,9 @@ def test_on_a_finished_file_it_yields_the_chunks_of_recording_source(
 ) -> None:
     """Rows before the first sample, between chunks, and after the last one (which the last
     chunk takes), on a file ending on a chunk boundary and off one."""
-    from augerviz.diagnostics.follow import FollowSource
-    from augerviz.diagnostics.pipeline import RecordingSource
     from augerviz.recording import Telemetry, TelemetrySample, write_recording
+    from augerviz.recording.follower import FollowSource
+    from augerviz.recording.source import RecordingSource
 
     rate = 200.0
     times = [4.5, 5.0, 6.3, 7.999, 9.0, 10.0, 12.5, 14.0, 30.0]
@@ -355,9 +355,9 @@ def test_followers_in_threads_of_one_process(tmp_path: Path) -> None:
     finished file. HDF5 shares one open file per process: followers refreshing their own opens
     of a dataset broke each other's reads past its first chunk ("can't insert duplicate key",
     or another chunk's samples)."""
-    from augerviz.diagnostics import follow
-    from augerviz.diagnostics.pipeline import RecordingSource
+    from augerviz.recording import follower as follow
     from augerviz.recording.shared_file import shared_handles
+    from augerviz.recording.source import RecordingSource
 
     path = tmp_path / "live.h5"
     writer = _spawn(sys.executable, "-c", _FAST, str(path), "50")

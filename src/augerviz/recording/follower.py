@@ -1,8 +1,8 @@
 """Following a recording while it is written: the chunks of a live file as they arrive.
 
-:class:`FollowSource` is a :class:`~augerviz.diagnostics.pipeline.Source` over a live
+:class:`FollowSource` is a :class:`~augerviz.recording.source.Source` over a live
 recording (:mod:`augerviz.recording.live`, HDF5 SWMR): it polls the file, and yields exactly
-the chunks :class:`~augerviz.diagnostics.pipeline.RecordingSource` yields for the finished
+the chunks :class:`~augerviz.recording.source.RecordingSource` yields for the finished
 file — 2 s of LDV and the telemetry rows timed in them, the last chunk taking every later row —
 each as soon as its data is in the file, so a :class:`~augerviz.diagnostics.pipeline.Pipeline`
 fed by it emits the same events as ``augerviz diagnose`` on the finished file, live. Telemetry
@@ -51,7 +51,6 @@ from typing import Any
 import h5py
 import numpy as np
 
-from augerviz.diagnostics.pipeline import Chunk
 from augerviz.errors import InputError
 from augerviz.recording.reader import Recording, RecordingInfo, TelemetrySample, Truth
 from augerviz.recording.shared_file import (
@@ -61,6 +60,7 @@ from augerviz.recording.shared_file import (
     guarded,
     release,
 )
+from augerviz.recording.source import Chunk
 from augerviz.recording.types import TELEMETRY_FIELDS, check_increasing, check_no_inf
 from augerviz.recording.validation import COMPLETE, VELOCITY, check_velocity_block
 
