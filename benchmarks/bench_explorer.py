@@ -33,7 +33,7 @@ import _pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from augerviz.explorer.app import ExplorerApp
-from test_explorer_server import _CAMERA, HeadlessClient, SocketMeter
+from helpers.explorer_client import CAMERA, HeadlessClient, SocketMeter
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 
@@ -290,7 +290,7 @@ def _clients_process(port: int, n: int, seconds: float) -> None:
         async with websockets.connect(
             f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None
         ) as ws:
-            await ws.send(msgspec.msgpack.encode(_CAMERA))
+            await ws.send(msgspec.msgpack.encode(CAMERA))
             while not stop.is_set():
                 try:
                     data = await asyncio.wait_for(ws.recv(), 0.5)

@@ -15,7 +15,8 @@ import pytest
 
 from augerviz.cli import main
 from augerviz.recording import writer as recording_writer
-from augerviz.recording.reader import Telemetry, write_recording
+from augerviz.recording.reader import Telemetry
+from augerviz.recording.writer import write_recording
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:

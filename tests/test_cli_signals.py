@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from augerviz.cli import main
-from augerviz.recording.reader import Telemetry, write_recording
+from augerviz.recording.reader import Telemetry
+from augerviz.recording.writer import write_recording
 from augerviz.simulation.scenarios import LIBRARY
 
 SPECTRUM_KEYS = {

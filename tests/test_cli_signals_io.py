@@ -13,7 +13,8 @@ import pytest
 
 import augerviz.cli.parser
 from augerviz.cli import main
-from augerviz.recording.reader import Telemetry, Truth, write_recording
+from augerviz.recording.reader import Telemetry, Truth
+from augerviz.recording.writer import write_recording
 
 MODULE = "augerviz.cli.signals_io"
 

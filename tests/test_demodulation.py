@@ -7,7 +7,7 @@ import numpy as np
 
 from augerviz.signals.demodulation import _bridged_phase
 from augerviz.simulation.spectral_models import random_window
-from test_identification import _analyse, _hit
+from helpers.windows import analyse_independent, picks_hit
 
 
 def test_the_angle_is_bridged_across_a_dip() -> None:
@@ -37,11 +37,11 @@ def test_a_mode_beside_a_harmonic_leaves_no_residues() -> None:
     harmonics stayed in the spectrum as its strongest peaks (SNR 130–610; f2 was taken at the
     6th, 118.7 Hz)."""
     w = random_window(np.random.default_rng(1188))
-    a = _analyse(w)
+    a = analyse_independent(w)
     assert a.modal is not None and a.modal.track is not None
     mesh_hz = a.modal.track.mesh_frequency_hz
     for r in a.modal.candidates:
         order = round(r.frequency_hz / mesh_hz)
         on_harmonic = order >= 1 and abs(r.frequency_hz - order * mesh_hz) < 1.0
         assert not (on_harmonic and r.snr > 100.0), (r.frequency_hz, r.snr)
-    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+    assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)

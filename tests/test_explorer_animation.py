@@ -17,11 +17,11 @@ from augerviz.explorer.app import ExplorerApp
 from augerviz.explorer.mesh import deform
 from augerviz.explorer.skinning import linear_blend_skinning
 from augerviz.models.modes import mode_set
-from test_explorer_server import (
+from helpers.explorer_client import (
     TUBE_SEGMENT,
     HeadlessClient,
     SocketMeter,
-    _wait,
+    wait_for,
 )
 
 #: One animating browser: ≤ 100 kB/s at ≥ 30 updates/s, i.e. ≤ 3.3 kB a frame.
@@ -45,11 +45,11 @@ def test_animating_costs_a_bone_pose_a_frame_under_the_byte_budget(app: Explorer
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            _wait(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
+            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
             _settle(session)
             bytes0, frames0 = meter.of(client), client.frame_updates[TUBE_SEGMENT]
             geometry0 = sum(client.geometry.values())
-            _wait(lambda: client.frame_updates[TUBE_SEGMENT] >= frames0 + 40, timeout=30.0)
+            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] >= frames0 + 40, timeout=30.0)
             sent, frames = meter.of(client) - bytes0, client.frame_updates[TUBE_SEGMENT] - frames0
             assert sent / frames <= BYTES_PER_FRAME_BUDGET, sent / frames
             assert sum(client.geometry.values()) == geometry0  # no geometry while animating
@@ -65,7 +65,7 @@ def _geometry_after(client: HeadlessClient, session, change) -> dict[str, int]:
     before = dict(client.geometry)
     version = session.model_version
     change()
-    _wait(lambda: session.model_version > version, timeout=30.0)
+    wait_for(lambda: session.model_version > version, timeout=30.0)
     _settle(session)
     return {k: v - before.get(k, 0) for k, v in client.geometry.items() if v != before.get(k, 0)}
 
@@ -74,7 +74,7 @@ def test_a_settings_change_sends_the_geometry_at_most_once(app: ExplorerApp) -> 
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1)
-        _wait(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
+        wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
         _settle(session)
         n = session.scene.mesh.n_segments
         tube = {f"/auger/tube/s{i:02d}" for i in range(n)}
@@ -147,7 +147,7 @@ def test_fault_colours_reach_the_skinned_segments(app: ExplorerApp) -> None:
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1)
-        _wait(lambda: len(session.scene._tube_handles) > 0, timeout=30.0)
+        wait_for(lambda: len(session.scene._tube_handles) > 0, timeout=30.0)
         colours = app.set_fault_colours(session, {"jamming": 0.9}, location_m=0.9)
         for handle, rgb in zip(session.scene._tube_handles, colours, strict=True):
             assert tuple(handle.color) == tuple(int(v) for v in rgb)

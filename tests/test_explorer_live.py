@@ -17,7 +17,7 @@ from augerviz.explorer.live import live_start_s
 from augerviz.explorer.replay import ReplayDriver
 from augerviz.recording import Recording
 from augerviz.simulation.scenarios import LIBRARY
-from test_explorer_server import HeadlessClient, _wait
+from helpers.explorer_client import HeadlessClient, wait_for
 
 CLI = [sys.executable, "-c", "import sys; from augerviz.cli import main; sys.exit(main())"]
 
@@ -44,25 +44,25 @@ def test_two_browsers_watch_a_growing_recording(tmp_path: Path) -> None:
         [sys.executable, "-c", HELD_WRITER, str(scenario), str(live), str(gate)]
     )
     try:
-        _wait(lambda: live.exists() and Recording.open(live).info.duration_s >= 30.0, 120.0)
+        wait_for(lambda: live.exists() and Recording.open(live).info.duration_s >= 30.0, 120.0)
         with ExplorerApp(port=0, recording=live, recordings_dir=tmp_path) as app:
             clients = [HeadlessClient(app.port), HeadlessClient(app.port)]
             try:
                 sessions = app.wait_for_sessions(2)
                 for session in sessions:
-                    _wait(lambda s=session: isinstance(s.driver, ReplayDriver), timeout=60.0)
+                    wait_for(lambda s=session: isinstance(s.driver, ReplayDriver), timeout=60.0)
                 replays = [s.driver for s in sessions]
                 for replay in replays:
-                    _wait(lambda r=replay: r.live is not None, timeout=60.0)
+                    wait_for(lambda r=replay: r.live is not None, timeout=60.0)
                     assert replay.player is not None and replay.player.playing
                     # The first window is diagnosed, the status says how far behind it is.
-                    _wait(lambda r=replay: r.feed.counts["signal"] >= 1, timeout=120.0)
-                    _wait(lambda r=replay: "behind the newest" in r.gui["status"].content, 30.0)
+                    wait_for(lambda r=replay: r.feed.counts["signal"] >= 1, timeout=120.0)
+                    wait_for(lambda r=replay: "behind the newest" in r.gui["status"].content, 30.0)
                     assert replay.feed.counts["signal"] == 1  # no data for a second one yet
                 gate.touch()  # the writer goes on: windows complete, both views follow
                 assert writer.wait(timeout=120) == 0
                 for replay in replays:
-                    _wait(lambda r=replay: r.player.finished, timeout=60.0)
+                    wait_for(lambda r=replay: r.player.finished, timeout=60.0)
                     assert "live recording finished at 64.0 s" in replay.gui["status"].content
                     assert replay.feed.counts["signal"] == 3
                     assert replay.gui["time"].max == 64

@@ -15,7 +15,7 @@ from augerviz.errors import InputError
 from augerviz.explorer.app import LABELS, ExplorerApp
 from augerviz.explorer.quiz import QUIZ_LABELS, TrainingDriver
 from augerviz.explorer.scores import ScoreEvent, ScoreLog, read_scores, summarise_scores
-from test_explorer_server import HeadlessClient, _wait
+from helpers.explorer_client import HeadlessClient, wait_for
 
 KEYS = ["time", "session", "name", "case", "guess", "truth", "correct", "score", "answered"]
 
@@ -34,7 +34,7 @@ def test_two_sessions_answer_and_the_log_has_their_running_scores(tmp_path: Path
             for client in (a, b):
                 client.set_value(LABELS["mode"], "Training")
             for s in sessions:
-                _wait(lambda s=s: isinstance(s.driver, TrainingDriver), timeout=30.0)
+                wait_for(lambda s=s: isinstance(s.driver, TrainingDriver), timeout=30.0)
                 assert s.driver.wait_ready(60.0)
             session_a = next(
                 s for s in sessions if s.driver.gui["name"]._impl.uuid == a.gui[QUIZ_LABELS["name"]]
@@ -43,12 +43,12 @@ def test_two_sessions_answer_and_the_log_has_their_running_scores(tmp_path: Path
             by_client = {"a": session_a, "b": session_b}
             # Trainee A, through the browser's controls: a name, the right answer.
             a.set_value(QUIZ_LABELS["name"], "Ada")
-            _wait(lambda: session_a.driver.gui["name"].value == "Ada")
+            wait_for(lambda: session_a.driver.gui["name"].value == "Ada")
             truth_a = session_a.driver.run.case.condition
             a.set_value(QUIZ_LABELS["answer"], truth_a)
-            _wait(lambda: session_a.driver.gui["answer"].value == truth_a)
+            wait_for(lambda: session_a.driver.gui["answer"].value == truth_a)
             a.click(QUIZ_LABELS["submit"])
-            _wait(lambda: session_a.driver.answered, timeout=30.0)
+            wait_for(lambda: session_a.driver.answered, timeout=30.0)
             # Trainee B (no name): wrong, then a new case, right.
             quiz_b = session_b.driver
             wrong = next(c for c in ("jamming", "choking") if c != quiz_b.run.case.condition)

@@ -38,7 +38,7 @@ from augerviz.explorer.upload_check import (  # noqa: E402
     run_check,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard  # noqa: E402
-from test_explorer_server import HeadlessClient, _wait  # noqa: E402
+from helpers.explorer_client import HeadlessClient, wait_for  # noqa: E402
 from upload_fixtures import declared_huge  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -238,7 +238,7 @@ def test_at_most_two_checks_run_at_once(monkeypatch: pytest.MonkeyPatch, tmp_pat
     checkers = [UploadChecker() for _ in range(3)]
     done: list[str | None] = []
     threads = [c.submit(tmp_path / "x.h5", done.append) for c in checkers]
-    _wait(lambda: sum(c.process is not None for c in checkers) == 2)
+    wait_for(lambda: sum(c.process is not None for c in checkers) == 2)
     time.sleep(0.5)  # the third stays queued
     assert sum(c.process is not None for c in checkers) == 2
     for c in checkers:
@@ -252,7 +252,7 @@ def test_at_most_two_checks_run_at_once(monkeypatch: pytest.MonkeyPatch, tmp_pat
 def _new_session(app: ExplorerApp) -> tuple[HeadlessClient, Any]:
     before = set(app.sessions)
     client = HeadlessClient(app.port)
-    _wait(lambda: set(app.sessions) - before)
+    wait_for(lambda: set(app.sessions) - before)
     (new,) = set(app.sessions) - before
     return client, app.sessions[new]
 
@@ -265,7 +265,7 @@ def _replay_client(app: ExplorerApp) -> tuple[HeadlessClient, Any]:
     client, session = _new_session(app)
     client.set_value(LABELS["mode"], "Replay")
     client.wait_for_gui(R["upload"])
-    _wait(lambda: session.driver is not None and getattr(session.driver, "guarded", None))
+    wait_for(lambda: session.driver is not None and getattr(session.driver, "guarded", None))
     return client, session
 
 
@@ -277,7 +277,7 @@ def test_a_declared_huge_upload_is_refused_and_others_are_answered(tmp_path: Pat
         try:
             a.upload(R["upload"], "huge.h5", huge)
             b.set_value(LABELS["depth"], 0.45)
-            _wait(lambda: _depth_m(sb) == 0.45)
+            wait_for(lambda: _depth_m(sb) == 0.45)
             title, body = a.wait_for_notification("never written", timeout=30.0)
             assert title == "Not a valid recording" and body.startswith("huge.h5: /ldv/velocity")
             assert sa.driver.source is None and not sa.driver.uploads.paths
@@ -301,20 +301,20 @@ def test_checks_run_off_the_session_and_are_cancelled(
             replay = sa.driver
             checker = replay.checker
             a.upload(R["upload"], "one.h5", content)
-            _wait(lambda: checker.process is not None)
+            wait_for(lambda: checker.process is not None)
             first = checker.process
             b.set_value(LABELS["depth"], 0.45)  # another session is answered
-            _wait(lambda: _depth_m(sb) == 0.45)
+            wait_for(lambda: _depth_m(sb) == 0.45)
             a.set_value(R["speed"], 20.0)  # and so is this one
-            _wait(lambda: sa.driver.gui["speed"].value == 20.0)
+            wait_for(lambda: sa.driver.gui["speed"].value == 20.0)
             assert first.poll() is None  # still checking
             a.upload(R["upload"], "two.h5", content)
-            _wait(lambda: checker.process is not first and first.poll() is not None)
+            wait_for(lambda: checker.process is not first and first.poll() is not None)
             second = checker.process
             assert second.poll() is None
         finally:
             a.close()
-        _wait(lambda: second.poll() is not None)  # the tab closed: its check is killed
+        wait_for(lambda: second.poll() is not None)  # the tab closed: its check is killed
         b.close()
     assert not replay.uploads.paths
 
@@ -351,7 +351,7 @@ def test_a_client_sending_more_than_it_announced_is_dropped(tmp_path: Path) -> N
                 sent += len(part)
         except Exception:  # the server closed the connection mid-way
             pass
-        _wait(lambda: guard.dropped == 1 and session.closed)
+        wait_for(lambda: guard.dropped == 1 and session.closed)
         assert guard.buffered_bytes == 0 and not session.client.gui._current_file_upload_states
         assert guard.received_bytes <= 1_000_000 + len(part)  # it stopped taking bytes
         a.close()

@@ -8,18 +8,13 @@ camera, as a browser does, and can move sliders like a user.
 from __future__ import annotations
 
 import argparse
-import asyncio
 import re
-import threading
 import time
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
-import msgspec
 import numpy as np
 import pytest
-import zstandard
 
 viser = pytest.importorskip("viser")
 
@@ -32,243 +27,14 @@ from augerviz.explorer.app import (  # noqa: E402
 )
 from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY, segment_colours  # noqa: E402
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz  # noqa: E402
-
-_CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": [1.0, 0.0, 0.0, 0.0],
-    "position": [-1.2, -1.6, 1.0],
-    "fov": 1.0,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 600,
-    "image_width": 800,
-    "look_at": [0.0, 0.0, 0.0],
-    "up_direction": [0.0, 0.0, 1.0],
-}
-
-
-#: Scene node properties that are geometry (arrays of the vertex count).
-GEOMETRY_PROPS = frozenset({"vertices", "faces", "skin_weights", "skin_indices"})
-#: Messages that create a mesh node (geometry included).
-MESH_MESSAGES = frozenset({"MeshMessage", "SkinnedMeshMessage"})
-TUBE_SEGMENT = "/auger/tube/s00"
-
-
-class HeadlessClient:
-    """A viser websocket client in a background thread: records the GUI elements it is
-    sent (label → uuid), the notifications it is shown (title, body), and counts per scene
-    node the animation updates (vertex arrays or bone poses: ``frame_updates``) and the
-    geometry sent (mesh creations and geometry property updates: ``geometry``, with the
-    bytes of the windows that carried it in ``geometry_bytes``). It can move sliders, click
-    buttons and upload files."""
-
-    def __init__(self, port: int) -> None:
-        self.port = port
-        self.gui: dict[str, str] = {}
-        self.notifications: list[tuple[str, str]] = []
-        self.vertex_updates: Counter[str] = Counter()
-        self.bone_updates: Counter[str] = Counter()
-        self.frame_updates: Counter[str] = Counter()
-        self.geometry: Counter[str] = Counter()
-        self.geometry_bytes = 0
-        self.update_times: list[float] = []
-        self.bytes = 0
-        self.local_port = 0
-        self._loop = asyncio.new_event_loop()
-        self._ready = threading.Event()
-        self._closed = asyncio.Event()
-        self._ws: Any = None
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-        if not self._ready.wait(10.0):
-            raise TimeoutError("headless client did not connect")
-
-    def _run(self) -> None:
-        self._loop.run_until_complete(self._main())
-
-    async def _main(self) -> None:
-        import websockets
-
-        async with websockets.connect(
-            f"ws://127.0.0.1:{self.port}",
-            subprotocols=[f"viser-v{viser.__version__}"],
-            max_size=None,
-        ) as ws:
-            self._ws = ws
-            self.local_port = int(ws.local_address[1])
-            await ws.send(msgspec.msgpack.encode(_CAMERA))
-            self._ready.set()
-            receiver = asyncio.ensure_future(self._receive(ws))
-            await self._closed.wait()
-            receiver.cancel()
-
-    async def _receive(self, ws: Any) -> None:
-        zstd = zstandard.ZstdDecompressor()
-        while True:
-            data = await ws.recv()
-            self.bytes += len(data)
-            n_inner = int.from_bytes(data[:8], "little")
-            n_comp = int.from_bytes(data[8:16], "little")
-            inner = zstd.decompress(data[16 : 16 + n_comp], max_output_size=n_inner)
-            now = time.perf_counter()
-            carried_geometry = False
-            for msg in msgspec.msgpack.decode(inner)["messages"]:
-                kind = msg["type"]
-                frame = False
-                if kind == "SceneNodeUpdateMessage":
-                    if "vertices" in msg["updates"]:
-                        self.vertex_updates[msg["name"]] += 1
-                        frame = True
-                    if GEOMETRY_PROPS & msg["updates"].keys():
-                        self.geometry[msg["name"]] += 1
-                        carried_geometry = True
-                elif kind in MESH_MESSAGES:
-                    self.geometry[msg["name"]] += 1
-                    carried_geometry = True
-                elif kind == "SetBonePositionMessage":
-                    self.bone_updates[msg["name"]] += 1
-                    frame = True
-                elif kind.startswith("Gui") and "label" in msg.get("props", {}):
-                    self.gui[msg["props"]["label"]] = msg["uuid"]
-                elif kind == "NotificationShowMessage":
-                    self.notifications.append((msg["props"]["title"], msg["props"]["body"]))
-                if frame:
-                    self.frame_updates[msg["name"]] += 1
-                    if msg["name"] == TUBE_SEGMENT:
-                        self.update_times.append(now)
-            if carried_geometry:
-                self.geometry_bytes += len(data)
-
-    def wait_for_gui(self, label: str, timeout: float = 10.0) -> str:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if label in self.gui:
-                return self.gui[label]
-            time.sleep(0.02)
-        raise TimeoutError(f"no GUI element {label!r}")
-
-    def _send(self, message: dict[str, Any]) -> None:
-        asyncio.run_coroutine_threadsafe(
-            self._ws.send(msgspec.msgpack.encode(message)), self._loop
-        ).result(5.0)
-
-    def set_value(self, label: str, value: float | str | bool) -> None:
-        """Send a user edit of a GUI element, as the browser does."""
-        uuid = self.wait_for_gui(label)
-        self._send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
-
-    def click(self, label: str) -> None:
-        """Click a button, as the browser does."""
-        self.set_value(label, True)
-
-    def upload(
-        self, label: str, name: str, content: bytes, declared_size: int | None = None
-    ) -> None:
-        """Upload a file through an upload button, in 512 kB parts as the browser does
-        (``declared_size``: announce a file of that size and send only ``content``)."""
-        uuid = self.wait_for_gui(label)
-        transfer = f"t{time.monotonic_ns()}"
-        part = 512 * 1024
-        parts = [content[i : i + part] for i in range(0, len(content), part)]
-        size = len(content) if declared_size is None else declared_size
-        self._send(
-            {
-                "type": "FileTransferStartUpload",
-                "source_component_uuid": uuid,
-                "transfer_uuid": transfer,
-                "filename": name,
-                "mime_type": "",
-                "part_count": -(-size // part),
-                "size_bytes": size,
-            }
-        )
-        for i, chunk in enumerate(parts):
-            self._send(
-                {
-                    "type": "FileTransferPart",
-                    "source_component_uuid": uuid,
-                    "transfer_uuid": transfer,
-                    "part_index": i,
-                    "content": chunk,
-                }
-            )
-
-    def wait_for_notification(self, text: str, timeout: float = 10.0) -> tuple[str, str]:
-        """The first notification whose title or body contains ``text``."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            for note in list(self.notifications):
-                if text in note[0] or text in note[1]:
-                    return note
-            time.sleep(0.02)
-        raise AssertionError(f"no notification with {text!r}; got {self.notifications}")
-
-    def close(self) -> None:
-        self._loop.call_soon_threadsafe(self._closed.set)
-        self._thread.join(5.0)
-
-
-class _MeteredTransport:
-    """A transport that counts what is written through it (everything else forwarded)."""
-
-    def __init__(self, transport: Any, meter: SocketMeter, key: int) -> None:
-        self._transport, self._meter, self._key = transport, meter, key
-
-    def write(self, data: bytes) -> None:
-        self._meter.add(self._key, len(data))
-        self._transport.write(data)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._transport, name)
-
-
-class SocketMeter:
-    """Bytes the server writes to each websocket, counted at the TCP transport (frames with
-    their headers), by the client's port (``HeadlessClient.local_port``). A context manager:
-    it wraps the transport of every server connection that sends while it is active."""
-
-    def __init__(self) -> None:
-        self.bytes: Counter[int] = Counter()
-        self._lock = threading.Lock()
-        self._original: Any = None
-
-    def add(self, key: int, n: int) -> None:
-        with self._lock:
-            self.bytes[key] += n
-
-    def of(self, client: HeadlessClient) -> int:
-        with self._lock:
-            return self.bytes[client.local_port]
-
-    def __enter__(self) -> SocketMeter:
-        from websockets.asyncio.server import ServerConnection
-
-        original = self._original = ServerConnection.send_data
-        meter = self
-
-        def send_data(connection: Any) -> None:
-            transport = connection.transport
-            if not isinstance(transport, _MeteredTransport):
-                port = int(connection.remote_address[1])
-                connection.transport = _MeteredTransport(transport, meter, port)
-            original(connection)
-
-        ServerConnection.send_data = send_data  # type: ignore[method-assign]
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        from websockets.asyncio.server import ServerConnection
-
-        ServerConnection.send_data = self._original  # type: ignore[method-assign]
-
-
-def _wait(predicate: Any, timeout: float = 10.0) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError("condition not met in time")
+from helpers.explorer_client import (  # noqa: E402
+    JAM,
+    RECORDINGS,
+    TUBE_SEGMENT,
+    HeadlessClient,
+    grey_or_not,
+    wait_for,
+)
 
 
 @pytest.fixture
@@ -302,11 +68,11 @@ def test_session_readout_matches_the_model(app: ExplorerApp) -> None:
         # A user edit from the websocket recomputes with the library.
         client.set_value(LABELS["depth"], 0.5)
         target = natural_frequencies_hz(DrillState(1.0, 0.5))[0]
-        _wait(lambda: abs(_f1(session) - target) < 0.005)
+        wait_for(lambda: abs(_f1(session) - target) < 0.005)
         # Jamming from the jam sliders: the dropdown follows, Δ is against nominal.
         client.set_value(LABELS["jam_strength"], 0.6)
-        _wait(lambda: session.controls.condition.value == "jamming")
-        _wait(lambda: session.view.settings.jam_strength == 0.6)
+        wait_for(lambda: session.controls.condition.value == "jamming")
+        wait_for(lambda: session.view.settings.jam_strength == 0.6)
         jam = natural_frequencies_hz(DrillState(1.0, 0.5), Condition("jamming", 0.6, 0.85))
         f, d, _ = parse_readout(session.readout_text)[1]
         assert f == pytest.approx(jam[0], abs=0.005)
@@ -327,7 +93,7 @@ def test_two_sessions_keep_separate_state(app: ExplorerApp) -> None:
         session_b = sb if session_a is sa else sa
         a.set_value(depth_label, 0.6)
         target = natural_frequencies_hz(DrillState(1.0, 0.6))[0]
-        _wait(lambda: abs(_f1(session_a) - target) < 0.005)
+        wait_for(lambda: abs(_f1(session_a) - target) < 0.005)
         assert session_a.controls.depth.value == pytest.approx(0.6)
         assert session_b.controls.depth.value == pytest.approx(0.3)
         assert _f1(session_b) == f1_b
@@ -441,13 +207,6 @@ def test_cli_serve_prints_the_url_and_exits_0_on_ctrl_c() -> None:
 
 # --------------------------------------------------------------------------- driven modes
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
-JAM = "devon2006_jam.h5"
-
-
-def _grey_or_not(session: Any) -> bool:
-    return bool((session.scene.segment_colours != np.asarray(NEUTRAL_GREY)).any())
-
 
 def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
     from augerviz.explorer.replay import REPLAY_LABELS as R
@@ -458,29 +217,29 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
         try:
             (session,) = app.wait_for_sessions(1)
             client.set_value(LABELS["mode"], "Replay")
-            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
             replay = session.driver
             assert JAM in replay.options and "fault_tour.h5" in replay.options
             client.set_value(R["recording"], JAM)
-            _wait(lambda: replay.label == JAM, timeout=30.0)
+            wait_for(lambda: replay.label == JAM, timeout=30.0)
             # The drawn drill follows the recording: 3.75 m auger, 2.72 m deep, locked.
-            _wait(lambda: session.view.state.length_m == pytest.approx(3.75), timeout=30.0)
+            wait_for(lambda: session.view.state.length_m == pytest.approx(3.75), timeout=30.0)
             assert session.controls.depth.value == pytest.approx(2.72, abs=0.011)
             assert session.controls.depth.disabled
             assert not session.controls.condition_folder.visible
             client.set_value(R["speed"], 100.0)
             client.click(R["play"])
-            _wait(lambda: replay.position_s >= 110.0, timeout=30.0)
+            wait_for(lambda: replay.position_s >= 110.0, timeout=30.0)
             client.set_value(R["speed"], 10.0)  # the jam (150–220 s) lasts 7 s of wall time
             # The BC system flags the jam (t = 150 s) and the fused result colours the tube.
-            _wait(
+            wait_for(
                 lambda: (
                     replay.feed.latest.get("fused") is not None
                     and replay.feed.latest["fused"].condition == "jamming"
                 ),
                 timeout=30.0,
             )
-            _wait(lambda: _grey_or_not(session), timeout=30.0)
+            wait_for(lambda: grey_or_not(session), timeout=30.0)
             counts = replay.feed.counts
             assert counts["telemetry"] >= 75 and counts["signal"] >= 7
             assert counts["fused"] == counts["telemetry"]
@@ -493,14 +252,14 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
             # Depth follows the telemetry as it plays (ROP 0.4 mm/s).
             assert session.view.state.depth_m > 2.72
             client.set_value(R["speed"], 100.0)
-            _wait(lambda: replay.player.finished, timeout=30.0)
+            wait_for(lambda: replay.player.finished, timeout=30.0)
             assert replay.position_s == pytest.approx(240.0)
             # Seek back: the pipeline restarts there; the timeline keeps only what was before.
             client.set_value(R["time"], 60.0)
-            _wait(lambda: replay.position_s == pytest.approx(60.0), timeout=30.0)
-            _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 60.0, timeout=30.0)
+            wait_for(lambda: replay.position_s == pytest.approx(60.0), timeout=30.0)
+            wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 60.0, timeout=30.0)
             replay.play(speed=20.0)
-            _wait(lambda: replay.position_s >= 70.0, timeout=30.0)
+            wait_for(lambda: replay.position_s >= 70.0, timeout=30.0)
             replay.pause()
             time.sleep(0.3)
             held = replay.position_s
@@ -530,10 +289,12 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
             assert "bad.h5" in body and title == "Not a valid recording"
             replay = session.driver
             a.set_value(R["recording"], JAM)
-            _wait(lambda: replay.label == JAM, timeout=30.0)
+            wait_for(lambda: replay.label == JAM, timeout=30.0)
             a.set_value(R["recording"], "bad.h5")
             a.wait_for_notification("bad.h5: not an HDF5 file")
-            _wait(lambda: replay.gui["recording"].value == JAM, timeout=30.0)  # the good one stays
+            wait_for(
+                lambda: replay.gui["recording"].value == JAM, timeout=30.0
+            )  # the good one stays
             assert replay.label == JAM
             # Uploads: a corrupt file, and one announced above the limit.
             a.upload(R["upload"], "broken.h5", b"\x89HDF\r\n\x1a\n" + b"\0" * 700_000)
@@ -546,7 +307,7 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
                 assert not session.client.gui._current_file_upload_states
             # A valid upload is replayable (a private copy, never in recordings/).
             a.upload(R["upload"], "mine.h5", (RECORDINGS / JAM).read_bytes())
-            _wait(lambda: replay.label == "uploaded: mine.h5", timeout=30.0)
+            wait_for(lambda: replay.label == "uploaded: mine.h5", timeout=30.0)
             assert replay.source.path.parent != tmp_path
             # The server keeps serving: the session animates, a new client works.
             frames = a.frame_updates[TUBE_SEGMENT]
@@ -555,11 +316,11 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
                 sb = next(s for s in app.wait_for_sessions(2) if s is not session)
                 b.set_value(LABELS["depth"], 0.5)
                 target = natural_frequencies_hz(DrillState(1.0, 0.5))[0]
-                _wait(lambda: abs(_f1(sb) - target) < 0.005, timeout=30.0)
+                wait_for(lambda: abs(_f1(sb) - target) < 0.005, timeout=30.0)
                 assert not b.notifications
             finally:
                 b.close()
-            _wait(lambda: a.frame_updates[TUBE_SEGMENT] > frames + 5, timeout=30.0)
+            wait_for(lambda: a.frame_updates[TUBE_SEGMENT] > frames + 5, timeout=30.0)
         finally:
             a.close()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
@@ -576,19 +337,19 @@ def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -
         try:
             (session,) = app.wait_for_sessions(1)
             client.set_value(LABELS["mode"], "Synthetic")
-            _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
             synthetic = session.driver
             client.set_value(S["speed"], 20.0)
-            _wait(lambda: synthetic.player.position_s >= 24.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 24.0, timeout=30.0)
             assert synthetic.feed.counts["signal"] >= 1
             client.set_value(LABELS["jam_strength"], 0.9)  # a jam, imposed live
-            _wait(lambda: synthetic.player.position_s >= 44.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 44.0, timeout=30.0)
             # Jamming stops the rotation: the telemetry system sees it at once.
             jam = synthetic.feed.latest["telemetry"]
             assert jam.condition == "jamming", jam
-            _wait(lambda: _grey_or_not(session), timeout=30.0)
+            wait_for(lambda: grey_or_not(session), timeout=30.0)
             client.click(S["save"])
-            _wait(lambda: synthetic.last_saved is not None, timeout=30.0)
+            wait_for(lambda: synthetic.last_saved is not None, timeout=30.0)
             path = synthetic.last_saved
             client.wait_for_notification("Session saved")
             # Away and back: the same stream goes on (its generator and pipeline kept).
@@ -596,7 +357,7 @@ def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -
             session.set_driver("Explore")
             session.set_driver("Synthetic")
             assert session.driver is synthetic
-            _wait(lambda: synthetic.player.position_s >= t + 4.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= t + 4.0, timeout=30.0)
             assert synthetic.recorder.duration_s >= t + 4.0
         finally:
             client.close()
@@ -629,12 +390,12 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
     try:
         (session,) = app.wait_for_sessions(1)
         client.set_value(LABELS["mode"], "Training")
-        _wait(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
         quiz = session.driver
         assert quiz.wait_ready(30.0)
         truth = quiz.run.case.condition
         # The operator's view hides the answer: no fault colours, no diagnostics yet.
-        assert not _grey_or_not(session)
+        assert not grey_or_not(session)
         assert session.plots.timeline is None or session.plots.timeline.count("fused") == 0
         shown = quiz.gui["question"].content + quiz.gui["telemetry"].content
         assert truth not in shown.replace(" ", "_")
@@ -643,12 +404,12 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
         assert session.controls.settings().condition_name == "nominal"
         client.set_value(Q["answer"], truth)
         client.click(Q["submit"])
-        _wait(lambda: "Correct" in quiz.gui["result"].content, timeout=30.0)
+        wait_for(lambda: "Correct" in quiz.gui["result"].content, timeout=30.0)
         assert (quiz.score.correct, quiz.score.attempted) == (1, 1)
         assert quiz.submit(truth) is None  # answered already: not counted twice
         assert session.plots.timeline.count("fused") == 20
         client.click(Q["new"])
-        _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
         assert quiz.wait_ready(30.0)
         wrong = next(c for c in ("jamming", "choking") if c != quiz.run.case.condition)
         outcome = quiz.submit(wrong)
@@ -681,10 +442,10 @@ def test_serve_recording_is_preselected_and_tabs_start_in_replay(tmp_path: Path)
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
             assert session.controls.mode.value == "Replay"
             replay = session.driver
-            _wait(lambda: replay.source is not None, timeout=30.0)
+            wait_for(lambda: replay.source is not None, timeout=30.0)
             assert replay.label == str(given) and replay.options == (str(given),)
             assert not replay.player.playing  # loaded, paused at the start
             session.set_driver("Explore")  # the other modes are one choice away

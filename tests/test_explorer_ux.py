@@ -26,7 +26,7 @@ from augerviz.explorer.replay import REPLAY_LABELS as R
 from augerviz.explorer.replay import ReplayDriver
 from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
 from augerviz.explorer.synthetic import SyntheticDriver
-from test_explorer_server import JAM, RECORDINGS, HeadlessClient, _grey_or_not, _wait
+from helpers.explorer_client import JAM, RECORDINGS, HeadlessClient, grey_or_not, wait_for
 
 
 @contextmanager
@@ -39,8 +39,8 @@ def _tab(mode: str | None = None, **app_kwargs: Any) -> Iterator[tuple[Any, Any]
             (session,) = app.wait_for_sessions(1)
             if mode is not None:
                 client.set_value(LABELS["mode"], mode)
-                _wait(lambda: session.controls.mode.value == mode, timeout=30.0)
-                _wait(lambda: type(session.driver).__name__ == f"{mode}Driver", timeout=30.0)
+                wait_for(lambda: session.controls.mode.value == mode, timeout=30.0)
+                wait_for(lambda: type(session.driver).__name__ == f"{mode}Driver", timeout=30.0)
             yield client, session
         finally:
             client.close()
@@ -58,13 +58,13 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
     with _tab(use_networks=False) as (client, session):
         client.set_value(LABELS["condition"], "choking")
         client.set_value(LABELS["severity"], 0.8)
-        _wait(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
-        _wait(lambda: session.view.settings.severity == 0.8, timeout=30.0)
+        wait_for(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
+        wait_for(lambda: session.view.settings.severity == 0.8, timeout=30.0)
         client.set_value(LABELS["mode"], "Synthetic")
-        _wait(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
         synthetic = session.driver
         client.set_value(S["speed"], 20.0)
-        _wait(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
+        wait_for(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
         # Choking is a torque rise *with* a fluctuating rate of penetration: a row whose
         # recent rop happens to be steady reads as binding, so the telemetry is judged on
         # its decisions after the warm-up, not on whichever row came last.
@@ -74,8 +74,8 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
         # the readout is awaited on a choking row, not asserted on whichever came last.
         fused = Counter(e.condition for e in synthetic.feed.events("fused")[3:])
         assert fused.most_common(1)[0][0] == "choking", fused
-        _wait(lambda: "fused: **choking**" in synthetic.feed.summary_markdown(), timeout=30.0)
-        _wait(lambda: _grey_or_not(session), timeout=30.0)  # the tube is coloured
+        wait_for(lambda: "fused: **choking**" in synthetic.feed.summary_markdown(), timeout=30.0)
+        wait_for(lambda: grey_or_not(session), timeout=30.0)  # the tube is coloured
 
 
 # --------------------------------------------------------------------------- 3: any directory
@@ -107,9 +107,9 @@ def test_the_bundled_recordings_are_found_from_another_directory(
             session.set_driver("Synthetic")
             synthetic = session.driver
             synthetic.player.speed = 20.0
-            _wait(lambda: synthetic.player.position_s >= 4.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 4.0, timeout=30.0)
             client.click(S["save"])
-            _wait(lambda: synthetic.last_saved is not None, timeout=30.0)
+            wait_for(lambda: synthetic.last_saved is not None, timeout=30.0)
             saved = synthetic.last_saved
             _, body = client.wait_for_notification("Session saved")
             assert body.startswith(f"{saved.resolve()} (")
@@ -183,31 +183,31 @@ def test_the_ldv_spot_is_kept_while_the_free_length_is_shorter() -> None:
     with _tab(use_networks=False) as (client, session):
         assert _spot(session) == pytest.approx(0.20)
         client.set_value(LABELS["length"], 3.75)
-        _wait(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
         client.set_value(LABELS["depth"], 3.75)  # fully embedded: nothing above ground
-        _wait(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
         assert _spot(session) == 0.0
         assert "the chosen 0.20 m is below ground" in session.readout_text
         client.set_value(LABELS["depth"], 1.0)
-        _wait(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
         assert _spot(session) == pytest.approx(0.20)
         assert session.controls.sensor.value == pytest.approx(0.20)
         assert session.view.settings.sensor_position_m == pytest.approx(0.20)
         # A shorter auger (1 m at 1 m depth: nothing free), then a shallower drill.
         client.set_value(LABELS["length"], 1.0)
-        _wait(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
+        wait_for(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
         assert _spot(session) == 0.0
         client.set_value(LABELS["depth"], 0.3)
-        _wait(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
         assert _spot(session) == pytest.approx(0.20)
         # The user's own choice is what is kept.
         client.set_value(LABELS["sensor"], 0.5)
-        _wait(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
+        wait_for(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
         client.set_value(LABELS["depth"], 0.9)
-        _wait(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
         assert _spot(session) == pytest.approx(0.10)
         client.set_value(LABELS["depth"], 0.2)
-        _wait(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
         assert _spot(session) == pytest.approx(0.50)
 
 
@@ -218,20 +218,20 @@ def test_replay_readouts_agree_with_each_other() -> None:
     with _tab("Replay", recordings_dir=RECORDINGS) as (client, session):
         replay = session.driver
         client.set_value(R["recording"], JAM)
-        _wait(lambda: replay.label == JAM, timeout=30.0)
+        wait_for(lambda: replay.label == JAM, timeout=30.0)
         # The header says what it describes: the model, not the diagnosis.
         header = session.readout_text.splitlines()[0]
         assert header.startswith("**Nominal model at the recording's depth")
         assert "nominal drilling**" not in session.readout_text
         replay.play(speed=100.0)
-        _wait(lambda: replay.position_s >= 200.0, timeout=60.0)
+        wait_for(lambda: replay.position_s >= 200.0, timeout=60.0)
         replay.pause()
-        _wait(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
+        wait_for(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
         # Seek back: the status shows the last decision before the seek time, and counts
         # what the timeline still holds.
         replay.seek(100.0)
-        _wait(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
-        _wait(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
+        wait_for(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
+        wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
         status = replay.gui["status"].content
         received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
         assert received > 0 and "no diagnosis yet" not in status
@@ -242,7 +242,7 @@ def test_replay_readouts_agree_with_each_other() -> None:
         # The tube shows that decision too, not the jam the seek dropped (the seek came while
         # paused: no event follows to redraw it).
         red = np.asarray(FAULT_COLOURS["jamming"])
-        _wait(lambda: not (np.abs(session.scene.segment_colours - red).sum(axis=1) < 150).any())
+        wait_for(lambda: not (np.abs(session.scene.segment_colours - red).sum(axis=1) < 150).any())
         # Back in Explore, the header is the imposed condition again.
         session.set_driver("Explore")
         assert session.readout_text.startswith("**nominal drilling**")
@@ -297,11 +297,11 @@ def test_each_training_case_starts_without_a_guess() -> None:
         assert "Choose a condition first" in quiz.gui["result"].content
         assert "bit inclusion" in quiz.gui["answer"].options  # words, not identifiers
         client.set_value(Q["answer"], "bit inclusion")
-        _wait(lambda: quiz.gui["answer"].value == "bit inclusion")
+        wait_for(lambda: quiz.gui["answer"].value == "bit inclusion")
         client.click(Q["submit"])
-        _wait(lambda: quiz.score.attempted == 1, timeout=30.0)
+        wait_for(lambda: quiz.score.attempted == 1, timeout=30.0)
         client.click(Q["new"])
-        _wait(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
         assert quiz.gui["answer"].value == NO_ANSWER
 
 
@@ -313,7 +313,7 @@ def test_conditions_are_shown_in_words() -> None:
         options = session.controls.condition.options
         assert "bit inclusion" in options and "bit_inclusion" not in options
         client.set_value(LABELS["condition"], "hard material")
-        _wait(lambda: session.view.settings.condition_name == "hard_material")
+        wait_for(lambda: session.view.settings.condition_name == "hard_material")
         assert np.isfinite(session.view.frequencies_hz).all()
 
 
@@ -333,13 +333,13 @@ def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
         assert np.allclose(data[7], 93.6, atol=0.05)  # the dashed cut-off line
         assert "cut-off √(κD/m)/2π = 93.6 Hz" in session.plots.depth_note.content
         client.set_value(LABELS["mode"], "Replay")
-        _wait(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
         assert MODE_HINTS["Replay"] in session.controls.mode_hint.content
         client.set_value(R["recording"], JAM)
         # The 3.75 m auger: the camera looks at the middle of the whole tube.
-        _wait(lambda: session.framed_length_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.framed_length_m == 3.75, timeout=30.0)
         depth = session.view.settings.depth_m
-        _wait(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
+        wait_for(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
         middle = (3.75 - depth) / 2.0 - depth / 2.0  # head above ground, bit below
         assert session.client.camera.look_at[2] == pytest.approx(middle, abs=0.2)
 

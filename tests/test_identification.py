@@ -16,7 +16,8 @@ from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.identification import identify_modes
 from augerviz.signals.mode_prior import ModePrior
-from augerviz.simulation.spectral_models import IndependentWindow, random_window
+from augerviz.simulation.spectral_models import random_window
+from helpers.windows import analyse_independent, picks_hit
 
 RATE = 2000.0
 DURATION_S = 20.0
@@ -86,24 +87,6 @@ def _both(x: np.ndarray, tel: Telemetry) -> tuple[WindowAnalysis, WindowAnalysis
     return run[0], run[1]
 
 
-def _analyse(w: IndependentWindow, method: str = "oma") -> WindowAnalysis:
-    """A window of the independent spectral model, analysed as a recording would be."""
-    return analyse_window(
-        w.samples,
-        w.sample_rate_hz,
-        0.0,
-        w.telemetry,
-        channel_names=w.channel_names,
-        sensor_position_m=w.sensor_position_m,
-        gear_teeth=w.gear_teeth,
-        method=method,
-    )
-
-
-def _hit(a: WindowAnalysis, truth: tuple[float, float], tol_hz: float = 1.5) -> bool:
-    return bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - np.array(truth)) <= tol_hz))
-
-
 def test_class1_weak_second_mode() -> None:
     """f2 at ~7 % of the strongest peak: the 30 % rule replaces it by a harmonic."""
     truth = (27.2, 76.4)  # 2 m auger 0.45 m deep, nominal
@@ -114,8 +97,8 @@ def test_class1_weak_second_mode() -> None:
         rpm=20.0,
     )
     paper, oma = _both(x, tel)
-    assert not _hit(paper, truth) and "below_30_percent" in paper.rules
-    assert _hit(oma, truth)
+    assert not picks_hit(paper, truth) and "below_30_percent" in paper.rules
+    assert picks_hit(oma, truth)
     assert oma.method == "oma" and 0.005 < oma.damping_ratios[0] < 0.05
 
 
@@ -135,8 +118,8 @@ def test_class2_uninformative_ranges() -> None:
     assert lo2 < hi1  # the paper's ranges overlap
     (_a1, b1), (a2, b2) = oma.search_ranges_hz
     assert b1 < a2 and b2 - a2 < 0.2 * (hi2 - lo2)  # informative: disjoint and narrow
-    assert not _hit(paper, truth)
-    assert _hit(oma, truth)
+    assert not picks_hit(paper, truth)
+    assert picks_hit(oma, truth)
 
 
 def test_class3_mode_next_to_a_harmonic() -> None:
@@ -150,7 +133,7 @@ def test_class3_mode_next_to_a_harmonic() -> None:
         seed=2,
     )
     paper, oma = _both(x, tel)
-    assert not _hit(paper, truth, tol_hz=0.5)
+    assert not picks_hit(paper, truth, tol_hz=0.5)
     assert abs(oma.f1_hz - truth[0]) < 0.5 and abs(oma.f2_hz - truth[1]) < 1.5
 
 
@@ -178,7 +161,7 @@ def test_a_low_mode_on_a_harmonic_of_a_dense_comb_is_kept() -> None:
     The fit, blind to the bins beside every harmonic, calls it narrower than the resolution;
     that verdict is no evidence of a line there, and the mode stays a candidate (it was
     dropped: f1 became the 31 Hz mode)."""
-    assert _hit(_first_mode_on_harmonic(12, seed=3), _LONG_AUGER_HZ)
+    assert picks_hit(_first_mode_on_harmonic(12, seed=3), _LONG_AUGER_HZ)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -189,7 +172,7 @@ def test_a_mode_on_a_harmonic_of_a_sparser_comb_is_not_a_line(seed: int) -> None
     evidence of a line. It was dropped as one on these seeds (f1 became 13.6, 28.3 or the
     31 Hz mode)."""
     oma = _first_mode_on_harmonic(7, seed=seed)
-    assert _hit(oma, _LONG_AUGER_HZ)
+    assert picks_hit(oma, _LONG_AUGER_HZ)
     assert "spectral_line" not in oma.rules
 
 
@@ -228,8 +211,8 @@ def test_class5_wandering_rpm() -> None:
         seed=0,
     )
     paper, oma = _both(x, tel)
-    assert not _hit(paper, truth)
-    assert _hit(oma, truth)
+    assert not picks_hit(paper, truth)
+    assert picks_hit(oma, truth)
     assert oma.modal.track.phase_correction_rad > 0.05  # the phase was refined
 
 
@@ -258,7 +241,7 @@ def test_previous_window_prior_is_used_and_bounded() -> None:
         x, RATE, 0.0, tel, channel_names=names, sensor_position_m=0.25, previous=first
     )
     assert "previous_window_prior" in again.rules
-    assert _hit(again, truth)
+    assert picks_hit(again, truth)
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -268,7 +251,7 @@ def test_windows_of_the_second_spectral_model(seed: int) -> None:
     far from any harmonic."""
     rng = np.random.default_rng(1000 + seed)
     w = random_window(rng, near_harmonic=False)
-    a = _analyse(w)
+    a = analyse_independent(w)
     f = np.array([a.f1_hz, a.f2_hz])
     assert not (np.all(np.isfinite(f)) and f[0] >= f[1])
     assert a.method == "oma" and len(a.uncertainty_hz) == 2
@@ -284,7 +267,7 @@ def test_second_spectral_model_accuracy() -> None:
         truth = np.array(w.f_true_hz)
         tol = np.maximum(1.5, np.where(truth > 75.0, 0.02 * truth, 0.0))
         for method in hits:
-            a = _analyse(w, method)
+            a = analyse_independent(w, method)
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
     assert hits["oma"] >= hits["paper"] + 8
     assert hits["oma"] >= 13  # 14 of 16 measured; 9 with session 3's picker
@@ -332,7 +315,7 @@ def test_a_window_one_centimetre_deep() -> None:
         seed=3,
     )
     _, oma = _both(x, tel)
-    assert _hit(oma, (f1, f2)), (oma.f1_hz, oma.f2_hz, f1, f2)
+    assert picks_hit(oma, (f1, f2)), (oma.f1_hz, oma.f2_hz, f1, f2)
 
 
 def test_weak_peaks_at_the_nominal_pair_do_not_outweigh_a_fault() -> None:
@@ -362,7 +345,7 @@ def test_weak_peaks_at_the_nominal_pair_do_not_outweigh_a_fault() -> None:
         seed=5,
     )
     _, oma = _both(x, tel)
-    assert _hit(oma, truth), (oma.f1_hz, oma.f2_hz, truth)
+    assert picks_hit(oma, truth), (oma.f1_hz, oma.f2_hz, truth)
 
 
 def test_a_strong_unseen_low_mode_does_not_outbid_the_pair_by_its_snr() -> None:
@@ -372,9 +355,9 @@ def test_a_strong_unseen_low_mode_does_not_outbid_the_pair_by_its_snr() -> None:
     alone outbid the true pair: (7.9, 23.9) was returned for (23.9, 46.6). Past 25 dB, more
     SNR says nothing about which slot a peak fills."""
     w = random_window(np.random.default_rng(5472))
-    a = _analyse(w)
+    a = analyse_independent(w)
     assert any(abs(r.frequency_hz - 7.9) < 0.5 and r.snr > 1000 for r in a.modal.candidates)
-    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+    assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
 
 
 def test_the_notch_fallback_expects_f2_above_f1() -> None:
@@ -408,10 +391,10 @@ def test_maxima_on_a_strong_modes_skirt_are_not_modes_of_their_own() -> None:
     that puts f1 on the skirt (40.9 Hz) won: what a row pays for an unexplained peak is its
     height over its base."""
     w = random_window(np.random.default_rng(10))
-    a = _analyse(w)
+    a = analyse_independent(w)
     skirt = [r for r in a.modal.candidates if 38.0 < r.frequency_hz < 41.5]
     assert skirt and all(r.snr > 10.0 and r.prominence < 4.0 for r in skirt)
-    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+    assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
 
 
 def test_a_binding_between_the_prior_rows_of_old_is_found() -> None:
@@ -422,5 +405,5 @@ def test_a_binding_between_the_prior_rows_of_old_is_found() -> None:
     unexplained."""
     w = random_window(np.random.default_rng(65))
     assert w.condition == "binding"
-    a = _analyse(w)
-    assert _hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+    a = analyse_independent(w)
+    assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -129,3 +130,157 @@ def test_diagnose_runs_without_torch() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+# -- the import graph: no circles, no private name taken from another module ------------------
+
+#: Private modules that are a package's own (imported by name, not a private helper taken from a
+#: module that owns it): the compiled root scan and the shared types.
+PRIVATE_MODULES = {"augerviz.models._roots", "augerviz._types"}
+
+
+def _module_path(module: str, root: Path = PACKAGE) -> Path:
+    rel = Path(*module.split(".")[1:])
+    return root / rel / "__init__.py" if (root / rel).is_dir() else root / f"{rel}.py"
+
+
+def _graph(
+    modules: list[str], source: Callable[[str], str]
+) -> tuple[dict[str, set[str]], list[str]]:
+    """The import graph of ``modules`` (every import statement, lazy and ``TYPE_CHECKING`` ones
+    included: each is an arrow a reader follows) and every private name one of them takes from
+    another: ``from m import _x``, or ``m._x`` on a module it imported."""
+    known = set(modules)
+    edges: dict[str, set[str]] = {m: set() for m in modules}
+    private: list[str] = []
+    for module in modules:
+        tree = ast.parse(source(module))
+        bound: dict[str, str] = {}  # local name -> the package module it stands for
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    if alias.name in known:
+                        edges[module].add(alias.name)
+                        if alias.asname:
+                            bound[alias.asname] = alias.name
+            elif isinstance(node, ast.ImportFrom) and node.module in known and not node.level:
+                for alias in node.names:
+                    sub = f"{node.module}.{alias.name}"
+                    if sub in known or sub in PRIVATE_MODULES:  # a module, from its package
+                        edges[module].add(sub)
+                        bound[alias.asname or alias.name] = sub
+                    else:
+                        edges[module].add(node.module)
+                        if _is_private(alias.name):
+                            private.append(f"{module} imports {node.module}.{alias.name}")
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in bound
+                and _is_private(node.attr)
+                and f"{bound[node.value.id]}.{node.attr}" not in known
+            ):
+                private.append(f"{module} uses {bound[node.value.id]}.{node.attr}")
+    for module, targets in edges.items():
+        targets.discard(module)
+    return edges, private
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _circles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _package_graph() -> tuple[dict[str, set[str]], list[str]]:
+    return _graph(MODULES, lambda m: _module_path(m).read_text())
+
+
+def test_the_package_has_no_import_circle() -> None:
+    edges, _ = _package_graph()
+    assert sum(len(v) for v in edges.values()) > 100  # the graph was read
+    assert _circles(edges) == []
+
+
+def test_no_private_name_is_imported_across_modules() -> None:
+    _, private = _package_graph()
+    assert private == []
+
+
+TESTS = Path(__file__).resolve().parent
+
+
+def test_no_test_module_imports_from_another_test_module() -> None:
+    """Helpers two test files share live in ``conftest.py`` or ``tests/helpers``."""
+    offenders = []
+    for path in sorted(TESTS.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            offenders += [
+                f"{path.name} imports {n}"
+                for n in names
+                if n.split(".")[-1].startswith("test_") or n.startswith("tests.test_")
+            ]
+    assert offenders == []
+
+
+def test_the_graph_rules_catch_a_constructed_circle_and_private_imports() -> None:
+    """The rules can fail: a three-module loop (one leg lazy, one under ``TYPE_CHECKING``), a
+    private name taken with ``from``, inside a function, and through a module alias."""
+    sources = {
+        "augerviz.a": "from augerviz.b import run\n",
+        "augerviz.b": "def run():\n    from augerviz.c import _helper\n    return _helper()\n",
+        "augerviz.c": (
+            "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from augerviz.a import run\n"
+        ),
+        "augerviz.d": "import augerviz.c as c\n\ndef f():\n    return c._secret\n",
+        "augerviz.e": "from augerviz import _types\nfrom augerviz.c import public\n",
+        "augerviz._types": "",
+    }
+    edges, private = _graph(list(sources), sources.__getitem__)
+    assert _circles(edges) == [["augerviz.a", "augerviz.b", "augerviz.c"]]
+    assert private == [
+        "augerviz.b imports augerviz.c._helper",
+        "augerviz.d uses augerviz.c._secret",
+    ]
+    del sources["augerviz.c"]
+    edges, _ = _graph(list(sources), sources.__getitem__)
+    assert _circles(edges) == []

@@ -19,21 +19,20 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from augerviz.errors import InputError
+from augerviz.recording import layout as recording_layout
 from augerviz.recording import validation as recording_validation
-from augerviz.recording import writer as recording_writer
 from augerviz.recording.bounds import MAX_AUGER_LENGTH_M, MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ
 from augerviz.recording.reader import (
     TELEMETRY_FIELDS,
     Recording,
-    RecordingWriter,
     Telemetry,
     TelemetrySample,
     Truth,
     TruthState,
     validate_recording,
-    write_recording,
 )
 from augerviz.recording.validation import NanRunCounter
+from augerviz.recording.writer import RecordingWriter, write_recording
 
 RATE_HZ = 1000.0
 NAMES = ("lateral_x", "lateral_y", "axial")
@@ -155,7 +154,7 @@ def test_telemetry_nan_gaps_preserved_and_reported(tmp_path: Path) -> None:
 
 
 def test_gap_report_survives_block_boundaries(tmp_path: Path, monkeypatch: Any) -> None:
-    monkeypatch.setattr(recording_writer, "LDV_CHUNK_ROWS", 8)
+    monkeypatch.setattr(recording_layout, "LDV_CHUNK_ROWS", 8)
     monkeypatch.setattr(recording_validation, "_SCAN_VALUES", 30)  # → blocks of 8 rows
     ldv = ldv_samples(1000)
     ldv[5:25, 2] = np.nan  # crosses three block boundaries

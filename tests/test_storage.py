@@ -17,12 +17,13 @@ from hypothesis import strategies as st
 from augerviz.cli import main
 from augerviz.errors import InputError
 from augerviz.recording import validation as recording_validation
-from augerviz.recording.reader import Recording, Telemetry, validate_recording, write_recording
+from augerviz.recording.reader import Recording, Telemetry, validate_recording
 from augerviz.recording.storage import (
     MAX_COMPRESSION_RATIO,
     MAX_LDV_VALUES,
     ValidationCancelled,
 )
+from augerviz.recording.writer import write_recording
 
 NAMES = ("lateral_x", "lateral_y", "axial")
 

@@ -1,9 +1,10 @@
 """``augerviz frequencies --batch``: one parameter set per row of a CSV file, one JSON line
 per row out.
 
-The columns are named like the long flags (:data:`augerviz.cli.models.BATCH_COLUMNS`). Every
-row is read and solved before any output, in chunks of :data:`BATCH_CHUNK` rows, with
-progress on a terminal's stderr; Ctrl-C stops at the next chunk (:mod:`augerviz.cli.interrupts`).
+The columns are named like the long flags
+(:data:`augerviz.cli.model_parameters.BATCH_COLUMNS`). Every row is read and solved before any
+output, in chunks of :data:`BATCH_CHUNK` rows, with progress on a terminal's stderr; Ctrl-C
+stops at the next chunk (:mod:`augerviz.cli.interrupts`).
 """
 
 from __future__ import annotations
@@ -16,19 +17,19 @@ from pathlib import Path
 from typing import Any
 
 from augerviz.cli.interrupts import checkpoint, deferred
-from augerviz.cli.models import (
+from augerviz.cli.model_parameters import (
     BATCH_COLUMNS,
-    _batch_of,
-    _number,
-    _parameters,
-    _refuse_buckled,
-    _refuse_non_finite,
-    _resolved_record,
+    beam_batch_of,
+    drill_parameters,
+    parse_number,
+    refuse_buckled,
+    refuse_non_finite,
+    resolved_record,
 )
 from augerviz.errors import InputError
 from augerviz.json_values import json_number
 
-__all__ = ["BATCH_CHUNK"]
+__all__ = ["BATCH_CHUNK", "frequencies_batch"]
 
 #: Rows solved per vectorised call of ``frequencies --batch``.
 BATCH_CHUNK = 20_000
@@ -84,7 +85,7 @@ def _check_batch_header(path: Path, header: list[str]) -> None:
         raise InputError(f"{path}: empty CSV, expected a header row")
 
 
-def _frequencies_batch(args: argparse.Namespace) -> int:
+def frequencies_batch(args: argparse.Namespace) -> int:
     import numpy as np
 
     from augerviz.models.faults import batch_frequencies_hz, beam_batch
@@ -104,11 +105,11 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
                     values[key] = text
                     continue
                 try:
-                    values[key] = _number(text)
+                    values[key] = parse_number(text)
                 except argparse.ArgumentTypeError as exc:
                     raise InputError(f"{path} line {line}: {key}: {exc}") from None
             try:
-                pairs.append(_parameters(values))
+                pairs.append(drill_parameters(values))
                 lines.append(line)
             except InputError as exc:
                 raise InputError(f"{path} line {line}: {exc}") from None
@@ -117,9 +118,9 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
         from tqdm import tqdm
 
         starts = range(0, len(pairs), BATCH_CHUNK)
-        batches = [_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
+        batches = [beam_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
         for a, batch in zip(starts, batches, strict=True):
-            _refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
+            refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
         # Every row is solved and checked before any output (a non-finite answer is an error
         # naming its line); the solve goes in chunks, with progress on a terminal's stderr.
         solved = []
@@ -133,7 +134,7 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
                 checkpoint()
                 with np.errstate(all="ignore"):
                     freqs = batch_frequencies_hz(batch, args.modes)
-                _refuse_non_finite(freqs, path, lines[a : a + BATCH_CHUNK])
+                refuse_non_finite(freqs, path, lines[a : a + BATCH_CHUNK])
                 solved.append(freqs)
                 bar.update(freqs.shape[0])
         out = sys.stdout
@@ -142,6 +143,6 @@ def _frequencies_batch(args: argparse.Namespace) -> int:
             chunk = pairs[start : start + BATCH_CHUNK]
             for i, (state, condition) in enumerate(chunk):
                 record = {"frequencies_hz": [json_number(f) for f in freqs[i]]}
-                record.update(_resolved_record(state, condition, batch, i))
+                record.update(resolved_record(state, condition, batch, i))
                 out.write(json.dumps(record) + "\n")
     return 0

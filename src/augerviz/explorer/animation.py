@@ -11,14 +11,18 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from augerviz.explorer.settings import Settings
 
-if TYPE_CHECKING:
-    from augerviz.explorer.scene import SessionScene
+__all__ = ["Animator", "FrameRenderer"]
 
-__all__ = ["Animator"]
+
+class FrameRenderer(Protocol):
+    """What the animation draws on (the session's scene,
+    :class:`~augerviz.explorer.scene.SessionScene`)."""
+
+    def render_frame(self, displacement_m: float, angle_rad: float) -> None: ...
 
 
 class Animator:
@@ -30,7 +34,7 @@ class Animator:
 
     def __init__(
         self,
-        scene: SessionScene,
+        scene: FrameRenderer,
         display: Callable[[], Settings],
         tick: Callable[[float], None],
         frame_rate_hz: float,

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__: list[str] = []
+__all__ = ["pose_mode_bones", "set_pose"]
 
 
 def _fast_path(impl: Any, message: str) -> tuple[Callable[[Any], None], Any] | None:
@@ -29,7 +29,7 @@ def _fast_path(impl: Any, message: str) -> tuple[Callable[[Any], None], Any] | N
     return None if queue is None or cls is None else (queue, cls)
 
 
-def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
+def pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
     """Set the mode bone of every segment to ``position`` (and keep the handles' state)."""
     p = (float(position[0]), float(position[1]), float(position[2]))
     fast = _fast_path(handles[0]._impl, "SetBonePositionMessage") if handles else None
@@ -45,7 +45,7 @@ def _pose_mode_bones(handles: list[Any], position: NDArray[np.float64]) -> None:
 _POSE_MESSAGES = {"wxyz": "SetOrientationMessage", "position": "SetPositionMessage"}
 
 
-def _set_pose(frame: Any, attribute: str, value: ArrayLike) -> None:
+def set_pose(frame: Any, attribute: str, value: ArrayLike) -> None:
     """Set a frame's ``wxyz`` or ``position`` (and keep the handle's state), through
     viser's queue when it is there (see :func:`_fast_path`)."""
     pose = tuple(float(v) for v in np.asarray(value, float))

@@ -33,9 +33,10 @@ from augerviz.recording.source import RecordingSource
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession
 
-__all__ = ["RecordingChooser", "list_recordings"]
+__all__ = ["NO_RECORDINGS", "RecordingChooser", "list_recordings"]
 
-_NONE = "(no recordings)"
+#: The recording chooser's one option when the directory holds none.
+NO_RECORDINGS = "(no recordings)"
 
 
 def list_recordings(directory: str | Path) -> list[Path]:
@@ -98,7 +99,7 @@ class RecordingChooser:
             self._paths = paths
         if self.gui:
             current = self.gui["recording"].value
-            self.gui["recording"].options = tuple(paths) or (_NONE,)
+            self.gui["recording"].options = tuple(paths) or (NO_RECORDINGS,)
             if self.label in paths and current != self.label:
                 self._set_quietly("recording", self.label)
 

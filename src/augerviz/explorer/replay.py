@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.live import LiveStream
-from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
+from augerviz.explorer.recordings import NO_RECORDINGS, RecordingChooser, list_recordings
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -120,7 +120,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self.gui["folder"] = folder
             self.gui["recording"] = gui.add_dropdown(
                 L["recording"],
-                (_NONE,),
+                (NO_RECORDINGS,),
                 hint=f"Recordings (*.h5) in {self.context.recordings_dir}, the sessions "
                 f"saved in {self.context.save_dir}, and the ones you uploaded.",
             )

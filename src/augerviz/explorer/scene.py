@@ -34,11 +34,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.explorer.animation import Animator
 from augerviz.explorer.camera import camera_framing
 from augerviz.explorer.colours import FAULT_COLOURS, NEUTRAL_GREY
 from augerviz.explorer.mesh import AugerMesh, MeshPiece, TubeResolution, auger_mesh
-from augerviz.explorer.poses import _pose_mode_bones, _set_pose
+from augerviz.explorer.poses import pose_mode_bones, set_pose
 from augerviz.explorer.rig import (
     bit_marker,
     ground_pieces,
@@ -60,7 +59,7 @@ from augerviz.explorer.skinning import (
 )
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
-__all__ = ["Animator", "SceneLayout", "SessionScene", "camera_framing"]
+__all__ = ["SceneLayout", "SessionScene", "camera_framing"]
 
 _SOIL = (196, 164, 120)
 _HEAD = (60, 90, 135)
@@ -308,13 +307,13 @@ class SessionScene:
             offset = lo * displacement_m
             with self._atomic():
                 if angle_rad != self._angle:
-                    _set_pose(self._spin, "wxyz", spin_wxyz(angle_rad))
+                    set_pose(self._spin, "wxyz", spin_wxyz(angle_rad))
                     self._angle = angle_rad
                 if offset != self._offset:  # the convex weights' base (see skinning)
-                    _set_pose(self._spin, "position", (offset, 0.0, 0.0))
+                    set_pose(self._spin, "position", (offset, 0.0, 0.0))
                     self._offset = offset
                 if not np.array_equal(bone, self._bone):
-                    _pose_mode_bones(self._tube_handles, bone)
+                    pose_mode_bones(self._tube_handles, bone)
                     self._bone = bone
         self.frame_cpu_s += time.thread_time() - t0
         self.frame_count += 1

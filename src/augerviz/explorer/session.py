@@ -14,11 +14,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
+from augerviz.explorer.animation import Animator
 from augerviz.explorer.colours import imposed_probabilities, segment_colours
 from augerviz.explorer.controls import Controls
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
-from augerviz.explorer.scene import Animator, SceneLayout, SessionScene, camera_framing
+from augerviz.explorer.scene import SceneLayout, SessionScene, camera_framing
 from augerviz.explorer.settings import Settings, readout_markdown
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set

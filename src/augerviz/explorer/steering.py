@@ -22,7 +22,8 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.explorer.settings import Settings
-from augerviz.recording.reader import RecordingWriter, Telemetry
+from augerviz.recording.reader import Telemetry
+from augerviz.recording.writer import RecordingWriter
 from augerviz.simulation.scenarios import Scenario
 from augerviz.simulation.synthesis import (
     BLOCK_S,

@@ -12,7 +12,7 @@ spectrum and the diagnostics timeline, in real time. A slider change acts on the
 LDV, telemetry, and truth rows of what was imposed) atomically into the sessions directory
 (``StreamContext.save_dir``: ``--recordings DIR`` if given, else
 :func:`~augerviz.recording.library.default_sessions_dir`) under a timestamped name
-(:class:`~augerviz.recording.reader.RecordingWriter`); it then appears in the Replay list,
+(:class:`~augerviz.recording.writer.RecordingWriter`); it then appears in the Replay list,
 so an instructor can craft scenarios by hand.
 
 The generator is steered by :class:`~augerviz.explorer.steering.SteeredSynthesizer` (its

@@ -53,7 +53,7 @@ _EXPORTS = {
     "NanRunCounter": "validation",
     "load_header": "validation",
     "scan_block_rows": "validation",
-    "LDV_CHUNK_ROWS": "writer",
+    "LDV_CHUNK_ROWS": "layout",
     "RecordingWriter": "writer",
     "write_recording": "writer",
 }

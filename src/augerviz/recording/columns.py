@@ -12,7 +12,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from augerviz.errors import InputError
 
-__all__ = ["TELEMETRY_FIELDS", "TRUTH_CONDITIONS", "FloatArray", "check_increasing", "check_no_inf"]
+__all__ = [
+    "TELEMETRY_FIELDS",
+    "TRUTH_CONDITIONS",
+    "FloatArray",
+    "check_increasing",
+    "check_no_inf",
+    "frozen_vector",
+]
 
 #: Telemetry columns besides ``time_s``, in file order (names are the file contract).
 TELEMETRY_FIELDS: tuple[str, ...] = (
@@ -38,7 +45,7 @@ TRUTH_CONDITIONS: tuple[str, ...] = (
 FloatArray = NDArray[np.float64]
 
 
-def _frozen_vector(name: str, values: ArrayLike) -> FloatArray:
+def frozen_vector(name: str, values: ArrayLike) -> FloatArray:
     try:
         array = np.array(values, dtype=np.float64, ndmin=1)
     except (TypeError, ValueError) as exc:

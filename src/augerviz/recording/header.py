@@ -20,11 +20,11 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.recording.bounds import MAX_AUGER_LENGTH_M
+from augerviz.recording.layout import create_layout
 from augerviz.recording.types import DEFAULT_GEAR_TEETH, TELEMETRY_FIELDS
 from augerviz.recording.validation import load_header
-from augerviz.recording.writer import create_layout
 
-__all__ = ["RecordingHeader"]
+__all__ = ["RecordingHeader", "check_header", "create_header_layout"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,11 @@ class RecordingHeader:
     start_time_s: float = 0.0
 
 
-def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters: dict) -> None:
+def create_header_layout(
+    f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters: dict[str, Any]
+) -> None:
+    """The v1 layout of a new file (:func:`~augerviz.recording.layout.create_layout`) with
+    ``header``'s attributes."""
     create_layout(
         f,
         names=tuple(header.channel_names),
@@ -55,7 +59,7 @@ def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters
     )
 
 
-def _check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
+def check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
     """Raise the reader's error for a bad header: write it with one sample and one telemetry
     row to an in-memory file and validate that file as the reader would."""
     name = f"augerviz-header-probe-{secrets.token_hex(4)}"
@@ -65,7 +69,7 @@ def _check_header(header: RecordingHeader, dtype: np.dtype[Any]) -> None:
         raise InputError(f"cannot check the header ({exc})") from None
     with probe:
         try:
-            _layout(probe, header, dtype, {})
+            create_header_layout(probe, header, dtype, {})
         except (TypeError, ValueError, UnicodeEncodeError) as exc:
             raise InputError(f"the header cannot be stored ({exc})") from None
         start_s = float(header.start_time_s)

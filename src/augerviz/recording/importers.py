@@ -58,6 +58,7 @@ from numpy.typing import DTypeLike, NDArray
 from augerviz.errors import InputError
 from augerviz.recording.bounds import check_drill, check_sample_rate
 from augerviz.recording.csv_table import csv_chunks, csv_header, read_csv_table
+from augerviz.recording.layout import LDV_CHUNK_ROWS
 from augerviz.recording.reader import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
@@ -65,15 +66,17 @@ from augerviz.recording.reader import (
     Telemetry,
     validate_recording,
 )
-from augerviz.recording.writer import LDV_CHUNK_ROWS, RecordingWriter
+from augerviz.recording.writer import RecordingWriter
 
 __all__ = [
     "DEFAULT_TIME_TOLERANCE",
     "ImportOptions",
     "LdvSignals",
+    "check_scale",
     "import_csv",
     "read_ldv_csv",
     "read_telemetry_csv",
+    "uniform_rate",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -91,7 +94,8 @@ class LdvSignals:
     start_time_s: float
 
 
-def _check_scale(path: PathLike, velocity_scale: float) -> None:
+def check_scale(path: PathLike, velocity_scale: float) -> None:
+    """Refuse a velocity scale that is not finite or is zero (it would erase the signal)."""
     if not (math.isfinite(velocity_scale) and velocity_scale != 0.0):
         raise InputError(
             f"{path}: velocity_scale must be finite and non-zero, got {velocity_scale}"
@@ -132,7 +136,7 @@ def _grid_deviation(time_s: NDArray[np.float64], rate_hz: float) -> NDArray[np.f
     return (time_s - time_s[0]) * rate_hz - np.arange(time_s.size)
 
 
-def _uniform_rate(
+def uniform_rate(
     path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int] | None, tolerance: float
 ) -> float:
     """Sample rate of uniformly spaced ``time_s`` (snapped to whole hertz when that fits)."""
@@ -180,10 +184,10 @@ def read_ldv_csv(
     path: PathLike, *, velocity_scale: float = 1.0, time_tolerance: float = DEFAULT_TIME_TOLERANCE
 ) -> LdvSignals:
     """Read an LDV CSV export (layout in the module docstring)."""
-    _check_scale(path, velocity_scale)
+    check_scale(path, velocity_scale)
     header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
-    rate = _uniform_rate(path, time_s, lines, time_tolerance)
+    rate = uniform_rate(path, time_s, lines, time_tolerance)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
     if not channels:
         raise InputError(f"{path}: no LDV channel column besides time_s")
@@ -324,7 +328,7 @@ def import_csv(
     first checks every cell and keeps only the time stamps (and their lines: 12 bytes a row) for
     the rate, the second appends the velocities to the file. ``progress(rows_done, 2 × rows)``
     is called after each chunk (the command line stops there on Ctrl-C)."""
-    _check_scale(csv_path, velocity_scale)
+    check_scale(csv_path, velocity_scale)
     header = csv_header(csv_path)
     t = _time_index(csv_path, header)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
@@ -342,7 +346,7 @@ def import_csv(
     line_of = np.concatenate(lines)
     del lines
     time_s = _checked_time(csv_path, time_s, line_of)
-    rate = _uniform_rate(csv_path, time_s, line_of, time_tolerance)
+    rate = uniform_rate(csv_path, time_s, line_of, time_tolerance)
     n, t0 = time_s.size, float(time_s[0])
     telemetry = options.telemetry_for(n, t0, rate, csv_path)
     options.check(rate, telemetry, csv_path)

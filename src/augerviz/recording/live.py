@@ -46,8 +46,9 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from augerviz.errors import InputError
-from augerviz.recording.header import RecordingHeader, _check_header, _layout
-from augerviz.recording.repair import _fsync_directory, repair_recording
+from augerviz.recording.header import RecordingHeader, check_header, create_header_layout
+from augerviz.recording.layout import COMPRESSION, create_truth_tables
+from augerviz.recording.repair import fsync_directory, repair_recording
 from augerviz.recording.types import (
     TELEMETRY_FIELDS,
     Telemetry,
@@ -57,7 +58,6 @@ from augerviz.recording.types import (
     check_no_inf,
 )
 from augerviz.recording.validation import COMPLETE, check_velocity_block
-from augerviz.recording.writer import COMPRESSION, create_truth_tables
 
 __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "repair_recording"]
 
@@ -111,7 +111,7 @@ class LiveRecordingWriter:
         if not (math.isfinite(flush_every_s) and flush_every_s > 0.0):
             self._fail(f"flush_every_s must be finite and > 0, got {flush_every_s}")
         try:
-            _check_header(header, dtype)
+            check_header(header, dtype)
         except InputError as exc:
             self._fail(str(exc))
         self._dtype = dtype
@@ -126,7 +126,7 @@ class LiveRecordingWriter:
             self._fail(f"cannot create {self._tmp} ({exc})")
         try:
             filters = dict(COMPRESSION) if compression else {}
-            _layout(self._file, header, dtype, filters)
+            create_header_layout(self._file, header, dtype, filters)
             if truth:
                 create_truth_tables(self._file, filters)
             self._file.attrs[COMPLETE] = np.int64(0)
@@ -275,7 +275,7 @@ class LiveRecordingWriter:
         self.flushed_wall_s = time.time()
         if not self._published and self.n_samples and self.telemetry_rows:
             os.replace(self._tmp, self.path)
-            _fsync_directory(self.path.parent)
+            fsync_directory(self.path.parent)
             self._published = True
 
     def close(self, *, complete: bool = True) -> Path:

@@ -35,7 +35,7 @@ rejects a bad file with one :class:`~augerviz.errors.InputError` line ``"<path>:
 NaN gaps are tolerated and reported (:attr:`RecordingInfo.ldv_dropouts`,
 :attr:`RecordingInfo.telemetry_gaps`, :attr:`LdvWindow.has_dropout`). Only telemetry and truth
 are held in memory; LDV samples are read on demand by h5py slicing (:meth:`Recording.windows`,
-:meth:`Recording.read_ldv`). Writing (:func:`write_recording`, :class:`RecordingWriter`) is
+:meth:`Recording.read_ldv`). Writing (:mod:`augerviz.recording.writer`) is
 atomic: a temporary file in the same directory, renamed with ``os.replace`` once complete.
 Files are opened for SWMR reading, so a live recording opens while it is written, and after
 its writer was killed (its superblock still says "open for write", which ordinary HDF5 opens
@@ -78,7 +78,6 @@ from augerviz.recording.types import (
     TruthState,
 )
 from augerviz.recording.validation import VELOCITY, StopCheck, load_header
-from augerviz.recording.writer import RecordingWriter, write_recording
 
 __all__ = [
     "DEFAULT_GEAR_TEETH",
@@ -90,13 +89,11 @@ __all__ = [
     "NanGaps",
     "Recording",
     "RecordingInfo",
-    "RecordingWriter",
     "Telemetry",
     "TelemetrySample",
     "Truth",
     "TruthState",
     "validate_recording",
-    "write_recording",
 ]
 
 _INDEX_TOLERANCE = 1e-6  # samples: a time within this of a sample instant counts as on it

@@ -16,10 +16,11 @@ import numpy as np
 from augerviz.errors import InputError
 from augerviz.recording.validation import COMPLETE, TABLES, common_rows
 
-__all__ = ["repair_recording"]
+__all__ = ["fsync_directory", "repair_recording"]
 
 
-def _fsync_directory(directory: Path) -> None:
+def fsync_directory(directory: Path) -> None:
+    """Make a rename in ``directory`` durable (``fsync`` of the directory, where possible)."""
     try:
         fd = os.open(directory, os.O_RDONLY)
     except OSError:  # pragma: no cover - some platforms cannot open directories
@@ -74,7 +75,7 @@ def repair_recording(path: str | os.PathLike[str], *, min_idle_s: float = 2.0) -
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _fsync_directory(target.parent)
+    fsync_directory(target.parent)
     return True
 
 

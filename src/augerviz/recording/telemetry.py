@@ -18,9 +18,9 @@ from augerviz.errors import InputError
 from augerviz.recording.columns import (
     TELEMETRY_FIELDS,
     FloatArray,
-    _frozen_vector,
     check_increasing,
     check_no_inf,
+    frozen_vector,
 )
 
 __all__ = ["Telemetry", "TelemetrySample"]
@@ -64,11 +64,11 @@ class Telemetry:
     rate_of_penetration_mm_s: FloatArray
 
     def __post_init__(self) -> None:
-        time_s = _frozen_vector("telemetry time_s", self.time_s)
+        time_s = frozen_vector("telemetry time_s", self.time_s)
         object.__setattr__(self, "time_s", time_s)
         check_increasing("telemetry time_s", time_s)
         for name in TELEMETRY_FIELDS:
-            column = _frozen_vector(f"telemetry {name}", getattr(self, name))
+            column = frozen_vector(f"telemetry {name}", getattr(self, name))
             if column.shape != time_s.shape:
                 raise InputError(
                     f"telemetry {name} has {column.size} rows, time_s has {time_s.size}"

@@ -16,9 +16,9 @@ from augerviz.errors import InputError
 from augerviz.recording.columns import (
     TRUTH_CONDITIONS,
     FloatArray,
-    _frozen_vector,
     check_increasing,
     check_no_inf,
+    frozen_vector,
 )
 
 __all__ = ["Truth", "TruthState"]
@@ -43,7 +43,7 @@ class Truth:
     location_m: FloatArray
 
     def __post_init__(self) -> None:
-        time_s = _frozen_vector("truth time_s", self.time_s)
+        time_s = frozen_vector("truth time_s", self.time_s)
         object.__setattr__(self, "time_s", time_s)
         check_increasing("truth time_s", time_s)
         conditions = tuple(str(c) for c in self.condition)
@@ -54,8 +54,8 @@ class Truth:
                     f"truth condition {name!r} at index {i} is unknown "
                     f"(expected one of {', '.join(TRUTH_CONDITIONS)})"
                 )
-        severity = _frozen_vector("truth severity", self.severity)
-        location = _frozen_vector("truth location_m", self.location_m)
+        severity = frozen_vector("truth severity", self.severity)
+        location = frozen_vector("truth location_m", self.location_m)
         for name, n in (
             ("condition", len(conditions)),
             ("severity", severity.size),

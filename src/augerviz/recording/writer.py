@@ -23,10 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
 
 from augerviz.errors import InputError
+from augerviz.recording.layout import (
+    COMPRESSION,
+    LDV_CHUNK_ROWS,
+    create_layout,
+    create_truth_tables,
+)
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
-    FORMAT_NAME,
-    FORMAT_VERSION,
     TELEMETRY_FIELDS,
     Telemetry,
     TelemetrySample,
@@ -34,24 +38,10 @@ from augerviz.recording.types import (
 )
 
 if TYPE_CHECKING:
-    from augerviz.recording.live import LiveRecordingWriter, RecordingHeader
+    from augerviz.recording.header import RecordingHeader
+    from augerviz.recording.live import LiveRecordingWriter
 
-__all__ = [
-    "COMPRESSION",
-    "LDV_CHUNK_ROWS",
-    "RecordingWriter",
-    "create_layout",
-    "create_table",
-    "create_truth_tables",
-    "write_recording",
-]
-
-#: Rows per HDF5 chunk of ``/ldv/velocity`` (the unit of compression and of streamed reads).
-LDV_CHUNK_ROWS = 16384
-_TABLE_CHUNK_ROWS = 1024
-_TRUTH_COLUMNS = ("time_s", "condition", "severity", "location_m")
-#: HDF5 filters of every dataset when compressing (gzip level 4 after byte shuffling).
-COMPRESSION: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+__all__ = ["RecordingWriter", "write_recording"]
 
 
 def _discard(file: h5py.File, temporary: Path) -> None:
@@ -61,64 +51,6 @@ def _discard(file: h5py.File, temporary: Path) -> None:
             file.close()
     finally:
         temporary.unlink(missing_ok=True)
-
-
-def create_layout(
-    f: h5py.File,
-    *,
-    names: tuple[str, ...],
-    rate_hz: float,
-    position_m: float,
-    title: str,
-    site: str,
-    teeth: int,
-    start_s: float,
-    dtype: np.dtype[Any],
-    filters: dict[str, Any],
-) -> None:
-    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes and the empty
-    ``/telemetry`` columns (the v1 layout; rows are appended by resizing)."""
-    f.attrs["format"] = FORMAT_NAME
-    f.attrs["format_version"] = np.int64(FORMAT_VERSION)
-    f.attrs["title"] = str(title)
-    f.attrs["site"] = str(site)
-    f.attrs["gear_teeth"] = np.int64(teeth)
-    velocity = f.create_dataset(
-        "ldv/velocity",
-        shape=(0, len(names)),
-        maxshape=(None, len(names)),
-        chunks=(LDV_CHUNK_ROWS, len(names)),
-        dtype=dtype,
-        **filters,
-    )
-    velocity.attrs["sample_rate_hz"] = float(rate_hz)
-    velocity.attrs["channel_names"] = np.array(names, dtype=h5py.string_dtype())
-    velocity.attrs["sensor_position_m"] = float(position_m)
-    velocity.attrs["start_time_s"] = float(start_s)
-    velocity.attrs["units"] = "m/s"
-    for name in ("time_s", *TELEMETRY_FIELDS):
-        create_table(f, "telemetry", name, np.float64, filters)
-
-
-def create_table(
-    f: h5py.File, group: str, name: str, dtype: DTypeLike, filters: dict[str, Any]
-) -> h5py.Dataset:
-    """An empty resizable 1-D column ``group/name``."""
-    return f.create_dataset(
-        f"{group}/{name}",
-        shape=(0,),
-        maxshape=(None,),
-        chunks=(_TABLE_CHUNK_ROWS,),
-        dtype=dtype,
-        **filters,
-    )
-
-
-def create_truth_tables(f: h5py.File, filters: dict[str, Any]) -> None:
-    """The empty ``/truth`` columns."""
-    for name in _TRUTH_COLUMNS:
-        dtype = h5py.string_dtype() if name == "condition" else np.float64
-        create_table(f, "truth", name, dtype, filters)
 
 
 class RecordingWriter:

@@ -7,7 +7,8 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from augerviz.recording.reader import RecordingWriter, Telemetry, Truth
+from augerviz.recording.reader import Telemetry, Truth
+from augerviz.recording.writer import RecordingWriter
 from augerviz.simulation.scenarios import Scenario
 from augerviz.simulation.synthesis import SignalSynthesizer, quantise_float32
 
