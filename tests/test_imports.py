@@ -18,6 +18,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "augerviz"
 
 LAYER = {
+    "_types": 0,
     "errors": 0,
     "json_values": 0,
     "exports": 0,

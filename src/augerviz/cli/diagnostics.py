@@ -14,7 +14,7 @@ from augerviz.errors import InputError
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "diagnose",
         help="run the SHM loop over a recording; timeline and (with truth) a scorecard",

@@ -18,7 +18,7 @@ from augerviz.errors import InputError
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "train",
         help="rebuild the frequency database and train the diagnostic networks",

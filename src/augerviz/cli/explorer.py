@@ -13,7 +13,7 @@ from augerviz.errors import InputError
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "serve",
         help="start the browser 3D explorer (tube, modes, live pipeline, replay, training)",

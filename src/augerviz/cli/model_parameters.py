@@ -116,8 +116,8 @@ def drill_parameters(values: dict[str, Any]) -> tuple[Any, Any]:
         if values.get(f) is not None
     }
     state = DrillState(
-        length_m=values.get("length") if values.get("length") is not None else 1.0,
-        depth_m=values.get("depth") if values.get("depth") is not None else 0.0,
+        length_m=float(values["length"]) if values.get("length") is not None else 1.0,
+        depth_m=float(values["depth"]) if values.get("depth") is not None else 0.0,
         **state_kwargs,
     )
     strength = values.get("strength")

@@ -29,7 +29,7 @@ from augerviz.json_values import json_number
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     num = parse_number
     p = sub.add_parser(
         "frequencies",

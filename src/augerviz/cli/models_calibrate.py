@@ -15,7 +15,7 @@ from augerviz.json_values import json_number
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c = sub.add_parser(
         "calibrate",
         help="calibrate κs, βs and κD from the paper's data and compare with Table 1",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+from typing import NoReturn
 
 from augerviz import __version__
 
@@ -24,7 +25,7 @@ _MODULES = (
 
 
 class Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit code 2, as for every bad input
+    def error(self, message: str) -> NoReturn:  # one line, exit code 2, as for every bad input
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

@@ -19,7 +19,7 @@ __all__ = ["register"]
 RECORDINGS_DIR = Path("recordings")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s = sub.add_parser(
         "simulate",
         help="synthesise a recording from a scenario (library name or scenario.json)",

@@ -57,8 +57,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, ConditionCloud, condition_cloud
 from augerviz.models.faults import CONDITIONS
 
@@ -73,7 +73,6 @@ __all__ = [
     "pick_likelihood",
 ]
 
-FloatArray = NDArray[np.float64]
 #: Faults below this severity do not count against the signal confidence.
 CONFIDENT_SEVERITY = 0.5
 #: A condition this fraction as likely as the decided one is an alternative.
@@ -182,7 +181,8 @@ def pick_likelihood(
     x1, x2 = log_picks
     in_split = (x1 >= c1 - d - s1) & (x1 <= c1 + s1) & (x2 >= c1 - s1) & (x2 <= c1 + d + s1)
     split = np.where(in_split & (x2 > x1), 1.0 / (d + 2.0 * s1) ** 2, 0.0)
-    return (1.0 - noise.split_probability) * single + noise.split_probability * split
+    density: FloatArray = (1.0 - noise.split_probability) * single + noise.split_probability * split
+    return density
 
 
 def assess_picks(

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.models.faults import (
     CHOKING_MASS_GAIN,
@@ -74,7 +75,6 @@ __all__ = [
     "with_stand_ins",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Stored per-row columns (all float64; ``location_m`` is nan where it does not apply).
 COLUMNS: tuple[str, ...] = (
@@ -202,7 +202,8 @@ class Database:
 def sample_parameters(spec: DatabaseSpec) -> Database:
     """Draw the model parameters of every row (frequencies left ``nan``). Pure and seeded."""
     n = spec.rows_per_condition
-    conds, cols = [], {k: [] for k in COLUMNS}
+    conds: list[NDArray[np.int64]] = []
+    cols: dict[str, list[FloatArray]] = {k: [] for k in COLUMNS}
     log_kd = np.log(spec.kd_range_n_per_m2)
     for name in spec.conditions:
         index = CONDITIONS.index(name)

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from augerviz.diagnostics.database import COLUMNS, Database, DatabaseSpec, model_constants
 from augerviz.errors import InputError
@@ -69,10 +70,11 @@ def read_database(path: str | os.PathLike[str]) -> Database:
             if h5.attrs.get("format") != FORMAT:
                 raise InputError(f"database {source}: not an {FORMAT} file")
             spec = DatabaseSpec.from_json(json.loads(h5.attrs["spec"]))
-            conds, cols = [], {k: [] for k in COLUMNS}
+            conds: list[npt.NDArray[np.int64]] = []
+            cols: dict[str, list[npt.NDArray[np.float64]]] = {k: [] for k in COLUMNS}
             for name in spec.conditions:
                 group = h5[name]
-                conds.append(np.full(int(group.attrs["rows"]), CONDITIONS.index(name)))
+                conds.append(np.full(int(group.attrs["rows"]), CONDITIONS.index(name), np.int64))
                 for key in COLUMNS:
                     cols[key].append(np.asarray(group[key], dtype=float))
     except OSError as exc:

@@ -111,7 +111,8 @@ class Diagnostic:
     def method_probabilities(self, method: str | None = None) -> dict[str, float]:
         """The flat condition → probability mapping (a signal event's ``method``)."""
         if self.source == "signal":
-            return self.probabilities[method or "filtered"]
+            flat: dict[str, float] = self.probabilities[method or "filtered"]
+            return flat
         return self.probabilities
 
     def to_dict(self) -> dict[str, Any]:

@@ -7,15 +7,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.database import Database, bank_targets, joint_labels
 from augerviz.diagnostics.networks import JointClassifier, NetworkBank, softmax
 from augerviz.models.faults import CONDITIONS
 
 __all__ = ["evaluate", "expected_calibration_error"]
-
-FloatArray = NDArray[np.float64]
 
 
 def expected_calibration_error(probs: FloatArray, labels: ArrayLike, bins: int = 15) -> float:

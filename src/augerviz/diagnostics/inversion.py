@@ -28,15 +28,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, batch_frequencies_hz, beam_batch
 from augerviz.models.tube import PAPER_BS_NM_PER_RAD, PAPER_KD_N_PER_M2, PAPER_KS_N_PER_M
 
 __all__ = ["InversionFit", "InversionResult", "invert", "invert_condition"]
 
-FloatArray = NDArray[np.float64]
 #: Coarse grid points per parameter (severity, location, κD) and zoom grid points per level.
 _COARSE = {"severity": 25, "location": 9, "kd": 9}
 _ZOOM_POINTS = 7

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.database import with_stand_ins
 from augerviz.models.depth_nodes import between_nodes, depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
@@ -48,7 +49,6 @@ __all__ = [
     "condition_cloud",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: The networks' training range of ``κD`` around the calibrated value (DatabaseSpec).
 KD_FACTOR_RANGE = (0.6, 1.4)
@@ -72,7 +72,8 @@ class ConditionCloud:
 
     @property
     def nominal(self) -> NDArray[np.bool_]:
-        return self.condition == 0
+        nominal: NDArray[np.bool_] = self.condition == 0
+        return nominal
 
 
 def _grid() -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray]:
@@ -89,8 +90,9 @@ def _grid() -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray]:
 
 
 _FAULT_GRID = _grid()
-_NOMINAL_KD = np.exp(np.linspace(*np.log(KD_FACTOR_RANGE), NOMINAL_KD_NODES))
-_NOMINAL_KD_FINE = np.exp(np.linspace(*np.log(KD_FACTOR_RANGE), NOMINAL_KD_POINTS))
+_LOG_KD_RANGE = (math.log(KD_FACTOR_RANGE[0]), math.log(KD_FACTOR_RANGE[1]))
+_NOMINAL_KD = np.exp(np.linspace(*_LOG_KD_RANGE, NOMINAL_KD_NODES))
+_NOMINAL_KD_FINE = np.exp(np.linspace(*_LOG_KD_RANGE, NOMINAL_KD_POINTS))
 _NEAREST_KD_NODE = np.abs(np.log(_NOMINAL_KD_FINE[:, None] / _NOMINAL_KD[None, :])).argmin(axis=1)
 
 
@@ -168,6 +170,6 @@ def condition_cloud(
     log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))
     cond = np.concatenate([np.zeros(NOMINAL_KD_POINTS, np.int64), _FAULT_GRID[0]])
     severity = np.concatenate([np.zeros(NOMINAL_KD_POINTS), _FAULT_GRID[1]])
-    good = np.isfinite(log_f).all(axis=1)
+    good = np.asarray(np.isfinite(log_f).all(axis=1), dtype=np.bool_)
     log_f = np.where(good[:, None], log_f, 0.0)
     return ConditionCloud(cond, severity, log_f, _weights(cond, good))

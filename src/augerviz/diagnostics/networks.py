@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.database import model_constants
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS
@@ -64,7 +65,6 @@ __all__ = [
     "softmax",
 ]
 
-FloatArray = NDArray[np.float64]
 FEATURES = (
     "log_alpha1_sq",
     "log_alpha2_sq",
@@ -263,7 +263,8 @@ class JointClassifier:
 
 def softmax(z: FloatArray) -> FloatArray:
     e = np.exp(z - z.max(axis=-1, keepdims=True))
-    return e / e.sum(axis=-1, keepdims=True)
+    p: FloatArray = e / e.sum(axis=-1, keepdims=True)
+    return p
 
 
 def _sha256(path: Path) -> str:
@@ -365,7 +366,7 @@ def save_networks(
         temps.append(tmp)
         os.chmod(tmp, 0o644)  # mkstemp's 0600 is not for shipped files
         with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
+            np.savez_compressed(fh, allow_pickle=False, **arrays)
         meta = {
             **manifest,
             "format": FORMAT,

@@ -43,14 +43,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.anomaly import SignalAssessment
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, NOMINAL_KD_POINTS
 
 __all__ = ["PersistenceFilter"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass
@@ -90,7 +88,8 @@ class _Chain:
     def _drift(self, alpha: FloatArray) -> FloatArray:
         """(P0): the walk, then the jump."""
         walked = _walk_kernel(self.kd_walk) @ alpha
-        return (1.0 - self.jump) * walked + self.jump * alpha.sum() / alpha.size
+        prior: FloatArray = (1.0 - self.jump) * walked + self.jump * alpha.sum() / alpha.size
+        return prior
 
 
 @dataclass

@@ -23,11 +23,11 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
 from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
@@ -40,9 +40,11 @@ from augerviz.recording.telemetry import Telemetry, TelemetrySample
 from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
 from augerviz.signals.identification import DEFAULT_METHOD
 
+if TYPE_CHECKING:
+    from augerviz.diagnostics.networks import JointClassifier, NetworkBank
+
 __all__ = ["Pipeline"]
 
-FloatArray = NDArray[np.float64]
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
 #: A likelihood ratio is reported up to this (beyond, the window is simply anomalous).
@@ -64,7 +66,7 @@ class Pipeline:
         sensor_position_m: float,
         gear_teeth: int = 90,
         window_s: float = DEFAULT_WINDOW_S,
-        networks: tuple[Any, Any] | None = None,
+        networks: tuple[NetworkBank, JointClassifier] | None = None,
         limits: TelemetryLimits | None = None,
         heuristics: HeuristicRules | None = None,
         kd_n_per_m2: float = PAPER_KD_N_PER_M2,
@@ -80,7 +82,10 @@ class Pipeline:
         self.gear_teeth = gear_teeth
         self.window_samples = max(16, round(window_s * sample_rate_hz))
         self.window_s = self.window_samples / sample_rate_hz
-        self.bank, self.joint = networks if networks is not None else (None, None)
+        self.bank: NetworkBank | None = None
+        self.joint: JointClassifier | None = None
+        if networks is not None:
+            self.bank, self.joint = networks
         self.monitor = TelemetryMonitor(limits)
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
@@ -159,15 +164,19 @@ class Pipeline:
             out,
         )
         signal = self.last_signal
-        fresh = signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
+        fresh = (
+            signal
+            if signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
+            else None
+        )
         fused = fuse(
-            signal.probabilities["filtered"] if fresh else None,
+            fresh.probabilities["filtered"] if fresh else None,
             diag.probabilities,
             diag.degraded,
         )
         rules = tuple(f"telemetry:{r}" for r in diag.rules)
         if fresh:
-            rules += (f"signal:{signal.condition}",)  # type: ignore[union-attr]
+            rules += (f"signal:{fresh.condition}",)
         else:
             rules += ("signal:none",)
         degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
@@ -176,8 +185,8 @@ class Pipeline:
                 row.time_s,
                 "fused",
                 row.depth_m,
-                signal.f1_hz if fresh else None,  # type: ignore[union-attr]
-                signal.f2_hz if fresh else None,  # type: ignore[union-attr]
+                fresh.f1_hz if fresh else None,
+                fresh.f2_hz if fresh else None,
                 fused,
                 decide(fused),
                 rules,
@@ -218,7 +227,7 @@ class Pipeline:
                 rules=analysis.rules,
                 model=self.anomaly,
             )
-        if assessment is not None and self.bank is not None:
+        if assessment is not None and self.bank is not None and self.joint is not None:
             network = self.bank.probabilities(f1, f2, r.depth_m, r.auger_length_m)
             joint = self.joint.predict(f1, f2, r.depth_m, r.auger_length_m).probabilities
         else:
@@ -229,7 +238,7 @@ class Pipeline:
         if assessment is None:
             rules += ("no_frequencies",)
             status, anomaly, likelihood, condition = "no_data", None, _uniform(), "nominal"
-            confidence, alternatives = 0.0, ()
+            confidence, alternatives = 0.0, tuple[str, ...]()
         else:
             anomalous = p_anomalous >= self.anomaly.threshold
             status = "anomalous" if anomalous else "nominal"

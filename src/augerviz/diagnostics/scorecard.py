@@ -98,8 +98,8 @@ def score_timeline(
         confusion = {c: dict.fromkeys(columns, 0) for c in CONDITIONS}
         nominal = false = 0
         for t, decided in decisions:
-            state = truth.at(t)
-            label = state.condition if state else "nominal"
+            held = truth.at(t)
+            label = held.condition if held else "nominal"
             confusion[label][decided] += 1
             clean = not any(a <= t + after and b > t - before for a, b, _ in episodes)
             if clean:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.diagnostics.database import Database, DatabaseSpec, bank_targets, joint_labels
 from augerviz.diagnostics.evaluation import evaluate
 from augerviz.diagnostics.networks import (
@@ -32,8 +33,6 @@ __all__ = [
     "train_networks",
     "training_manifest",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

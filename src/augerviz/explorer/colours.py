@@ -83,13 +83,17 @@ def fault_profile(
         embedded = np.zeros_like(z)
     if name in ("jamming", "binding"):
         loc = length_m - 0.5 * depth_m if location_m is None else float(location_m)
-        return np.exp(-0.5 * ((z - loc) / w) ** 2)
+        around: NDArray[np.float64] = np.exp(-0.5 * ((z - loc) / w) ** 2)
+        return around
     if name in ("bit_inclusion", "hard_material"):
-        return np.exp(-np.clip(length_m - z, 0.0, None) / w)
+        at_bit: NDArray[np.float64] = np.exp(-np.clip(length_m - z, 0.0, None) / w)
+        return at_bit
     if name == "choking":
-        return embedded
+        along: NDArray[np.float64] = embedded
+        return along
     if name == "corkscrewing":
-        return 0.35 + 0.65 * embedded
+        spread: NDArray[np.float64] = 0.35 + 0.65 * embedded
+        return spread
     return np.zeros_like(z)
 
 
@@ -131,7 +135,8 @@ def segment_colours(
         clear *= 1.0 - w
     hue = np.where(weight_sum[:, None] > 0, weighted / np.maximum(weight_sum, 1e-12)[:, None], grey)
     amount = (1.0 - clear)[:, None]
-    return np.clip(np.rint(grey + amount * (hue - grey)), 0, 255).astype(np.uint8)
+    rgb: NDArray[np.uint8] = np.clip(np.rint(grey + amount * (hue - grey)), 0, 255).astype(np.uint8)
+    return rgb
 
 
 def imposed_probabilities(name: str, severity: float) -> dict[str, float]:

@@ -37,6 +37,7 @@ import trimesh
 import trimesh.creation
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray, IntArray
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = [
@@ -49,8 +50,6 @@ __all__ = [
     "world_z",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: Flute pitch of the drawing (Table 2 gives none): one turn every 5 cm.
 FLUTE_PITCH_M = 0.05
@@ -146,7 +145,8 @@ class AugerMesh:
 
 def world_z(z_m: ArrayLike, length_m: float, depth_m: float) -> FloatArray:
     """World height of model coordinate ``z`` (m from the head): ``(L − depth) − z``."""
-    return (length_m - depth_m) - np.asarray(z_m, dtype=float)
+    height_m: FloatArray = (length_m - depth_m) - np.asarray(z_m, dtype=float)
+    return height_m
 
 
 # --------------------------------------------------------------------------- the tube

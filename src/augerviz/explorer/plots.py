@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.explorer.settings import Settings
 from augerviz.explorer.sweeps import (
     DepthSweep,
-    FloatArray,
     JamSensitivity,
     depth_sweep,
     foundation_cutoff_hz,

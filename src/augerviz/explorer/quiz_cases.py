@@ -72,7 +72,7 @@ def quiz_case(
     seed: int = 0,
 ) -> QuizCase:
     """The case of ``condition`` (from :data:`ONSET_S`, after nominal drilling)."""
-    episodes = ()
+    episodes: tuple[FaultEpisode, ...] = ()
     if condition != "nominal":
         episodes = (
             FaultEpisode(

@@ -11,7 +11,8 @@ import trimesh
 import trimesh.creation
 from numpy.typing import ArrayLike
 
-from augerviz.explorer.mesh import FloatArray, MeshPiece
+from augerviz._types import FloatArray
+from augerviz.explorer.mesh import MeshPiece
 from augerviz.models.tube import DEFAULT_TUBE, AugerTube
 
 __all__ = [
@@ -143,7 +144,8 @@ def ldv_pieces(
     for az in LDV_AZIMUTHS_RAD:
         d = np.array([math.cos(az), math.sin(az), 0.0])
         centre = d * (LDV_STANDOFF_M + 0.08) + (0.0, 0.0, h)
-        rot = trimesh.transformations.rotation_matrix(az, (0.0, 0.0, 1.0))
+        c, s = math.cos(az), math.sin(az)  # the turn about the vertical, homogeneous
+        rot = np.array([[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
         mesh = body.copy()
         mesh.apply_transform(rot)
         boxes.append(MeshPiece.from_trimesh(mesh).translated(centre))

@@ -43,6 +43,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
+
 __all__ = [
     "REWEIGHT_HOLD",
     "REWEIGHT_INTERVAL_S",
@@ -57,7 +59,6 @@ __all__ = [
     "weight_drift",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: New skin weights are sent only when the drawn shape moved by more than this fraction of
 #: the amplitude (a depth creeping with the telemetry does not re-send the tube each sample).
@@ -174,7 +175,8 @@ def linear_blend_skinning(
     homogeneous = np.concatenate([v, np.ones((v.shape[0], 1))], axis=1)
     moved = np.einsum("vkij,vj->vki", bones[idx], homogeneous)  # (V, 4 influences, 4)
     skinned = np.einsum("vk,vki->vi", w, moved)[:, :3]
-    return skinned @ _rotation(frame_wxyz).T + np.asarray(frame_position, float)
+    positions: FloatArray = skinned @ _rotation(frame_wxyz).T + np.asarray(frame_position, float)
+    return positions
 
 
 def interpolation_error_bound(z_m: ArrayLike, second_derivative: ArrayLike) -> float:

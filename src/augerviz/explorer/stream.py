@@ -224,7 +224,7 @@ class StreamPlayer:
             chunk = None
 
 
-def _finite(*values: float) -> bool:
+def _finite(*values: float | None) -> bool:
     return all(v is not None and math.isfinite(v) for v in values)
 
 

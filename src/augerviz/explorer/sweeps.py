@@ -11,12 +11,14 @@ The sweeps are library calls (:func:`~augerviz.models.faults.batch_frequencies_h
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.explorer.settings import Settings
 from augerviz.models.faults import batch_frequencies_hz, beam_batch
 from augerviz.models.measurements import TABLE1
@@ -29,8 +31,6 @@ __all__ = [
     "foundation_cutoff_hz",
     "jam_sensitivity",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -99,14 +99,13 @@ def jam_sensitivity(
     strength = np.linspace(0.0, 1.0, n_strength)
     locations = np.linspace(L - depth, L, n_locations)
     s_grid, loc_grid = np.meshgrid(strength, locations)
-    common = {
-        "kd_n_per_m2": settings.kd_n_per_m2,
-        "ks_n_per_m": settings.ks_n_per_m,
-        "bs_nm_per_rad": settings.bs_nm_per_rad,
-    }
-    jam = batch_frequencies_hz(
-        beam_batch(L, depth, "jamming", s_grid.ravel(), loc_grid.ravel(), **common), 2
+    supports = functools.partial(
+        beam_batch,
+        kd_n_per_m2=settings.kd_n_per_m2,
+        ks_n_per_m=settings.ks_n_per_m,
+        bs_nm_per_rad=settings.bs_nm_per_rad,
     )
-    nominal = batch_frequencies_hz(beam_batch(L, depth, "nominal", **common), 2)[0]
+    jam = batch_frequencies_hz(supports(L, depth, "jamming", s_grid.ravel(), loc_grid.ravel()), 2)
+    nominal = batch_frequencies_hz(supports(L, depth, "nominal"), 2)[0]
     ratio = (jam / nominal).reshape(n_locations, n_strength, 2)
     return JamSensitivity(strength, locations, ratio)

@@ -32,8 +32,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.explorer.colours import FAULT_COLOURS
 from augerviz.models.faults import CONDITIONS
 
@@ -46,7 +47,6 @@ __all__ = [
     "spectrum_note",
 ]
 
-FloatArray = NDArray[np.float64]
 FAULTS = CONDITIONS[1:]
 #: Points each timeline plot keeps (the latest).
 TIMELINE_POINTS = 2000

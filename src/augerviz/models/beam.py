@@ -41,9 +41,10 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["BeamBatch", "FloatArray", "omega_scale_rad_per_s"]
+from augerviz._types import FloatArray
 
-FloatArray = NDArray[np.float64]
+__all__ = ["BeamBatch", "omega_scale_rad_per_s"]
+
 
 #: Row k of the scale factors of :meth:`BeamBatch.nondimensional` is (L/EI)·L^(k−1).
 _POWERS = np.array([-1.0, 0.0, 1.0, 2.0, 3.0])

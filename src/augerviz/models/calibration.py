@@ -46,7 +46,8 @@ def calibrate_supports(
         f = base_frequencies_hz(float(np.exp(x[0])), float(np.exp(x[1])), length_m, 2, tube)
         if f.size < 2:
             return np.array([1.0, 1.0])
-        return f / target - 1.0
+        misfit: np.ndarray = f / target - 1.0
+        return misfit
 
     x0 = np.log([PAPER_KS_N_PER_M, PAPER_BS_NM_PER_RAD])
     x, _, ok, msg = fsolve(residual, x0, xtol=1e-12, full_output=True)

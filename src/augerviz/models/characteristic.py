@@ -9,7 +9,8 @@ import itertools
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.models.beam import BeamBatch, FloatArray
+from augerviz._types import FloatArray
+from augerviz.models.beam import BeamBatch
 from augerviz.models.transfer import fundamental_matrix
 
 __all__ = ["CharacteristicSystem", "characteristic_determinant", "characteristic_matrix"]
@@ -146,7 +147,8 @@ class CharacteristicSystem:
         # |det| that the root scan searches for hidden pairs are not made by the scaling
         # (a max-abs scaling would be only piecewise smooth).
         scale = np.sqrt(np.einsum("...ij,...ij->...j", G, G))[..., None, :]
-        return np.linalg.det(G / np.where(scale > 0, scale, 1.0))
+        det: FloatArray = np.linalg.det(G / np.where(scale > 0, scale, 1.0))
+        return det
 
 
 def characteristic_matrix(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:

@@ -33,13 +33,14 @@ def eq5_residual(alpha: ArrayLike, sk: float, sb: float) -> NDArray[np.float64]:
     """
     a = np.asarray(alpha, dtype=float)
     ch, sh, c, s = np.cosh(a), np.sinh(a), np.cos(a), np.sin(a)
-    return (
+    value: NDArray[np.float64] = (
         a**4
         - (a**4 - sk * sb) * ch * c
         + (a * sk - a**3 * sb) * sh * c
         - (a * sk + a**3 * sb) * ch * s
         + sk * sb
     )
+    return value
 
 
 def base_frequencies_hz(
@@ -61,4 +62,5 @@ def base_frequencies_hz(
     idx = np.flatnonzero(np.signbit(vals[:-1]) != np.signbit(vals[1:]))[:n_modes]
     alphas = np.array([brentq(f, grid[i], grid[i + 1], xtol=1e-14) for i in idx])
     scale = math.sqrt(tube.flexural_rigidity_nm2 / (tube.mass_per_length_kg_per_m * length_m**4))
-    return alphas**2 * scale / (2.0 * math.pi)
+    frequencies_hz: NDArray[np.float64] = alphas**2 * scale / (2.0 * math.pi)
+    return frequencies_hz

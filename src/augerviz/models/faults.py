@@ -324,7 +324,10 @@ def state_batch(state: DrillState, condition: Condition) -> BeamBatch:
 def frequencies_from_alphas(batch: BeamBatch, alphas: ArrayLike) -> NDArray[np.float64]:
     """``f = α² sqrt(EI/(mL⁴)) / 2π`` (Eq. 4), ``alphas`` of shape ``(B, n)``."""
     a = np.asarray(alphas, dtype=float)
-    return a**2 * omega_scale_rad_per_s(batch)[:, None] / (2.0 * math.pi)
+    frequencies_hz: NDArray[np.float64] = (
+        a**2 * omega_scale_rad_per_s(batch)[:, None] / (2.0 * math.pi)
+    )
+    return frequencies_hz
 
 
 def batch_frequencies_hz(batch: BeamBatch, n_modes: int = 3) -> NDArray[np.float64]:
@@ -339,4 +342,5 @@ def natural_frequencies_hz(
     if n_modes < 1:
         raise InputError(f"modes = {n_modes}: must be ≥ 1")
     batch = state_batch(state, condition or Condition())
-    return batch_frequencies_hz(batch, n_modes)[0]
+    frequencies_hz: NDArray[np.float64] = batch_frequencies_hz(batch, n_modes)[0]
+    return frequencies_hz

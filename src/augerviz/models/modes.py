@@ -16,8 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.models.beam import BeamBatch
 from augerviz.models.characteristic import CharacteristicSystem
 from augerviz.models.faults import Condition, DrillState, frequencies_from_alphas, state_batch
@@ -35,7 +36,6 @@ __all__ = [
     "seen_frequencies",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: A mode whose amplitude at the sensor is below this fraction of the best-seen mode's is
 #: not counted as measured: its peak would fall under the peak picking's 30 % rule
@@ -66,7 +66,8 @@ class ModeSet:
     def observability(self, sensor_position_m: float) -> FloatArray:
         """``|U_n(z_s)| / max |U_n|`` by interpolation of the sampled shapes."""
         values = np.array([np.interp(sensor_position_m, self.z_m, s) for s in self.shapes])
-        return np.abs(values) / self.peak
+        observability: FloatArray = np.abs(values) / self.peak
+        return observability
 
 
 def _segment_starts(batch: BeamBatch) -> FloatArray:
@@ -144,7 +145,8 @@ def _modal_mass(batch: BeamBatch, alphas: FloatArray) -> FloatArray:
         )
     zq, wq = np.concatenate(z), np.concatenate(w)
     values = mode_values(batch, alphas, zq)[:, 0]
-    return values**2 @ wq
+    norm: FloatArray = values**2 @ wq
+    return norm
 
 
 def mode_set(
@@ -276,7 +278,10 @@ def _batch_observability(
     edges = np.concatenate([np.zeros((n_b, 1)), np.cumsum(batch.segment_fraction, axis=1)], 1)
     seg = np.clip((eta[:, :, None] >= edges[:, None, 1:]).sum(axis=2), 0, batch.n_segments - 1)
     local = np.clip(eta - np.take_along_axis(edges, seg, axis=1), 0.0, None)
-    take = lambda arr: np.take_along_axis(arr, seg, axis=1)  # noqa: E731
+
+    def take(arr: FloatArray) -> FloatArray:
+        return np.take_along_axis(arr, seg, axis=1)
+
     p = take(system.p)[:, None, :]
     q = take(system.D)[:, None, :] - take(system.mu)[:, None, :] * (a**4)[:, :, None]
     g0, g1, g2, g3 = impulse_functions(

@@ -11,8 +11,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.models import _roots
-from augerviz.models.beam import BeamBatch, FloatArray
+from augerviz.models.beam import BeamBatch
 
 __all__ = [
     "DEFAULT_SCAN",

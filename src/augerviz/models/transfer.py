@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from augerviz.models.beam import FloatArray
+from augerviz._types import FloatArray
 
 __all__ = ["fundamental_matrix", "impulse_functions"]
 

@@ -8,14 +8,14 @@ Pure numpy, no h5py. Every array is float64 and read-only once wrapped.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 
 __all__ = [
     "TELEMETRY_FIELDS",
     "TRUTH_CONDITIONS",
-    "FloatArray",
     "check_increasing",
     "check_no_inf",
     "frozen_vector",
@@ -41,8 +41,6 @@ TRUTH_CONDITIONS: tuple[str, ...] = (
     "hard_material",
     "corkscrewing",
 )
-
-FloatArray = NDArray[np.float64]
 
 
 def frozen_vector(name: str, values: ArrayLike) -> FloatArray:

@@ -153,7 +153,7 @@ class FollowSource:
         self.n_samples = 0
         self.telemetry_rows = 0
         self._shared: SharedFile | None = None
-        self._detach: weakref.finalize | None = None
+        self._detach: weakref.finalize[[SharedFile], FollowSource] | None = None
         self._identity: tuple[int, int] | None = None
         self._stat: tuple[int, int] | None = None
         self._header: dict[str, Any] = {}

@@ -115,7 +115,7 @@ def _time_column(
 
 
 def _checked_time(
-    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int]
+    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int] | NDArray[np.integer]
 ) -> NDArray[np.float64]:
     """``time_s`` if every stamp is given and they strictly increase (else the line named)."""
     missing = np.flatnonzero(np.isnan(time_s))
@@ -133,11 +133,15 @@ def _checked_time(
 
 def _grid_deviation(time_s: NDArray[np.float64], rate_hz: float) -> NDArray[np.float64]:
     """Deviation of each time from ``t0 + i / rate``, in sample periods."""
-    return (time_s - time_s[0]) * rate_hz - np.arange(time_s.size)
+    deviation: NDArray[np.float64] = (time_s - time_s[0]) * rate_hz - np.arange(time_s.size)
+    return deviation
 
 
 def uniform_rate(
-    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int] | None, tolerance: float
+    path: PathLike,
+    time_s: NDArray[np.float64],
+    lines: Sequence[int] | NDArray[np.integer] | None,
+    tolerance: float,
 ) -> float:
     """Sample rate of uniformly spaced ``time_s`` (snapped to whole hertz when that fits)."""
     if time_s.size < 2:
@@ -266,7 +270,7 @@ class ImportOptions:
         n = n_samples
         last_s = start_time_s + (n - 1) / sample_rate_hz
         times = [start_time_s] if n == 1 else [start_time_s, last_s]
-        return Telemetry.constant(times, **given)  # type: ignore[arg-type]
+        return Telemetry.constant(times, **given)
 
     def check(self, sample_rate_hz: float, telemetry: Telemetry, source: PathLike) -> None:
         """What the reader would refuse, refused before anything is written: a sample rate

@@ -188,7 +188,7 @@ def _header(
     what was loaded."""
     with _VALIDATED_LOCK:
         cached = _VALIDATED.get(key) if key is not None else None
-        if cached is not None:
+        if cached is not None and key is not None:
             _VALIDATED.move_to_end(key)
     if cached is not None and cached[0].n_samples * cached[0].n_channels <= max_values:
         info, telemetry, truth = cached

@@ -68,7 +68,7 @@ class SharedFile:
             f = h5py.File(path, "r", swmr=True)
             try:
                 st = os.fstat(f.id.get_vfd_handle())
-                opened = (st.st_dev, st.st_ino)
+                opened: tuple[int, int] | None = (st.st_dev, st.st_ino)
             except (OSError, TypeError, ValueError):
                 opened = file_identity(path)
             if opened != self.identity:

@@ -18,13 +18,11 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
 
 __all__ = ["Chunk", "RecordingSource", "Source"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

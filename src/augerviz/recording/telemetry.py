@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.recording.columns import (
     TELEMETRY_FIELDS,
-    FloatArray,
     check_increasing,
     check_no_inf,
     frozen_vector,
@@ -108,7 +108,9 @@ class Telemetry:
         missing = [n for n in ("time_s", *TELEMETRY_FIELDS) if n not in columns]
         if missing:
             raise InputError(f"telemetry lacks column(s) {', '.join(missing)}")
-        return cls(**{n: columns[n] for n in ("time_s", *TELEMETRY_FIELDS)})
+        return cls(
+            **{n: np.asarray(columns[n], dtype=np.float64) for n in ("time_s", *TELEMETRY_FIELDS)}
+        )
 
     @classmethod
     def from_rows(cls, rows: Iterable[Any]) -> Telemetry:

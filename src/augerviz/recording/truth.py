@@ -12,10 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.recording.columns import (
     TRUTH_CONDITIONS,
-    FloatArray,
     check_increasing,
     check_no_inf,
     frozen_vector,

@@ -13,10 +13,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from augerviz._types import FloatArray
 from augerviz.recording.columns import (
     TELEMETRY_FIELDS,
     TRUTH_CONDITIONS,
-    FloatArray,
     check_increasing,
     check_no_inf,
 )

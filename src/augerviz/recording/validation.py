@@ -207,7 +207,8 @@ def scan_block_rows(ds: h5py.Dataset) -> int:
 
 def _read_block(ds: h5py.Dataset, start: int, stop: int) -> NDArray[np.floating]:
     """One streamed block of the scan (the unit of its work; tests count the calls)."""
-    return ds[start:stop]
+    block: NDArray[np.floating] = ds[start:stop]
+    return block
 
 
 def _scan_velocity(

@@ -174,7 +174,9 @@ class RecordingWriter:
         """Append telemetry rows; times must keep increasing across calls."""
         f = self._require_open()
         if isinstance(rows, TelemetrySample):
-            rows = Telemetry(**{n: [getattr(rows, n)] for n in ("time_s", *TELEMETRY_FIELDS)})
+            rows = Telemetry(
+                **{n: np.array([getattr(rows, n)]) for n in ("time_s", *TELEMETRY_FIELDS)}
+            )
         if len(rows) == 0:
             return
         first_s = float(rows.time_s[0])

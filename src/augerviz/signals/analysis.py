@@ -30,8 +30,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Telemetry
@@ -66,8 +67,6 @@ DEGRADED_DROPOUT = 0.05
 #: Two picks closer than this are one resonance (its skirt, split by noise), not "two
 #: distinct frequencies" (a ζ = 1.5 % mode at 85 Hz is 2.6 Hz wide at half power).
 MIN_SEPARATION_HZ = 5.0
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,7 +244,8 @@ def _channel_dropout(x: FloatArray) -> tuple[float, ...]:
         # One contiguous sum first: numpy's per-column sum of an (n, 3) array walks it with
         # a stride and cost 4.5 ms on a 10 kHz window against 0.26 ms for the whole sum.
         if math.isfinite(float(x.sum())):
-            return (0.0,) * x.shape[1]
+            zeros: tuple[float, ...] = (0.0,) * x.shape[1]
+            return zeros
         clean = np.isfinite(x.sum(axis=0))
     return tuple(
         0.0 if ok else float(1.0 - np.count_nonzero(np.isfinite(x[:, c])) / x.shape[0])

@@ -25,12 +25,11 @@ import scipy.signal
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.signals.spectrum import DEFAULT_OVERLAP, DEFAULT_RESOLUTION_HZ
 
 __all__ = ["CrossSpectrum", "cross_spectrum"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,7 +89,7 @@ def cross_spectrum(
     spectra = np.fft.rfft(segments * window, axis=2)  # (k, channels, bins)
     _remove_segment_means(spectra, x, nperseg, step, window)
     scale = 2.0 / (rate * float(window @ window))
-    frequency = np.fft.rfftfreq(nperseg, 1.0 / rate)
+    frequency = np.fft.rfftfreq(nperseg, 1.0 / rate).astype(np.float64, copy=False)
     psd = scale * np.mean(np.abs(spectra) ** 2, axis=0).T  # (bins, channels)
     lo, hi = (0.0, rate / 2.0) if band_hz is None else band_hz
     in_band = (frequency > lo) & (frequency <= hi)

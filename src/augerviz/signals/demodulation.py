@@ -16,12 +16,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import ComplexArray, FloatArray
 from augerviz.signals.mesh_harmonics import phasor
 
 __all__ = ["demodulation_pass"]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 #: The boxcar is evaluated this many times per its length (unwrapping needs < π a step).
 _HOPS_PER_BOXCAR = 16
@@ -34,7 +33,8 @@ def _moving_means(z: ComplexArray, hops: int, hop: int) -> ComplexArray:
     m = z.shape[0] // hop
     blocks = z[: m * hop].reshape(m, hop, z.shape[1]).sum(axis=1)
     c = np.concatenate([np.zeros((1, z.shape[1]), complex), np.cumsum(blocks, axis=0)])
-    return (c[hops:] - c[:-hops]) / (hops * hop)
+    means: ComplexArray = (c[hops:] - c[:-hops]) / (hops * hop)
+    return means
 
 
 def _bridged_phase(z: ComplexArray) -> FloatArray:
@@ -63,7 +63,7 @@ def demodulation_pass(
     width = hop * _HOPS_PER_BOXCAR
     if n < width + 2 * hop or orders.size == 0:
         return phase
-    drift = 0.0
+    drift_sum: FloatArray | None = None
     total = 0.0
     base = phasor(-phase)
     power = np.ones(n, np.complex64)
@@ -76,19 +76,20 @@ def demodulation_pass(
         ref = z.mean(axis=0)
         theta = _bridged_phase(z * np.conj(np.where(ref == 0, 1.0, ref)))
         w = k * k * np.mean(np.abs(z) ** 2, axis=0)  # (channels,)
-        drift = drift + (theta / k) @ w
+        part: FloatArray = (theta / k) @ w
+        drift_sum = part if drift_sum is None else drift_sum + part
         total += float(w.sum())
-    if total <= 0.0:
+    if total <= 0.0 or drift_sum is None:
         return phase
-    drift = drift / total
+    mean_drift = drift_sum / total
     # A second boxcar (triangular overall): its sidelobes keep a strong mode a few hertz from
     # a harmonic from leaking into the phase as a modulation (sidebands after subtraction).
     h = _HOPS_PER_BOXCAR
-    padded = np.pad(drift, (h // 2, h - 1 - h // 2), mode="reflect", reflect_type="odd")
+    padded = np.pad(mean_drift, (h // 2, h - 1 - h // 2), mode="reflect", reflect_type="odd")
     drift = np.convolve(padded, np.ones(h) / h, mode="valid")
     drift -= drift.mean()
     centres = np.arange(drift.size) * hop + 0.5 * (width - 1)
-    out = phase + np.interp(np.arange(n), centres, drift)
+    out: FloatArray = phase + np.interp(np.arange(n), centres, drift)
     # Beyond the first and last boxcar centre the drift continues at its end slopes.
     edge = min(drift.size - 1, _HOPS_PER_BOXCAR)
     head = np.arange(0, int(centres[0]) + 1)

@@ -37,8 +37,9 @@ import numpy as np
 import scipy.integrate
 import scipy.ndimage
 import scipy.signal
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.signals.rotation import RotationRun, rotation_runs
 from augerviz.signals.spectrum import decimate_for_band, fill_dropouts, zero_phase_filter
@@ -61,7 +62,6 @@ __all__ = [
     "remove_harmonics",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Teeth of the drill's motor gear, ``Q`` of Eq. (11) (Sec. III.D.1).
 DEFAULT_GEAR_TEETH = 90

@@ -71,8 +71,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.ndimage
 import scipy.signal
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mode_prior import ModePrior, model_sd_hz
@@ -94,7 +95,6 @@ __all__ = [
     "modal_band_hz",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: The identification methods: ``"oma"`` (this module, the default) and ``"paper"``.
 METHODS = ("oma", "paper")

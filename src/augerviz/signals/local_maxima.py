@@ -17,9 +17,10 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
+
 __all__ = ["Peak", "interpolated_peaks", "parabola_vertex", "peaks_in_range", "refine_peak"]
 
-FloatArray = NDArray[np.float64]
 
 #: At most this many candidates per range enter the joint pairing (O(k²)).
 _MAX_CANDIDATES = 32
@@ -30,7 +31,9 @@ _MAX_FIT_BINS = 6
 class Peak(NamedTuple):
     frequency_hz: float
     amplitude: float
-    index: int = -1  # spectrum bin of the local maximum; -1 for a harmonic or NaN pick
+    # The spectrum bin of the local maximum; -1 for a harmonic or NaN pick. The field shadows
+    # tuple.index, which no caller uses on a peak.
+    index: int = -1  # type: ignore[assignment]
 
 
 def parabola_vertex(a: ArrayLike, b: ArrayLike, c: ArrayLike) -> tuple[FloatArray, FloatArray]:

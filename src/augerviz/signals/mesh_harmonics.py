@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
-from numpy.typing import NDArray
+
+from augerviz._types import ComplexArray, FloatArray
 
 __all__ = [
     "HarmonicFit",
@@ -33,8 +34,6 @@ __all__ = [
     "taper",
 ]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 #: Tukey taper of the amplitude projection (orders stay orthogonal over a partial period).
 _TAPER = 0.3
@@ -90,7 +89,8 @@ def taper(n: int) -> FloatArray:
     """The Tukey taper of an ``n``-sample projection (cached, read-only)."""
     w = scipy.signal.windows.tukey(n, _TAPER)
     w.flags.writeable = False
-    return w
+    window: FloatArray = w
+    return window
 
 
 @dataclass(frozen=True, eq=False)

@@ -37,8 +37,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.models.depth_nodes import between_nodes, depth_bracket
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes, seen_frequencies
@@ -46,7 +46,6 @@ from augerviz.models.tube import PAPER_KD_N_PER_M2
 
 __all__ = ["ModePrior", "mode_prior", "model_sd_hz"]
 
-FloatArray = NDArray[np.float64]
 Ranges = tuple[tuple[float, float], tuple[float, float]]
 
 _NOMINAL_KD = tuple(float(v) for v in np.linspace(0.6, 1.4, 17))
@@ -106,7 +105,8 @@ class ModePrior:
         g1 = _slot_density(a, self.f1_hz, _UNSEEN_F1)
         g2 = _slot_density(b, self.f2_hz, _UNSEEN_DENSITY)
         mix = (self.weights * g1 * g2).sum(axis=-1)
-        return np.log(mix + self._uniform_density)
+        log_density: FloatArray = np.log(mix + self._uniform_density)
+        return log_density
 
     @property
     def _uniform_density(self) -> float:
@@ -137,7 +137,8 @@ class ModePrior:
         uniform = self._uniform_density
         if self.modes_hz.size == 0 or c.size == 0:
             mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
-            return np.log(mix + uniform)
+            log_density: FloatArray = np.log(mix + uniform)
+            return log_density
         mu = self.modes_hz[:, :, None]  # (R, K, 1)
         near = np.exp(-0.5 * ((c[None, None, :] - mu) / model_sd_hz(mu)) ** 2)
         explained = np.nan_to_num(near, nan=0.0).max(axis=1)  # (R, n)
@@ -152,7 +153,8 @@ class ModePrior:
         mix = np.einsum("r,ri,rj->ij", self.weights * np.exp(base - total), a, b)
         e_all = np.append(explain_weight * e, 0.0)
         floor = uniform * np.exp(base - everything + e_all[:, None] + e_all[None, :])
-        return np.log(mix + floor) - base
+        log_pairs: FloatArray = np.log(mix + floor) - base
+        return log_pairs
 
     def most_likely_condition(self, f1_hz: float, f2_hz: float) -> str:
         """The condition whose rows explain the pair best (posterior mass)."""
@@ -173,7 +175,8 @@ def model_sd_hz(f: FloatArray | float) -> FloatArray:
     dev windows of both spectral models (seeds 7, 5, 11, 99) with 4 / 3 / 2 / 1.5 / 1 %:
     1,122 / 1,130 / 1,135 / 1,135 / 1,128 — wider blurs rows of different κD together;
     narrower is sharper than the independent model's ±2 % error."""
-    return _REL_SD * np.asarray(f) + _ABS_SD_HZ
+    sd_hz: FloatArray = _REL_SD * np.asarray(f) + _ABS_SD_HZ
+    return sd_hz
 
 
 def _slot_density(cand: FloatArray, mu: FloatArray, unseen: float) -> FloatArray:

@@ -54,8 +54,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.signal
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import ComplexArray, FloatArray
 from augerviz.errors import InputError
 from augerviz.signals.demodulation import demodulation_pass
 from augerviz.signals.mesh_harmonics import (
@@ -74,8 +75,6 @@ __all__ = [
     "subtract_orders",
 ]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 #: At most this many mesh harmonics are estimated (a gearbox's spectrum fades; Eq. 10).
 MAX_ORDERS = 64
@@ -199,7 +198,8 @@ def _gauss_newton(
         return phase
     windows = np.stack([coef[p : p + intervals] for p in range(4)], axis=1)  # (intervals, 4)
     step = (windows @ pieces.T).ravel()[:n]
-    return phase + step
+    tracked: FloatArray = phase + step
+    return tracked
 
 
 def _refined_phase(
@@ -342,7 +342,7 @@ def subtract_orders(
         samples=residual,
         mesh_phase_rad=phase,
         mesh_frequency_hz=refined_hz,
-        harmonics_hz=orders * mesh_hz,
+        harmonics_hz=(orders * mesh_hz).astype(np.float64, copy=False),
         amplitudes=amplitudes,
         phase_correction_rad=float(np.sqrt(np.mean((phase - phase0) ** 2))),
     )

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.signals.harmonics import DEFAULT_HALF_WIDTH_HZ
 from augerviz.signals.local_maxima import Peak as _Peak
@@ -58,7 +59,6 @@ from augerviz.signals.spectrum import combine_amplitudes
 
 __all__ = ["DEFAULT_THRESHOLD_FRACTION", "ModePick", "PeakPick", "pick_natural_frequencies"]
 
-FloatArray = NDArray[np.float64]
 
 #: The paper's 30 % rule (Sec. III.D.2).
 DEFAULT_THRESHOLD_FRACTION = 0.30
@@ -296,7 +296,8 @@ def pick_natural_frequencies(
             continue
         if "no_harmonic_available" not in rules:
             rules.append("no_harmonic_available")
-        weak = [candidates[i]] if candidates[i] is not None else []
+        candidate = candidates[i]
+        weak = [candidate] if candidate is not None else []
         spare = [p for p in weak + cands[i] if not abs(p.frequency_hz - avoid) < min_sep]
         if spare:
             final[i], chosen[i] = _refine(freq, amp, spare[0]), "best_candidate"

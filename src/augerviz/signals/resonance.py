@@ -23,9 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
+
 __all__ = ["Resonance", "excluded_bins", "fit_resonance", "resonance_psd"]
 
-FloatArray = NDArray[np.float64]
 
 _ZETA_BOUNDS = (2e-4, 0.3)
 _MAX_ITERATIONS = 15
@@ -67,7 +68,10 @@ def excluded_bins(
     excluded = np.asarray(exclude_hz, dtype=np.float64).ravel()
     if not excluded.size or exclude_width_hz <= 0.0:
         return np.zeros(f.shape, dtype=bool)
-    return np.abs(f[:, None] - excluded[None, :]).min(axis=1) < exclude_width_hz
+    near_excluded: NDArray[np.bool_] = (
+        np.abs(f[:, None] - excluded[None, :]).min(axis=1) < exclude_width_hz
+    )
+    return near_excluded
 
 
 def fit_resonance(

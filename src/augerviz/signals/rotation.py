@@ -17,11 +17,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
+
+from augerviz._types import FloatArray
 
 __all__ = ["MIN_RUN_S", "RotationRun", "rotation_runs", "rpm_per_sample"]
 
-FloatArray = NDArray[np.float64]
 
 #: Runs shorter than this are merged into a neighbour.
 MIN_RUN_S = 2.0

@@ -33,7 +33,7 @@ _MARGIN = 0.06
 @functools.lru_cache(maxsize=4096)
 def _ranges_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) -> Ranges:
     length, depth, sensor, kd = length_cm / 100, depth_cm / 100, sensor_cm / 100, kd_kilo * 1e3
-    rows = []
+    rows: list[tuple[str, float, float, float]] = []
     for name in CONDITIONS:
         severities = (0.0,) if name == "nominal" else _SEVERITIES
         spreads = _KD_SPREAD if name == "nominal" else _KD_SPREAD[::2]
@@ -42,8 +42,8 @@ def _ranges_cached(length_cm: int, depth_cm: int, sensor_cm: int, kd_kilo: int) 
             for frac in fractions:
                 loc = length - depth + frac * depth if math.isfinite(frac) else math.nan
                 rows.extend((name, s, loc, kd * spread) for spread in spreads)
-    names, sev, loc, kds = zip(*rows, strict=True)
-    batch = beam_batch(length, depth, list(names), sev, loc, kd_n_per_m2=kds)
+    names, sev, locs, kds = zip(*rows, strict=True)
+    batch = beam_batch(length, depth, list(names), sev, locs, kd_n_per_m2=kds)
     seen = observed_modes(batch, sensor).observed_hz
     f1, f2 = seen[:, 0], seen[:, 1]
     lo1, hi1 = np.nanmin(f1), np.nanmax(f1)

@@ -45,6 +45,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 
 __all__ = [
@@ -60,7 +61,6 @@ __all__ = [
     "zero_phase_filter",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Welch frequency resolution: 4 s segments, 9 averages in 20 s. Fine bins suit low, sharp
 #: modes; for broad ones it under-averages: on synthetic 20 s windows (ζ = 0.01, 111.8 Hz) the
@@ -152,7 +152,10 @@ def zero_phase_filter(sos: FloatArray, x: FloatArray) -> FloatArray:
         return np.array(x, dtype=np.float64, copy=True)
     padlen = min(3 * (2 * sos.shape[0] + 1), n - 1)
     # A writable copy: scipy's Cython sosfilt refuses the read-only cached designs.
-    return scipy.signal.sosfiltfilt(np.array(sos, copy=True), x, axis=0, padlen=padlen)
+    filtered: FloatArray = scipy.signal.sosfiltfilt(
+        np.array(sos, copy=True), x, axis=0, padlen=padlen
+    )
+    return filtered
 
 
 @functools.lru_cache(maxsize=64)  # ~30–300 taps each; a band top of 0.1 Hz at 10 kHz: 285,000
@@ -247,7 +250,8 @@ def combine_amplitudes(amplitude: FloatArray, in_band: NDArray[np.bool_]) -> Flo
     live = peak > 0.0
     if not live.any():
         return np.zeros(power.shape[0])
-    return np.sqrt(np.mean(power[:, live] / peak[live], axis=1))
+    level: FloatArray = np.sqrt(np.mean(power[:, live] / peak[live], axis=1))
+    return level
 
 
 def averaged_spectrum(

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.faults import state_batch as _state_batch
 from augerviz.models.modes import mode_set, observed_modes
@@ -52,7 +52,6 @@ __all__ = [
     "random_window",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Channel names by channel count.
 CHANNELS = {

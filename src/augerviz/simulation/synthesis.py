@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.models.faults import Condition, DrillState
 from augerviz.models.modes import mode_set
 from augerviz.signals.harmonics import gear_mesh_signal
@@ -43,7 +44,6 @@ __all__ = [
     "quantise_float32",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Telemetry period and LDV synthesis block (Sec. IV.C: BC system every 2 s).
 BLOCK_S = 2.0
@@ -98,7 +98,8 @@ class Block:
     with the truth and the model frequencies used for it."""
 
     start_time_s: float
-    samples: FloatArray
+    #: float64 from the generator; float32 once quantised for saving (the explorer's recorder).
+    samples: NDArray[np.floating]
     telemetry: TelemetryRow
     condition: str
     severity: float
@@ -107,7 +108,7 @@ class Block:
     observability: FloatArray
 
 
-def quantise_float32(x: FloatArray, mantissa_bits: int = 16) -> NDArray[np.float32]:
+def quantise_float32(x: NDArray[np.floating], mantissa_bits: int = 16) -> NDArray[np.float32]:
     """Round float32 values to ``mantissa_bits`` of mantissa (relative step 2⁻¹⁶ ≈ 1.5e-5,
     far below the noise) so that gzip compresses the zeroed low bytes."""
     f = np.asarray(x, dtype=np.float32)

@@ -14,6 +14,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import fields
 from typing import Protocol
 
+import numpy as np
+
 from augerviz.recording.source import Chunk
 from augerviz.recording.telemetry import TelemetrySample
 from augerviz.simulation.scenarios import Scenario
@@ -66,5 +68,5 @@ class SyntheticSource:
             block = self.synthesizer.block(i, self.steer() if self.steer else None)
             self.blocks.append(block)
             row = TelemetrySample(*(getattr(block.telemetry, f) for f in _TELEMETRY_FIELDS))
-            yield Chunk(block.start_time_s, block.samples, (row,))
+            yield Chunk(block.start_time_s, np.asarray(block.samples, np.float64), (row,))
             i += 1
