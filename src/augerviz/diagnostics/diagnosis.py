@@ -33,26 +33,39 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, TypeAlias
 
+from augerviz._types import ConditionName, DiagnosticSource
 from augerviz.json_values import finite_or_none
-from augerviz.models.faults import CONDITIONS
+from augerviz.models.faults import CONDITIONS, condition_name
 
-__all__ = ["DECISION_PROBABILITY", "Diagnostic", "decide", "fuse"]
+__all__ = [
+    "DECISION_PROBABILITY",
+    "SIGNAL_STATUSES",
+    "SOURCES",
+    "Diagnostic",
+    "SignalStatus",
+    "decide",
+    "fuse",
+]
 
 #: A fault whose probability reaches this is the decided condition.
 DECISION_PROBABILITY = 0.5
 #: Weight of a signal-only fault while the telemetry is quiet (a certain signal diagnosis,
 #: p = 1, still decides alone).
 UNCONFIRMED_WEIGHT = 0.5
-SOURCES = ("signal", "telemetry", "fused")
-SIGNAL_STATUSES = ("nominal", "anomalous", "no_data")
+SOURCES: tuple[DiagnosticSource, ...] = ("signal", "telemetry", "fused")
+#: What the signal system made of a window (``"signal_status"`` of a signal event).
+SignalStatus: TypeAlias = Literal["nominal", "anomalous", "no_data"]
+SIGNAL_STATUSES: tuple[SignalStatus, ...] = ("nominal", "anomalous", "no_data")
 
 
-def decide(probabilities: dict[str, float], threshold: float = DECISION_PROBABILITY) -> str:
+def decide(
+    probabilities: dict[str, float], threshold: float = DECISION_PROBABILITY
+) -> ConditionName:
     """The most probable fault if it reaches ``threshold``, else nominal."""
     fault = max(CONDITIONS[1:], key=lambda c: probabilities.get(c, 0.0))
-    return fault if probabilities.get(fault, 0.0) >= threshold else "nominal"
+    return condition_name(fault) if probabilities.get(fault, 0.0) >= threshold else "nominal"
 
 
 def fuse(
@@ -86,16 +99,16 @@ class Diagnostic:
     """One diagnostic event (see the module docstring for the JSON schema)."""
 
     time_s: float
-    source: str
+    source: DiagnosticSource
     depth_m: float | None
     f1_hz: float | None
     f2_hz: float | None
     probabilities: dict[str, Any]
-    condition: str
+    condition: ConditionName
     rules: tuple[str, ...]
     degraded: bool
     #: Signal events only (module docstring).
-    signal_status: str | None = None
+    signal_status: SignalStatus | None = None
     anomaly: dict[str, float] | None = None
     signal_confidence: float | None = None
     signal_alternatives: tuple[str, ...] = ()
@@ -121,7 +134,7 @@ class Diagnostic:
                 k: clean(v) if isinstance(v, dict) else round(float(v), 6) for k, v in p.items()
             }
 
-        out = {
+        out: dict[str, Any] = {
             "time_s": round(float(self.time_s), 6),
             "source": self.source,
             "depth_m": finite_or_none(self.depth_m),

@@ -27,13 +27,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from augerviz._types import FloatArray
+from augerviz._types import ConditionName, FloatArray, MethodName
 from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
-from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
+from augerviz.diagnostics.diagnosis import Diagnostic, SignalStatus, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
 from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, TelemetryMonitor
 from augerviz.diagnostics.persistence import PersistenceFilter
-from augerviz.models.faults import CONDITIONS
+from augerviz.models.faults import CONDITIONS, condition_name
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.source import Chunk, Source
 from augerviz.recording.telemetry import Telemetry, TelemetrySample
@@ -70,7 +70,7 @@ class Pipeline:
         limits: TelemetryLimits | None = None,
         heuristics: HeuristicRules | None = None,
         kd_n_per_m2: float = PAPER_KD_N_PER_M2,
-        method: str = DEFAULT_METHOD,
+        method: MethodName = DEFAULT_METHOD,
         anomaly: AnomalyModel | None = None,
         persistence: PersistenceFilter | None = None,
     ) -> None:
@@ -157,7 +157,7 @@ class Pipeline:
                 None,
                 None,
                 diag.probabilities,
-                diag.condition,
+                condition_name(diag.condition),
                 diag.rules,
                 diag.degraded,
             ),
@@ -235,6 +235,8 @@ class Pipeline:
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
         rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
         p_anomalous = self.persistence.observe(assessment)
+        status: SignalStatus
+        condition: ConditionName
         if assessment is None:
             rules += ("no_frequencies",)
             status, anomaly, likelihood, condition = "no_data", None, _uniform(), "nominal"
@@ -244,7 +246,9 @@ class Pipeline:
             status = "anomalous" if anomalous else "nominal"
             likelihood = assessment.probabilities
             faults = assessment.fault_probabilities
-            condition = max(faults, key=faults.__getitem__) if anomalous else "nominal"
+            condition = (
+                condition_name(max(faults, key=faults.__getitem__)) if anomalous else "nominal"
+            )
             confidence, alternatives = assessment.confidence_of(condition)
             anomaly = {
                 "probability": p_anomalous,

@@ -13,10 +13,11 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from augerviz._types import MethodName
 from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
@@ -24,6 +25,9 @@ from augerviz.signals.identification import DEFAULT_METHOD
 from augerviz.simulation.scenarios import FaultEpisode, Scenario
 from augerviz.simulation.synthesis import SignalSynthesizer, TelemetryRow
 from augerviz.simulation.synthetic_source import SyntheticSource
+
+if TYPE_CHECKING:
+    from augerviz.diagnostics.networks import JointClassifier, NetworkBank
 
 __all__ = [
     "ONSET_S",
@@ -141,7 +145,9 @@ class QuizRun:
 
 
 def run_case(
-    case: QuizCase, networks: tuple[Any, Any] | None = None, method: str = DEFAULT_METHOD
+    case: QuizCase,
+    networks: tuple[NetworkBank, JointClassifier] | None = None,
+    method: MethodName = DEFAULT_METHOD,
 ) -> QuizRun:
     """All of the case's blocks through the pipeline, as fast as possible (~0.5 s);
     ``method`` is the identification method (``"paper"``: the paper's picker)."""

@@ -29,6 +29,7 @@ _EXPORTS = {
     "CHOKING_MASS_GAIN": "faults",
     "CHOKING_STIFFENING": "faults",
     "CONDITIONS": "faults",
+    "condition_name": "faults",
     "CORKSCREW_MAX_TENSION_N": "faults",
     "Condition": "faults",
     "DrillState": "faults",

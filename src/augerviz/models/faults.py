@@ -30,10 +30,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import cast, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import ConditionName
 from augerviz.errors import InputError
 from augerviz.models.beam import BeamBatch, omega_scale_rad_per_s
 from augerviz.models.roots import natural_alphas
@@ -58,6 +60,7 @@ __all__ = [
     "DrillState",
     "batch_frequencies_hz",
     "beam_batch",
+    "condition_name",
     "frequencies_from_alphas",
     "natural_frequencies_hz",
     "severity_from_spring",
@@ -65,17 +68,18 @@ __all__ = [
     "state_batch",
 ]
 
-CONDITIONS: tuple[str, ...] = (
-    "nominal",
-    "binding",
-    "choking",
-    "bit_inclusion",
-    "jamming",
-    "hard_material",
-    "corkscrewing",
-)
+#: The drilling conditions, in the order of the networks' outputs and the JSON (the names of
+#: :data:`~augerviz._types.ConditionName`).
+CONDITIONS: tuple[str, ...] = get_args(ConditionName)
 #: Conditions that act at a location ``L′`` on the embedded auger.
 LOCATED_CONDITIONS: frozenset[str] = frozenset({"binding", "jamming"})
+
+
+def condition_name(name: str) -> ConditionName:
+    """``name`` as a condition name, or :class:`~augerviz.errors.InputError` naming the choices."""
+    if name in CONDITIONS:
+        return cast(ConditionName, name)
+    raise InputError(f"condition {name!r} is unknown; choose one of {', '.join(CONDITIONS)}")
 
 
 def _reference_springs(tube: AugerTube, kd_n_per_m2: float) -> tuple[float, float]:

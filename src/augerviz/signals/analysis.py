@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from augerviz._types import FloatArray
+from augerviz._types import FloatArray, MethodName
 from augerviz.errors import InputError
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Telemetry
@@ -85,7 +85,7 @@ class WindowAnalysis:
     dropout_fraction: float
     #: ``"oma"`` (default) or ``"paper"``; ``modal``: the default method's detail (damping,
     #: uncertainty, candidates), ``None`` for the paper's.
-    method: str = "paper"
+    method: MethodName = "paper"
     modal: ModalIdentification | None = None
 
     @property
@@ -135,7 +135,7 @@ def analyse_window(
     gear_teeth: int = 90,
     kd_n_per_m2: float = PAPER_KD_N_PER_M2,
     track_rpm: bool = True,
-    method: str = DEFAULT_METHOD,
+    method: MethodName = DEFAULT_METHOD,
     previous: WindowAnalysis | None = None,
 ) -> WindowAnalysis:
     """Harmonic filter, spectrum and peak picking of one window (Sec. III.D.1–2).

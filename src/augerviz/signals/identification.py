@@ -73,7 +73,7 @@ import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike
 
-from augerviz._types import FloatArray
+from augerviz._types import FloatArray, MethodName
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mode_prior import ModePrior, model_sd_hz
@@ -97,8 +97,8 @@ __all__ = [
 
 
 #: The identification methods: ``"oma"`` (this module, the default) and ``"paper"``.
-METHODS = ("oma", "paper")
-DEFAULT_METHOD = "oma"
+METHODS: tuple[MethodName, ...] = ("oma", "paper")
+DEFAULT_METHOD: MethodName = "oma"
 _PROMINENCE = math.log(10 ** (3.0 / 10))
 _MIN_SNR = 10 ** (4.0 / 10)
 _FLOOR_HALF_WIDTH_HZ = 15.0
