@@ -6,7 +6,6 @@ websocket writes counted at the transport (:class:`SocketMeter`)."""
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -19,6 +18,7 @@ from augerviz.explorer.skinning import linear_blend_skinning
 from augerviz.models.modes import mode_set
 from helpers.explorer_client import (
     TUBE_SEGMENT,
+    WAIT_CEILING_S,
     HeadlessClient,
     SocketMeter,
     wait_for,
@@ -35,9 +35,12 @@ def app():
     explorer.stop()
 
 
-def _settle(session) -> None:
-    session.plots.wait_idle(30.0)
-    time.sleep(0.3)
+def _settle(session, client: HeadlessClient) -> None:
+    """Everything the server sent so far has arrived: its work is done, and the client has
+    received tube frames queued after it (a client's messages arrive in order)."""
+    session.plots.wait_idle(WAIT_CEILING_S)
+    frames = client.frame_updates[TUBE_SEGMENT]
+    wait_for(lambda: client.frame_updates[TUBE_SEGMENT] >= frames + 3)
 
 
 def test_animating_costs_a_bone_pose_a_frame_under_the_byte_budget(app: ExplorerApp) -> None:
@@ -45,11 +48,11 @@ def test_animating_costs_a_bone_pose_a_frame_under_the_byte_budget(app: Explorer
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
-            _settle(session)
+            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0)
+            _settle(session, client)
             bytes0, frames0 = meter.of(client), client.frame_updates[TUBE_SEGMENT]
             geometry0 = sum(client.geometry.values())
-            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] >= frames0 + 40, timeout=30.0)
+            wait_for(lambda: client.frame_updates[TUBE_SEGMENT] >= frames0 + 40)
             sent, frames = meter.of(client) - bytes0, client.frame_updates[TUBE_SEGMENT] - frames0
             assert sent / frames <= BYTES_PER_FRAME_BUDGET, sent / frames
             assert sum(client.geometry.values()) == geometry0  # no geometry while animating
@@ -65,8 +68,8 @@ def _geometry_after(client: HeadlessClient, session, change) -> dict[str, int]:
     before = dict(client.geometry)
     version = session.model_version
     change()
-    wait_for(lambda: session.model_version > version, timeout=30.0)
-    _settle(session)
+    wait_for(lambda: session.model_version > version)
+    _settle(session, client)
     return {k: v - before.get(k, 0) for k, v in client.geometry.items() if v != before.get(k, 0)}
 
 
@@ -74,8 +77,8 @@ def test_a_settings_change_sends_the_geometry_at_most_once(app: ExplorerApp) -> 
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1)
-        wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0, timeout=30.0)
-        _settle(session)
+        wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0)
+        _settle(session, client)
         n = session.scene.mesh.n_segments
         tube = {f"/auger/tube/s{i:02d}" for i in range(n)}
         c = session.controls
@@ -147,7 +150,7 @@ def test_fault_colours_reach_the_skinned_segments(app: ExplorerApp) -> None:
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1)
-        wait_for(lambda: len(session.scene._tube_handles) > 0, timeout=30.0)
+        wait_for(lambda: len(session.scene._tube_handles) > 0)
         colours = app.set_fault_colours(session, {"jamming": 0.9}, location_m=0.9)
         for handle, rgb in zip(session.scene._tube_handles, colours, strict=True):
             assert tuple(handle.color) == tuple(int(v) for v in rgb)

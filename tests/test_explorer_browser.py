@@ -125,8 +125,8 @@ def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tu
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.goto(app.url)
-                page.wait_for_selector("canvas", timeout=30_000)
-                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
+                page.wait_for_selector("canvas", timeout=120_000)
+                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
                 yield app, page
             finally:
                 browser.close()
@@ -154,7 +154,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         page.wait_for_function(
             "() => /f1 = \\d+\\.\\d\\d Hz/.test(document.body.innerText)",
-            timeout=30_000,
+            timeout=120_000,
         )
         nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
         assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
@@ -186,9 +186,9 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # Replay: open the jam recording and play it fast; the timeline grows.
         _choose(page, LABELS["mode"], "Replay")
-        page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+        page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
         _choose(page, R["recording"], JAM)
-        page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
+        page.get_by_text("Devon Island 2006").first.wait_for(timeout=120_000)
         _set_number(page, R["speed"], 100)
         # Growth is counted from before Play: at 100x the 4-minute recording can end within
         # the seconds a software-WebGL page takes to show an update, so "more than the
@@ -198,7 +198,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         page.wait_for_function(
             f"() => {{ const m = /Diagnostics received: (\\d+)/"
             f".exec(document.body.innerText); return m && +m[1] >= {before + 40}; }}",
-            timeout=30_000,
+            timeout=120_000,
         )
         replay = session.driver
         assert replay.feed.counts["signal"] >= 1
@@ -229,7 +229,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
                 break
             time.sleep(0.05)
         page.wait_for_function(
-            "() => document.body.innerText.includes('fused: jamming')", timeout=30_000
+            "() => document.body.innerText.includes('fused: jamming')", timeout=120_000
         )
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]
@@ -253,7 +253,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         page.locator("input[type=file]").set_input_files(
             files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
         )
-        page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=20_000)
+        page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=120_000)
         page.wait_for_timeout(1000)  # viser's own toast would stay 4 s: it is removed
         assert page.get_by_text("File uploaded successfully.").count() == 0
         assert replay.label == JAM  # the loaded recording stays
@@ -309,15 +309,15 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
 
     with _served_page(tmp_path, monkeypatch) as (_app, page):
         _choose(page, LABELS["mode"], "Replay")
-        page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+        page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
         _choose(page, R["recording"], "fault_tour.h5")
-        page.get_by_text("All six faults").first.wait_for(timeout=20_000)
+        page.get_by_text("All six faults").first.wait_for(timeout=120_000)
         # 25x: the 600 s recording lasts 24 s, twice what the checks below take on a loaded
         # machine (at 50x it ended before the tab switches while another job held a core).
         _set_number(page, R["speed"], 25)
         page.get_by_role("button", name=R["play"]).click(force=True)
         tab = page.get_by_role("tab", name="Diagnostics")
-        tab.wait_for(timeout=20_000)  # created with the first diagnosis
+        tab.wait_for(timeout=120_000)  # created with the first diagnosis
         tab.click(force=True)
 
         seen: list[dict[str, dict]] = []
@@ -355,7 +355,7 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
             "() => Object.values(window.__viserTestpoints.uplots).some(({chart}) =>"
             " chart.root.textContent.startsWith('Telemetry') &&"
             " chart.data[0][chart.data[0].length - 1] < 100)",
-            timeout=30_000,
+            timeout=120_000,
         )
         cut = _timelines(page)
         page.get_by_role("button", name=R["play"]).click(force=True)

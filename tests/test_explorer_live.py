@@ -50,10 +50,10 @@ def test_two_browsers_watch_a_growing_recording(tmp_path: Path) -> None:
             try:
                 sessions = app.wait_for_sessions(2)
                 for session in sessions:
-                    wait_for(lambda s=session: isinstance(s.driver, ReplayDriver), timeout=60.0)
+                    wait_for(lambda s=session: isinstance(s.driver, ReplayDriver))
                 replays = [s.driver for s in sessions]
                 for replay in replays:
-                    wait_for(lambda r=replay: r.live is not None, timeout=60.0)
+                    wait_for(lambda r=replay: r.live is not None)
                     assert replay.player is not None and replay.player.playing
                     # The first window is diagnosed, the status says how far behind it is.
                     wait_for(lambda r=replay: r.feed.counts["signal"] >= 1, timeout=120.0)
@@ -62,7 +62,7 @@ def test_two_browsers_watch_a_growing_recording(tmp_path: Path) -> None:
                 gate.touch()  # the writer goes on: windows complete, both views follow
                 assert writer.wait(timeout=120) == 0
                 for replay in replays:
-                    wait_for(lambda r=replay: r.player.finished, timeout=60.0)
+                    wait_for(lambda r=replay: r.player.finished)
                     assert "live recording finished at 64.0 s" in replay.gui["status"].content
                     assert replay.feed.counts["signal"] == 3
                     assert replay.gui["time"].max == 64

@@ -34,7 +34,7 @@ def test_two_sessions_answer_and_the_log_has_their_running_scores(tmp_path: Path
             for client in (a, b):
                 client.set_value(LABELS["mode"], "Training")
             for s in sessions:
-                wait_for(lambda s=s: isinstance(s.driver, TrainingDriver), timeout=30.0)
+                wait_for(lambda s=s: isinstance(s.driver, TrainingDriver))
                 assert s.driver.wait_ready(60.0)
             session_a = next(
                 s for s in sessions if s.driver.gui["name"]._impl.uuid == a.gui[QUIZ_LABELS["name"]]
@@ -48,7 +48,7 @@ def test_two_sessions_answer_and_the_log_has_their_running_scores(tmp_path: Path
             a.set_value(QUIZ_LABELS["answer"], truth_a)
             wait_for(lambda: session_a.driver.gui["answer"].value == truth_a)
             a.click(QUIZ_LABELS["submit"])
-            wait_for(lambda: session_a.driver.answered, timeout=30.0)
+            wait_for(lambda: session_a.driver.answered)
             # Trainee B (no name): wrong, then a new case, right.
             quiz_b = session_b.driver
             wrong = next(c for c in ("jamming", "choking") if c != quiz_b.run.case.condition)

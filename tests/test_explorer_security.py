@@ -38,7 +38,7 @@ from augerviz.explorer.upload_check import (  # noqa: E402
     run_check,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard  # noqa: E402
-from helpers.explorer_client import HeadlessClient, wait_for  # noqa: E402
+from helpers.explorer_client import WAIT_CEILING_S, HeadlessClient, wait_for  # noqa: E402
 from upload_fixtures import declared_huge  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,9 +110,9 @@ def test_the_token_is_needed_for_the_websocket_and_the_page() -> None:
         assert isinstance(_handshake(port, path=f"/?token={token}"), bytes)
         # The browser's way: the page sets a cookie, the websocket (no query) sends it.
         with pytest.raises(urllib.error.HTTPError) as refused:
-            urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10)
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=WAIT_CEILING_S)
         assert refused.value.code == 403
-        with urllib.request.urlopen(app.url, timeout=10) as page:
+        with urllib.request.urlopen(app.url, timeout=WAIT_CEILING_S) as page:
             assert b"<html" in page.read().lower()
             cookie = page.headers["Set-Cookie"]
         assert cookie.startswith(f"augerviz-token-{port}={token};") and "HttpOnly" in cookie
@@ -188,7 +188,7 @@ def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
                 )
                 assert outcome == "closed" and not app.sessions
                 page.goto(app.url)
-                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
+                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
                 assert len(app.wait_for_sessions(1)) == 1
             finally:
                 browser.close()
@@ -278,7 +278,7 @@ def test_a_declared_huge_upload_is_refused_and_others_are_answered(tmp_path: Pat
             a.upload(R["upload"], "huge.h5", huge)
             b.set_value(LABELS["depth"], 0.45)
             wait_for(lambda: _depth_m(sb) == 0.45)
-            title, body = a.wait_for_notification("never written", timeout=30.0)
+            title, body = a.wait_for_notification("never written")
             assert title == "Not a valid recording" and body.startswith("huge.h5: /ldv/velocity")
             assert sa.driver.source is None and not sa.driver.uploads.paths
             assert sa.driver.gui["upload"].value.content == b""  # its bytes are not kept

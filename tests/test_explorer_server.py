@@ -31,6 +31,7 @@ from helpers.explorer_client import (  # noqa: E402
     JAM,
     RECORDINGS,
     TUBE_SEGMENT,
+    WAIT_CEILING_S,
     HeadlessClient,
     grey_or_not,
     wait_for,
@@ -98,9 +99,9 @@ def test_two_sessions_keep_separate_state(app: ExplorerApp) -> None:
         assert session_b.controls.depth.value == pytest.approx(0.3)
         assert _f1(session_b) == f1_b
         # Both keep animating on their own.
-        time.sleep(0.5)
-        assert a.frame_updates[TUBE_SEGMENT] > 5
-        assert b.frame_updates[TUBE_SEGMENT] > 5
+        frames_a, frames_b = a.frame_updates[TUBE_SEGMENT], b.frame_updates[TUBE_SEGMENT]
+        wait_for(lambda: a.frame_updates[TUBE_SEGMENT] > frames_a + 5)
+        wait_for(lambda: b.frame_updates[TUBE_SEGMENT] > frames_b + 5)
     finally:
         a.close()
         b.close()
@@ -144,8 +145,7 @@ def test_length_change_rebuilds_the_tube_and_clamps_depth(app: ExplorerApp) -> N
         assert session.controls.depth.value == pytest.approx(1.0)
         assert session.view.state.depth_m == pytest.approx(1.0)
         assert session.error is None
-        time.sleep(0.2)
-        assert client.frame_updates[TUBE_SEGMENT] > 0
+        wait_for(lambda: client.frame_updates[TUBE_SEGMENT] > 0)
     finally:
         client.close()
 
@@ -154,7 +154,7 @@ def test_plots_are_filled_from_the_library(app: ExplorerApp) -> None:
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1)
-        assert session.plots.wait_idle(20.0)
+        assert session.plots.wait_idle(WAIT_CEILING_S)
         assert not session.plots._worker.errors
         data = session.plots.depth_plot.data
         depth, f1 = data[0], data[1]
@@ -217,19 +217,19 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
         try:
             (session,) = app.wait_for_sessions(1)
             client.set_value(LABELS["mode"], "Replay")
-            wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver))
             replay = session.driver
             assert JAM in replay.options and "fault_tour.h5" in replay.options
             client.set_value(R["recording"], JAM)
-            wait_for(lambda: replay.label == JAM, timeout=30.0)
+            wait_for(lambda: replay.label == JAM)
             # The drawn drill follows the recording: 3.75 m auger, 2.72 m deep, locked.
-            wait_for(lambda: session.view.state.length_m == pytest.approx(3.75), timeout=30.0)
+            wait_for(lambda: session.view.state.length_m == pytest.approx(3.75))
             assert session.controls.depth.value == pytest.approx(2.72, abs=0.011)
             assert session.controls.depth.disabled
             assert not session.controls.condition_folder.visible
             client.set_value(R["speed"], 100.0)
             client.click(R["play"])
-            wait_for(lambda: replay.position_s >= 110.0, timeout=30.0)
+            wait_for(lambda: replay.position_s >= 110.0)
             client.set_value(R["speed"], 10.0)  # the jam (150–220 s) lasts 7 s of wall time
             # The BC system flags the jam (t = 150 s) and the fused result colours the tube.
             wait_for(
@@ -237,9 +237,8 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
                     replay.feed.latest.get("fused") is not None
                     and replay.feed.latest["fused"].condition == "jamming"
                 ),
-                timeout=30.0,
             )
-            wait_for(lambda: grey_or_not(session), timeout=30.0)
+            wait_for(lambda: grey_or_not(session))
             counts = replay.feed.counts
             assert counts["telemetry"] >= 75 and counts["signal"] >= 7
             assert counts["fused"] == counts["telemetry"]
@@ -252,19 +251,18 @@ def test_replay_advances_publishes_diagnostics_and_seeks() -> None:
             # Depth follows the telemetry as it plays (ROP 0.4 mm/s).
             assert session.view.state.depth_m > 2.72
             client.set_value(R["speed"], 100.0)
-            wait_for(lambda: replay.player.finished, timeout=30.0)
+            wait_for(lambda: replay.player.finished)
             assert replay.position_s == pytest.approx(240.0)
             # Seek back: the pipeline restarts there; the timeline keeps only what was before.
             client.set_value(R["time"], 60.0)
-            wait_for(lambda: replay.position_s == pytest.approx(60.0), timeout=30.0)
-            wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 60.0, timeout=30.0)
+            wait_for(lambda: replay.position_s == pytest.approx(60.0))
+            wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 60.0)
             replay.play(speed=20.0)
-            wait_for(lambda: replay.position_s >= 70.0, timeout=30.0)
+            wait_for(lambda: replay.position_s >= 70.0)
             replay.pause()
-            time.sleep(0.3)
-            held = replay.position_s
-            time.sleep(0.5)
-            assert replay.position_s == held
+            fed = replay.player.chunks_fed
+            time.sleep(0.5)  # a paused player feeds at most the chunk it was feeding, then holds
+            assert replay.player.chunks_fed <= fed + 1
             t = session.plots.timeline.data("telemetry")[0]
             assert t.max() >= 66.0 and np.all(np.diff(t) > 0)
         finally:
@@ -289,7 +287,7 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
             assert "bad.h5" in body and title == "Not a valid recording"
             replay = session.driver
             a.set_value(R["recording"], JAM)
-            wait_for(lambda: replay.label == JAM, timeout=30.0)
+            wait_for(lambda: replay.label == JAM)
             a.set_value(R["recording"], "bad.h5")
             a.wait_for_notification("bad.h5: not an HDF5 file")
             wait_for(
@@ -307,7 +305,7 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
                 assert not session.client.gui._current_file_upload_states
             # A valid upload is replayable (a private copy, never in recordings/).
             a.upload(R["upload"], "mine.h5", (RECORDINGS / JAM).read_bytes())
-            wait_for(lambda: replay.label == "uploaded: mine.h5", timeout=30.0)
+            wait_for(lambda: replay.label == "uploaded: mine.h5")
             assert replay.source.path.parent != tmp_path
             # The server keeps serving: the session animates, a new client works.
             frames = a.frame_updates[TUBE_SEGMENT]
@@ -316,11 +314,11 @@ def test_bad_recordings_give_a_notification_and_the_server_keeps_serving(
                 sb = next(s for s in app.wait_for_sessions(2) if s is not session)
                 b.set_value(LABELS["depth"], 0.5)
                 target = natural_frequencies_hz(DrillState(1.0, 0.5))[0]
-                wait_for(lambda: abs(_f1(sb) - target) < 0.005, timeout=30.0)
+                wait_for(lambda: abs(_f1(sb) - target) < 0.005)
                 assert not b.notifications
             finally:
                 b.close()
-            wait_for(lambda: a.frame_updates[TUBE_SEGMENT] > frames + 5, timeout=30.0)
+            wait_for(lambda: a.frame_updates[TUBE_SEGMENT] > frames + 5)
         finally:
             a.close()
     assert sorted(p.name for p in tmp_path.iterdir()) == before
@@ -337,19 +335,19 @@ def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -
         try:
             (session,) = app.wait_for_sessions(1)
             client.set_value(LABELS["mode"], "Synthetic")
-            wait_for(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, SyntheticDriver))
             synthetic = session.driver
             client.set_value(S["speed"], 20.0)
-            wait_for(lambda: synthetic.player.position_s >= 24.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 24.0)
             assert synthetic.feed.counts["signal"] >= 1
             client.set_value(LABELS["jam_strength"], 0.9)  # a jam, imposed live
-            wait_for(lambda: synthetic.player.position_s >= 44.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 44.0)
             # Jamming stops the rotation: the telemetry system sees it at once.
             jam = synthetic.feed.latest["telemetry"]
             assert jam.condition == "jamming", jam
-            wait_for(lambda: grey_or_not(session), timeout=30.0)
+            wait_for(lambda: grey_or_not(session))
             client.click(S["save"])
-            wait_for(lambda: synthetic.last_saved is not None, timeout=30.0)
+            wait_for(lambda: synthetic.last_saved is not None)
             path = synthetic.last_saved
             client.wait_for_notification("Session saved")
             # Away and back: the same stream goes on (its generator and pipeline kept).
@@ -357,7 +355,7 @@ def test_synthetic_session_streams_and_saves_a_valid_recording(tmp_path: Path) -
             session.set_driver("Explore")
             session.set_driver("Synthetic")
             assert session.driver is synthetic
-            wait_for(lambda: synthetic.player.position_s >= t + 4.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= t + 4.0)
             assert synthetic.recorder.duration_s >= t + 4.0
         finally:
             client.close()
@@ -390,7 +388,7 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
     try:
         (session,) = app.wait_for_sessions(1)
         client.set_value(LABELS["mode"], "Training")
-        wait_for(lambda: isinstance(session.driver, TrainingDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, TrainingDriver))
         quiz = session.driver
         assert quiz.wait_ready(30.0)
         truth = quiz.run.case.condition
@@ -404,12 +402,12 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
         assert session.controls.settings().condition_name == "nominal"
         client.set_value(Q["answer"], truth)
         client.click(Q["submit"])
-        wait_for(lambda: "Correct" in quiz.gui["result"].content, timeout=30.0)
+        wait_for(lambda: "Correct" in quiz.gui["result"].content)
         assert (quiz.score.correct, quiz.score.attempted) == (1, 1)
         assert quiz.submit(truth) is None  # answered already: not counted twice
         assert session.plots.timeline.count("fused") == 20
         client.click(Q["new"])
-        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2)
         assert quiz.wait_ready(30.0)
         wrong = next(c for c in ("jamming", "choking") if c != quiz.run.case.condition)
         outcome = quiz.submit(wrong)
@@ -442,10 +440,10 @@ def test_serve_recording_is_preselected_and_tabs_start_in_replay(tmp_path: Path)
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver))
             assert session.controls.mode.value == "Replay"
             replay = session.driver
-            wait_for(lambda: replay.source is not None, timeout=30.0)
+            wait_for(lambda: replay.source is not None)
             assert replay.label == str(given) and replay.options == (str(given),)
             assert not replay.player.playing  # loaded, paused at the start
             session.set_driver("Explore")  # the other modes are one choice away

@@ -26,7 +26,14 @@ from augerviz.explorer.replay import REPLAY_LABELS as R
 from augerviz.explorer.replay import ReplayDriver
 from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
 from augerviz.explorer.synthetic import SyntheticDriver
-from helpers.explorer_client import JAM, RECORDINGS, HeadlessClient, grey_or_not, wait_for
+from helpers.explorer_client import (
+    JAM,
+    RECORDINGS,
+    WAIT_CEILING_S,
+    HeadlessClient,
+    grey_or_not,
+    wait_for,
+)
 
 
 @contextmanager
@@ -39,8 +46,8 @@ def _tab(mode: str | None = None, **app_kwargs: Any) -> Iterator[tuple[Any, Any]
             (session,) = app.wait_for_sessions(1)
             if mode is not None:
                 client.set_value(LABELS["mode"], mode)
-                wait_for(lambda: session.controls.mode.value == mode, timeout=30.0)
-                wait_for(lambda: type(session.driver).__name__ == f"{mode}Driver", timeout=30.0)
+                wait_for(lambda: session.controls.mode.value == mode)
+                wait_for(lambda: type(session.driver).__name__ == f"{mode}Driver")
             yield client, session
         finally:
             client.close()
@@ -58,13 +65,13 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
     with _tab(use_networks=False) as (client, session):
         client.set_value(LABELS["condition"], "choking")
         client.set_value(LABELS["severity"], 0.8)
-        wait_for(lambda: session.view.settings.condition_name == "choking", timeout=30.0)
-        wait_for(lambda: session.view.settings.severity == 0.8, timeout=30.0)
+        wait_for(lambda: session.view.settings.condition_name == "choking")
+        wait_for(lambda: session.view.settings.severity == 0.8)
         client.set_value(LABELS["mode"], "Synthetic")
-        wait_for(lambda: isinstance(session.driver, SyntheticDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, SyntheticDriver))
         synthetic = session.driver
         client.set_value(S["speed"], 20.0)
-        wait_for(lambda: synthetic.feed.counts["telemetry"] >= 12, timeout=60.0)
+        wait_for(lambda: synthetic.feed.counts["telemetry"] >= 12)
         # Choking is a torque rise *with* a fluctuating rate of penetration: a row whose
         # recent rop happens to be steady reads as binding, so the telemetry is judged on
         # its decisions after the warm-up, not on whichever row came last.
@@ -74,8 +81,8 @@ def test_a_fault_imposed_before_the_stream_starts_is_detected() -> None:
         # the readout is awaited on a choking row, not asserted on whichever came last.
         fused = Counter(e.condition for e in synthetic.feed.events("fused")[3:])
         assert fused.most_common(1)[0][0] == "choking", fused
-        wait_for(lambda: "fused: **choking**" in synthetic.feed.summary_markdown(), timeout=30.0)
-        wait_for(lambda: grey_or_not(session), timeout=30.0)  # the tube is coloured
+        wait_for(lambda: "fused: **choking**" in synthetic.feed.summary_markdown())
+        wait_for(lambda: grey_or_not(session))  # the tube is coloured
 
 
 # --------------------------------------------------------------------------- 3: any directory
@@ -107,9 +114,9 @@ def test_the_bundled_recordings_are_found_from_another_directory(
             session.set_driver("Synthetic")
             synthetic = session.driver
             synthetic.player.speed = 20.0
-            wait_for(lambda: synthetic.player.position_s >= 4.0, timeout=30.0)
+            wait_for(lambda: synthetic.player.position_s >= 4.0)
             client.click(S["save"])
-            wait_for(lambda: synthetic.last_saved is not None, timeout=30.0)
+            wait_for(lambda: synthetic.last_saved is not None)
             saved = synthetic.last_saved
             _, body = client.wait_for_notification("Session saved")
             assert body.startswith(f"{saved.resolve()} (")
@@ -183,31 +190,31 @@ def test_the_ldv_spot_is_kept_while_the_free_length_is_shorter() -> None:
     with _tab(use_networks=False) as (client, session):
         assert _spot(session) == pytest.approx(0.20)
         client.set_value(LABELS["length"], 3.75)
-        wait_for(lambda: session.view.settings.length_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.view.settings.length_m == 3.75)
         client.set_value(LABELS["depth"], 3.75)  # fully embedded: nothing above ground
-        wait_for(lambda: session.view.settings.depth_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 3.75)
         assert _spot(session) == 0.0
         assert "the chosen 0.20 m is below ground" in session.readout_text
         client.set_value(LABELS["depth"], 1.0)
-        wait_for(lambda: session.view.settings.depth_m == 1.0, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 1.0)
         assert _spot(session) == pytest.approx(0.20)
         assert session.controls.sensor.value == pytest.approx(0.20)
         assert session.view.settings.sensor_position_m == pytest.approx(0.20)
         # A shorter auger (1 m at 1 m depth: nothing free), then a shallower drill.
         client.set_value(LABELS["length"], 1.0)
-        wait_for(lambda: session.view.settings.length_m == 1.0, timeout=30.0)
+        wait_for(lambda: session.view.settings.length_m == 1.0)
         assert _spot(session) == 0.0
         client.set_value(LABELS["depth"], 0.3)
-        wait_for(lambda: session.view.settings.depth_m == 0.3, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.3)
         assert _spot(session) == pytest.approx(0.20)
         # The user's own choice is what is kept.
         client.set_value(LABELS["sensor"], 0.5)
-        wait_for(lambda: session.view.settings.sensor_position_m == 0.5, timeout=30.0)
+        wait_for(lambda: session.view.settings.sensor_position_m == 0.5)
         client.set_value(LABELS["depth"], 0.9)
-        wait_for(lambda: session.view.settings.depth_m == 0.9, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.9)
         assert _spot(session) == pytest.approx(0.10)
         client.set_value(LABELS["depth"], 0.2)
-        wait_for(lambda: session.view.settings.depth_m == 0.2, timeout=30.0)
+        wait_for(lambda: session.view.settings.depth_m == 0.2)
         assert _spot(session) == pytest.approx(0.50)
 
 
@@ -218,19 +225,19 @@ def test_replay_readouts_agree_with_each_other() -> None:
     with _tab("Replay", recordings_dir=RECORDINGS) as (client, session):
         replay = session.driver
         client.set_value(R["recording"], JAM)
-        wait_for(lambda: replay.label == JAM, timeout=30.0)
+        wait_for(lambda: replay.label == JAM)
         # The header says what it describes: the model, not the diagnosis.
         header = session.readout_text.splitlines()[0]
         assert header.startswith("**Nominal model at the recording's depth")
         assert "nominal drilling**" not in session.readout_text
         replay.play(speed=100.0)
-        wait_for(lambda: replay.position_s >= 200.0, timeout=60.0)
+        wait_for(lambda: replay.position_s >= 200.0)
         replay.pause()
-        wait_for(lambda: replay.feed.latest["fused"].condition == "jamming", timeout=30.0)
+        wait_for(lambda: replay.feed.latest["fused"].condition == "jamming")
         # Seek back: the status shows the last decision before the seek time, and counts
         # what the timeline still holds.
         replay.seek(100.0)
-        wait_for(lambda: replay.position_s == pytest.approx(100.0), timeout=30.0)
+        wait_for(lambda: replay.position_s == pytest.approx(100.0))
         wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
         status = replay.gui["status"].content
         received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
@@ -299,9 +306,9 @@ def test_each_training_case_starts_without_a_guess() -> None:
         client.set_value(Q["answer"], "bit inclusion")
         wait_for(lambda: quiz.gui["answer"].value == "bit inclusion")
         client.click(Q["submit"])
-        wait_for(lambda: quiz.score.attempted == 1, timeout=30.0)
+        wait_for(lambda: quiz.score.attempted == 1)
         client.click(Q["new"])
-        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2, timeout=30.0)
+        wait_for(lambda: quiz.run is not None and quiz.run.case.number == 2)
         assert quiz.gui["answer"].value == NO_ANSWER
 
 
@@ -328,16 +335,16 @@ def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
     assert foundation_cutoff_hz(1333e3) == pytest.approx(93.6, abs=0.05)
     with _tab(recordings_dir=RECORDINGS, use_networks=False) as (client, session):
         assert MODE_HINTS["Explore"] in session.controls.mode_hint.content
-        assert session.plots.wait_idle(20.0)
+        assert session.plots.wait_idle(WAIT_CEILING_S)
         data = session.plots.depth_plot.data
         assert np.allclose(data[7], 93.6, atol=0.05)  # the dashed cut-off line
         assert "cut-off √(κD/m)/2π = 93.6 Hz" in session.plots.depth_note.content
         client.set_value(LABELS["mode"], "Replay")
-        wait_for(lambda: isinstance(session.driver, ReplayDriver), timeout=30.0)
+        wait_for(lambda: isinstance(session.driver, ReplayDriver))
         assert MODE_HINTS["Replay"] in session.controls.mode_hint.content
         client.set_value(R["recording"], JAM)
         # The 3.75 m auger: the camera looks at the middle of the whole tube.
-        wait_for(lambda: session.framed_length_m == 3.75, timeout=30.0)
+        wait_for(lambda: session.framed_length_m == 3.75)
         depth = session.view.settings.depth_m
         wait_for(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
         middle = (3.75 - depth) / 2.0 - depth / 2.0  # head above ground, bit below

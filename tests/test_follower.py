@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ import h5py
 import numpy as np
 import pytest
 
+from augerviz.errors import InputError
 from augerviz.recording import (
     Recording,
     RecordingHeader,
@@ -106,15 +108,27 @@ def test_a_follower_process_sees_what_diagnose_sees(scenario: Path, tmp_path: Pa
         assert a.truth.condition == b.truth.condition
 
 
+def _until(condition: Callable[[], bool]) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not condition():
+        assert time.monotonic() < deadline, "the writer did not get there in time"
+        time.sleep(0.05)
+
+
 def test_bursts_and_a_writer_that_died(tmp_path: Path) -> None:
     live = tmp_path / "burst.h5"
     writer = _spawn(sys.executable, "-c", BURST_WRITER, str(live), "120", "500", "0.3")
-    follower = _spawn(*CLI, "diagnose", str(live), "--follow", "--json", "--idle-timeout", "2")
-    deadline = time.monotonic() + TIMEOUT_S
-    while time.monotonic() < deadline:  # let it write a few bursts, then kill it
-        if live.exists() and Recording.open(live).info.duration_s >= 27.0:
-            break
-        time.sleep(0.1)
+
+    def written_s() -> float:
+        try:
+            return Recording.open(live).info.duration_s if live.exists() else 0.0
+        except InputError:  # created, nothing flushed yet
+            return 0.0
+
+    _until(lambda: written_s() > 0.0)
+    # Idle 8 s: far above the writer's 0.3 s pause between bursts, even on a loaded machine.
+    follower = _spawn(*CLI, "diagnose", str(live), "--follow", "--json", "--idle-timeout", "8")
+    _until(lambda: written_s() >= 27.0)  # let it write a few bursts, then kill it
     writer.send_signal(signal.SIGKILL)
     writer.wait(timeout=TIMEOUT_S)
     f_out, f_err = follower.communicate(timeout=TIMEOUT_S)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -19,6 +17,7 @@ from augerviz.signals.harmonics import (
     notch_sos,
     remove_harmonics,
 )
+from helpers.work import notch_work, peak_allocation_bytes
 
 RATES_HZ = (1000.0, 2000.0, 5000.0, 10_000.0)
 
@@ -44,10 +43,11 @@ def test_stopped_or_unknown_rotation_gives_no_harmonics(rpm: float) -> None:
 
 
 def test_crawling_drill_is_capped() -> None:
-    t0 = time.perf_counter()
-    h = mesh_harmonics_hz(1e-6, 90, 1e6, max_count=1000)
+    """1e-6 rpm up to 1 MHz is ~7e11 harmonics: the cap bounds what is built (1,000 float64
+    and an index, ~16 kB measured; the ceiling is 10x that)."""
+    h, peak_bytes = peak_allocation_bytes(lambda: mesh_harmonics_hz(1e-6, 90, 1e6, max_count=1000))
     assert h.size == 1000
-    assert time.perf_counter() - t0 < 1.0
+    assert peak_bytes <= 10 * 2 * 1000 * 8
     assert mesh_harmonics_hz(1e-6, 90, 1e6).size == 100_000  # default cap
 
 
@@ -166,13 +166,16 @@ def test_filter_window_decimates_and_still_removes() -> None:
     assert amps[-1] == pytest.approx(1.0, abs=0.01)
 
 
-def test_dense_grid_is_skipped_and_reported() -> None:
-    """Rotation almost stopped: mesh 0.15 Hz, a grid far denser than the 1.5 Hz stop band."""
+def test_dense_grid_is_skipped_and_reported(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Rotation almost stopped: mesh 0.15 Hz, a grid far denser than the 1.5 Hz stop band.
+    Its ~1,000 harmonics are neither designed nor run as notches (20 rpm designs 5 and runs 15
+    sections), and the window allocates a few copies of itself at most (2.4 x measured)."""
     rate = 2000.0
     x = np.random.default_rng(0).standard_normal((int(20 * rate), 3))
-    t0 = time.perf_counter()
-    out = filter_window(x, rate, 0.1, 90, 150.0)
-    assert time.perf_counter() - t0 < 2.0
+    with notch_work(monkeypatch) as work:
+        out, peak_bytes = peak_allocation_bytes(lambda: filter_window(x, rate, 0.1, 90, 150.0))
+    assert work.designed == 0 and work.section_samples == 0
+    assert peak_bytes <= 10 * 2.5 * x.nbytes
     assert out.dense_grid and out.harmonics_hz.size == 0 and out.skipped_harmonics_hz.size > 900
     same = remove_harmonics(x, rate, mesh_harmonics_hz(0.1, 90, 150.0))
     np.testing.assert_array_equal(same, x)

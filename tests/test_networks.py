@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +19,10 @@ from augerviz.diagnostics.database import (
 )
 from augerviz.diagnostics.evaluation import evaluate
 from augerviz.diagnostics.networks import (
+    FEATURES,
     MANIFEST_FILE,
     WEIGHTS_FILE,
+    StackedMLP,
     default_assets_dir,
     load_manifest,
     load_networks,
@@ -30,6 +31,7 @@ from augerviz.diagnostics.networks import (
 from augerviz.diagnostics.training import TrainingConfig, train_networks, training_manifest
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, Condition, DrillState, state_batch
+from helpers.work import peak_allocation_bytes
 
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
@@ -232,15 +234,27 @@ def test_shipped_severity_zero_endpoint(shipped, length: float) -> None:
     assert np.mean(probs.argmax(axis=1) == 0) >= 1 / 3
 
 
-def test_shipped_inference_is_fast(shipped) -> None:
+def test_shipped_inference_is_one_small_pass(shipped, monkeypatch) -> None:
+    """All seven networks on one window are one stacked pass over one feature row: ~121,000
+    multiply-adds and ~23 kB allocated (measured); the ceilings are 10x those. The time it
+    takes (~0.1 ms) is measured by ``benchmarks/bench_networks.py``."""
     bank, _ = shipped
-    best = np.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(200):
-            bank.probabilities(82.6, 112.4, 0.5, 1.0)
-        best = min(best, (time.perf_counter() - t0) / 200)
-    assert best <= 1e-3  # all seven networks on one window (measured ≈ 0.1 ms)
+    calls: list[tuple[int, ...]] = []
+    forward = StackedMLP.__call__
+
+    def counted(self: StackedMLP, x: np.ndarray) -> np.ndarray:
+        calls.append(x.shape)
+        return forward(self, x)
+
+    monkeypatch.setattr(StackedMLP, "__call__", counted)
+    bank.probabilities(82.6, 112.4, 0.5, 1.0)  # warm (first-use allocations)
+    calls.clear()
+    p, peak_bytes = peak_allocation_bytes(lambda: bank.probabilities(82.6, 112.4, 0.5, 1.0))
+    assert set(p) == set(CONDITIONS)
+    assert calls == [(1, len(FEATURES))]
+    multiply_adds = sum(w.size for w in bank.mlp.weights)  # one feature row through each layer
+    assert multiply_adds <= 10 * 121_000
+    assert peak_bytes <= 10 * 23_000
 
 
 def test_quick_cli_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import scipy.signal
@@ -14,6 +12,7 @@ from augerviz.errors import InputError
 from augerviz.signals.harmonics import filter_window, gear_mesh_signal
 from augerviz.signals.peaks import PeakPick, pick_natural_frequencies
 from augerviz.signals.spectrum import averaged_spectrum
+from helpers.work import notch_work, peak_allocation_bytes
 
 BAND_HZ = (2.0, 150.0)
 
@@ -116,11 +115,16 @@ def test_mode_on_a_harmonic_is_filtered_and_replaced() -> None:
     assert "nearest_harmonic_f2" in pick.rules
 
 
-def test_rotation_stopped_does_not_hang() -> None:
-    x = _window((23.1, 68.0), rpm=0.1, seed=5)  # mesh 0.15 Hz: a grid too dense to notch
-    t0 = time.perf_counter()
-    pick = _analyse(x, 2000.0, 0.1, (_around(23.1), _around(68.0)))
-    assert time.perf_counter() - t0 < 2.0
+def test_rotation_stopped_does_not_hang(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Mesh 0.15 Hz: a grid too dense to notch. None of its ~1,000 harmonics is designed or
+    run as a notch, and the pick allocates a few copies of the window at most."""
+    x = _window((23.1, 68.0), rpm=0.1, seed=5)
+    with notch_work(monkeypatch) as work:
+        pick, peak_bytes = peak_allocation_bytes(
+            lambda: _analyse(x, 2000.0, 0.1, (_around(23.1), _around(68.0)))
+        )
+    assert work.designed == 0 and work.section_samples == 0
+    assert peak_bytes <= 10 * 2.5 * x.nbytes
     assert abs(pick.f1_hz - 23.1) < 0.5 and abs(pick.f2_hz - 68.0) < 0.5
     weak = _window((23.1, 68.0), mode_gains=(1.0, 0.02), rpm=0.1, seed=5)
     pick = _analyse(weak, 2000.0, 0.1, (_around(23.1), _around(68.0)))

@@ -24,6 +24,11 @@ from augerviz.explorer.colours import NEUTRAL_GREY
 
 viser = pytest.importorskip("viser")
 
+#: The longest any test waits for a state before it fails: far above the normal wait (a
+#: loaded machine runs the server many times slower); a ceiling against a hang, never a
+#: measurement.
+WAIT_CEILING_S = 120.0
+
 CAMERA = {
     "type": "ViewerCameraMessage",
     "wxyz": [1.0, 0.0, 0.0, 0.0],
@@ -130,7 +135,7 @@ class HeadlessClient:
             if carried_geometry:
                 self.geometry_bytes += len(data)
 
-    def wait_for_gui(self, label: str, timeout: float = 10.0) -> str:
+    def wait_for_gui(self, label: str, timeout: float = WAIT_CEILING_S) -> str:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if label in self.gui:
@@ -184,7 +189,7 @@ class HeadlessClient:
                 }
             )
 
-    def wait_for_notification(self, text: str, timeout: float = 10.0) -> tuple[str, str]:
+    def wait_for_notification(self, text: str, timeout: float = WAIT_CEILING_S) -> tuple[str, str]:
         """The first notification whose title or body contains ``text``."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -253,9 +258,8 @@ class SocketMeter:
         ServerConnection.send_data = self._original  # type: ignore[method-assign]
 
 
-def wait_for(predicate: Any, timeout: float = 60.0) -> None:
-    """Wait until ``predicate()`` holds; ``timeout`` is a ceiling against a hang, far above the
-    normal wait (a loaded machine runs the server many times slower), never a measurement."""
+def wait_for(predicate: Any, timeout: float = WAIT_CEILING_S) -> None:
+    """Wait until ``predicate()`` holds (polled every 20 ms); ``timeout``: the ceiling."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if predicate():

@@ -302,7 +302,7 @@ class ExplorerApp:
         except KeyError:
             raise InputError(f"client {client_id}: no such session") from None
 
-    def wait_for_sessions(self, n: int, timeout: float = 10.0) -> list[ExplorerSession]:
+    def wait_for_sessions(self, n: int, timeout: float = 120.0) -> list[ExplorerSession]:
         """Block until at least ``n`` sessions exist (for tests and benchmarks)."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
