@@ -9,11 +9,17 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from augerviz.errors import InputError
 from augerviz.json_values import json_number
+
+if TYPE_CHECKING:  # imported where used: the command's start-up loads numpy/scipy only then
+    from augerviz._types import FloatArray
+    from augerviz.models.beam import BeamBatch
+    from augerviz.models.faults import Condition, DrillState
 
 __all__ = [
     "BATCH_COLUMNS",
@@ -71,7 +77,9 @@ def check_ranges(values: dict[str, Any]) -> None:
             raise InputError(f"{name} = {value:g}: must be finite")
 
 
-def refuse_non_finite(freqs: Any, path: Path | None = None, lines: list[int] | None = None) -> None:
+def refuse_non_finite(
+    freqs: FloatArray, path: Path | None = None, lines: list[int] | None = None
+) -> None:
     """Never answer with a non-finite frequency: name the first row and mode that has one."""
     import numpy as np
 
@@ -96,7 +104,7 @@ def parse_number(text: str) -> float:
     return value
 
 
-def drill_parameters(values: dict[str, Any]) -> tuple[Any, Any]:
+def drill_parameters(values: dict[str, Any]) -> tuple[DrillState, Condition]:
     """``DrillState`` and ``Condition`` from flag-named values (``None`` = default)."""
     from augerviz.models.faults import LOCATED_CONDITIONS, Condition, DrillState
 
@@ -143,7 +151,9 @@ def drill_parameters(values: dict[str, Any]) -> tuple[Any, Any]:
     return state, condition
 
 
-def resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[str, Any]:
+def resolved_record(
+    state: DrillState, condition: Condition, batch: BeamBatch, row: int
+) -> dict[str, Any]:
     """The parameters actually used, in SI, from the beam batch itself."""
     kz = max(batch.joint_translational_n_per_m[row, 1], batch.tip_translational_n_per_m[row])
     bz = max(batch.joint_rotational_nm_per_rad[row, 1], batch.tip_rotational_nm_per_rad[row])
@@ -168,7 +178,9 @@ def resolved_record(state: Any, condition: Any, batch: Any, row: int) -> dict[st
     }
 
 
-def refuse_buckled(batch: Any, path: Path | None = None, lines: list[int] | None = None) -> None:
+def refuse_buckled(
+    batch: BeamBatch, path: Path | None = None, lines: list[int] | None = None
+) -> None:
     """One-line error if a beam buckles under its axial load (it has no natural frequencies)."""
     import numpy as np
 
@@ -186,10 +198,13 @@ def refuse_buckled(batch: Any, path: Path | None = None, lines: list[int] | None
     )
 
 
-def beam_batch_of(pairs: list[tuple[Any, Any]], beam_batch: Any) -> Any:
+def beam_batch_of(pairs: list[tuple[DrillState, Condition]]) -> BeamBatch:
+    """One beam batch of the ``(state, condition)`` pairs (``None`` values: the defaults)."""
     import numpy as np
 
-    def col(get: Any) -> Any:
+    from augerviz.models.faults import beam_batch
+
+    def col(get: Callable[[DrillState, Condition], float | None]) -> FloatArray:
         return np.array([np.nan if (v := get(s, c)) is None else v for s, c in pairs], float)
 
     return beam_batch(

@@ -81,7 +81,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def _frequencies(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from augerviz.models.faults import batch_frequencies_hz, beam_batch
+    from augerviz.models.faults import batch_frequencies_hz
 
     if args.modes < 1 or args.modes > 12:
         raise InputError(f"modes = {args.modes}: must be between 1 and 12")
@@ -90,7 +90,7 @@ def _frequencies(args: argparse.Namespace) -> int:
 
         return frequencies_batch(args)
     state, condition = drill_parameters(vars(args))
-    batch = beam_batch_of([(state, condition)], beam_batch)
+    batch = beam_batch_of([(state, condition)])
     refuse_buckled(batch)
     with np.errstate(all="ignore"):  # overflow → non-finite, refused just below
         freqs = batch_frequencies_hz(batch, args.modes)

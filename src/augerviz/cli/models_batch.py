@@ -88,7 +88,7 @@ def _check_batch_header(path: Path, header: list[str]) -> None:
 def frequencies_batch(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from augerviz.models.faults import batch_frequencies_hz, beam_batch
+    from augerviz.models.faults import batch_frequencies_hz
 
     if not args.json:
         raise InputError("--batch prints JSON lines; add --json")
@@ -118,7 +118,7 @@ def frequencies_batch(args: argparse.Namespace) -> int:
         from tqdm import tqdm
 
         starts = range(0, len(pairs), BATCH_CHUNK)
-        batches = [beam_batch_of(pairs[a : a + BATCH_CHUNK], beam_batch) for a in starts]
+        batches = [beam_batch_of(pairs[a : a + BATCH_CHUNK]) for a in starts]
         for a, batch in zip(starts, batches, strict=True):
             refuse_buckled(batch, path, lines[a : a + BATCH_CHUNK])
         # Every row is solved and checked before any output (a non-finite answer is an error

@@ -267,9 +267,11 @@ def assess_window(
     """:func:`assess_picks` at the window's drill state; ``None`` without two picks or
     without a drill state (no data: the signal says nothing)."""
     state = (depth_m, length_m)
+    if f1_hz is None or f2_hz is None:
+        return None
     if not finite_picks(f1_hz, f2_hz) or not all(math.isfinite(v) for v in state):
         return None
     if length_m <= 0:
         return None
     cloud = condition_cloud(length_m, depth_m, sensor_position_m, kd_n_per_m2)
-    return assess_picks(float(f1_hz), float(f2_hz), cloud, model, rules)  # type: ignore[arg-type]
+    return assess_picks(float(f1_hz), float(f2_hz), cloud, model, rules)

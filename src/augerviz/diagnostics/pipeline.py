@@ -132,7 +132,9 @@ class Pipeline:
         while self._buffered >= self.window_samples:
             data = np.concatenate(self._buffer)
             window, rest = data[: self.window_samples], data[self.window_samples :]
-            start = float(self._buffer_start)  # type: ignore[arg-type]
+            if self._buffer_start is None:  # pragma: no cover - set with the first sample
+                break
+            start = float(self._buffer_start)
             self._buffer = [rest] if rest.size else []
             self._buffered = rest.shape[0]
             self._buffer_start = start + self.window_s

@@ -205,8 +205,9 @@ def guarding(guard: AccessGuard) -> Iterator[None]:
         return original(*args, **kwargs)
 
     with _PATCH_LOCK:
+        # websockets types serve as a class; the guard wraps it while the explorer runs.
         ws_server.serve = serve  # type: ignore[assignment,misc]
         try:
             yield
         finally:
-            ws_server.serve = original  # type: ignore[misc]
+            ws_server.serve = original  # type: ignore[misc]  # (as above)
