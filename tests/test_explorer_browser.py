@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from augerviz.explorer.colours import FAULT_COLOURS
+from helpers.explorer_client import WAIT_CEILING_S
 
 CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,7 +96,7 @@ def _sees_the_tube_move(page, session) -> None:
     session.client.camera.position = (-1.0, -1.3, 0.2)
     session.client.camera.look_at = (0.0, 0.0, 0.2)
     canvas = page.locator("canvas").first
-    changed, end = 0, time.monotonic() + 20.0
+    changed, end = 0, time.monotonic() + WAIT_CEILING_S
     frames0, sends0 = session.scene.frame_count, session.scene.geometry_sends
     while time.monotonic() < end:
         first = canvas.screenshot()
@@ -124,6 +125,8 @@ def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tu
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
+                # Every action waits up to the ceiling (software WebGL on a loaded machine).
+                page.set_default_timeout(WAIT_CEILING_S * 1000)
                 page.goto(app.url)
                 page.wait_for_selector("canvas", timeout=120_000)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
@@ -161,7 +164,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         _set_number(page, LABELS["depth"], 0.55)
         expected = natural_frequencies_hz(DrillState(1.0, 0.55))[0]
-        end = time.monotonic() + 20.0
+        end = time.monotonic() + WAIT_CEILING_S
         while time.monotonic() < end:
             f1 = readout().get(1, (float("nan"),))[0]
             if abs(f1 - expected) < 0.01:
@@ -179,7 +182,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
         # browser action slow: stand the drawing still for the rest.
         _by_label(page, LABELS["animate"]).click(force=True)
-        end = time.monotonic() + 10.0
+        end = time.monotonic() + WAIT_CEILING_S
         while session.controls.animate.value and time.monotonic() < end:
             time.sleep(0.05)
         assert not session.controls.animate.value
@@ -207,7 +210,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         # Seek to just before the jam, play slowly, pause while the tube is red.
         _set_number(page, R["speed"], 5)
         _set_number(page, R["time"], 146)
-        end = time.monotonic() + 20.0
+        end = time.monotonic() + WAIT_CEILING_S
         while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
             time.sleep(0.05)
 
@@ -217,12 +220,12 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # The 100x run may have been inside the jam: until the seek has reset the stream,
         # its latest decision (and the page's status) is from after 146 s.
-        end = time.monotonic() + 20.0
+        end = time.monotonic() + WAIT_CEILING_S
         while latest_fused()[1] >= 146.0 and time.monotonic() < end:
             time.sleep(0.05)
         page.get_by_role("button", name=R["play"]).click(force=True)
         # The jam's first fused event is at 150 s.
-        end = time.monotonic() + 30.0
+        end = time.monotonic() + WAIT_CEILING_S
         while time.monotonic() < end:
             condition, at_s = latest_fused()
             if condition == "jamming" and at_s >= 146.0:
@@ -233,7 +236,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         )
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]
-        end = time.monotonic() + 10.0  # pausing flushes what the stream holds
+        end = time.monotonic() + WAIT_CEILING_S  # pausing flushes what the stream holds
         colours = session.scene.segment_colours.astype(int)
         while not (np.abs(colours - red).sum(axis=1) < 150).any() and time.monotonic() < end:
             time.sleep(0.05)

@@ -177,6 +177,7 @@ def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
             )
             try:
                 page = browser.new_page()
+                page.set_default_timeout(WAIT_CEILING_S * 1000)
                 page.goto(f"http://127.0.0.1:{other.server_address[1]}/")
                 outcome = page.evaluate(
                     """([url, protocol]) => new Promise(done => {
