@@ -130,6 +130,10 @@ def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tu
                 page.goto(app.url)
                 page.wait_for_selector("canvas", timeout=120_000)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
+                # Software WebGL redraws a moving tube at ~1 frame/s and starves every browser
+                # action on a loaded machine: the drawing stands still unless a test moves it.
+                for session in app.wait_for_sessions(1):
+                    session.controls.animate.value = False
                 yield app, page
             finally:
                 browser.close()
@@ -177,6 +181,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # The tube animates from bone poses alone (the geometry was sent once):
         # two pictures a quarter period apart differ where the tube is.
+        session.controls.animate.value = True
         _sees_the_tube_move(page, session)
 
         # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
