@@ -28,6 +28,16 @@ _RANGES = (
     ("rate_of_penetration_mm_s", "rate of penetration", "mm/s"),
 )
 _LISTED_RUNS = 5
+#: ``import`` flags setting one drill-profile key (flag, key, unit).
+_PROFILE_FLAGS = (
+    ("--rated-auger-torque", "rated_auger_torque_nm", "N·m"),
+    ("--rated-bit-torque", "rated_bit_torque_nm", "N·m"),
+    ("--max-downhole-force", "max_downhole_force_n", "N"),
+    ("--power-budget", "power_budget_w", "W"),
+    ("--top-speed", "top_speed_rpm", "rpm"),
+    ("--min-speed", "min_speed_rpm", "rpm"),
+    ("--bit-diameter", "bit_diameter_m", "m"),
+)
 
 
 def _finite(text: str) -> float:
@@ -106,6 +116,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="NAMES",
         help="uff58: comma-separated channel names replacing the direction-based ones",
     )
+    q.add_argument(
+        "--drill",
+        metavar="PROFILE.json",
+        help="drill profile (JSON: name, rated_auger_torque_nm, rated_bit_torque_nm, "
+        "max_downhole_force_n, power_budget_w, top_speed_rpm, min_speed_rpm, bit_diameter_m); "
+        "the flags below override its keys",
+    )
+    q.add_argument("--drill-name", metavar="NAME", help="drill profile: the drill's name")
+    for flag, key, unit in _PROFILE_FLAGS:
+        q.add_argument(flag, type=_finite, metavar=unit, dest=key, help=f"drill profile: {unit}")
     q.add_argument("--float64", action="store_true", help="store LDV as float64 (default f32)")
     q.add_argument("--json", action="store_true", help="print the written file's summary as JSON")
     q.set_defaults(handler=_import)
@@ -159,6 +179,7 @@ def _summary(recording: Any) -> dict[str, Any]:
         "telemetry_gaps": {k: gaps(g) for k, g in info.telemetry_gaps.items() if g.any},
         "truth_episodes": episodes,
         "complete": info.complete,
+        "drill_profile": None if info.drill_profile is None else info.drill_profile.to_dict(),
     }
 
 
@@ -181,6 +202,7 @@ def _print_summary(s: dict[str, Any]) -> None:
     )
     print(f"  sensor position  {s['sensor_position_m']:g} m from the drill head")
     print(f"  gear teeth       {s['gear_teeth']}")
+    _print_profile(s["drill_profile"])
     if not s["complete"]:
         print("  status           incomplete: being written live, or its writer stopped")
     t0, t1 = s["telemetry_span_s"]
@@ -214,6 +236,43 @@ def _print_summary(s: dict[str, Any]) -> None:
             f"    {e['start_s']:.3f}–{e['stop_s']:.3f} s  {e['condition']}"
             f" (severity {e['severity']:.2f}){where}"
         )
+
+
+def _print_profile(profile: dict[str, Any] | None) -> None:
+    if profile is None:
+        print("  drill profile    none (no absolute telemetry limit is known)")
+        return
+    from augerviz.recording.drill_profile import PROFILE_UNITS
+
+    print(f"  drill profile    {profile['name']}")
+    for key, unit in PROFILE_UNITS.items():
+        value = profile.get(key)
+        label = key.rsplit("_", 1)[0].replace("_", " ")
+        print(f"    {label:<20} {'unknown' if value is None else f'{value:g} {unit}'}")
+
+
+def _profile_of(args: argparse.Namespace) -> Any:
+    """The drill profile of ``import``: ``--drill`` then the flags, or None without either."""
+    from augerviz.errors import InputError
+    from augerviz.recording.drill_profile import DrillProfile, load_profile
+
+    flags = {key: getattr(args, key) for _, key, _ in _PROFILE_FLAGS}
+    given = {k: v for k, v in flags.items() if v is not None}
+    if args.drill is not None:
+        profile = load_profile(args.drill)
+        if args.drill_name is not None:
+            given["name"] = args.drill_name
+        try:
+            return profile.with_values(**given)
+        except InputError as exc:
+            raise InputError(f"{args.drill}: {exc}") from None
+    if args.drill_name is None:
+        if given:
+            raise InputError(
+                f"{sorted(given)}: a drill profile needs a name (--drill-name or --drill)"
+            )
+        return None
+    return DrillProfile(name=args.drill_name, **given)
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -252,6 +311,7 @@ def _import(args: argparse.Namespace) -> int:
         site=args.site,
         gear_teeth=args.gear_teeth,
         ldv_dtype=np.float64 if args.float64 else np.float32,
+        drill_profile=_profile_of(args),
     )
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise InputError(f"{args.output}: the output would overwrite the input")
@@ -283,6 +343,7 @@ def _import(args: argparse.Namespace) -> int:
             "start_time_s": info.start_time_s,
             "telemetry_rows": info.telemetry_rows,
             "ldv_dropout_values": info.ldv_dropouts.nan_values,
+            "drill_profile": None if info.drill_profile is None else info.drill_profile.to_dict(),
         }
         print(json.dumps(record))
     else:

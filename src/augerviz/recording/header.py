@@ -20,6 +20,7 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.recording.bounds import MAX_AUGER_LENGTH_M
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.types import DEFAULT_GEAR_TEETH, TELEMETRY_FIELDS
 from augerviz.recording.validation import load_header
 from augerviz.recording.writer import create_layout
@@ -38,6 +39,8 @@ class RecordingHeader:
     site: str
     gear_teeth: int = DEFAULT_GEAR_TEETH
     start_time_s: float = 0.0
+    #: The drill the recording comes from (the optional ``/drill_profile`` group).
+    drill_profile: DrillProfile | None = None
 
 
 def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters: dict) -> None:
@@ -52,6 +55,7 @@ def _layout(f: h5py.File, header: RecordingHeader, dtype: np.dtype[Any], filters
         start_s=header.start_time_s,
         dtype=dtype,
         filters=filters,
+        drill_profile=header.drill_profile,
     )
 
 

@@ -58,6 +58,7 @@ from numpy.typing import DTypeLike, NDArray
 from augerviz.errors import InputError
 from augerviz.recording.bounds import check_drill, check_sample_rate
 from augerviz.recording.csv_table import csv_chunks, csv_header, read_csv_table
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.reader import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
@@ -231,6 +232,8 @@ class ImportOptions:
     site: str = ""
     gear_teeth: int = DEFAULT_GEAR_TEETH
     ldv_dtype: DTypeLike = np.float32
+    #: The drill the data came from (stored as the recording's ``/drill_profile``).
+    drill_profile: DrillProfile | None = None
 
     def telemetry(self, signals: LdvSignals, source: PathLike) -> Telemetry:
         """The telemetry CSV, or constant rows at the first and last LDV sample."""
@@ -292,6 +295,7 @@ class ImportOptions:
             gear_teeth=self.gear_teeth,
             start_time_s=t0,
             ldv_dtype=self.ldv_dtype,
+            drill_profile=self.drill_profile,
         )
 
     def write(self, signals: LdvSignals, source: PathLike, output_path: PathLike) -> RecordingInfo:

@@ -20,6 +20,7 @@ from augerviz.recording.columns import (
     check_increasing,
     check_no_inf,
 )
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.telemetry import Telemetry, TelemetrySample
 from augerviz.recording.truth import Truth, TruthState
 
@@ -86,6 +87,8 @@ class RecordingInfo:
     #: False while a live recording is being written, or if its writer stopped before a
     #: clean close (root attribute ``complete = 0``); files without the attribute are complete.
     complete: bool = True
+    #: The drill the recording came from (the optional ``/drill_profile`` group), or None.
+    drill_profile: DrillProfile | None = None
 
     @property
     def n_channels(self) -> int:

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from augerviz.errors import InputError
 from augerviz.recording.bounds import check_drill, check_sample_rate
+from augerviz.recording.drill_profile import read_profile
 from augerviz.recording.storage import (
     MAX_CHANNELS,
     MAX_LDV_VALUES,
@@ -385,6 +386,7 @@ def load_header(
     telemetry, telemetry_gaps = _telemetry(f, complete)
     check_drill(telemetry, position_m)
     truth = _truth(f, complete)
+    profile = read_profile(f)
     dropouts = _scan_velocity(ds, rate_hz, start_s, should_stop)
     info = RecordingInfo(
         path=path,
@@ -402,5 +404,6 @@ def load_header(
         ldv_dropouts=dropouts,
         telemetry_gaps=telemetry_gaps,
         complete=complete,
+        drill_profile=profile,
     )
     return info, telemetry, truth

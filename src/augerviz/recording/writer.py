@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
 
 from augerviz.errors import InputError
+from augerviz.recording.drill_profile import DrillProfile, write_profile
 from augerviz.recording.types import (
     DEFAULT_GEAR_TEETH,
     FORMAT_NAME,
@@ -75,9 +76,11 @@ def create_layout(
     start_s: float,
     dtype: np.dtype[Any],
     filters: dict[str, Any],
+    drill_profile: DrillProfile | None = None,
 ) -> None:
-    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes and the empty
-    ``/telemetry`` columns (the v1 layout; rows are appended by resizing)."""
+    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes, the empty
+    ``/telemetry`` columns (the v1 layout; rows are appended by resizing) and the optional
+    ``/drill_profile``."""
     f.attrs["format"] = FORMAT_NAME
     f.attrs["format_version"] = np.int64(FORMAT_VERSION)
     f.attrs["title"] = str(title)
@@ -98,6 +101,8 @@ def create_layout(
     velocity.attrs["units"] = "m/s"
     for name in ("time_s", *TELEMETRY_FIELDS):
         create_table(f, "telemetry", name, np.float64, filters)
+    if drill_profile is not None:
+        write_profile(f, drill_profile)
 
 
 def create_table(
@@ -142,6 +147,7 @@ class RecordingWriter:
         start_time_s: float = 0.0,
         compression: bool = True,
         ldv_dtype: DTypeLike = np.float32,
+        drill_profile: DrillProfile | None = None,
     ) -> None:
         self.path = Path(path)
         names = tuple(channel_names)
@@ -172,6 +178,7 @@ class RecordingWriter:
                 start_s=start_time_s,
                 dtype=self._dtype,
                 filters=self._filters,
+                drill_profile=drill_profile,
             )
         except BaseException:
             self.abort()
@@ -351,6 +358,7 @@ def write_recording(
     start_time_s: float = 0.0,
     compression: bool = True,
     ldv_dtype: DTypeLike = np.float32,
+    drill_profile: DrillProfile | None = None,
 ) -> Path:
     """Write a complete recording atomically; ``ldv`` is ``(n_samples, n_channels)`` in m/s.
 
@@ -371,6 +379,7 @@ def write_recording(
         start_time_s=start_time_s,
         compression=compression,
         ldv_dtype=ldv_dtype,
+        drill_profile=drill_profile,
     ) as writer:
         step = 16 * LDV_CHUNK_ROWS
         for lo in range(0, samples.shape[0], step):

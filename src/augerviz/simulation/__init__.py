@@ -11,6 +11,7 @@ from augerviz.exports import lazy_exports
 _EXPORTS = {
     "FaultEpisode": "scenarios",
     "LIBRARY": "scenarios",
+    "SYNTHETIC_DRILL": "scenarios",
     "Scenario": "scenarios",
     "load_scenario": "scenarios",
     "PACE_S": "live",

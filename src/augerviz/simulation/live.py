@@ -54,6 +54,7 @@ def simulate_live(
         title=scenario.title,
         site=scenario.site,
         gear_teeth=scenario.gear_teeth,
+        drill_profile=scenario.drill_profile,
     )
     truth = truth_of(scenario)
     rate = scenario.sample_rate_hz

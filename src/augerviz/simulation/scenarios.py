@@ -26,8 +26,9 @@ from typing import Any
 
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS
-from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.models.tube import DEFAULT_TUBE, PAPER_KD_N_PER_M2
 from augerviz.recording.bounds import check_sample_rate
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.storage import MAX_CHANNELS
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "MAX_DURATION_S",
     "MAX_SEED",
     "MAX_SYNTHESIS_RATE_HZ",
+    "SYNTHETIC_DRILL",
     "FaultEpisode",
     "Scenario",
     "check_seed",
@@ -78,6 +80,24 @@ class FaultEpisode:
         return self.severity * min(1.0, (time_s - self.onset_s) / self.ramp_s)
 
 
+#: The drill our generator (:mod:`augerviz.simulation.synthesis`) simulates, as a profile: the
+#: DAME drill's 100 W power budget (Sec. II) and 45 rpm top test speed (Fig. 4), the rated
+#: auger torque that power gives at that speed (21 N·m), the generator's nominal bit torque
+#: and down-hole force doubled and +120 N (10 N·m, 300 N), a quarter of the slowest field-test
+#: speed (5 rpm) and the bore the flutes sweep (Table 2). Written into every synthetic
+#: recording; a real drill's recordings bring their own.
+SYNTHETIC_DRILL = DrillProfile(
+    name="augerviz synthetic DAME drill",
+    rated_auger_torque_nm=21.0,
+    rated_bit_torque_nm=10.0,
+    max_downhole_force_n=300.0,
+    power_budget_w=100.0,
+    top_speed_rpm=45.0,
+    min_speed_rpm=5.0,
+    bit_diameter_m=round(DEFAULT_TUBE.bore_diameter_m, 5),
+)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A drilling run to synthesise (SI units; times from the start of the recording)."""
@@ -110,6 +130,8 @@ class Scenario:
     #: ``"generator"`` (our frequency-domain synthesis) or ``"independent"`` (the second
     #: spectral model, :mod:`augerviz.simulation.spectral_models`).
     spectral_model: str = "generator"
+    #: The drill written into the recording's ``/drill_profile`` (None: none written).
+    drill_profile: DrillProfile | None = SYNTHETIC_DRILL
 
     def __post_init__(self) -> None:
         def bad(problem: str) -> InputError:
@@ -214,6 +236,10 @@ def scenario_from_mapping(data: Mapping[str, Any], origin: str) -> Scenario:
         if "channel_names" in values:
             values["channel_names"] = tuple(values["channel_names"])
         values["episodes"] = tuple(FaultEpisode(**e) for e in values.get("episodes", ()))
+        if values.get("drill_profile") is not None:
+            values["drill_profile"] = DrillProfile.from_mapping(
+                values["drill_profile"], f"{origin}: drill_profile"
+            )
         return Scenario(**values)
     except InputError:
         raise

@@ -45,6 +45,7 @@ def simulate(
         title=scenario.title,
         site=scenario.site,
         gear_teeth=scenario.gear_teeth,
+        drill_profile=scenario.drill_profile,
     ) as writer:
         rows = []
         n_samples = round(scenario.duration_s * scenario.sample_rate_hz)
