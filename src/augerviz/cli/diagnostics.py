@@ -22,7 +22,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("file", type=Path, help="recording (.h5)")
     p.add_argument("--json", action="store_true", help="JSON lines: events, then the scorecard")
     p.add_argument("--window", type=float, default=20.0, help="analysis window, s (default 20)")
-    p.add_argument("--limits", type=Path, help="JSON file overriding the telemetry limits")
+    p.add_argument(
+        "--limits",
+        type=Path,
+        help="JSON file overriding the telemetry limits (and the recording's drill profile)",
+    )
     p.add_argument("--networks", type=Path, help="directory of trained networks (assets/)")
     p.add_argument(
         "--method",
@@ -87,13 +91,15 @@ def _diagnose(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.window) and 1.0 <= args.window <= 600.0):
         raise InputError(f"window = {args.window}: must be between 1 and 600 s")
-    limits = load_limits(args.limits)
+    load_limits(args.limits)  # a bad limits file fails before the recording is read
     networks = load_networks(args.networks)
     if args.follow:
         from augerviz.cli.live import follow
 
-        return follow(args, limits, networks, subscribe, finish)
+        return follow(args, args.limits, networks, subscribe, finish)
     source = RecordingSource(args.file)
+    # The recording's drill profile gives the absolute limits; --limits overrides its keys.
+    limits = None if args.limits is None else load_limits(args.limits, source.info.drill_profile)
     pipeline = Pipeline.for_source(
         source, window_s=args.window, networks=networks, limits=limits, method=args.method
     )

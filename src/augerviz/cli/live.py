@@ -47,7 +47,7 @@ def simulate_realtime(args: argparse.Namespace) -> int:
 
 def follow(
     args: argparse.Namespace,
-    limits: Any,
+    limits_path: Any,
     networks: Any,
     subscribe: Callable[..., None],
     finish: Callable[..., None],
@@ -55,6 +55,7 @@ def follow(
     """``diagnose LIVE.h5 --follow``: the events of ``diagnose`` on the finished file, each as
     soon as its data is in the file. Ctrl-C stops with a summary on stderr (exit 130)."""
     from augerviz.diagnostics.follow import FollowSource
+    from augerviz.diagnostics.limits import load_limits
     from augerviz.diagnostics.pipeline import Pipeline
 
     timeout = args.idle_timeout
@@ -64,6 +65,7 @@ def follow(
     signal_events = telemetry_rows = 0
     try:
         info = source.wait()
+        limits = None if limits_path is None else load_limits(limits_path, info.drill_profile)
         pipeline = Pipeline.for_source(
             source, window_s=args.window, networks=networks, limits=limits, method=args.method
         )

@@ -24,9 +24,19 @@ corkscrewing and nominal shift the modes alike) and ``signal_alternatives`` — 
 that explain the picks at least half as well. The signal event's ``condition`` is a fault
 only when the window is anomalous (then the likelihood method's most probable fault).
 
+A ``telemetry`` event (the paper's per-sample decision) adds ``profile`` (the drill
+profile's name, or ``none``) and ``baseline`` (``learning`` or ``established``,
+:mod:`augerviz.diagnostics.telemetry_monitor`).
+
 Fusion (every telemetry sample, :func:`fuse`): with the signal system's latest filtered
 probabilities (a result older than one window counts as absent), a fault the telemetry also
-sees is the noisy-OR of both, one it does not see counts at half weight.
+sees is the noisy-OR of both, one it does not see counts at half weight — in full while the
+telemetry's baseline is still learning and the signal path finds the window anomalous (the
+model-based test needs no baseline: a fault present from the start). The ``fused`` event's
+``condition`` is the held decision (:mod:`augerviz.diagnostics.decision_hold`): it keeps a
+fault through the gaps between intermittent signatures and clears once nominal evidence has
+lasted long enough; ``held_s`` says how long it has held, and ``probabilities`` are this
+sample's.
 """
 
 from __future__ import annotations
@@ -59,6 +69,7 @@ def fuse(
     signal: dict[str, float] | None,
     telemetry: dict[str, float],
     telemetry_degraded: bool = False,
+    signal_in_full: bool = False,
 ) -> dict[str, float]:
     """The fused fault probabilities (nominal is 1 − the largest).
 
@@ -66,7 +77,8 @@ def fuse(
     see it first; the telemetry one at once). A fault the telemetry does not see is the
     signal system's alone and, with the telemetry quiet, counts at :data:`UNCONFIRMED_WEIGHT`
     — the BC system as "an additional heuristic filter for the dynamics-based diagnostics"
-    (Sec. IV.C). With the telemetry degraded (gaps), the signal counts in full.
+    (Sec. IV.C). With the telemetry degraded (gaps), or ``signal_in_full`` (its baseline
+    still learning while the signal finds an anomaly), the signal counts in full.
     """
     out = {}
     for c in CONDITIONS[1:]:
@@ -74,7 +86,7 @@ def fuse(
         t = telemetry.get(c, 0.0)
         if t > 0.0:
             out[c] = 1.0 - (1.0 - s) * (1.0 - t)
-        elif telemetry_degraded:
+        elif telemetry_degraded or signal_in_full:
             out[c] = s
         else:
             out[c] = UNCONFIRMED_WEIGHT * s
@@ -99,6 +111,11 @@ class Diagnostic:
     anomaly: dict[str, float] | None = None
     signal_confidence: float | None = None
     signal_alternatives: tuple[str, ...] = ()
+    #: Telemetry events only: the drill profile's name (``none``) and the baseline's state.
+    profile: str | None = None
+    baseline: str | None = None
+    #: Fused events only: how long the present (held) decision has held, s.
+    held_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
@@ -142,6 +159,11 @@ class Diagnostic:
                 None if self.signal_confidence is None else round(float(self.signal_confidence), 6)
             )
             out["signal_alternatives"] = list(self.signal_alternatives)
+        if self.source == "telemetry" and self.profile is not None:
+            out["profile"] = self.profile
+            out["baseline"] = self.baseline
+        if self.source == "fused" and self.held_s is not None:
+            out["held_s"] = round(float(self.held_s), 6)
         return out
 
     def to_json(self) -> str:

@@ -30,12 +30,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
+from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
 from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
-from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, TelemetryMonitor
+from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, limits_for
 from augerviz.diagnostics.persistence import PersistenceFilter
+from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
 from augerviz.models.faults import CONDITIONS
 from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.reader import Recording, RecordingInfo, Telemetry, TelemetrySample, Truth
 from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
 from augerviz.signals.identification import DEFAULT_METHOD
@@ -167,6 +170,8 @@ class Pipeline:
         method: str = DEFAULT_METHOD,
         anomaly: AnomalyModel | None = None,
         persistence: PersistenceFilter | None = None,
+        drill_profile: DrillProfile | None = None,
+        hold: HoldSettings | None = None,
     ) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             raise ValueError(f"window_s = {window_s}: must be > 0")
@@ -177,7 +182,14 @@ class Pipeline:
         self.window_samples = max(16, round(window_s * sample_rate_hz))
         self.window_s = self.window_samples / sample_rate_hz
         self.bank, self.joint = networks if networks is not None else (None, None)
-        self.monitor = TelemetryMonitor(limits)
+        # The profile's ratings are the absolute limits unless ``limits`` is given (``--limits``
+        # was read on top of the profile already, :func:`~augerviz.diagnostics.limits.load_limits`).
+        self.drill_profile = drill_profile
+        self.monitor = TelemetryMonitor(
+            limits if limits is not None else limits_for(drill_profile),
+            None if drill_profile is None else drill_profile.name,
+        )
+        self.hold = DecisionHold(hold)
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
         self.method = method
@@ -194,6 +206,9 @@ class Pipeline:
 
     @classmethod
     def for_source(cls, source: Source, **kwargs: Any) -> Pipeline:
+        """A pipeline for ``source``, with the drill profile its recording carries."""
+        info = getattr(source, "info", None)
+        kwargs.setdefault("drill_profile", getattr(info, "drill_profile", None))
         return cls(
             sample_rate_hz=source.sample_rate_hz,
             channel_names=source.channel_names,
@@ -251,22 +266,35 @@ class Pipeline:
                 diag.condition,
                 diag.rules,
                 diag.degraded,
+                profile=diag.profile,
+                baseline=diag.baseline,
             ),
             out,
         )
         signal = self.last_signal
         fresh = signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
-        fused = fuse(
-            signal.probabilities["filtered"] if fresh else None,
-            diag.probabilities,
-            diag.degraded,
-        )
+        signal_probs = None
+        in_full = False
+        if fresh:
+            signal_probs = dict(signal.probabilities["filtered"])  # type: ignore[union-attr]
+            if signal.signal_status == "anomalous" and not self.monitor.established:  # type: ignore[union-attr]
+                # No telemetry baseline yet: the model-based test, which needs none, speaks
+                # for a fault present from the start.
+                c = signal.condition  # type: ignore[union-attr]
+                p = signal.anomaly["probability"] if signal.anomaly else 0.0  # type: ignore[union-attr]
+                signal_probs[c] = max(signal_probs.get(c, 0.0), float(p))
+                in_full = True
+        fused = fuse(signal_probs, diag.probabilities, diag.degraded, in_full)
         rules = tuple(f"telemetry:{r}" for r in diag.rules)
         if fresh:
             rules += (f"signal:{signal.condition}",)  # type: ignore[union-attr]
         else:
             rules += ("signal:none",)
         degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
+        raw = decide(fused)
+        held, held_s = self.hold.update(row.time_s, raw, fused.get(raw, 0.0))
+        if held != raw:
+            rules += (f"held:{held}",)
         self._emit(
             Diagnostic(
                 row.time_s,
@@ -275,9 +303,10 @@ class Pipeline:
                 signal.f1_hz if fresh else None,  # type: ignore[union-attr]
                 signal.f2_hz if fresh else None,  # type: ignore[union-attr]
                 fused,
-                decide(fused),
+                held,
                 rules,
                 degraded,
+                held_s=held_s,
             ),
             out,
         )
@@ -332,6 +361,8 @@ class Pipeline:
             likelihood = assessment.probabilities
             faults = assessment.fault_probabilities
             condition = max(faults, key=faults.__getitem__) if anomalous else "nominal"
+            if anomalous:
+                self.monitor.discard_learning()
             confidence, alternatives = assessment.confidence_of(condition)
             anomaly = {
                 "probability": p_anomalous,
