@@ -51,6 +51,12 @@ _TELEMETRY_FIELDS = tuple(f.name for f in fields(TelemetrySample))
 LIVE_BLOCKS_KEPT = 64
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
+#: The start of a stream (s): while the telemetry's baseline is still learning this early, an
+#: anomalous signal window speaks in full in the fused decision and makes the telemetry forget
+#: what it learnt (a fault present from the first sample must not become the baseline). Later
+#: the signal path's word alone no longer holds the baseline off: on a drill whose gear mesh
+#: sits among its modes the signal path can be wrong for the whole run.
+START_S = 60.0
 #: A likelihood ratio is reported up to this (beyond, the window is simply anomalous).
 MAX_LIKELIHOOD_RATIO = 1e12
 
@@ -190,6 +196,7 @@ class Pipeline:
             None if drill_profile is None else drill_profile.name,
         )
         self.hold = DecisionHold(hold)
+        self._first_row_s: float | None = None
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
         self.method = method
@@ -248,7 +255,17 @@ class Pipeline:
     def _telemetry_table(self) -> Telemetry:
         return Telemetry.from_rows(self._rows)
 
+    def _at_start(self, time_s: float) -> bool:
+        """Whether ``time_s`` is in the stream's first :data:`START_S` with the telemetry
+        baseline still learning."""
+        first = self._first_row_s
+        return (
+            first is not None and time_s - first <= START_S and not self.monitor.established
+        )
+
     def _telemetry_event(self, row: TelemetrySample, out: list[Diagnostic]) -> None:
+        if self._first_row_s is None:
+            self._first_row_s = row.time_s
         self._rows.append(row)
         keep = 4 * self.window_s
         while len(self._rows) > 2 and self._rows[0].time_s < row.time_s - keep:
@@ -277,7 +294,7 @@ class Pipeline:
         in_full = False
         if fresh:
             signal_probs = dict(signal.probabilities["filtered"])  # type: ignore[union-attr]
-            if signal.signal_status == "anomalous" and not self.monitor.established:  # type: ignore[union-attr]
+            if signal.signal_status == "anomalous" and self._at_start(row.time_s):  # type: ignore[union-attr]
                 # No telemetry baseline yet: the model-based test, which needs none, speaks
                 # for a fault present from the start.
                 c = signal.condition  # type: ignore[union-attr]
@@ -361,7 +378,7 @@ class Pipeline:
             likelihood = assessment.probabilities
             faults = assessment.fault_probabilities
             condition = max(faults, key=faults.__getitem__) if anomalous else "nominal"
-            if anomalous:
+            if anomalous and self._at_start(analysis.time_s):
                 self.monitor.discard_learning()
             confidence, alternatives = assessment.confidence_of(condition)
             anomaly = {
