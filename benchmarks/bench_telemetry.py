@@ -188,6 +188,7 @@ def load_paper_monitor(tmp: Path) -> Any:
     spec = importlib.util.spec_from_file_location("paper_limits", path)
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)
+    sys.modules["paper_limits"] = module  # dataclasses look their module up
     spec.loader.exec_module(module)
     none = dict(
         max_power_w=1e5,

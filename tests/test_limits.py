@@ -1,4 +1,5 @@
-"""The telemetry (BC) system: immediate jam trigger, signatures, overridable limits."""
+"""The telemetry (BC) system: immediate jam trigger, signatures, limits from a drill profile,
+overridable limits."""
 
 from __future__ import annotations
 
@@ -8,9 +9,15 @@ from pathlib import Path
 
 import pytest
 
-from augerviz.diagnostics.limits import TelemetryLimits, TelemetryMonitor, load_limits
+from augerviz.diagnostics.limits import TelemetryLimits, limits_for, load_limits
+from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
 from augerviz.errors import InputError
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.reader import TelemetrySample
+from augerviz.simulation.scenarios import SYNTHETIC_DRILL
+
+#: The monitor of a recording that carries our synthetic drill's profile.
+OURS = limits_for(SYNTHETIC_DRILL)
 
 
 def sample(t: float, **over: float) -> TelemetrySample:
@@ -27,7 +34,8 @@ def sample(t: float, **over: float) -> TelemetrySample:
     return TelemetrySample(t, **base)
 
 
-def warm(monitor: TelemetryMonitor, n: int = 10) -> float:
+def warm(monitor: TelemetryMonitor, n: int = 14) -> float:
+    """Nominal samples until the baseline is established (12 by default)."""
     for i in range(n):
         d = monitor.update(sample(2.0 * i, auger_torque_Nm=14.0 + 0.3 * (-1) ** i))
         assert d.condition == "nominal"
@@ -117,28 +125,71 @@ def test_limits_override_and_errors(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- absolute limits
 
 
+def test_without_a_profile_no_drill_level_is_a_limit() -> None:
+    """No profile: none of our drill's ratings applies. A 30 N·m, 450 N test rig turning at
+    15 rpm is nominal from its first sample (the defaults called it binding/choking)."""
+    assert TelemetryLimits().max_auger_torque_nm is None
+    assert not TelemetryLimits().has_absolute_limits
+    m = TelemetryMonitor()
+    rig = dict(
+        rotation_speed_rpm=15.0,
+        auger_torque_Nm=30.0,
+        bit_torque_Nm=12.0,
+        downhole_force_N=450.0,
+        rate_of_penetration_mm_s=0.5,
+    )
+    decided = [
+        m.update(sample(2.0 * i, **{**rig, "auger_torque_Nm": 30.0 + 0.5 * (-1) ** i}))
+        for i in range(20)
+    ]
+    assert {d.condition for d in decided} == {"nominal"}
+    assert decided[0].baseline == "learning" and decided[-1].baseline == "established"
+    assert decided[0].profile == "none"
+
+
 def test_a_fault_present_from_the_first_sample_is_detected() -> None:
-    """No baseline to compare with: the absolute limits (the drill's specification) decide,
-    and the faulty samples are never learnt as normal."""
+    """No baseline to compare with and no profile: the variability signatures decide (the
+    rate of penetration jumping between 0.5 and 0.1 mm/s), and the faulty samples are never
+    learnt as normal; the first two samples show nothing yet (no history)."""
     m = TelemetryMonitor()
     decided = []
     for i in range(20):
         rop = 0.5 if i % 2 else 0.1
         d = m.update(sample(2.0 * i, auger_torque_Nm=30.0, rate_of_penetration_mm_s=rop))
         decided.append(d.condition)
-    assert decided[0] == "binding"  # one high sample: a spike, until it is sustained
     assert decided[2:] == ["choking"] * 18
-    assert m.baseline_size == 0
-    # A drill that starts stalled (turning at 3 rpm under 40 N·m) is jammed at once.
-    assert (
-        TelemetryMonitor()
-        .update(sample(0.0, rotation_speed_rpm=3.0, auger_torque_Nm=40.0))
-        .condition
-        == "jamming"
-    )
-    # … but a slow, unloaded drill is a slow command, not a jam.
-    slow = TelemetryMonitor().update(sample(0.0, rotation_speed_rpm=5.0))
+    assert m.baseline_state == "learning" and m.baseline_size <= 2
+    # With the profile: the rated torque is breached from the first sample.
+    rated = TelemetryMonitor(OURS, SYNTHETIC_DRILL.name)
+    first = rated.update(sample(0.0, auger_torque_Nm=30.0))
+    assert first.condition == "binding" and "auger_torque_limit" in first.rules
+    assert first.profile == SYNTHETIC_DRILL.name
+    # A drill that starts stalled (3 rpm under 40 N·m, below its 5 rpm minimum and over its
+    # rated torque) is jammed at once when its profile says so …
+    stalled = sample(0.0, rotation_speed_rpm=3.0, auger_torque_Nm=40.0)
+    assert TelemetryMonitor(OURS).update(stalled).condition == "jamming"
+    # … without one, 3 rpm and 40 N·m may be a slow heavy drill's normal.
+    assert TelemetryMonitor().update(stalled).condition == "nominal"
+    # … and a slow, unloaded drill is a slow command, not a jam.
+    slow = TelemetryMonitor(OURS).update(sample(0.0, rotation_speed_rpm=4.0))
     assert slow.condition == "nominal" and "stall" not in slow.rules
+
+
+def test_the_rotation_collapsing_under_load_is_a_jam_on_any_drill() -> None:
+    """The one drill-independent jam: the speed falls under 60 % of its recent median while the
+    torque rises, before any baseline is established and without a profile."""
+    m = TelemetryMonitor()
+    for i in range(4):
+        assert m.update(sample(2.0 * i, rotation_speed_rpm=40.0)).condition == "nominal"
+    d = m.update(sample(8.0, rotation_speed_rpm=4.0, auger_torque_Nm=25.0))
+    assert d.condition == "jamming" and "rotation_collapse" in d.rules
+    # A commanded slow-down with the torque falling is not one.
+    n = TelemetryMonitor()
+    for i in range(4):
+        n.update(sample(2.0 * i, rotation_speed_rpm=40.0))
+    assert n.update(sample(8.0, rotation_speed_rpm=4.0, auger_torque_Nm=8.0)).condition != (
+        "jamming"
+    )
 
 
 @pytest.mark.parametrize(
@@ -150,18 +201,66 @@ def test_a_fault_present_from_the_first_sample_is_detected() -> None:
     ],
 )
 def test_absolute_limits_decide_without_a_baseline(over: dict, expected: str, rule: str) -> None:
-    d = TelemetryMonitor().update(sample(0.0, **over))
+    d = TelemetryMonitor(OURS).update(sample(0.0, **over))
     assert d.condition == expected and rule in d.rules
 
 
+def test_tension_is_absolute_for_every_drill() -> None:
+    d = TelemetryMonitor().update(sample(0.0, downhole_force_N=-300.0))
+    assert d.condition == "corkscrewing" and "tension" in d.rules
+
+
+@pytest.mark.parametrize(
+    ("key", "limit", "over"),
+    [
+        ("rated_auger_torque_nm", "max_auger_torque_nm", {"auger_torque_Nm": 9.0}),
+        ("rated_bit_torque_nm", "max_bit_torque_nm", {"bit_torque_Nm": 3.5}),
+        ("max_downhole_force_n", "max_downhole_force_n", {"downhole_force_N": 70.0}),
+    ],
+)
+def test_a_profiles_limits_are_obeyed(key: str, limit: str, over: dict) -> None:
+    """A light drill (8 N·m, 3 N·m at the bit, 60 N): each rating is a limit, breached on the
+    first sample beyond it and not below it."""
+    profile = DrillProfile(
+        "light", rated_auger_torque_nm=8.0, rated_bit_torque_nm=3.0, max_downhole_force_n=60.0
+    )
+    limits = limits_for(profile)
+    assert getattr(limits, limit) == getattr(profile, key)
+    light = dict(auger_torque_Nm=5.0, bit_torque_Nm=1.5, downhole_force_N=40.0)
+    below = TelemetryMonitor(limits).update(sample(0.0, **light))
+    assert below.condition == "nominal"
+    beyond = TelemetryMonitor(limits).update(sample(0.0, **{**light, **over}))
+    assert beyond.condition != "nominal" and any(r.endswith("_limit") for r in beyond.rules)
+
+
+def test_limits_file_overrides_the_profile(tmp_path: Path) -> None:
+    path = tmp_path / "limits.json"
+    path.write_text(json.dumps({"max_auger_torque_nm": 40, "max_bit_torque_nm": None}))
+    limits = load_limits(path, SYNTHETIC_DRILL)
+    assert limits.max_auger_torque_nm == 40 and limits.max_bit_torque_nm is None
+    assert limits.max_downhole_force_n == SYNTHETIC_DRILL.max_downhole_force_n
+
+
 def test_samples_beyond_the_limits_are_not_learnt() -> None:
-    m = TelemetryMonitor()
+    m = TelemetryMonitor(OURS)
     warm(m, 5)
     n = m.baseline_size
-    # 20 N·m at 45 rpm: under the torque limit, over the 100 W power budget.
+    # 20 N·m at 50 rpm: under the torque limit, over the 100 W power budget.
     d = m.update(sample(10.0, rotation_speed_rpm=50.0, auger_torque_Nm=20.0))
     assert "power_limit" in d.rules
     assert m.baseline_size == n
+
+
+def test_a_baseline_still_learning_is_discarded_on_request() -> None:
+    """The pipeline discards it when the signal path finds the start anomalous."""
+    m = TelemetryMonitor()
+    warm(m, 5)
+    assert m.baseline_size == 5
+    m.discard_learning()
+    assert m.baseline_size == 0
+    warm(m, 14)
+    m.discard_learning()  # established: kept
+    assert m.baseline_state == "established" and m.baseline_size == 14
 
 
 def test_a_recording_that_starts_mid_fault_is_diagnosed(tmp_path: Path) -> None:
@@ -208,7 +307,8 @@ def test_a_recording_that_starts_mid_fault_is_diagnosed(tmp_path: Path) -> None:
         ({"max_auger_torque_nm": "20"}, "max_auger_torque_nm"),
         ({"tension_n": 5.0}, "tension_n"),
         ({"decision_probability": 0}, "decision_probability"),
-        ({"min_rotation_rpm": None}, "min_rotation_rpm"),
+        ({"min_rotation_rpm": "5"}, "min_rotation_rpm"),
+        ({"catch_fraction": 0}, "catch_fraction"),
         ({"sustained_samples": 40}, "sustained_samples"),  # > baseline_samples (30)
         ({"max_torque": 20}, "max_torque"),
     ],

@@ -162,7 +162,8 @@ class TelemetryLimits:
     mse_rise_factor: float = 4.0
     #: Down-hole force below this (N, negative = tension): corkscrewing (absolute).
     tension_n: float = -50.0
-    #: Samples in the rolling baselines and learnt before the baseline is established;
+    #: Samples in the rolling baselines and learnt before the baseline is established (at
+    #: most ``baseline_samples``);
     #: ``sustained_samples`` is kept for limits files (the sustained torque rise of choking is
     #: the floor of the last ``recent_samples``, as are the variability signatures).
     baseline_samples: int = 30
@@ -186,11 +187,6 @@ class TelemetryLimits:
         if self.sustained_samples > self.baseline_samples:
             raise InputError(
                 f"telemetry limit sustained_samples = {self.sustained_samples}: must be ≤ "
-                f"baseline_samples ({self.baseline_samples})"
-            )
-        if self.established_samples > self.baseline_samples:
-            raise InputError(
-                f"telemetry limit established_samples = {self.established_samples}: must be ≤ "
                 f"baseline_samples ({self.baseline_samples})"
             )
 
@@ -221,7 +217,8 @@ def limits_for(
     if profile is None:
         return limits
     known = profile.known()
-    return replace(limits, **{v: known[k] for k, v in _PROFILE_LIMITS.items() if k in known})
+    values: dict[str, Any] = {v: known[k] for k, v in _PROFILE_LIMITS.items() if k in known}
+    return replace(limits, **values)
 
 
 def load_limits(path: str | Path | None, profile: DrillProfile | None = None) -> TelemetryLimits:

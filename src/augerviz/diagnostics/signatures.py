@@ -20,6 +20,7 @@ baseline), dimensionless, so a 5 N·m light drill and a 30 N·m test rig read al
 
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 from collections.abc import Sequence
@@ -70,7 +71,7 @@ def fluctuation(recent: Sequence[float], reference: float = math.nan) -> float:
     if len(values) < 3:
         return 0.0
     ref = reference if math.isfinite(reference) and reference > 0 else statistics.fmean(values)
-    jumps = [abs(b - a) for a, b in zip(values, values[1:], strict=False)]
+    jumps = [abs(b - a) for a, b in itertools.pairwise(values)]
     return statistics.median(jumps) / _MEDIAN_ABS_DIFFERENCE / ref if ref > 0 else 0.0
 
 

@@ -107,7 +107,8 @@ class TelemetryMonitor:
 
     @property
     def established(self) -> bool:
-        return self._learnt >= self.limits.established_samples
+        lim = self.limits
+        return self._learnt >= min(lim.established_samples, lim.baseline_samples)
 
     @property
     def baseline_state(self) -> str:

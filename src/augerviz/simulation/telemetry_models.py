@@ -237,7 +237,8 @@ def drill_telemetry(
     idx = np.minimum((times * PHYSICS_RATE_HZ).astype(int), n - 1)
 
     def read(x: FloatArray, scale: float) -> FloatArray:
-        return x[idx] + scale * drill.noise_fraction * rng.standard_normal(idx.size)
+        noise = scale * drill.noise_fraction * rng.standard_normal(idx.size)
+        return np.asarray(x[idx] + noise, dtype=np.float64)
 
     depth = np.minimum(
         drill.depth_start_m + np.cumsum(rop)[idx] * 1e-3 / PHYSICS_RATE_HZ,
@@ -302,6 +303,7 @@ def write_drill_recording(
             depth = round(float(np.interp(t_mid, tel.time_s, tel.depth_m)), 2)
             state = DrillState(drill.auger_length_m, depth)
             truth = run.truth.at(t_mid)
+            assert truth is not None  # the truth starts at 0 s
             location = None
             if truth.condition in ("binding", "jamming"):
                 location = state.surface_m + 0.5 * (state.length_m - state.surface_m)
