@@ -196,8 +196,7 @@ def load_paper_monitor(tmp: Path) -> Any:
         max_bit_torque_nm=1e4,
         max_downhole_force_n=1e6,
         min_rotation_rpm=0.0,
-        tension_n=-1e6,
-    )
+    )  # the tension rule (-250 N) stays: a pull on the auger is corkscrewing on any drill
     limits = module.TelemetryLimits(**none)
     return lambda: module.TelemetryMonitor(limits)
 

@@ -30,6 +30,11 @@ KEYS = {
 }
 #: Keys a signal event adds (never in place of the ones above).
 SIGNAL_KEYS = {"signal_status", "anomaly", "signal_confidence", "signal_alternatives"}
+#: … a telemetry event adds (what it knows: its drill profile, its baseline) …
+TELEMETRY_KEYS = {"profile", "baseline"}
+#: … and a fused event (how long its held decision has held).
+FUSED_KEYS = {"held_s"}
+ADDED = {"signal": SIGNAL_KEYS, "telemetry": TELEMETRY_KEYS, "fused": FUSED_KEYS}
 SHORT = replace(
     LIBRARY["fault_tour"],
     duration_s=100.0,
@@ -50,7 +55,12 @@ def test_event_schema_is_stable(events) -> None:
     evs, _ = events
     for e in evs:
         rec = json.loads(e.to_json())
-        assert set(rec) == (KEYS | SIGNAL_KEYS if e.source == "signal" else KEYS)
+        assert set(rec) == KEYS | ADDED[e.source]
+        if e.source == "telemetry":
+            assert rec["profile"] == "augerviz synthetic DAME drill"
+            assert rec["baseline"] in ("learning", "established")
+        if e.source == "fused":
+            assert rec["held_s"] >= 0
         probs = rec["probabilities"]
         flat = (
             [probs[m] for m in ("network", "joint", "filtered", "likelihood")]

@@ -59,6 +59,12 @@ __all__ = ["TelemetryMonitor"]
 _ROP_FLUCTUATING = 0.15
 _ROP_STILL_FLUCTUATING = 0.08
 _CHOKING_ESTABLISHED_ROWS = 2
+#: A catch or a dip stands this many noise standard deviations out of the baseline's noise:
+#: over the floor of six samples (≈ −1.3 σ) a nominal sample reaches it about once in 10⁴.
+_NOISE_MULTIPLE = 4.5
+#: The smallest catch and dip (fractions) however quiet the drill.
+_CATCH_FLOOR = 0.1
+_DIP_FLOOR = 0.04
 _KEYS = (
     "auger_torque_Nm",
     "bit_torque_Nm",
@@ -124,6 +130,20 @@ class TelemetryMonitor:
 
     def _threshold(self, nm: float | None, fraction: float, base: float) -> float:
         return nm if nm is not None else fraction * base
+
+    def _variability_bar(self, key: str, fraction: float, floor: float) -> float:
+        """A catch or dip threshold: ``fraction`` until the baseline is established, then
+        :data:`_NOISE_MULTIPLE` times the baseline's own relative noise (robust: 1.4826 × its
+        median absolute deviation), between ``floor`` and ``fraction``: a quiet drill's catches
+        are seen smaller than a noisy one's."""
+        if not self.established:
+            return fraction
+        values = self._base[key]
+        mid = statistics.median(values)
+        if not mid > 0:
+            return fraction
+        mad = statistics.median(abs(v - mid) for v in values)
+        return min(fraction, max(floor, _NOISE_MULTIPLE * 1.4826 * mad / mid))
 
     def update(self, sample: TelemetrySample) -> TelemetryDiagnosis:
         lim = self.limits
@@ -206,6 +226,8 @@ class TelemetryMonitor:
         if probs["choking"] == 0 and not relative and len(self._recent_rop) >= 3:
             probs["choking"] = mark(ramp(spread, 2.0 * bar), "rop_fluctuating")
         catch = catch_ratio(torque, recent["auger_torque_Nm"])
+        torque_bar = self._variability_bar("auger_torque_Nm", lim.catch_fraction, _CATCH_FLOOR)
+        rpm_bar = self._variability_bar("rotation_speed_rpm", lim.stick_slip_fraction, _DIP_FLOOR)
         dip = dip_ratio(rpm, recent["rotation_speed_rpm"])
         if probs["choking"] == 0:
             probs["binding"] = signature(
@@ -221,8 +243,8 @@ class TelemetryMonitor:
             )
             probs["binding"] = max(
                 probs["binding"],
-                mark(ramp(catch, lim.catch_fraction), "torque_catch"),
-                mark(ramp(dip, lim.stick_slip_fraction) if not stopped else 0.0, "stick_slip"),
+                mark(ramp(catch, torque_bar), "torque_catch"),
+                mark(ramp(dip, rpm_bar) if not stopped else 0.0, "stick_slip"),
             )
         hard = 0.0
         if not stopped:

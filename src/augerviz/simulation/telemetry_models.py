@@ -221,7 +221,9 @@ def drill_telemetry(
     bit = drill.bit_torque_nm * (
         level + float(rng.uniform(1.0, 2.5)) * bit_inc * pebble + 0.6 * hard
     )
-    force = drill.downhole_force_n * (level + 0.8 * hard - float(rng.uniform(1.3, 2.5)) * cork)
+    # Corkscrewing pulls: at half severity the auger is already in tension (30–150 % of the
+    # drill's push).
+    force = drill.downhole_force_n * (level + 0.8 * hard - float(rng.uniform(2.6, 5.0)) * cork)
     rop_fluct = np.clip(1.0 + 0.7 * choke * packing, 0.05, None)
     rop = (
         drill.rate_of_penetration_mm_s
