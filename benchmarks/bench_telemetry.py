@@ -77,6 +77,8 @@ class Tally:
     starts: int = 0
     starts_found: int = 0
     confusion: Counter[tuple[str, str]] = field(default_factory=Counter)
+    inside_by_fault: Counter[str] = field(default_factory=Counter)
+    late_by_fault: Counter[str] = field(default_factory=Counter)
 
     def report(self, name: str) -> list[str]:
         fa = self.false_alarms
@@ -105,11 +107,17 @@ class Tally:
                 f"decisions nominal ({100 * self.inside_nominal / self.inside_total:.1f} %, "
                 "goal ≤ 5 %)"
             )
+        if self.inside_by_fault:
+            shown = ", ".join(f"{k} {v}" for k, v in self.inside_by_fault.most_common() if v)
+            lines.append(f"      nominal decisions inside, by fault: {shown or 'none'}")
         if self.ends:
             lines.append(
                 f"    clears within {CLEAR_S:g} s of the end: {self.cleared}/{self.ends} "
                 f"({100 * self.cleared / self.ends:.1f} %)"
             )
+            if self.late_by_fault:
+                shown = ", ".join(f"{k} {v}" for k, v in self.late_by_fault.most_common())
+                lines.append(f"      late, by fault: {shown}")
         if self.starts:
             lines.append(
                 f"    recordings starting inside a fault, abnormal within {START_S:g} s: "
@@ -151,6 +159,7 @@ def score_episodes(
             after = inside[first:]
             tally.inside_total += len(after)
             tally.inside_nominal += sum(c == "nominal" for _, c in after)
+            tally.inside_by_fault[condition] += sum(c == "nominal" for _, c in after)
         else:
             tally.confusion[(condition, "nominal")] += 1
         if condition == "jamming":
@@ -159,9 +168,10 @@ def score_episodes(
             tally.jams_at_once += bool(jam) and jam[0] - onset <= period_s + 1e-9
         if stop + CLEAR_S <= end_s:
             tally.ends += 1
-            tally.cleared += any(
-                stop <= t <= stop + CLEAR_S and c == "nominal" for t, c in timeline
-            )
+            cleared = any(stop <= t <= stop + CLEAR_S and c == "nominal" for t, c in timeline)
+            tally.cleared += cleared
+            if not cleared:
+                tally.late_by_fault[condition] += 1
 
 
 def truth_episodes(source: RecordingSource) -> list[tuple[float, float, str]]:

@@ -159,7 +159,7 @@ class TelemetryLimits:
     #: The rotation this fraction under its recent median: stick-slip.
     stick_slip_fraction: float = 0.1
     #: Teale's specific energy this many times the baseline's: hard material.
-    mse_rise_factor: float = 4.0
+    mse_rise_factor: float = 2.0
     #: Down-hole force below this (N, negative = tension): corkscrewing (absolute).
     tension_n: float = -50.0
     #: Samples in the rolling baselines and learnt before the baseline is established (at

@@ -65,6 +65,8 @@ _NOISE_MULTIPLE = 4.5
 #: The smallest catch and dip (fractions) however quiet the drill.
 _CATCH_FLOOR = 0.1
 _DIP_FLOOR = 0.04
+#: The bit torque is steady while its recent spread is under this fraction of its mean.
+_STEADY_BIT = 0.2
 _KEYS = (
     "auger_torque_Nm",
     "bit_torque_Nm",
@@ -99,9 +101,6 @@ class TelemetryMonitor:
         self._recent_rop: deque[float] = deque(maxlen=self.limits.recent_samples)
         self._choking_rows = 0
         self._learnt = 0
-        # The floor of the bit torque for the specific energy, over twice the recent samples:
-        # a bit inclusion's catches (most samples) must not lift it.
-        self._bit_floor: deque[float] = deque(maxlen=2 * k)
 
     def _baseline(self, key: str) -> float:
         return _median(self._base[key])
@@ -208,7 +207,13 @@ class TelemetryMonitor:
         # fluctuation that starts one: the spread of four rop samples is itself noisy. One
         # choking row is not enough: a binding's step down in rop reads as a fluctuation for a
         # row or two.
-        established = self._choking_rows >= _CHOKING_ESTABLISHED_ROWS
+        rise_bar = self._threshold(
+            lim.auger_torque_rise_nm, lim.auger_torque_rise_fraction, torque_base
+        )
+        # A torque floor risen over the baseline is half of choking's signature already: the
+        # rate of penetration need only fluctuate by the lower bar to complete it.
+        risen = relative and recent_torque - torque_base >= rise_bar
+        established = self._choking_rows >= _CHOKING_ESTABLISHED_ROWS or risen
         bar = _ROP_STILL_FLUCTUATING if established else _ROP_FLUCTUATING
         spread = fluctuation(self._recent_rop, rop_base if relative else math.nan)
         if spread > bar:
@@ -263,21 +268,28 @@ class TelemetryMonitor:
                 "rop_low_force_high",
                 "downhole_force_limit",
             )
-            if relative:
-                # The energy per volume cut, from the floor of the recent bit torque (a bit
-                # inclusion's catches raise its median, not its floor) and the median rop.
-                bits = [v for v in (*self._bit_floor, bit) if math.isfinite(v)]
-                rops = [v for v in (*recent["rate_of_penetration_mm_s"], rop) if math.isfinite(v)]
-                if bits and rops:
-                    ratio = mse_ratio(
-                        min(bits), rpm, statistics.median(rops), (bit_base, rpm_base, rop_base)
-                    )
+            bits = [v for v in (*recent["bit_torque_Nm"], bit) if math.isfinite(v)]
+            rops = [v for v in (*recent["rate_of_penetration_mm_s"], rop) if math.isfinite(v)]
+            if relative and len(bits) >= 3 and rops and statistics.fmean(bits) > 0:
+                # The energy per volume cut, while the bit torque is steady (a harder rock
+                # loads the bit evenly; a pebble's catches make it jump, and a hard layer's
+                # end makes it fall): from the recent median bit torque and rop.
+                steady = statistics.pstdev(bits) / statistics.fmean(bits) <= _STEADY_BIT
+                ratio = mse_ratio(
+                    statistics.median(bits),
+                    rpm,
+                    statistics.median(rops),
+                    (bit_base, rpm_base, rop_base),
+                )
+                if steady:
                     hard = max(
                         hard,
                         mark(ramp(ratio - 1.0, lim.mse_rise_factor - 1.0), "specific_energy_rise"),
                     )
         if hard > 0:
             probs["hard_material"] = hard
+            # A harder formation loads the whole auger: its torque rise is no catch.
+            probs["binding"] *= 0.5
         else:
             probs["bit_inclusion"] = max(
                 signature(
@@ -328,8 +340,7 @@ class TelemetryMonitor:
                 value = getattr(sample, key)
                 if math.isfinite(value):
                     values.append(value)
-            if math.isfinite(bit):
-                self._bit_floor.append(bit)
+
         if degraded:
             rules.append("telemetry_gap")
         return TelemetryDiagnosis(

@@ -1,0 +1,70 @@
+"""The held decision: keeps a fault through the gaps between catches, clears once nominal
+evidence has lasted, takes a jam up at once and a lone weak sample never."""
+
+from __future__ import annotations
+
+import pytest
+
+from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
+from augerviz.errors import InputError
+
+
+def feed(hold: DecisionHold, pattern: str, period_s: float = 2.0, p: float = 0.6) -> str:
+    """``pattern``: one letter per sample, N nominal, b bit inclusion, J jamming."""
+    names = {"N": "nominal", "b": "bit_inclusion", "J": "jamming"}
+    out = []
+    for i, letter in enumerate(pattern):
+        condition, _ = hold.update(i * period_s, names[letter], p)
+        out.append("N" if condition == "nominal" else letter if letter != "N" else "*")
+    return "".join(out)
+
+
+def test_jpl2007_bit_inclusion_holds_through_its_gaps() -> None:
+    """The per-sample decisions of the issue's jpl2007_blind bit inclusion (16 of 50 nominal):
+    held, none is nominal once the fault is taken up."""
+    blink = "NbbbNbbbbbbNbNbNNbbNbNbbNbbNNbbNbbbNbbbNbbbNbbbNbb"
+    held = feed(DecisionHold(), blink)
+    first = held.index("b")
+    assert "N" not in held[first:]
+    assert first <= 2  # the second sample of the fault confirms it
+
+
+def test_clears_once_nominal_has_lasted() -> None:
+    hold = DecisionHold()
+    feed(hold, "bbbbb")
+    times = []
+    for i in range(5, 12):
+        condition, held_s = hold.update(2.0 * i, "nominal", 0.0)
+        times.append((2.0 * i, condition))
+    cleared = next(t for t, c in times if c == "nominal")
+    assert cleared - 8.0 <= 10.0  # the last fault sample was at 8 s
+    # The held duration restarts when the decision changes.
+    condition, held_s = hold.update(30.0, "nominal", 0.0)
+    assert condition == "nominal" and held_s == 30.0 - cleared
+
+
+@pytest.mark.parametrize("period_s", [1.0, 2.0, 5.0])
+def test_clears_within_ten_seconds_of_the_end_at_any_period(period_s: float) -> None:
+    hold = DecisionHold()
+    t = 0.0
+    while t < 40.0:
+        hold.update(t, "bit_inclusion", 0.9)
+        t += period_s
+    end = t  # the fault's last sample was one period before
+    while hold.condition != "nominal":
+        hold.update(t, "nominal", 0.0)
+        t += period_s
+    assert t - period_s - end <= 10.0
+
+
+def test_a_jam_is_taken_up_at_once_and_a_lone_weak_sample_never() -> None:
+    assert feed(DecisionHold(), "NNJ")[-1] == "J"
+    assert feed(DecisionHold(), "NNbNNNNN") == "NNNNNNNN"
+    assert feed(DecisionHold(), "NNb", p=0.9)[-1] == "b"  # strong evidence decides alone
+
+
+def test_settings_are_checked() -> None:
+    with pytest.raises(InputError):
+        HoldSettings(clear_after_s=-1.0)
+    with pytest.raises(InputError):
+        HoldSettings(confirm_samples=4, confirm_window=3)
