@@ -7,7 +7,7 @@ the thresholds were never tuned on), ``--skip-library``, ``--skip-cost``, ``--jo
 
 Drills come from the independent telemetry model (:mod:`augerviz.simulation.telemetry_models`,
 other physics than the generator's), LDV from the independent spectral model. Per drill: a
-300 s nominal run, a tour of all six faults (random order, abrupt or gradual onsets, severity
+240 s nominal run, a tour of all six faults (random order, abrupt or gradual onsets, severity
 0.5–1), and a recording that starts inside one fault (drill ``i`` gets fault ``i mod 6``).
 Each recording is diagnosed twice, with the drill's profile and without any. Beside it, in the
 same run, the paper's telemetry system (Sec. IV.C: relative thresholds over a rolling
@@ -228,7 +228,7 @@ def tour(rng: np.random.Generator) -> tuple[tuple[FaultEpisode, ...], float]:
         episodes.append(
             FaultEpisode(str(condition), t, duration, float(rng.uniform(0.5, 1.0)), ramp_s=ramp)
         )
-        t += duration + float(rng.uniform(50.0, 70.0))
+        t += duration + float(rng.uniform(40.0, 60.0))
     return tuple(episodes), t
 
 
@@ -237,7 +237,7 @@ def build(index: int, seed: int, folder: Path) -> tuple[DrillModel, dict[str, Pa
     drill = random_drill(rng, f"drill-{seed}")
     episodes, duration = tour(rng)
     start_fault = FAULTS[index % len(FAULTS)]
-    start = (FaultEpisode(start_fault, 0.0, 90.0, float(rng.uniform(0.6, 1.0))),)
+    start = (FaultEpisode(start_fault, 0.0, 80.0, float(rng.uniform(0.6, 1.0))),)
     paths = {
         "nominal": write_drill_recording(folder / f"{seed}_nominal.h5", drill, (), 300.0, seed),
         "tour": write_drill_recording(
