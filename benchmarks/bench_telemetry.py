@@ -47,9 +47,10 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.models.faults import CONDITIONS
 from augerviz.simulation.scenarios import FaultEpisode
+from augerviz.recording.source import RecordingSource
 from augerviz.simulation.telemetry_models import DrillModel, random_drill, write_drill_recording
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -352,7 +353,11 @@ def library_section() -> None:
 COST = """
 import sys, time
 sys.path.insert(0, sys.argv[1])
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
+try:
+    from augerviz.recording.source import RecordingSource
+except ImportError:  # the older code: the source lived beside the pipeline
+    from augerviz.diagnostics.pipeline import RecordingSource
 best = float("inf")
 for _ in range(3):
     source = RecordingSource(sys.argv[2])

@@ -16,7 +16,8 @@ from hypothesis import strategies as st
 from augerviz.cli import main
 from augerviz.errors import InputError
 from augerviz.recording.drill_profile import PROFILE_UNITS, DrillProfile, load_profile
-from augerviz.recording.reader import Recording, Telemetry, write_recording
+from augerviz.recording.reader import Recording, Telemetry
+from augerviz.recording.writer import write_recording
 from augerviz.simulation.scenarios import SYNTHETIC_DRILL, scenario_from_mapping
 
 RIG = DrillProfile(

@@ -2,10 +2,9 @@
 
 Every 2 s of wall time (÷ the speed-up) the synthetic generator
 (:class:`~augerviz.simulation.synthesis.SignalSynthesizer`, via
-:class:`~augerviz.diagnostics.pipeline.SyntheticSource`) produces one block from the session's
-current
-sliders — auger length, depth, κD, the imposed condition, the rotation speed as the
-commanded rpm — and the whole monitoring pipeline runs on it (harmonic filter, peak picking,
+:class:`~augerviz.simulation.synthetic_source.SyntheticSource`) produces one block from the
+session's current sliders — auger length, depth, κD, the imposed condition, the rotation speed as
+the commanded rpm — and the whole monitoring pipeline runs on it (harmonic filter, peak picking,
 networks, heuristic filter, telemetry system, fusion): probabilities → tube colours, the
 spectrum and the diagnostics timeline, in real time. A slider change acts on the next block.
 
@@ -13,7 +12,7 @@ spectrum and the diagnostics timeline, in real time. A slider change acts on the
 LDV, telemetry, and truth rows of what was imposed) atomically into the sessions directory
 (``StreamContext.save_dir``: ``--recordings DIR`` if given, else
 :func:`~augerviz.recording.library.default_sessions_dir`) under a timestamped name
-(:class:`~augerviz.recording.reader.RecordingWriter`); it then appears in the Replay list,
+(:class:`~augerviz.recording.writer.RecordingWriter`); it then appears in the Replay list,
 so an instructor can craft scenarios by hand.
 
 The generator is steered by :class:`~augerviz.explorer.steering.SteeredSynthesizer` (its
@@ -28,7 +27,7 @@ from itertools import chain
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.steering import (
     MAX_SAVED_S,
@@ -43,6 +42,7 @@ from augerviz.explorer.stream import (
     StreamContext,
     StreamPlayer,
 )
+from augerviz.simulation.synthetic_source import SyntheticSource
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession

@@ -8,11 +8,18 @@ Pure numpy, no h5py. Every array is float64 and read-only once wrapped.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 
-__all__ = ["TELEMETRY_FIELDS", "TRUTH_CONDITIONS", "FloatArray", "check_increasing", "check_no_inf"]
+__all__ = [
+    "TELEMETRY_FIELDS",
+    "TRUTH_CONDITIONS",
+    "check_increasing",
+    "check_no_inf",
+    "frozen_vector",
+]
 
 #: Telemetry columns besides ``time_s``, in file order (names are the file contract).
 TELEMETRY_FIELDS: tuple[str, ...] = (
@@ -35,10 +42,8 @@ TRUTH_CONDITIONS: tuple[str, ...] = (
     "corkscrewing",
 )
 
-FloatArray = NDArray[np.float64]
 
-
-def _frozen_vector(name: str, values: ArrayLike) -> FloatArray:
+def frozen_vector(name: str, values: ArrayLike) -> FloatArray:
     try:
         array = np.array(values, dtype=np.float64, ndmin=1)
     except (TypeError, ValueError) as exc:

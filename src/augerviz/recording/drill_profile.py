@@ -89,8 +89,7 @@ class DrillProfile:
             if not low_ok:
                 rule = "≥ 0" if key == "min_speed_rpm" else "> 0"
                 raise InputError(
-                    f"drill profile {key} = {value!r}: must be a finite number {rule} "
-                    f"({unit})"
+                    f"drill profile {key} = {value!r}: must be a finite number {rule} ({unit})"
                 )
             object.__setattr__(self, key, float(value))
         if self.bit_diameter_m is not None and self.bit_diameter_m > _MAX_BIT_DIAMETER_M:

@@ -35,13 +35,13 @@ rejects a bad file with one :class:`~augerviz.errors.InputError` line ``"<path>:
 NaN gaps are tolerated and reported (:attr:`RecordingInfo.ldv_dropouts`,
 :attr:`RecordingInfo.telemetry_gaps`, :attr:`LdvWindow.has_dropout`). Only telemetry and truth
 are held in memory; LDV samples are read on demand by h5py slicing (:meth:`Recording.windows`,
-:meth:`Recording.read_ldv`). Writing (:func:`write_recording`, :class:`RecordingWriter`) is
+:meth:`Recording.read_ldv`). Writing (:mod:`augerviz.recording.writer`) is
 atomic: a temporary file in the same directory, renamed with ``os.replace`` once complete.
 Files are opened for SWMR reading, so a live recording opens while it is written, and after
 its writer was killed (its superblock still says "open for write", which ordinary HDF5 opens
 refuse; ``augerviz info --repair`` rewrites such a file). The validation and every read are
 made under the file's :class:`FileGuard`, which lets a follower of the growing file in the same
-process (:mod:`augerviz.diagnostics.follow`) close the recording's LDV dataset before it
+process (:mod:`augerviz.recording.follower`) close the recording's LDV dataset before it
 refreshes its own (the recording opens it again at its next read).
 """
 
@@ -78,7 +78,6 @@ from augerviz.recording.types import (
     TruthState,
 )
 from augerviz.recording.validation import VELOCITY, StopCheck, load_header
-from augerviz.recording.writer import RecordingWriter, write_recording
 
 __all__ = [
     "DEFAULT_GEAR_TEETH",
@@ -90,13 +89,11 @@ __all__ = [
     "NanGaps",
     "Recording",
     "RecordingInfo",
-    "RecordingWriter",
     "Telemetry",
     "TelemetrySample",
     "Truth",
     "TruthState",
     "validate_recording",
-    "write_recording",
 ]
 
 _INDEX_TOLERANCE = 1e-6  # samples: a time within this of a sample instant counts as on it
@@ -191,7 +188,7 @@ def _header(
     what was loaded."""
     with _VALIDATED_LOCK:
         cached = _VALIDATED.get(key) if key is not None else None
-        if cached is not None:
+        if cached is not None and key is not None:
             _VALIDATED.move_to_end(key)
     if cached is not None and cached[0].n_samples * cached[0].n_channels <= max_values:
         info, telemetry, truth = cached

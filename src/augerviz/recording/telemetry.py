@@ -14,13 +14,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.recording.columns import (
     TELEMETRY_FIELDS,
-    FloatArray,
-    _frozen_vector,
     check_increasing,
     check_no_inf,
+    frozen_vector,
 )
 
 __all__ = ["Telemetry", "TelemetrySample"]
@@ -64,11 +64,11 @@ class Telemetry:
     rate_of_penetration_mm_s: FloatArray
 
     def __post_init__(self) -> None:
-        time_s = _frozen_vector("telemetry time_s", self.time_s)
+        time_s = frozen_vector("telemetry time_s", self.time_s)
         object.__setattr__(self, "time_s", time_s)
         check_increasing("telemetry time_s", time_s)
         for name in TELEMETRY_FIELDS:
-            column = _frozen_vector(f"telemetry {name}", getattr(self, name))
+            column = frozen_vector(f"telemetry {name}", getattr(self, name))
             if column.shape != time_s.shape:
                 raise InputError(
                     f"telemetry {name} has {column.size} rows, time_s has {time_s.size}"
@@ -108,7 +108,9 @@ class Telemetry:
         missing = [n for n in ("time_s", *TELEMETRY_FIELDS) if n not in columns]
         if missing:
             raise InputError(f"telemetry lacks column(s) {', '.join(missing)}")
-        return cls(**{n: columns[n] for n in ("time_s", *TELEMETRY_FIELDS)})
+        return cls(
+            **{n: np.asarray(columns[n], dtype=np.float64) for n in ("time_s", *TELEMETRY_FIELDS)}
+        )
 
     @classmethod
     def from_rows(cls, rows: Iterable[Any]) -> Telemetry:

@@ -47,7 +47,9 @@ from numpy.typing import NDArray
 from augerviz.models.faults import CONDITIONS, Condition, DrillState
 from augerviz.models.modes import ModeSet, mode_set
 from augerviz.recording.drill_profile import DrillProfile
-from augerviz.recording.reader import RecordingWriter, Telemetry, Truth
+from augerviz.recording.telemetry import Telemetry
+from augerviz.recording.truth import Truth
+from augerviz.recording.writer import RecordingWriter
 from augerviz.simulation.scenarios import FaultEpisode
 from augerviz.simulation.spectral_models import IndependentLDV
 from augerviz.simulation.synthesis import quantise_float32
