@@ -122,9 +122,13 @@ class Pipeline:
 
     @classmethod
     def for_source(cls, source: Source, **kwargs: Any) -> Pipeline:
-        """A pipeline for ``source``, with the drill profile its recording carries."""
-        info = getattr(source, "info", None)
-        kwargs.setdefault("drill_profile", getattr(info, "drill_profile", None))
+        """A pipeline for ``source``, with the drill profile it carries: a recording's
+        (``source.info.drill_profile``) or a synthetic stream's (``source.drill_profile``);
+        ``drill_profile=None`` ignores it."""
+        profile = getattr(source, "drill_profile", None)
+        if profile is None:
+            profile = getattr(getattr(source, "info", None), "drill_profile", None)
+        kwargs.setdefault("drill_profile", profile)
         return cls(
             sample_rate_hz=source.sample_rate_hz,
             channel_names=source.channel_names,

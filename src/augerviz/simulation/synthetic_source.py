@@ -57,6 +57,8 @@ class SyntheticSource:
         self.channel_names = tuple(sc.channel_names)
         self.sensor_position_m = sc.sensor_position_m
         self.gear_teeth = sc.gear_teeth
+        #: The drill the scenario simulates (the pipeline takes its limits from it).
+        self.drill_profile = sc.drill_profile
         # A finite stream keeps all its blocks; a live one (hours) only the latest.
         if keep_blocks is None and n_blocks is None:
             keep_blocks = LIVE_BLOCKS_KEPT
