@@ -7,7 +7,7 @@ the thresholds were never tuned on), ``--skip-library``, ``--skip-cost``, ``--jo
 
 Drills come from the independent telemetry model (:mod:`augerviz.simulation.telemetry_models`,
 other physics than the generator's), LDV from the independent spectral model. Per drill: a
-240 s nominal run, a tour of all six faults (random order, abrupt or gradual onsets, severity
+300 s nominal run, a tour of all six faults (random order, abrupt or gradual onsets, severity
 0.5–1), and a recording that starts inside one fault (drill ``i`` gets fault ``i mod 6``).
 Each recording is diagnosed twice, with the drill's profile and without any. Beside it, in the
 same run, the paper's telemetry system (Sec. IV.C: relative thresholds over a rolling
