@@ -17,6 +17,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
         ("04_jam_sensitivity.py", "jam at 1.0 m from the head"),
         ("05_diagnose_recording.py", ": jamming (p = "),
         ("06_live_acquisition.py", ": 30 s, 15 telemetry rows, complete"),
+        ("07_other_drill.py", "without a profile (profile: none): 27 of 27 decisions"),
     ],
 )
 def test_example_runs(script: str, expected: str) -> None:
