@@ -27,15 +27,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from augerviz._types import FloatArray
+from augerviz._types import ConditionName, FloatArray, MethodName
 from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
 from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
-from augerviz.diagnostics.diagnosis import Diagnostic, decide, fuse
+from augerviz.diagnostics.diagnosis import Diagnostic, SignalStatus, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
 from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, limits_for
 from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
-from augerviz.models.faults import CONDITIONS
+from augerviz.models.faults import CONDITIONS, condition_name
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.source import Chunk, Source
@@ -79,7 +79,7 @@ class Pipeline:
         limits: TelemetryLimits | None = None,
         heuristics: HeuristicRules | None = None,
         kd_n_per_m2: float = PAPER_KD_N_PER_M2,
-        method: str = DEFAULT_METHOD,
+        method: MethodName = DEFAULT_METHOD,
         anomaly: AnomalyModel | None = None,
         persistence: PersistenceFilter | None = None,
         drill_profile: DrillProfile | None = None,
@@ -158,7 +158,9 @@ class Pipeline:
         while self._buffered >= self.window_samples:
             data = np.concatenate(self._buffer)
             window, rest = data[: self.window_samples], data[self.window_samples :]
-            start = float(self._buffer_start)  # type: ignore[arg-type]
+            if self._buffer_start is None:  # pragma: no cover - set with the first sample
+                break
+            start = float(self._buffer_start)
             self._buffer = [rest] if rest.size else []
             self._buffered = rest.shape[0]
             self._buffer_start = start + self.window_s
@@ -191,7 +193,7 @@ class Pipeline:
                 None,
                 None,
                 diag.probabilities,
-                diag.condition,
+                condition_name(diag.condition),
                 diag.rules,
                 diag.degraded,
                 profile=diag.profile,
@@ -236,7 +238,7 @@ class Pipeline:
                 fresh.f1_hz if fresh else None,
                 fresh.f2_hz if fresh else None,
                 fused,
-                held,
+                condition_name(held),
                 rules,
                 degraded,
                 held_s=held_s,
@@ -284,6 +286,8 @@ class Pipeline:
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
         rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
         p_anomalous = self.persistence.observe(assessment)
+        status: SignalStatus
+        condition: ConditionName
         if assessment is None:
             rules += ("no_frequencies",)
             status, anomaly, likelihood, condition = "no_data", None, _uniform(), "nominal"
@@ -293,7 +297,9 @@ class Pipeline:
             status = "anomalous" if anomalous else "nominal"
             likelihood = assessment.probabilities
             faults = assessment.fault_probabilities
-            condition = max(faults, key=faults.__getitem__) if anomalous else "nominal"
+            condition = (
+                condition_name(max(faults, key=faults.__getitem__)) if anomalous else "nominal"
+            )
             if anomalous and self._at_start(analysis.time_s):
                 self.monitor.discard_learning()
             confidence, alternatives = assessment.confidence_of(condition)
