@@ -62,6 +62,16 @@ _EXPORTS = {
     "fill_dropouts": "spectrum",
     "select_channels": "spectrum",
     "zero_phase_filter": "spectrum",
+    "DEFAULT_MAX_BINS": "spectrogram",
+    "DEFAULT_MAX_COLUMNS": "spectrogram",
+    "DEFAULT_SPECTROGRAM_RESOLUTION_HZ": "spectrogram",
+    "MAX_HARMONIC_ORDERS": "spectrogram",
+    "CampbellMap": "spectrogram",
+    "Spectrogram": "spectrogram",
+    "campbell_map": "spectrogram",
+    "harmonic_tracks_hz": "spectrogram",
+    "segment_length": "spectrogram",
+    "spectrogram_of_blocks": "spectrogram",
 }
 
 __all__ = list(_EXPORTS)
