@@ -62,7 +62,7 @@ def test_equals_scipy_whatever_the_blocks(
 
 def test_columns_average_consecutive_segments_and_bins() -> None:
     x = np.random.default_rng(3).normal(size=(30_000, 2))
-    f, t, ref_db = _scipy_db(x, 256)
+    _f, t, ref_db = _scipy_db(x, 256)
     ref = 10.0 ** (ref_db / 10.0)
     spec = spectrogram_of_blocks(
         _blocks(x, 4096), FS, x.shape[0], resolution_hz=FS / 256, max_columns=40, max_bins=43

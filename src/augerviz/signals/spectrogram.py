@@ -127,7 +127,9 @@ def _as_block(block: ArrayLike, channels: int | None) -> FloatArray:
 class _Accumulator:
     """Column sums of segment densities (the only state that grows with the recording)."""
 
-    def __init__(self, n: int, rate: float, columns: int, group: int, keep: int, pool: int):
+    def __init__(
+        self, n: int, rate: float, *, columns: int, group: int, keep: int, pool: int
+    ) -> None:
         self.n, self.rate, self.group, self.keep, self.pool = n, rate, group, keep, pool
         self.window = np.hanning(n + 1)[:-1]  # periodic Hann, as scipy's get_window("hann")
         self.scale = np.full(n // 2 + 1, 2.0 / (rate * float(np.sum(self.window**2))))
@@ -188,7 +190,7 @@ def spectrogram_of_blocks(
         raise InputError(f"max_columns and max_bins must be ≥ 1, got {max_columns}, {max_bins}")
     n = segment_length(rate, resolution_hz)
     if n > total:
-        n = 1 << int(math.floor(math.log2(total)))
+        n = 1 << math.floor(math.log2(total))
     hop = n // 2
     n_segments = (total - n) // hop + 1
     group = -(-n_segments // int(max_columns))
@@ -199,7 +201,7 @@ def spectrogram_of_blocks(
         raise InputError(f"max_frequency_hz must be finite and > 0, got {max_frequency_hz}")
     keep = max(1, int(np.searchsorted(freqs, top, side="right")))
     pool = -(-keep // int(max_bins))
-    acc = _Accumulator(n, rate, columns, group, keep, pool)
+    acc = _Accumulator(n, rate, columns=columns, group=group, keep=keep, pool=pool)
 
     carry: FloatArray | None = None
     consumed = 0
@@ -257,7 +259,8 @@ def _rpm_at(time_s: FloatArray, telemetry_time_s: ArrayLike, rpm: ArrayLike) -> 
     ok = np.isfinite(t) & np.isfinite(r)
     if not ok.any():
         return np.full(time_s.shape, np.nan)
-    return np.abs(np.interp(time_s, t[ok], r[ok]))
+    rpm_now: FloatArray = np.abs(np.interp(time_s, t[ok], r[ok]))
+    return rpm_now
 
 
 def harmonic_tracks_hz(
