@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from augerviz.errors import InputError
 from augerviz.signals.spectrogram import (
+    SpectrogramBuilder,
     campbell_map,
     harmonic_tracks_hz,
     segment_length,
@@ -183,3 +184,19 @@ def test_campbell_map_puts_a_harmonic_on_its_ray_and_a_mode_on_a_line() -> None:
         top2 = cmap.frequency_hz[np.argsort(level)[-40:]]
         assert np.any(np.abs(top2 - 55.0) < 1.0)
         assert np.any(np.abs(top2 - r * 90 / 60) < 3.0)
+
+
+def test_a_live_builder_keeps_its_newest_columns_equal_to_the_whole_map() -> None:
+    """Fed in chunks with ``keep_columns``: the last columns of the full map, no more."""
+    x = np.random.default_rng(13).normal(size=(40_000, 3))
+    whole = spectrogram_of_blocks(
+        _blocks(x, 2000), FS, x.shape[0], resolution_hz=FS / 256, max_columns=10**6
+    )
+    live = SpectrogramBuilder(FS, segment_samples=256, keep_columns=50)
+    for block in _blocks(x, 2000):
+        live.feed(block)
+    tail = live.spectrogram()
+    assert tail.level_db.shape[1] == 50
+    np.testing.assert_allclose(tail.level_db, whole.level_db[:, -50:], atol=1e-4)
+    np.testing.assert_allclose(tail.time_s, whole.time_s[-50:])
+    assert tail.end_time_s == whole.end_time_s

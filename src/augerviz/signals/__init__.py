@@ -68,6 +68,7 @@ _EXPORTS = {
     "MAX_HARMONIC_ORDERS": "spectrogram",
     "CampbellMap": "spectrogram",
     "Spectrogram": "spectrogram",
+    "SpectrogramBuilder": "spectrogram",
     "campbell_map": "spectrogram",
     "harmonic_tracks_hz": "spectrogram",
     "segment_length": "spectrogram",

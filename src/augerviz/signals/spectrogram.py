@@ -29,6 +29,7 @@ horizontal lines).
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -46,6 +47,7 @@ __all__ = [
     "MAX_HARMONIC_ORDERS",
     "CampbellMap",
     "Spectrogram",
+    "SpectrogramBuilder",
     "campbell_map",
     "harmonic_tracks_hz",
     "segment_length",
@@ -124,42 +126,134 @@ def _as_block(block: ArrayLike, channels: int | None) -> FloatArray:
     return b
 
 
-class _Accumulator:
-    """Column sums of segment densities (the only state that grows with the recording)."""
+class SpectrogramBuilder:
+    """The spectrogram of a stream, fed block by block (see the module docstring).
+
+    Columns average ``segments_per_column`` consecutive segments; only the newest
+    ``keep_columns`` columns are kept (``None``: all), so a live stream of hours holds its
+    last minutes in fixed memory. :meth:`spectrogram` gives the map so far (the newest column
+    may be partial).
+    """
 
     def __init__(
-        self, n: int, rate: float, *, columns: int, group: int, keep: int, pool: int
+        self,
+        sample_rate_hz: float,
+        *,
+        start_time_s: float = 0.0,
+        segment_samples: int,
+        segments_per_column: int = 1,
+        max_frequency_hz: float | None = None,
+        max_bins: int = DEFAULT_MAX_BINS,
+        keep_columns: int | None = None,
     ) -> None:
-        self.n, self.rate, self.group, self.keep, self.pool = n, rate, group, keep, pool
-        self.window = np.hanning(n + 1)[:-1]  # periodic Hann, as scipy's get_window("hann")
-        self.scale = np.full(n // 2 + 1, 2.0 / (rate * float(np.sum(self.window**2))))
-        self.scale[0] /= 2.0
+        rate = float(sample_rate_hz)
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise InputError(f"sample_rate_hz must be finite and > 0, got {sample_rate_hz}")
+        n = int(segment_samples)
+        if n < _MIN_SEGMENT or int(segments_per_column) < 1 or int(max_bins) < 1:
+            raise InputError(
+                f"segment_samples ≥ {_MIN_SEGMENT}, segments_per_column ≥ 1 and max_bins ≥ 1 "
+                f"are needed, got {segment_samples}, {segments_per_column}, {max_bins}"
+            )
+        if keep_columns is not None and int(keep_columns) < 1:
+            raise InputError(f"keep_columns must be ≥ 1, got {keep_columns}")
+        freqs = np.fft.rfftfreq(n, 1.0 / rate)
+        top = freqs[-1] if max_frequency_hz is None else float(max_frequency_hz)
+        if not (math.isfinite(top) and top > 0.0):
+            raise InputError(f"max_frequency_hz must be finite and > 0, got {max_frequency_hz}")
+        self.sample_rate_hz, self.start_time_s = rate, float(start_time_s)
+        self.segment_samples, self.hop_samples = n, n // 2
+        self.segments_per_column = int(segments_per_column)
+        self._keep = max(1, int(np.searchsorted(freqs, top, side="right")))
+        self._pool = -(-self._keep // int(max_bins))
+        bins = -(-self._keep // self._pool)
+        f = np.pad(freqs[: self._keep], (0, bins * self._pool - self._keep), constant_values=np.nan)
+        self.frequency_hz: FloatArray = np.nanmean(f.reshape(bins, self._pool), axis=1)
+        self._window = np.hanning(n + 1)[:-1]  # periodic Hann, as scipy's get_window("hann")
+        self._scale = np.full(n // 2 + 1, 2.0 / (rate * float(np.sum(self._window**2))))
+        self._scale[0] /= 2.0
         if n % 2 == 0:
-            self.scale[-1] /= 2.0
-        bins = -(-keep // pool)
-        self.sums = np.zeros((columns, bins), dtype=np.float64)
-        self.counts = np.zeros(columns, dtype=np.int64)
+            self._scale[-1] /= 2.0
+        self._columns: deque[tuple[int, FloatArray, int]] = deque(maxlen=keep_columns)
+        self._carry: FloatArray | None = None
+        #: Samples fed, segments analysed and segments left out (a dropout in them).
+        self.samples = 0
         self.segments = 0
-        self.skipped = 0
+        self.skipped_segments = 0
 
-    def add(self, segments: FloatArray) -> None:
+    def feed(self, block: ArrayLike) -> None:
+        """Append samples, shape ``(samples, channels)`` or ``(samples,)``."""
+        carry = self._carry
+        b = _as_block(block, None if carry is None else carry.shape[1])
+        self.samples += b.shape[0]
+        carry = b if carry is None else np.concatenate([carry, b])
+        n, hop = self.segment_samples, self.hop_samples
+        ready = (carry.shape[0] - n) // hop + 1 if carry.shape[0] >= n else 0
+        if ready > 0:
+            view = sliding_window_view(carry, n, axis=0)[::hop]  # (k, channels, n)
+            batch = max(1, _BATCH_SAMPLES // (n * carry.shape[1]))
+            for lo in range(0, ready, batch):
+                self._add(view[lo : min(lo + batch, ready)])
+            carry = carry[ready * hop :].copy()
+        self._carry = carry
+
+    def _add(self, segments: FloatArray) -> None:
         """Segments of shape ``(k, channels, n)``, in time order."""
         index = self.segments + np.arange(segments.shape[0])
         self.segments += segments.shape[0]
-        valid = ~np.isnan(segments).any(axis=(1, 2))
-        self.skipped += int((~valid).sum())
-        if not valid.any():
-            return
-        x = segments[valid]
-        x = (x - x.mean(axis=2, keepdims=True)) * self.window
-        psd = (np.abs(np.fft.rfft(x, axis=2)) ** 2 * self.scale).mean(axis=1)[:, : self.keep]
-        if self.pool > 1:
-            pad = self.sums.shape[1] * self.pool - self.keep
-            psd = np.pad(psd, ((0, 0), (0, pad)), constant_values=np.nan)
-            psd = np.nanmean(psd.reshape(psd.shape[0], -1, self.pool), axis=2)
-        column = index[valid] // self.group
-        np.add.at(self.sums, column, psd)
-        np.add.at(self.counts, column, 1)
+        valid: NDArray[np.bool_] = ~np.isnan(segments).any(axis=(1, 2))
+        self.skipped_segments += int((~valid).sum())
+        column = index // self.segments_per_column
+        psd = np.zeros((segments.shape[0], self.frequency_hz.size))
+        if valid.any():
+            x = segments[valid]
+            x = (x - x.mean(axis=2, keepdims=True)) * self._window
+            p = (np.abs(np.fft.rfft(x, axis=2)) ** 2 * self._scale).mean(axis=1)[:, : self._keep]
+            if self._pool > 1:
+                pad = self.frequency_hz.size * self._pool - self._keep
+                p = np.pad(p, ((0, 0), (0, pad)), constant_values=np.nan)
+                p = np.nanmean(p.reshape(p.shape[0], -1, self._pool), axis=2)
+            psd[valid] = p
+        for c in np.unique(column):
+            mine = column == c
+            total, count = psd[mine].sum(axis=0), int(valid[mine].sum())
+            if self._columns and self._columns[-1][0] == c:
+                _, old, n_old = self._columns.pop()
+                total, count = total + old, count + n_old
+            self._columns.append((int(c), total, count))
+
+    def spectrogram(self) -> Spectrogram:
+        """The map of what was fed (the kept columns)."""
+        g, hop, n, rate = (
+            self.segments_per_column,
+            self.hop_samples,
+            self.segment_samples,
+            (self.sample_rate_hz),
+        )
+        index = np.array([c for c, _, _ in self._columns], dtype=np.int64)
+        counts = np.array([k for _, _, k in self._columns], dtype=np.int64)
+        sums = np.array([s for _, s, _ in self._columns]).reshape(index.size, -1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            level = (10.0 * np.log10(sums / counts[:, None])).T.astype(np.float32)
+        level[:, counts == 0] = np.nan
+        first = index * g
+        last = np.minimum(first + g, max(self.segments, 1)) - 1
+        centre = self.start_time_s + ((first + last) * hop / 2.0 + n / 2.0) / rate
+        end = self.start_time_s + ((self.segments - 1) * hop + n) / rate
+        return Spectrogram(
+            time_s=centre.astype(np.float64),
+            frequency_hz=self.frequency_hz.copy(),
+            level_db=np.ascontiguousarray(level),
+            segment_samples=n,
+            hop_samples=hop,
+            segments_per_column=g,
+            sample_rate_hz=rate,
+            start_time_s=float(self.start_time_s + first[0] * hop / rate)
+            if index.size
+            else self.start_time_s,
+            end_time_s=float(end) if self.segments else self.start_time_s,
+            skipped_segments=self.skipped_segments,
+        )
 
 
 def spectrogram_of_blocks(
@@ -175,80 +269,36 @@ def spectrogram_of_blocks(
     progress: Callable[[float], None] | None = None,
 ) -> Spectrogram:
     """The spectrogram of ``n_samples`` samples arriving as ``blocks`` (arrays of shape
-    ``(samples, channels)`` or ``(samples,)``, any sizes), see the module docstring.
+    ``(samples, channels)`` or ``(samples,)``, any sizes), see the module docstring: at
+    most ``max_columns`` columns over the whole span.
 
     ``max_frequency_hz`` crops the map (default: Nyquist); ``progress(fraction)`` is called
     after each block. Samples past ``n_samples`` are ignored (a file that stores more than
     it declares cannot make more work); a recording shorter than one segment of the asked
     resolution gets the longest power-of-two segment it holds.
     """
-    rate = float(sample_rate_hz)
     total = int(n_samples)
     if total < _MIN_SEGMENT:
         raise InputError(f"a spectrogram needs ≥ {_MIN_SEGMENT} samples, got {n_samples}")
-    if int(max_columns) < 1 or int(max_bins) < 1:
-        raise InputError(f"max_columns and max_bins must be ≥ 1, got {max_columns}, {max_bins}")
-    n = segment_length(rate, resolution_hz)
-    if n > total:
-        n = 1 << math.floor(math.log2(total))
-    hop = n // 2
-    n_segments = (total - n) // hop + 1
-    group = -(-n_segments // int(max_columns))
-    columns = -(-n_segments // group)
-    freqs = np.fft.rfftfreq(n, 1.0 / rate)
-    top = freqs[-1] if max_frequency_hz is None else float(max_frequency_hz)
-    if not (math.isfinite(top) and top > 0.0):
-        raise InputError(f"max_frequency_hz must be finite and > 0, got {max_frequency_hz}")
-    keep = max(1, int(np.searchsorted(freqs, top, side="right")))
-    pool = -(-keep // int(max_bins))
-    acc = _Accumulator(n, rate, columns=columns, group=group, keep=keep, pool=pool)
-
-    carry: FloatArray | None = None
-    consumed = 0
-    batch = max(1, _BATCH_SAMPLES // n)  # segments per FFT call
-    for block in blocks:
-        if consumed >= total:
-            break
-        b = _as_block(block, None if carry is None else carry.shape[1])
-        b = b[: total - consumed]
-        consumed += b.shape[0]
-        carry = b if carry is None else np.concatenate([carry, b])
-        ready = (carry.shape[0] - n) // hop + 1 if carry.shape[0] >= n else 0
-        ready = min(ready, n_segments - acc.segments)
-        if ready > 0:
-            view = sliding_window_view(carry, n, axis=0)[::hop]  # (k, channels, n)
-            for lo in range(0, ready, batch):
-                acc.add(view[lo : min(lo + batch, ready)])
-            carry = carry[ready * hop :].copy()
-        if progress is not None:
-            progress(consumed / total)
-
-    with np.errstate(divide="ignore", invalid="ignore"):
-        mean = acc.sums / acc.counts[:, None]
-        level = (10.0 * np.log10(mean)).T.astype(np.float32)
-    level[:, acc.counts == 0] = np.nan
-    done = -(-acc.segments // group) if acc.segments else 0
-    first = np.arange(done) * group
-    last = np.minimum(first + group, max(acc.segments, 1)) - 1
-    centre = start_time_s + ((first + last) * hop / 2.0 + n / 2.0) / rate
-    f = freqs[:keep]
-    if pool > 1:
-        f = np.pad(f, (0, acc.sums.shape[1] * pool - keep), constant_values=np.nan)
-        f = np.nanmean(f.reshape(-1, pool), axis=1)
-    return Spectrogram(
-        time_s=centre.astype(np.float64),
-        frequency_hz=f.astype(np.float64),
-        level_db=np.ascontiguousarray(level[:, :done]),
+    if int(max_columns) < 1:
+        raise InputError(f"max_columns must be ≥ 1, got {max_columns}")
+    n = min(segment_length(sample_rate_hz, resolution_hz), 1 << math.floor(math.log2(total)))
+    n_segments = (total - n) // (n // 2) + 1
+    builder = SpectrogramBuilder(
+        sample_rate_hz,
+        start_time_s=start_time_s,
         segment_samples=n,
-        hop_samples=hop,
-        segments_per_column=group,
-        sample_rate_hz=rate,
-        start_time_s=float(start_time_s),
-        end_time_s=float(start_time_s + ((acc.segments - 1) * hop + n) / rate)
-        if acc.segments
-        else float(start_time_s),
-        skipped_segments=acc.skipped,
+        segments_per_column=-(-n_segments // int(max_columns)),
+        max_frequency_hz=max_frequency_hz,
+        max_bins=max_bins,
     )
+    for block in blocks:
+        if builder.samples >= total:
+            break
+        builder.feed(np.asarray(block)[: total - builder.samples])
+        if progress is not None:
+            progress(builder.samples / total)
+    return builder.spectrogram()
 
 
 def _rpm_at(time_s: FloatArray, telemetry_time_s: ArrayLike, rpm: ArrayLike) -> FloatArray:
