@@ -201,7 +201,7 @@ class SpectrogramBuilder:
         """Segments of shape ``(k, channels, n)``, in time order."""
         index = self.segments + np.arange(segments.shape[0])
         self.segments += segments.shape[0]
-        valid: NDArray[np.bool_] = ~np.isnan(segments).any(axis=(1, 2))
+        valid = np.asarray(~np.isnan(segments).any(axis=(1, 2)), dtype=bool)
         self.skipped_segments += int((~valid).sum())
         column = index // self.segments_per_column
         psd = np.zeros((segments.shape[0], self.frequency_hz.size))
