@@ -24,6 +24,7 @@ from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.errors import InputError
 from augerviz.explorer.live import LiveStream
 from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
+from augerviz.explorer.spectrogram import SpectrogramPanel
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -71,6 +72,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.gui: dict[str, Any] = {}
         #: The follower of a growing recording (Live mode), else None.
         self.live: LiveStream | None = None
+        self.spectrogram: SpectrogramPanel | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -81,6 +83,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         if not self.gui:
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
+            self.spectrogram = SpectrogramPanel(session.client.gui, session.plots.panel)
         self.gui["folder"].visible = True
         self._active = True
         self.refresh()
@@ -110,6 +113,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def close(self) -> None:
         self.intake.close()
         self.stop()
+        if self.spectrogram is not None:
+            self.spectrogram.close()
 
     # ------------------------------------------------------------------ GUI
 
@@ -168,6 +173,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         source = self.source
         if source is None:
             raise InputError("no recording loaded")
+        if self.spectrogram is not None:
+            self.spectrogram.show_source(source, self.label or source.path.name, start_s)
         if not source.info.complete:
             self._close_live()
             live = LiveStream(source.path, start_s, self.context.networks())
@@ -230,6 +237,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         player.seek(t)
 
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+        if self.spectrogram is not None:
+            self.spectrogram.feed(chunk)
         if self.feed is not None and self.feed.handle(chunk, events, pipeline):
             self._show_status()
 
@@ -270,6 +279,9 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         pos = player.position_s
         if abs(float(self.gui["time"].value) - round(pos)) >= 1:
             self._set_quietly("time", float(round(pos)))
+        assert self.feed is not None
+        if self.spectrogram is not None:
+            self.spectrogram.follow(pos, self.feed.events("signal"))
         what = (
             "finished"
             if player.finished

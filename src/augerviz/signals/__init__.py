@@ -71,6 +71,7 @@ _EXPORTS = {
     "SpectrogramBuilder": "spectrogram",
     "campbell_map": "spectrogram",
     "harmonic_tracks_hz": "spectrogram",
+    "rpm_at": "spectrogram",
     "segment_length": "spectrogram",
     "spectrogram_of_blocks": "spectrogram",
 }

@@ -50,6 +50,7 @@ __all__ = [
     "SpectrogramBuilder",
     "campbell_map",
     "harmonic_tracks_hz",
+    "rpm_at",
     "segment_length",
     "spectrogram_of_blocks",
 ]
@@ -301,15 +302,17 @@ def spectrogram_of_blocks(
     return builder.spectrogram()
 
 
-def _rpm_at(time_s: FloatArray, telemetry_time_s: ArrayLike, rpm: ArrayLike) -> FloatArray:
-    """The telemetry rpm interpolated at ``time_s`` over its finite rows (NaN without any)."""
+def rpm_at(time_s: ArrayLike, telemetry_time_s: ArrayLike, rpm: ArrayLike) -> FloatArray:
+    """``|rpm|`` of the telemetry interpolated at ``time_s`` over its finite rows (held at
+    the ends; NaN without any finite row)."""
+    times = np.asarray(time_s, float)
     t, r = np.asarray(telemetry_time_s, float), np.asarray(rpm, float)
     if t.shape != r.shape:
         raise InputError(f"telemetry time_s {t.shape} and rpm {r.shape} differ in shape")
     ok = np.isfinite(t) & np.isfinite(r)
     if not ok.any():
-        return np.full(time_s.shape, np.nan)
-    rpm_now: FloatArray = np.abs(np.interp(time_s, t[ok], r[ok]))
+        return np.full(times.shape, np.nan)
+    rpm_now: FloatArray = np.abs(np.interp(times, t[ok], r[ok]))
     return rpm_now
 
 
@@ -332,7 +335,7 @@ def harmonic_tracks_hz(
     top = float(max_frequency_hz)
     if not (math.isfinite(top) and top > 0.0):
         raise InputError(f"max_frequency_hz must be finite and > 0, got {max_frequency_hz}")
-    mesh = _rpm_at(times, telemetry_time_s, rotation_speed_rpm) / 60.0
+    mesh = rpm_at(times, telemetry_time_s, rotation_speed_rpm) / 60.0
     mesh *= mesh_frequency_hz(60.0, gear_teeth)  # Q f_r, with the teeth checked once
     turning = mesh[np.isfinite(mesh) & (mesh > 1e-9)]
     if turning.size == 0:
@@ -365,7 +368,7 @@ def campbell_map(
 ) -> CampbellMap:
     """The columns of ``spec`` averaged (in power) within ``bins`` equal rpm bins spanning
     the speeds the telemetry gives at the columns' times (rows without rpm left out)."""
-    rpm = _rpm_at(spec.time_s, telemetry_time_s, rotation_speed_rpm)
+    rpm = rpm_at(spec.time_s, telemetry_time_s, rotation_speed_rpm)
     valid = np.isfinite(rpm) & np.isfinite(spec.level_db).all(axis=0)
     if not valid.any():
         raise InputError("no rotation speed at the spectrogram's times: no Campbell map")
