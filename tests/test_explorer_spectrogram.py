@@ -51,22 +51,23 @@ def test_the_map_of_a_recording_shows_its_harmonics_on_their_tracks() -> None:
     bins = np.argmin(np.abs(s.frequency_hz[:, None] - m.tracks_hz[0][fast]), axis=0)
     excess = s.level_db[bins, fast] - np.median(s.level_db[:, fast], axis=0)
     assert np.median(excess) > 10.0
-    assert m.campbell is not None  # the jam recording changes speed
+    assert m.campbell is None  # two speeds (20 and 2.4 rpm): no Campbell view
 
 
 def test_display_band_comes_from_the_drill_not_a_constant(tmp_path: Path) -> None:
     with Recording.open(JAM) as rec:
         tel, info = rec.telemetry, rec.info
-    top = display_top_hz(tel, info.sensor_position_m, info.sample_rate_hz)
+    top = display_top_hz(tel, info.sample_rate_hz)
     assert 60.0 <= top <= 0.45 * info.sample_rate_hz
-    long = Telemetry(
+    fixed = {"auger_length_m": 1.0, "depth_m": 0.3}  # a short auger rings higher
+    short = Telemetry(
         **{
-            name: (np.full(len(tel), 3.0) if name == "auger_length_m" else getattr(tel, name))
+            name: np.full(len(tel), fixed[name]) if name in fixed else getattr(tel, name)
             for name in tel.__dataclass_fields__
         }
     )
-    other = display_top_hz(long, info.sensor_position_m, info.sample_rate_hz)
-    assert 60.0 <= other <= 0.45 * info.sample_rate_hz and abs(other - top) > 10.0
+    other = display_top_hz(short, info.sample_rate_hz)
+    assert top + 10.0 < other <= 0.45 * info.sample_rate_hz
 
 
 def test_a_picture_marks_the_time_and_the_picks_without_redrawing_the_map() -> None:

@@ -38,8 +38,8 @@ from numpy.typing import NDArray
 
 from augerviz.errors import InputError
 from augerviz.explorer.spectrogram_image import MapPicture, map_picture
+from augerviz.models.faults import DrillState, natural_frequencies_hz
 from augerviz.recording.reader import Recording
-from augerviz.signals.search_ranges import search_ranges_hz
 from augerviz.signals.spectrogram import (
     CampbellMap,
     Spectrogram,
@@ -74,37 +74,42 @@ PAINT_INTERVAL_S = 0.4
 #: Harmonic orders closer than this on the picture are not drawn (a slow drill's orders
 #: would fill the map).
 MIN_TRACK_SPACING_PX = 10.0
-#: The displayed band, as the paper's window analysis takes it
-#: (:func:`~augerviz.signals.analysis.analyse_window`): this many times the highest
-#: second-mode search frequency (the models' envelope,
-#: :func:`~augerviz.signals.search_ranges.search_ranges_hz`) the recording's drill states
-#: reach, at least 60 Hz, at most 0.45 × the sample rate.
-BAND_FACTOR = 1.25
+#: The displayed band, as the default identification caps its own
+#: (:func:`~augerviz.signals.identification.modal_band_hz`): this many times the highest
+#: nominal second natural frequency of the drill states the recording's telemetry reaches
+#: (the models, :func:`~augerviz.models.faults.natural_frequencies_hz`), at least 60 Hz, at
+#: most 0.45 × the sample rate.
+BAND_FACTOR = 2.5
 _DEPTH_SAMPLES = 24
+#: rpm bins of the Campbell view, and how many must hold columns for it to be shown.
+CAMPBELL_BINS = 60
+MIN_CAMPBELL_SPEEDS = 12
 
 
-def display_top_hz(telemetry: Any, sensor_position_m: float, sample_rate_hz: float) -> float:
-    """The top of the displayed band for a recording's drill: :data:`BAND_FACTOR` × the
-    highest upper bound of the f2 search range over (at most ``_DEPTH_SAMPLES``) of its
-    telemetry rows, in 60 Hz … 0.45 × the rate; 0.45 × the rate without usable rows."""
-    nyquist = 0.45 * float(sample_rate_hz)
+def display_top_hz(telemetry: Any, sample_rate_hz: float) -> float:
+    """The top of the displayed band for a recording's drill (:data:`BAND_FACTOR`), over at
+    most ``_DEPTH_SAMPLES`` of its telemetry rows; 0.45 × the rate without usable rows."""
+    ceiling = 0.45 * float(sample_rate_hz)
     length = np.asarray(telemetry.auger_length_m, float)
     depth = np.asarray(telemetry.depth_m, float)
     ok = np.flatnonzero(np.isfinite(length) & np.isfinite(depth) & (length > 0))
-    tops = []
+    f2 = []
     for i in ok[np.linspace(0, ok.size - 1, min(ok.size, _DEPTH_SAMPLES)).astype(int)]:
         try:
-            tops.append(search_ranges_hz(length[i], depth[i], sensor_position_m)[1][1])
+            state = DrillState(float(length[i]), float(min(max(depth[i], 0.0), length[i])))
+            f2.append(float(natural_frequencies_hz(state, None, 2)[1]))
         except InputError:
             continue
-    top = max(BAND_FACTOR * max(tops), 60.0) if tops and math.isfinite(max(tops)) else nyquist
-    return float(min(nyquist, top))
+    finite = [f for f in f2 if math.isfinite(f)]
+    top = max(BAND_FACTOR * max(finite), 60.0) if finite else ceiling
+    return float(min(ceiling, top))
 
 
 @dataclass(frozen=True)
 class RecordingMap:
     """What the tab shows of one recording: its map, the harmonics over it and its
-    Campbell view (``None``: the drill turned at one speed)."""
+    Campbell view (``None``: the drill turned at fewer than :data:`MIN_CAMPBELL_SPEEDS` of
+    :data:`CAMPBELL_BINS` speeds)."""
 
     spectrogram: Spectrogram
     #: ``k Q f_r`` per column, shape ``(orders, columns)``.
@@ -144,9 +149,11 @@ def _with_overlays(
     campbell = None
     if finite.size and float(finite.max() - finite.min()) >= 1.0:
         try:
-            campbell = campbell_map(spec, telemetry_time_s, rpm)
+            campbell = campbell_map(spec, telemetry_time_s, rpm, bins=CAMPBELL_BINS)
         except InputError:
             campbell = None
+    if campbell is not None and int((campbell.columns > 0).sum()) < MIN_CAMPBELL_SPEEDS:
+        campbell = None  # a drill run at a few speeds: a map of grey gaps says nothing
     return RecordingMap(spec, tracks, speed, campbell, top_hz, gear_teeth, compute_s)
 
 
@@ -161,7 +168,7 @@ def recording_map(
     t0 = time.perf_counter()
     with Recording.open(path) as rec:
         info, tel = rec.info, rec.telemetry
-        top = display_top_hz(tel, info.sensor_position_m, info.sample_rate_hz)
+        top = display_top_hz(tel, info.sample_rate_hz)
         spec = spectrogram_of_blocks(
             _blocks(rec, 0, info.n_samples),
             info.sample_rate_hz,
@@ -395,7 +402,7 @@ class SpectrogramPanel:
         live = _LiveMap(
             info.sample_rate_hz,
             info.gear_teeth,
-            lambda: display_top_hz(telemetry, info.sensor_position_m, info.sample_rate_hz),
+            lambda: display_top_hz(telemetry, info.sample_rate_hz),
             start_s,
         )
         with self._cv:
@@ -445,6 +452,12 @@ class SpectrogramPanel:
                     return False
                 self._cv.wait(min(left, 0.05))
         return True
+
+    @property
+    def picture(self) -> MapPicture | None:
+        """The time–frequency picture drawn last (its axes place the marker)."""
+        drawn = self._pictures
+        return None if drawn is None else drawn[1]
 
     def close(self) -> None:
         with self._cv:

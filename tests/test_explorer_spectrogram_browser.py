@@ -1,0 +1,129 @@
+"""The Spectrogram tab in a real (headless) Chromium: in Replay it appears, shows a picture
+of the recording's map (many colours, not a placeholder), and its time marker moves to where
+a seek of the *Time* slider puts it.
+
+Needs Debian's ``/usr/bin/chromium`` (skipped without it unless
+``AUGERVIZ_REQUIRE_BROWSER=1``). Saves the guide's screenshot into
+``$AUGERVIZ_SPECTROGRAM_SCREENSHOT`` when set
+(``AUGERVIZ_SPECTROGRAM_SCREENSHOT=docs/_static/explorer_spectrogram.png``), else into the
+test's temporary directory.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from test_explorer_browser import (
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    RECORDINGS,
+    _choose,
+    _need_browser,
+    _set_number,
+)
+
+JAM = "devon2006_jam.h5"
+_FETCH = """async (img) => {
+    const r = await fetch(img.src);
+    return Array.from(new Uint8Array(await r.arrayBuffer()));
+}"""
+
+
+def _pictures(page: Any) -> list[np.ndarray]:
+    """The pictures of the visible viser image elements, decoded at their own size."""
+    out = []
+    for img in page.locator("img[src^='blob:']").all():
+        if img.is_visible():
+            data = bytes(img.evaluate(_FETCH))
+            out.append(np.asarray(Image.open(io.BytesIO(data)).convert("RGB")))
+    return out
+
+
+def _marker_column(picture: np.ndarray, box: tuple[int, int, int, int]) -> int:
+    """The column of the plot area with the most white pixels (the time marker)."""
+    left, top, right, bottom = box
+    white = (picture[top:bottom, left:right] > 235).all(axis=2).sum(axis=0)
+    return left + int(np.argmax(white))
+
+
+def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _need_browser()
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from augerviz.explorer.app import LABELS, ExplorerApp
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+
+    screenshot = Path(
+        os.environ.get("AUGERVIZ_SPECTROGRAM_SCREENSHOT") or tmp_path / "spectrogram.png"
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
+    monkeypatch.setenv("AUGERVIZ_RECORDINGS", str(RECORDINGS))
+    app = ExplorerApp(port=0).start()
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.goto(app.url)
+                page.wait_for_selector("canvas", timeout=30_000)
+                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
+                (session,) = app.sessions.values()
+                session.controls.animate.value = False  # software WebGL: keep the page quick
+                _choose(page, LABELS["mode"], "Replay")
+                page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+                _choose(page, R["recording"], JAM)
+                page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
+
+                tab = page.get_by_role("tab", name="Spectrogram")
+                tab.wait_for(timeout=30_000)
+                tab.click(force=True)
+                page.get_by_text("computed in").first.wait_for(timeout=120_000)
+                replay = session.driver
+                panel = replay.spectrogram
+                assert panel is not None and panel.wait_idle(60.0)
+                picture = panel.picture
+                assert picture is not None
+
+                def shown() -> np.ndarray:
+                    pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
+                    assert pics, "no spectrogram picture on the page"
+                    return pics[0]
+
+                first = shown()
+                left, top, right, bottom = picture.box
+                plot = first[top:bottom, left:right].reshape(-1, 3)
+                colours = np.unique(plot // 8, axis=0).shape[0]
+                assert colours > 200, colours  # a map, not a blank or a flat placeholder
+                assert plot.std(axis=0).mean() > 20.0
+
+                _set_number(page, R["time"], 150)
+                expected = picture.marker_column(150.0)
+                assert expected is not None
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
+                )
+                assert panel.wait_idle(30.0)
+                deadline = 60
+                column = _marker_column(shown(), picture.box)
+                while abs(column - expected) > 2 and deadline:
+                    page.wait_for_timeout(500)
+                    deadline -= 1
+                    column = _marker_column(shown(), picture.box)
+                assert abs(column - expected) <= 2, (column, expected)
+                assert abs(_marker_column(first, picture.box) - expected) > 50
+
+                session.plots.panel.set_width(880)  # the guide's picture: the tab widened
+                page.wait_for_timeout(1500)
+                screenshot.parent.mkdir(parents=True, exist_ok=True)
+                page.screenshot(path=str(screenshot))
+            finally:
+                browser.close()
+    finally:
+        app.stop()
