@@ -23,7 +23,7 @@ from augerviz.explorer.spectrogram_image import MARKER_COLOUR, map_picture, nice
 from augerviz.recording import Recording
 from augerviz.recording.telemetry import Telemetry
 from augerviz.recording.writer import write_recording
-from test_explorer_server import HeadlessClient, _wait
+from helpers.explorer_client import HeadlessClient, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 JAM = ROOT / "recordings" / "devon2006_jam.h5"
@@ -239,17 +239,17 @@ def test_replay_shows_the_spectrogram_and_its_marker_follows_a_seek() -> None:
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            _wait(lambda: isinstance(session.driver, ReplayDriver), 60.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver), 60.0)
             replay = session.driver
-            _wait(lambda: replay.spectrogram is not None, 30.0)
+            wait_for(lambda: replay.spectrogram is not None, 30.0)
             panel = replay.spectrogram
             assert panel.wait_idle(120.0)
-            _wait(lambda: "computed in" in panel.status, 60.0)
+            wait_for(lambda: "computed in" in panel.status, 60.0)
             assert "Spectrogram" in client.gui or panel.handles
             before = panel.images_sent
             replay.seek(150.0)
-            _wait(lambda: abs(replay.position_s - 150.0) < 1.0, 30.0)
-            _wait(lambda: panel.images_sent > before, 30.0)
+            wait_for(lambda: abs(replay.position_s - 150.0) < 1.0, 30.0)
+            wait_for(lambda: panel.images_sent > before, 30.0)
             assert panel.bytes_sent > 10_000  # a real picture, not a placeholder
             assert threading.active_count() < 200
         finally:

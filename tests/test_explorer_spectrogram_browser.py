@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -20,20 +21,40 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from test_explorer_browser import (
-    CHROMIUM,
-    CHROMIUM_ARGS,
-    RECORDINGS,
-    _choose,
-    _need_browser,
-    _set_number,
-)
+from test_explorer_browser import CHROMIUM, CHROMIUM_ARGS, RECORDINGS
 
 JAM = "devon2006_jam.h5"
 _FETCH = """async (img) => {
     const r = await fetch(img.src);
     return Array.from(new Uint8Array(await r.arrayBuffer()));
 }"""
+
+
+def _need_browser() -> None:
+    if CHROMIUM.exists():
+        return
+    reason = f"{CHROMIUM} is missing (apt-get install -y chromium)"
+    if os.environ.get("AUGERVIZ_REQUIRE_BROWSER") == "1":
+        pytest.fail(reason + " and AUGERVIZ_REQUIRE_BROWSER=1")
+    pytest.skip(reason)
+
+
+def _by_label(page: Any, label: str) -> Any:
+    """The input a viser control's label points at (exact label text)."""
+    exact = re.compile(f"^{re.escape(label)}$")
+    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
+    return page.locator(f"[id='{uuid}']")
+
+
+def _choose(page: Any, label: str, option: str) -> None:
+    _by_label(page, label).click(force=True)
+    page.get_by_role("option", name=option, exact=True).click(force=True)
+
+
+def _set_number(page: Any, label: str, value: float) -> None:
+    box = _by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
+    box.fill(str(value), force=True)
+    box.press("Enter")
 
 
 def _pictures(page: Any) -> list[np.ndarray]:
