@@ -200,6 +200,13 @@ def test_the_panel_computes_once_per_content_and_follows_the_time(tmp_path: Path
         again = panel.images_sent
         panel.follow(30.0001, ())  # the same pixel column: nothing is sent
         assert panel.wait_idle(10.0) and panel.images_sent == again
+        strip = panel.images_sent
+        panel.follow(60.0, (), playing=True)  # playing: the playhead moves, the map waits
+        assert panel.wait_idle(10.0)
+        assert panel.images_sent == strip + 1 and gui.elements[1].image is moved
+        panel.follow(60.0, (), playing=False)  # paused there: the map's line follows
+        assert panel.wait_idle(10.0) and gui.elements[1].image is not moved
+        again = panel.images_sent
         panel.show_recording(path, "tone")  # a seek reopens the stream: the map stays
         assert panel.wait_idle(10.0) and panel.images_sent == again
         path.touch()  # new content (modification time): computed again
@@ -243,14 +250,17 @@ def test_replay_shows_the_spectrogram_and_its_marker_follows_a_seek() -> None:
             replay = session.driver
             wait_for(lambda: replay.spectrogram is not None, 30.0)
             panel = replay.spectrogram
-            assert panel.wait_idle(120.0)
-            wait_for(lambda: "computed in" in panel.status, 60.0)
-            assert "Spectrogram" in client.gui or panel.handles
-            before = panel.images_sent
+            wait_for(lambda: "computed in" in panel.status, 120.0)
+            assert panel.wait_idle(60.0)
+            first = panel.bytes_sent
+            assert first > 10_000  # a real picture, not a placeholder
+            picture = panel.picture
+            assert picture is not None and picture.marker_column(replay.position_s) is not None
             replay.seek(150.0)
             wait_for(lambda: abs(replay.position_s - 150.0) < 1.0, 30.0)
-            wait_for(lambda: panel.images_sent > before, 30.0)
-            assert panel.bytes_sent > 10_000  # a real picture, not a placeholder
+            # paused: the map is sent again with its time line at 150 s (not recomputed)
+            wait_for(lambda: panel.bytes_sent > first + 10_000, 30.0)
+            assert panel.picture is picture
             assert threading.active_count() < 200
         finally:
             client.close()

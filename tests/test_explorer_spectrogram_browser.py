@@ -140,6 +140,25 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 assert abs(column - expected) <= 2, (column, expected)
                 assert abs(_marker_column(first, picture.box) - expected) > 50
 
+                strips = [p for p in _pictures(page) if p.shape[0] < 60]
+                assert strips, "no playhead strip under the map"
+                dark = (strips[0] < 80).all(axis=2).sum(axis=0)
+                assert abs(int(np.argmax(dark)) - expected) <= 3
+
+                # Play from the start: the pipeline's f1, f2 appear over the map.
+                _set_number(page, R["time"], 0)
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 0.0 s')", timeout=30_000
+                )
+                _set_number(page, R["speed"], 50)
+                page.get_by_role("button", name=R["play"]).click(force=True)
+                page.wait_for_function(
+                    "() => { const m = /signal (\\d+)/.exec(document.body.innerText);"
+                    " return m && +m[1] >= 14; }",
+                    timeout=60_000,
+                )
+                page.get_by_role("button", name=R["pause"]).click(force=True)
+                assert panel.wait_idle(30.0)
                 session.plots.panel.set_width(880)  # the guide's picture: the tab widened
                 page.wait_for_timeout(1500)
                 screenshot.parent.mkdir(parents=True, exist_ok=True)

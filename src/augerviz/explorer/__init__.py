@@ -108,6 +108,8 @@ _EXPORTS = {
     "SpectrumView": "timeline",
     "spectrum_note": "timeline",
     "CACHE_BYTES": "spectrogram",
+    "JPEG_QUALITY": "spectrogram",
+    "MAP_INTERVAL_S": "spectrogram",
     "LIVE_SPAN_S": "spectrogram",
     "PAINT_INTERVAL_S": "spectrogram",
     "MapCache": "spectrogram",

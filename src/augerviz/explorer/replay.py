@@ -282,7 +282,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._set_quietly("time", float(round(pos)))
         assert self.feed is not None
         if self.spectrogram is not None:
-            self.spectrogram.follow(pos, self.feed.events("signal"))
+            self.spectrogram.follow(pos, self.feed.events("signal"), playing=player.playing)
         what = (
             "finished"
             if player.finished

@@ -53,7 +53,9 @@ from augerviz.signals.spectrogram import (
 
 __all__ = [
     "CACHE_BYTES",
+    "JPEG_QUALITY",
     "LIVE_SPAN_S",
+    "MAP_INTERVAL_S",
     "PAINT_INTERVAL_S",
     "MapCache",
     "RecordingMap",
@@ -69,8 +71,13 @@ BLOCK_SAMPLES = 1 << 16
 CACHE_BYTES = 64 * 1024 * 1024
 #: Seconds of a live recording the map keeps.
 LIVE_SPAN_S = 600.0
-#: Shortest time between two pictures sent to one browser.
+#: Shortest time between two paints of one browser's tab (the playhead strip, ~2 kB).
 PAINT_INTERVAL_S = 0.4
+#: Shortest time between two map pictures (~80 kB) while a replay plays: its time line and
+#: new picks are redrawn at this pace, the playhead strip under it at every paint.
+MAP_INTERVAL_S = 3.0
+#: JPEG quality of the map pictures (a noisy map costs ~1 bit per pixel at 70).
+JPEG_QUALITY = 70
 #: Harmonic orders closer than this on the picture are not drawn (a slow drill's orders
 #: would fill the map).
 MIN_TRACK_SPACING_PX = 10.0
@@ -354,6 +361,9 @@ class SpectrogramPanel:
         self._events: Sequence[Any] = ()
         self._pictures: tuple[tuple[int, int], MapPicture, MapPicture | None] | None = None
         self._sent: tuple[Any, ...] | None = None
+        self._strip_sent: int | None = -1
+        self._map_sent_at = 0.0
+        self._playing = False
         self._dirty = self._busy = False
         self.handles: dict[str, Any] = {}
         #: Pictures sent and their encoded bytes (the JPEG viser transmits).
@@ -375,11 +385,15 @@ class SpectrogramPanel:
         with self._tabs.add_tab("Spectrogram"):
             self.handles["note"] = gui.add_markdown("")
             blank = np.full((10, 16, 3), 255, np.uint8)
-            self.handles["map"] = gui.add_image(blank, format="jpeg", jpeg_quality=85)
-            self.handles["campbell"] = gui.add_image(blank, format="jpeg", jpeg_quality=85)
+            self.handles["map"] = gui.add_image(blank, format="jpeg", jpeg_quality=JPEG_QUALITY)
+            self.handles["playhead"] = gui.add_image(blank, format="png")
+            self.handles["campbell"] = gui.add_image(
+                blank, format="jpeg", jpeg_quality=JPEG_QUALITY
+            )
             self.handles["legend"] = gui.add_markdown(
                 "Red dashes: gear-mesh harmonics k·Q·rpm/60 (Eq. 11) from the telemetry. "
-                "White / orange circles: f1 / f2 the pipeline identified. White line: now. "
+                "White / orange circles: f1 / f2 the pipeline identified. White line and the "
+                "pointer under the map: now. "
                 "Below: the same levels against rpm (Campbell view): harmonics are rays, "
                 "natural frequencies horizontal lines."
             )
@@ -393,6 +407,7 @@ class SpectrogramPanel:
                 return  # a seek: the marker moves, the map stays
             self._job, self._live, self._label = job, None, label
             self._pictures, self._sent, self._events = None, None, ()
+            self._strip_sent = -1
             self._dirty = True
             self._cv.notify_all()
 
@@ -408,6 +423,7 @@ class SpectrogramPanel:
         with self._cv:
             self._job, self._live, self._label = None, live, label
             self._pictures, self._sent, self._events = None, None, ()
+            self._strip_sent = -1
             self._dirty = True
             self._cv.notify_all()
 
@@ -431,10 +447,15 @@ class SpectrogramPanel:
         live.feed(chunk)
         self._request()
 
-    def follow(self, position_s: float, signal_events: Sequence[Any]) -> None:
-        """The current time and the signal diagnostics so far (the picks drawn)."""
+    def follow(
+        self, position_s: float, signal_events: Sequence[Any], *, playing: bool = False
+    ) -> None:
+        """The current time and the signal diagnostics so far (the picks drawn). While
+        ``playing``, the playhead strip follows the time at once and the map (with its time
+        line and the picks) at most every :data:`MAP_INTERVAL_S`; paused, both at once."""
         with self._cv:
             self._position_s, self._events = float(position_s), signal_events
+            self._playing = bool(playing)
         self._request()
 
     def _request(self) -> None:
@@ -569,7 +590,8 @@ class SpectrogramPanel:
         return spec_pic, camp_pic
 
     def _paint(self) -> bool:
-        """Draw what changed; True while the map is still being computed."""
+        """Draw what changed; True while something waits (the map is being computed, or
+        new picks wait for :data:`MAP_INTERVAL_S`)."""
         current = self._current_map()
         if current is None:
             job = self._job
@@ -577,27 +599,31 @@ class SpectrogramPanel:
         version, m = current
         spec_pic, camp_pic = self._pictures_of(version, m)
         with self._cv:
-            position, events = self._position_s, self._events
+            position, events, playing = self._position_s, self._events, self._playing
         t, f1, f2 = _picks(events)
+        column = spec_pic.marker_column(position)
+        if column != self._strip_sent:
+            self._send("playhead", spec_pic.playhead(position))
+            self._strip_sent = column
+        sent = self._sent
+        fresh = sent is None or sent[0] != version
+        moved = not playing and (sent is None or sent[1] != column)
+        picked = sent is not None and sent[2] != t.size
+        due = sent is None or time.monotonic() - self._map_sent_at >= MAP_INTERVAL_S
+        if not (fresh or moved or (picked and (due or not playing))):
+            return picked  # new picks while playing: drawn once the interval has passed
         rpm_now = (
             float(np.interp(position, m.spectrogram.time_s, m.rpm))
             if (m.rpm.size and math.isfinite(position) and np.isfinite(m.rpm).any())
             else math.nan
         )
-        key = (
-            version,
-            spec_pic.marker_column(position),
-            None if camp_pic is None else camp_pic.marker_column(rpm_now),
-            t.size,
-        )
-        if key == self._sent:
-            return False
         self._send("map", spec_pic.marked([(t, f1), (t, f2)], position))
         if camp_pic is not None:
             rpm_t = np.interp(t, m.spectrogram.time_s, m.rpm) if t.size else t
             self._send("campbell", camp_pic.marked([(rpm_t, f1), (rpm_t, f2)], rpm_now))
         self.handles["campbell"].visible = camp_pic is not None
-        self._sent = key
+        self._sent = (version, column, t.size)
+        self._map_sent_at = time.monotonic()
         return False
 
     def _send(self, name: str, image: NDArray[np.uint8]) -> None:

@@ -140,6 +140,27 @@ class MapPicture:
             )
         return np.asarray(image, dtype=np.uint8)
 
+    def playhead(self, x: float, height: int = 34) -> NDArray[np.uint8]:
+        """A strip as wide as the picture with a pointer at ``x`` on its axis and the value
+        (``t = 150.0 s``): sent under the map whenever the time moves (a few hundred bytes
+        of PNG, where the map is tens of kB)."""
+        width = self.base.shape[1]
+        image = Image.new("RGB", (width, height), (255, 255, 255))
+        draw = ImageDraw.Draw(image)
+        column = self.marker_column(x)
+        if column is not None:
+            draw.polygon(((column - 10, 14), (column + 10, 14), (column, 0)), fill=(30, 30, 30))
+            text = f"{x:.1f}"
+            anchor = "ra" if column > width / 2 else "la"
+            draw.text(
+                (column + (-14 if anchor == "ra" else 14), 2),
+                text,
+                fill=(30, 30, 30),
+                font=_font(),
+                anchor=anchor,
+            )
+        return np.asarray(image, dtype=np.uint8)
+
 
 def _raster(
     level_db: NDArray[np.float32],
