@@ -92,6 +92,7 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.set_default_timeout(90_000)  # a contended machine draws slowly
                 page.goto(app.url)
                 page.wait_for_selector("canvas", timeout=30_000)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
@@ -142,8 +143,9 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
 
                 strips = [p for p in _pictures(page) if p.shape[0] < 60]
                 assert strips, "no playhead strip under the map"
-                dark = (strips[0] < 80).all(axis=2).sum(axis=0)
-                assert abs(int(np.argmax(dark)) - expected) <= 3
+                strip = strips[0].astype(int)
+                red = ((strip[..., 0] > 150) & (strip[..., 1] < 90)).sum(axis=0)
+                assert abs(int(np.argmax(red)) - expected) <= 3, (np.argmax(red), expected)
 
                 # Play from the start: the pipeline's f1, f2 appear over the map.
                 _set_number(page, R["time"], 0)

@@ -50,6 +50,7 @@ _LUT = np.stack(
 TRACK_COLOUR = (255, 80, 80)
 PICK_COLOURS = ((255, 255, 255), (255, 170, 0))
 MARKER_COLOUR = (255, 255, 255)
+PLAYHEAD_COLOUR = (200, 30, 30)
 
 
 @functools.cache
@@ -149,7 +150,8 @@ class MapPicture:
         draw = ImageDraw.Draw(image)
         column = self.marker_column(x)
         if column is not None:
-            draw.polygon(((column - 10, 14), (column + 10, 14), (column, 0)), fill=(30, 30, 30))
+            draw.polygon(((column - 10, 14), (column + 10, 14), (column, 0)), fill=PLAYHEAD_COLOUR)
+            draw.line((column, 0, column, height - 1), fill=PLAYHEAD_COLOUR, width=3)
             text = f"{x:.1f}"
             anchor = "ra" if column > width / 2 else "la"
             draw.text(
