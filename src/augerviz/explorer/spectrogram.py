@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.explorer.spectrogram_image import MapPicture, map_picture
 from augerviz.models.faults import DrillState, natural_frequencies_hz
@@ -64,7 +65,6 @@ __all__ = [
     "recording_map",
 ]
 
-FloatArray = NDArray[np.float64]
 #: Samples read from the file per block (a 3-channel block is 1.5 MB of float64).
 BLOCK_SAMPLES = 1 << 16
 #: Bytes of maps the process keeps (a 720-column, 1024-bin map is 3 MB).

@@ -18,9 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from PIL import Image, ImageDraw, ImageFont
 
+from augerviz._types import FloatArray
+
 __all__ = ["PICTURE_SIZE", "MapPicture", "colour_levels", "map_picture", "nice_ticks"]
 
-FloatArray = NDArray[np.float64]
 #: Pixels of a picture (width, height): twice the plot panel's 420 px, for sharp text on
 #: high-density screens (the browser scales it to the panel).
 PICTURE_SIZE = (840, 500)

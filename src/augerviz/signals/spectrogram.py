@@ -37,6 +37,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.signals.harmonics import DEFAULT_GEAR_TEETH, mesh_frequency_hz
 
@@ -55,7 +56,6 @@ __all__ = [
     "spectrogram_of_blocks",
 ]
 
-FloatArray = NDArray[np.float64]
 #: Frequency resolution asked of the segments (Hz): 0.5 Hz separates two modes a few Hz
 #: apart and a 1 kHz recording's segments last 2 s.
 DEFAULT_SPECTROGRAM_RESOLUTION_HZ = 0.5
