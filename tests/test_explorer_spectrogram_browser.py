@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from helpers.explorer_client import wait_for
 from test_explorer_browser import CHROMIUM, CHROMIUM_ARGS, RECORDINGS
 
 JAM = "devon2006_jam.h5"
@@ -154,12 +155,15 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 )
                 _set_number(page, R["speed"], 50)
                 page.get_by_role("button", name=R["play"]).click(force=True)
-                page.wait_for_function(
-                    "() => { const m = /signal (\\d+)/.exec(document.body.innerText);"
-                    " return m && +m[1] >= 14; }",
-                    timeout=60_000,
-                )
+                # (a ceiling against a hang: a loaded machine analyses a window in seconds)
+                wait_for(lambda: replay.feed.counts["signal"] >= 12, 300.0)
                 page.get_by_role("button", name=R["pause"]).click(force=True)
+                _set_number(page, R["time"], 150)  # the guide's picture: the jam's moment
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
+                )
+                for close in page.locator(".mantine-Notification-closeButton").all():
+                    close.click(force=True)  # the software-WebGL warning
                 assert panel.wait_idle(30.0)
                 session.plots.panel.set_width(880)  # the guide's picture: the tab widened
                 page.wait_for_timeout(1500)

@@ -127,6 +127,8 @@ class RecordingMap:
     max_frequency_hz: float
     gear_teeth: int
     compute_s: float
+    #: The time span drawn: the recording's, or a live map's so far.
+    span_s: tuple[float, float]
 
     @property
     def nbytes(self) -> int:
@@ -147,6 +149,7 @@ def _with_overlays(
     gear_teeth: int,
     top_hz: float,
     compute_s: float,
+    span_s: tuple[float, float] | None = None,
 ) -> RecordingMap:
     tracks = harmonic_tracks_hz(
         spec.time_s, telemetry_time_s, rpm, gear_teeth, max_frequency_hz=top_hz
@@ -161,7 +164,8 @@ def _with_overlays(
             campbell = None
     if campbell is not None and int((campbell.columns > 0).sum()) < MIN_CAMPBELL_SPEEDS:
         campbell = None  # a drill run at a few speeds: a map of grey gaps says nothing
-    return RecordingMap(spec, tracks, speed, campbell, top_hz, gear_teeth, compute_s)
+    span = (spec.start_time_s, spec.end_time_s) if span_s is None else span_s
+    return RecordingMap(spec, tracks, speed, campbell, top_hz, gear_teeth, compute_s, span)
 
 
 def recording_map(
@@ -192,6 +196,7 @@ def recording_map(
         gear_teeth=info.gear_teeth,
         top_hz=top,
         compute_s=time.perf_counter() - t0,
+        span_s=(info.start_time_s, info.end_time_s),
     )
 
 
@@ -551,16 +556,14 @@ class SpectrogramPanel:
             return cached[1], cached[2]
         s = m.spectrogram
         height = 500 - 44 - 58
-        start = (
-            s.start_time_s
-            if self._live is None
-            else max(s.start_time_s, s.end_time_s - LIVE_SPAN_S)
-        )
+        start, end = m.span_s
+        if self._live is not None:
+            start = max(start, end - LIVE_SPAN_S)
         spec_pic = map_picture(
             s.level_db,
             s.time_s,
             s.frequency_hz,
-            x_range=(start, max(s.end_time_s, start + 1.0)),
+            x_range=(start, max(end, start + 1.0)),
             max_frequency_hz=m.max_frequency_hz,
             x_label="time (s)",
             title="LDV spectrogram (channels pooled)",
