@@ -95,8 +95,8 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.set_default_timeout(90_000)  # a contended machine draws slowly
                 page.goto(app.url)
-                page.wait_for_selector("canvas", timeout=30_000)
-                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=30_000)
+                page.wait_for_selector("canvas")
+                page.get_by_text(LABELS["depth"]).first.wait_for()
                 (session,) = app.sessions.values()
                 session.controls.animate.value = False  # software WebGL: keep the page quick
                 _choose(page, LABELS["mode"], "Replay")
