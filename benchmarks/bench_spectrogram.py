@@ -13,7 +13,7 @@ Rows:
   client; from the client's connection to the first map picture sent to it (the Replay
   opens and validates the file — one streamed scan —, the map is computed in the
   background, drawn and encoded); measured first, on a file not yet validated;
-- ``compute (cold)``: :func:`augerviz.explorer.spectrogram.recording_map` alone on the file
+- ``compute (cold)``: :func:`augerviz.explorer.spectrogram_maps.recording_map` alone on the file
   touched again (so the reader validates it again first), and its peak of traced memory
   (``tracemalloc``: numpy buffers included), beside the file's LDV as float64;
 - ``compute (validated)``: the same once the file is validated (what the explorer's
@@ -46,7 +46,7 @@ from tqdm import tqdm
 
 from augerviz.explorer.app import ExplorerApp
 from augerviz.explorer.replay import ReplayDriver
-from augerviz.explorer.spectrogram import recording_map
+from augerviz.explorer.spectrogram_maps import recording_map
 from augerviz.recording.telemetry import Telemetry
 from augerviz.recording.writer import RecordingWriter
 from helpers.explorer_client import HeadlessClient, wait_for

@@ -13,13 +13,9 @@ from PIL import Image
 
 from augerviz.explorer.app import ExplorerApp
 from augerviz.explorer.replay import ReplayDriver
-from augerviz.explorer.spectrogram import (
-    MapCache,
-    SpectrogramPanel,
-    display_top_hz,
-    recording_map,
-)
+from augerviz.explorer.spectrogram import SpectrogramPanel
 from augerviz.explorer.spectrogram_image import MARKER_COLOUR, map_picture, nice_ticks
+from augerviz.explorer.spectrogram_maps import MapCache, display_top_hz, recording_map
 from augerviz.recording import Recording
 from augerviz.recording.telemetry import Telemetry
 from augerviz.recording.writer import write_recording
@@ -264,3 +260,36 @@ def test_replay_shows_the_spectrogram_and_its_marker_follows_a_seek() -> None:
             assert threading.active_count() < 200
         finally:
             client.close()
+
+
+def test_a_live_map_grows_from_the_chunks_and_is_sent_at_the_map_pace(tmp_path: Path) -> None:
+    """Live: the chunks a live view feeds build the map (no file read); while playing, its
+    growth is sent at most every MAP_INTERVAL_S, the playhead strip at every paint."""
+    from augerviz.recording.source import Chunk, RecordingSource
+
+    path = tmp_path / "tone.h5"
+    _tone_recording(path, seconds=60.0)
+    source = RecordingSource(path)
+    gui = _FakeGui()
+    panel = SpectrogramPanel(gui, gui, MapCache())
+    try:
+        panel.show_live(source.info, source.telemetry, "tone", 0.0)
+        assert panel.wait_idle(10.0) and "waiting" in panel.status
+        chunks = list(source.chunks())
+        for chunk in chunks[:10]:  # 20 s
+            panel.feed(chunk)
+            panel.follow(chunk.start_time_s + 2.0, (), playing=True)
+        assert panel.wait_idle(20.0)
+        assert "live" in panel.status and panel.picture is not None
+        first = panel.picture.x_range
+        sent = panel.images_sent
+        panel.feed(chunks[10])
+        panel.follow(chunks[10].start_time_s + 2.0, (), playing=True)
+        assert panel.wait_idle(20.0)
+        assert panel.images_sent >= sent  # the strip, and the map once its interval passed
+        late = Chunk(100.0, chunks[0].samples, ())  # not the continuation: a new map
+        panel.feed(late)
+        assert panel.wait_idle(20.0)
+        assert panel.picture is not None and panel.picture.x_range != first
+    finally:
+        panel.close()
