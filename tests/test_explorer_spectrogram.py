@@ -282,11 +282,10 @@ def test_a_live_map_grows_from_the_chunks_and_is_sent_at_the_map_pace(tmp_path: 
         assert panel.wait_idle(20.0)
         assert "live" in panel.status and panel.picture is not None
         first = panel.picture.x_range
-        sent = panel.images_sent
         panel.feed(chunks[10])
         panel.follow(chunks[10].start_time_s + 2.0, (), playing=True)
-        assert panel.wait_idle(20.0)
-        assert panel.images_sent >= sent  # the strip, and the map once its interval passed
+        # the grown map is drawn once MAP_INTERVAL_S has passed (a ceiling, not a timing)
+        wait_for(lambda: panel.picture.x_range[1] > first[1], 30.0)
         late = Chunk(100.0, chunks[0].samples, ())  # not the continuation: a new map
         panel.feed(late)
         assert panel.wait_idle(20.0)
