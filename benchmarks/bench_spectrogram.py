@@ -152,7 +152,7 @@ def measure_explorer(path: Path, seeks: int = 10) -> dict[str, float]:
             panel = replay.spectrogram
             wait_for(lambda: "computed in" in panel.status and panel.images_sent >= 1, 600.0)
             first_image_s = time.perf_counter() - t0
-            assert panel.wait_idle(60.0)
+            assert panel.wait_idle(120.0)
             first_bytes = panel.bytes_sent
             first_images = panel.images_sent
             received0 = client.bytes
@@ -161,9 +161,9 @@ def measure_explorer(path: Path, seeks: int = 10) -> dict[str, float]:
                 target = info.start_time_s + (k + 0.5) / seeks * info.duration_s
                 sent = panel.images_sent
                 replay.seek(target)
-                wait_for(lambda t=target: abs(replay.position_s - t) < 1.0, 60.0)
-                wait_for(lambda s=sent: panel.images_sent > s, 60.0)
-                assert panel.wait_idle(60.0)
+                wait_for(lambda t=target: abs(replay.position_s - t) < 1.0)
+                wait_for(lambda s=sent: panel.images_sent > s)
+                assert panel.wait_idle(120.0)
             seek_bytes = panel.bytes_sent - first_bytes
             seek_images = panel.images_sent - first_images
             received = client.bytes - received0

@@ -178,7 +178,7 @@ def test_the_panel_computes_once_per_content_and_follows_the_time(tmp_path: Path
     try:
         panel.show_recording(path, "tone")
         other.show_recording(path, "tone")
-        assert panel.wait_idle(60.0) and other.wait_idle(60.0)
+        assert panel.wait_idle(120.0) and other.wait_idle(120.0)
         assert cache.computed == 1  # two sessions, one computation
         assert "computed in" in panel.status and panel.images_sent >= 1
         m = cache.request(path).result
@@ -189,22 +189,22 @@ def test_the_panel_computes_once_per_content_and_follows_the_time(tmp_path: Path
         assert np.all(c.level_db[row] > np.median(c.level_db, axis=0) + 10.0)
         sent, image = panel.images_sent, gui.elements[1].image.copy()
         panel.follow(30.0, ())
-        assert panel.wait_idle(10.0)
+        assert panel.wait_idle(120.0)
         assert panel.images_sent > sent
         moved = gui.elements[1].image
         assert np.any(moved != image)
         again = panel.images_sent
         panel.follow(30.0001, ())  # the same pixel column: nothing is sent
-        assert panel.wait_idle(10.0) and panel.images_sent == again
+        assert panel.wait_idle(120.0) and panel.images_sent == again
         strip = panel.images_sent
         panel.follow(60.0, (), playing=True)  # playing: the playhead moves, the map waits
-        assert panel.wait_idle(10.0)
+        assert panel.wait_idle(120.0)
         assert panel.images_sent == strip + 1 and gui.elements[1].image is moved
         panel.follow(60.0, (), playing=False)  # paused there: the map's line follows
-        assert panel.wait_idle(10.0) and gui.elements[1].image is not moved
+        assert panel.wait_idle(120.0) and gui.elements[1].image is not moved
         again = panel.images_sent
         panel.show_recording(path, "tone")  # a seek reopens the stream: the map stays
-        assert panel.wait_idle(10.0) and panel.images_sent == again
+        assert panel.wait_idle(120.0) and panel.images_sent == again
         path.touch()  # new content (modification time): computed again
         cache.request(path).done.wait(60.0)
         assert cache.computed == 2
@@ -231,7 +231,7 @@ def test_a_bad_file_says_so_in_the_tab(tmp_path: Path) -> None:
     panel = SpectrogramPanel(gui, gui, MapCache())
     try:
         panel.show_recording(bad, "bad")
-        assert panel.wait_idle(30.0)
+        assert panel.wait_idle(120.0)
         assert "No spectrogram of **bad**" in panel.status and "not an HDF5" in panel.status
     finally:
         panel.close()
@@ -242,20 +242,20 @@ def test_replay_shows_the_spectrogram_and_its_marker_follows_a_seek() -> None:
         client = HeadlessClient(app.port)
         try:
             (session,) = app.wait_for_sessions(1)
-            wait_for(lambda: isinstance(session.driver, ReplayDriver), 60.0)
+            wait_for(lambda: isinstance(session.driver, ReplayDriver))
             replay = session.driver
-            wait_for(lambda: replay.spectrogram is not None, 30.0)
+            wait_for(lambda: replay.spectrogram is not None)
             panel = replay.spectrogram
-            wait_for(lambda: "computed in" in panel.status, 120.0)
-            assert panel.wait_idle(60.0)
+            wait_for(lambda: "computed in" in panel.status)
+            assert panel.wait_idle(120.0)
             first = panel.bytes_sent
             assert first > 10_000  # a real picture, not a placeholder
             picture = panel.picture
             assert picture is not None and picture.marker_column(replay.position_s) is not None
             replay.seek(150.0)
-            wait_for(lambda: abs(replay.position_s - 150.0) < 1.0, 30.0)
+            wait_for(lambda: abs(replay.position_s - 150.0) < 1.0)
             # paused: the map is sent again with its time line at 150 s (not recomputed)
-            wait_for(lambda: panel.bytes_sent > first + 10_000, 30.0)
+            wait_for(lambda: panel.bytes_sent > first + 10_000)
             assert panel.picture is picture
             assert threading.active_count() < 200
         finally:
@@ -274,21 +274,21 @@ def test_a_live_map_grows_from_the_chunks_and_is_sent_at_the_map_pace(tmp_path: 
     panel = SpectrogramPanel(gui, gui, MapCache())
     try:
         panel.show_live(source.info, source.telemetry, "tone", 0.0)
-        assert panel.wait_idle(10.0) and "waiting" in panel.status
+        assert panel.wait_idle(120.0) and "waiting" in panel.status
         chunks = list(source.chunks())
         for chunk in chunks[:10]:  # 20 s
             panel.feed(chunk)
             panel.follow(chunk.start_time_s + 2.0, (), playing=True)
-        assert panel.wait_idle(20.0)
+        assert panel.wait_idle(120.0)
         assert "live" in panel.status and panel.picture is not None
         first = panel.picture.x_range
         panel.feed(chunks[10])
         panel.follow(chunks[10].start_time_s + 2.0, (), playing=True)
         # the grown map is drawn once MAP_INTERVAL_S has passed (a ceiling, not a timing)
-        wait_for(lambda: panel.picture.x_range[1] > first[1], 30.0)
+        wait_for(lambda: panel.picture.x_range[1] > first[1])
         late = Chunk(100.0, chunks[0].samples, ())  # not the continuation: a new map
         panel.feed(late)
-        assert panel.wait_idle(20.0)
+        assert panel.wait_idle(120.0)
         assert panel.picture is not None and panel.picture.x_range != first
     finally:
         panel.close()

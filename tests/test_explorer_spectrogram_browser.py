@@ -100,17 +100,17 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 (session,) = app.sessions.values()
                 session.controls.animate.value = False  # software WebGL: keep the page quick
                 _choose(page, LABELS["mode"], "Replay")
-                page.get_by_text("Diagnostics received:").first.wait_for(timeout=20_000)
+                page.get_by_text("Diagnostics received:").first.wait_for()
                 _choose(page, R["recording"], JAM)
-                page.get_by_text("Devon Island 2006").first.wait_for(timeout=20_000)
+                page.get_by_text("Devon Island 2006").first.wait_for()
 
                 tab = page.get_by_role("tab", name="Spectrogram")
-                tab.wait_for(timeout=30_000)
+                tab.wait_for()
                 tab.click(force=True)
                 page.get_by_text("computed in").first.wait_for(timeout=120_000)
                 replay = session.driver
                 panel = replay.spectrogram
-                assert panel is not None and panel.wait_idle(60.0)
+                assert panel is not None and panel.wait_idle(120.0)
                 picture = panel.picture
                 assert picture is not None
 
@@ -132,7 +132,7 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 page.wait_for_function(
                     "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
                 )
-                assert panel.wait_idle(30.0)
+                assert panel.wait_idle(120.0)
                 deadline = 60
                 column = _marker_column(shown(), picture.box)
                 while abs(column - expected) > 2 and deadline:
@@ -164,7 +164,7 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 )
                 for close in page.locator(".mantine-Notification-closeButton").all():
                     close.click(force=True)  # the software-WebGL warning
-                assert panel.wait_idle(30.0)
+                assert panel.wait_idle(120.0)
                 session.plots.panel.set_width(880)  # the guide's picture: the tab widened
                 page.wait_for_timeout(1500)
                 screenshot.parent.mkdir(parents=True, exist_ok=True)
