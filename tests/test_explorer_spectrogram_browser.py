@@ -22,8 +22,19 @@ import pytest
 from PIL import Image
 
 from helpers.explorer_client import wait_for
-from test_explorer_browser import CHROMIUM, CHROMIUM_ARGS, RECORDINGS
 
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 JAM = "devon2006_jam.h5"
 _FETCH = """async (img) => {
     const r = await fetch(img.src);

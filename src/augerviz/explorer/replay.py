@@ -280,9 +280,6 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         pos = player.position_s
         if abs(float(self.gui["time"].value) - round(pos)) >= 1:
             self._set_quietly("time", float(round(pos)))
-        assert self.feed is not None
-        if self.spectrogram is not None:
-            self.spectrogram.follow(pos, self.feed.events("signal"), playing=player.playing)
         what = (
             "finished"
             if player.finished
@@ -306,3 +303,5 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             f"{self.context.networks_note or 'networks not loaded yet'}  \n"
             + self.feed.summary_markdown()
         )
+        if self.spectrogram is not None:  # after the status: it reads what the feed holds
+            self.spectrogram.follow(pos, self.feed.events("signal"), playing=player.playing)
