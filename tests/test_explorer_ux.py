@@ -239,6 +239,8 @@ def test_replay_readouts_agree_with_each_other() -> None:
         replay.seek(100.0)
         wait_for(lambda: replay.position_s == pytest.approx(100.0))
         wait_for(lambda: session.plots.timeline.data("telemetry")[0].max() < 100.0)
+        # the status is written after the timeline is cut (the same reopen, a moment later)
+        wait_for(lambda: "t = 100.0 s" in replay.gui["status"].content)
         status = replay.gui["status"].content
         received = int(re.search(r"Diagnostics received: (\d+)", status)[1])
         assert received > 0 and "no diagnosis yet" not in status
