@@ -1,0 +1,186 @@
+"""The Spectrogram tab in a real (headless) Chromium: in Replay it appears, shows a picture
+of the recording's map (many colours, not a placeholder), and its time marker moves to where
+a seek of the *Time* slider puts it.
+
+Needs Debian's ``/usr/bin/chromium`` (skipped without it unless
+``AUGERVIZ_REQUIRE_BROWSER=1``). Saves the guide's screenshot into
+``$AUGERVIZ_SPECTROGRAM_SCREENSHOT`` when set
+(``AUGERVIZ_SPECTROGRAM_SCREENSHOT=docs/_static/explorer_spectrogram.png``), else into the
+test's temporary directory.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from helpers.explorer_client import wait_for
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+JAM = "devon2006_jam.h5"
+_FETCH = """async (img) => {
+    const r = await fetch(img.src);
+    return Array.from(new Uint8Array(await r.arrayBuffer()));
+}"""
+
+
+def _need_browser() -> None:
+    if CHROMIUM.exists():
+        return
+    reason = f"{CHROMIUM} is missing (apt-get install -y chromium)"
+    if os.environ.get("AUGERVIZ_REQUIRE_BROWSER") == "1":
+        pytest.fail(reason + " and AUGERVIZ_REQUIRE_BROWSER=1")
+    pytest.skip(reason)
+
+
+def _by_label(page: Any, label: str) -> Any:
+    """The input a viser control's label points at (exact label text)."""
+    exact = re.compile(f"^{re.escape(label)}$")
+    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
+    return page.locator(f"[id='{uuid}']")
+
+
+def _choose(page: Any, label: str, option: str) -> None:
+    _by_label(page, label).click(force=True)
+    page.get_by_role("option", name=option, exact=True).click(force=True)
+
+
+def _set_number(page: Any, label: str, value: float) -> None:
+    box = _by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
+    box.fill(str(value), force=True)
+    box.press("Enter")
+
+
+def _pictures(page: Any) -> list[np.ndarray]:
+    """The pictures of the visible viser image elements, decoded at their own size."""
+    out = []
+    for img in page.locator("img[src^='blob:']").all():
+        if img.is_visible():
+            data = bytes(img.evaluate(_FETCH))
+            out.append(np.asarray(Image.open(io.BytesIO(data)).convert("RGB")))
+    return out
+
+
+def _marker_column(picture: np.ndarray, box: tuple[int, int, int, int]) -> int:
+    """The column of the plot area with the most white pixels (the time marker)."""
+    left, top, right, bottom = box
+    white = (picture[top:bottom, left:right] > 235).all(axis=2).sum(axis=0)
+    return left + int(np.argmax(white))
+
+
+def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _need_browser()
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from augerviz.explorer.app import LABELS, ExplorerApp
+    from augerviz.explorer.replay import REPLAY_LABELS as R
+
+    screenshot = Path(
+        os.environ.get("AUGERVIZ_SPECTROGRAM_SCREENSHOT") or tmp_path / "spectrogram.png"
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
+    monkeypatch.setenv("AUGERVIZ_RECORDINGS", str(RECORDINGS))
+    app = ExplorerApp(port=0).start()
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.set_default_timeout(90_000)  # a contended machine draws slowly
+                page.goto(app.url)
+                page.wait_for_selector("canvas")
+                page.get_by_text(LABELS["depth"]).first.wait_for()
+                (session,) = app.sessions.values()
+                session.controls.animate.value = False  # software WebGL: keep the page quick
+                _choose(page, LABELS["mode"], "Replay")
+                page.get_by_text("Diagnostics received:").first.wait_for()
+                _choose(page, R["recording"], JAM)
+                page.get_by_text("Devon Island 2006").first.wait_for()
+
+                tab = page.get_by_role("tab", name="Spectrogram")
+                tab.wait_for()
+                tab.click(force=True)
+                page.get_by_text("computed in").first.wait_for(timeout=120_000)
+                replay = session.driver
+                panel = replay.spectrogram
+                assert panel is not None and panel.wait_idle(120.0)
+                picture = panel.picture
+                assert picture is not None
+
+                def shown() -> np.ndarray:
+                    pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
+                    assert pics, "no spectrogram picture on the page"
+                    return pics[0]
+
+                first = shown()
+                left, top, right, bottom = picture.box
+                plot = first[top:bottom, left:right].reshape(-1, 3)
+                colours = np.unique(plot // 8, axis=0).shape[0]
+                assert colours > 200, colours  # a map, not a blank or a flat placeholder
+                assert plot.std(axis=0).mean() > 20.0
+
+                _set_number(page, R["time"], 150)
+                expected = picture.marker_column(150.0)
+                assert expected is not None
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
+                )
+                assert panel.wait_idle(120.0)
+                deadline = 60
+                column = _marker_column(shown(), picture.box)
+                while abs(column - expected) > 2 and deadline:
+                    page.wait_for_timeout(500)
+                    deadline -= 1
+                    column = _marker_column(shown(), picture.box)
+                assert abs(column - expected) <= 2, (column, expected)
+                assert abs(_marker_column(first, picture.box) - expected) > 50
+
+                strips = [p for p in _pictures(page) if p.shape[0] < 60]
+                assert strips, "no playhead strip under the map"
+                strip = strips[0].astype(int)
+                red = ((strip[..., 0] > 150) & (strip[..., 1] < 90)).sum(axis=0)
+                assert abs(int(np.argmax(red)) - expected) <= 3, (np.argmax(red), expected)
+
+                # Play from the start: the pipeline's f1, f2 appear over the map.
+                _set_number(page, R["time"], 0)
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 0.0 s')", timeout=30_000
+                )
+                _set_number(page, R["speed"], 50)
+                page.get_by_role("button", name=R["play"]).click(force=True)
+                # (a ceiling against a hang: a loaded machine analyses a window in seconds)
+                wait_for(lambda: replay.feed.counts["signal"] >= 12, 300.0)
+                page.get_by_role("button", name=R["pause"]).click(force=True)
+                _set_number(page, R["time"], 150)  # the guide's picture: the jam's moment
+                page.wait_for_function(
+                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
+                )
+                for close in page.locator(".mantine-Notification-closeButton").all():
+                    close.click(force=True)  # the software-WebGL warning
+                assert panel.wait_idle(120.0)
+                session.plots.panel.set_width(880)  # the guide's picture: the tab widened
+                page.wait_for_timeout(1500)
+                screenshot.parent.mkdir(parents=True, exist_ok=True)
+                page.screenshot(path=str(screenshot))
+            finally:
+                browser.close()
+    finally:
+        app.stop()
