@@ -24,6 +24,7 @@ from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.live import LiveStream
 from augerviz.explorer.recordings import NO_RECORDINGS, RecordingChooser, list_recordings
+from augerviz.explorer.spectrogram import SpectrogramPanel
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -72,6 +73,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.gui: dict[str, Any] = {}
         #: The follower of a growing recording (Live mode), else None.
         self.live: LiveStream | None = None
+        self.spectrogram: SpectrogramPanel | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -82,6 +84,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         if not self.gui:
             self.feed = DiagnosisFeed(session, follow_reading=True)
             self._build(session)
+            self.spectrogram = SpectrogramPanel(session.client.gui, session.plots.panel)
         self.gui["folder"].visible = True
         self._active = True
         self.refresh()
@@ -111,6 +114,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def close(self) -> None:
         self.intake.close()
         self.stop()
+        if self.spectrogram is not None:
+            self.spectrogram.close()
 
     # ------------------------------------------------------------------ GUI
 
@@ -169,6 +174,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         source = self.source
         if source is None:
             raise InputError("no recording loaded")
+        if self.spectrogram is not None:
+            self.spectrogram.show_source(source, self.label or source.path.name, start_s)
         if not source.info.complete:
             self._close_live()
             live = LiveStream(source.path, start_s, self.context.networks())
@@ -231,6 +238,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         player.seek(t)
 
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+        if self.spectrogram is not None:
+            self.spectrogram.feed(chunk)
         if self.feed is not None and self.feed.handle(chunk, events, pipeline):
             self._show_status()
 
@@ -294,3 +303,5 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             f"{self.context.networks_note or 'networks not loaded yet'}  \n"
             + self.feed.summary_markdown()
         )
+        if self.spectrogram is not None:  # after the status: it reads what the feed holds
+            self.spectrogram.follow(pos, self.feed.events("signal"), playing=player.playing)

@@ -20,6 +20,7 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.recording.bounds import MAX_AUGER_LENGTH_M
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.layout import create_layout
 from augerviz.recording.types import DEFAULT_GEAR_TEETH, TELEMETRY_FIELDS
 from augerviz.recording.validation import load_header
@@ -38,6 +39,8 @@ class RecordingHeader:
     site: str
     gear_teeth: int = DEFAULT_GEAR_TEETH
     start_time_s: float = 0.0
+    #: The drill the recording comes from (the optional ``/drill_profile`` group).
+    drill_profile: DrillProfile | None = None
 
 
 def create_header_layout(
@@ -56,6 +59,7 @@ def create_header_layout(
         start_s=header.start_time_s,
         dtype=dtype,
         filters=filters,
+        drill_profile=header.drill_profile,
     )
 
 
