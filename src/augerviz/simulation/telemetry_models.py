@@ -42,8 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.models.faults import CONDITIONS, Condition, DrillState
 from augerviz.models.modes import ModeSet, mode_set
 from augerviz.recording.drill_profile import DrillProfile
@@ -63,7 +63,6 @@ __all__ = [
     "write_drill_recording",
 ]
 
-FloatArray = NDArray[np.float64]
 #: The drive's simulation rate (Hz): fine enough for a catch of a tenth of a revolution at
 #: 60 rpm.
 PHYSICS_RATE_HZ = 50.0
