@@ -1,8 +1,8 @@
 """The HDF5 v1 recording format and the ways into it.
 
 Takes LDV samples, telemetry rows and (for synthetic runs) the truth; hands on validated
-windows of LDV and telemetry to the signal path, whether written here, imported from CSV or
-Universal File Format 58.
+windows of LDV and telemetry to the signal path, whether written here, imported from CSV,
+Universal File Format 58, NI TDMS or MATLAB files.
 
 The names below are loaded on first use, so importing one module of this stage does not
 import the others (nor their dependencies)."""
@@ -12,7 +12,16 @@ from augerviz.exports import lazy_exports
 _EXPORTS = {
     "DEFAULT_TIME_TOLERANCE": "importers",
     "ImportOptions": "importers",
+    "LdvLayout": "importers",
     "LdvSignals": "importers",
+    "check_velocity_scale": "importers",
+    "checked_time": "importers",
+    "telemetry_from_columns": "importers",
+    "uniform_rate": "importers",
+    "import_tdms": "tdms",
+    "check_segments": "tdms",
+    "import_mat": "mat",
+    "mat_version": "mat",
     "import_csv": "importers",
     "import_uff58": "uff58",
     "read_ldv_csv": "importers",

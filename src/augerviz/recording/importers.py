@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,10 +70,15 @@ from augerviz.recording.writer import LDV_CHUNK_ROWS, RecordingWriter
 __all__ = [
     "DEFAULT_TIME_TOLERANCE",
     "ImportOptions",
+    "LdvLayout",
     "LdvSignals",
+    "check_velocity_scale",
+    "checked_time",
     "import_csv",
     "read_ldv_csv",
     "read_telemetry_csv",
+    "telemetry_from_columns",
+    "uniform_rate",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -91,7 +96,7 @@ class LdvSignals:
     start_time_s: float
 
 
-def _check_scale(path: PathLike, velocity_scale: float) -> None:
+def check_velocity_scale(path: PathLike, velocity_scale: float) -> None:
     if not (math.isfinite(velocity_scale) and velocity_scale != 0.0):
         raise InputError(
             f"{path}: velocity_scale must be finite and non-zero, got {velocity_scale}"
@@ -107,21 +112,26 @@ def _time_index(path: PathLike, header: list[str]) -> int:
 def _time_column(
     path: PathLike, header: list[str], values: NDArray[np.float64], lines: Sequence[int]
 ) -> NDArray[np.float64]:
-    return _checked_time(path, values[:, _time_index(path, header)], lines)
+    return checked_time(path, values[:, _time_index(path, header)], lines)
 
 
-def _checked_time(
-    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int]
+def checked_time(
+    path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int] | None
 ) -> NDArray[np.float64]:
-    """``time_s`` if every stamp is given and they strictly increase (else the line named)."""
-    missing = np.flatnonzero(np.isnan(time_s))
+    """``time_s`` if every stamp is given, finite, and they strictly increase (else the line,
+    or without ``lines`` the sample, named)."""
+
+    def where(i: int) -> str:
+        return f"line {lines[i]}" if lines is not None else f"sample {i}"
+
+    missing = np.flatnonzero(~np.isfinite(time_s))
     if missing.size:
-        raise InputError(f"{path}: line {lines[missing[0]]}: time_s is empty")
+        raise InputError(f"{path}: {where(int(missing[0]))}: time_s is empty or not finite")
     steps = np.flatnonzero(np.diff(time_s) <= 0.0)
     if steps.size:
         i = int(steps[0]) + 1
         raise InputError(
-            f"{path}: time_s is not strictly increasing (line {lines[i]}: {float(time_s[i])!r} "
+            f"{path}: time_s is not strictly increasing ({where(i)}: {float(time_s[i])!r} "
             f"after {float(time_s[i - 1])!r})"
         )
     return time_s
@@ -132,7 +142,7 @@ def _grid_deviation(time_s: NDArray[np.float64], rate_hz: float) -> NDArray[np.f
     return (time_s - time_s[0]) * rate_hz - np.arange(time_s.size)
 
 
-def _uniform_rate(
+def uniform_rate(
     path: PathLike, time_s: NDArray[np.float64], lines: Sequence[int] | None, tolerance: float
 ) -> float:
     """Sample rate of uniformly spaced ``time_s`` (snapped to whole hertz when that fits)."""
@@ -180,10 +190,10 @@ def read_ldv_csv(
     path: PathLike, *, velocity_scale: float = 1.0, time_tolerance: float = DEFAULT_TIME_TOLERANCE
 ) -> LdvSignals:
     """Read an LDV CSV export (layout in the module docstring)."""
-    _check_scale(path, velocity_scale)
+    check_velocity_scale(path, velocity_scale)
     header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
-    rate = _uniform_rate(path, time_s, lines, time_tolerance)
+    rate = uniform_rate(path, time_s, lines, time_tolerance)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
     if not channels:
         raise InputError(f"{path}: no LDV channel column besides time_s")
@@ -199,18 +209,48 @@ def read_telemetry_csv(path: PathLike, *, defaults: dict[str, float] | None = No
     """Read a telemetry CSV; absent columns take ``defaults[name]`` or NaN."""
     header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
-    known = [name for name in TELEMETRY_FIELDS if name in header]
-    if not known:
+    columns = {name: values[:, header.index(name)] for name in TELEMETRY_FIELDS if name in header}
+    return telemetry_from_columns(path, time_s, columns, defaults, lines)
+
+
+def telemetry_from_columns(
+    where: str | PathLike,
+    time_s: NDArray[np.float64],
+    columns: Mapping[str, NDArray[np.float64]],
+    defaults: Mapping[str, float] | None = None,
+    lines: Sequence[int] | None = None,
+) -> Telemetry:
+    """Telemetry rows at ``time_s`` (checked: finite, strictly increasing) from the telemetry
+    ``columns`` an export holds (other names are not passed in); a column it lacks takes
+    ``defaults[name]`` or NaN. ``where`` names the source in errors (a file, or a file and
+    its group or variable)."""
+    time_s = checked_time(where, np.asarray(time_s, dtype=np.float64).ravel(), lines)
+    if not columns:
         raise InputError(
-            f"{path}: no telemetry column (expected some of {', '.join(TELEMETRY_FIELDS)})"
+            f"{where}: no telemetry column (expected some of {', '.join(TELEMETRY_FIELDS)})"
         )
-    columns: dict[str, Any] = {"time_s": time_s}
+    out: dict[str, Any] = {"time_s": time_s}
     for name in TELEMETRY_FIELDS:
-        if name in header:
-            columns[name] = values[:, header.index(name)]
+        if name in columns:
+            column = np.asarray(columns[name], dtype=np.float64).ravel()
+            if column.shape != time_s.shape:
+                raise InputError(
+                    f"{where}: {name} has {column.size} values for {time_s.size} time stamps"
+                )
+            out[name] = column
         else:
-            columns[name] = np.full(time_s.size, (defaults or {}).get(name, math.nan))
-    return Telemetry.from_columns(columns)
+            out[name] = np.full(time_s.size, (defaults or {}).get(name, math.nan))
+    return Telemetry.from_columns(out)
+
+
+@dataclass(frozen=True)
+class LdvLayout:
+    """What an export declares of its LDV channels before any sample is read."""
+
+    n_samples: int
+    sample_rate_hz: float
+    channel_names: tuple[str, ...]
+    start_time_s: float
 
 
 @dataclass(frozen=True)
@@ -238,10 +278,9 @@ class ImportOptions:
             signals.samples.shape[0], signals.start_time_s, signals.sample_rate_hz, source
         )
 
-    def telemetry_for(
-        self, n_samples: int, start_time_s: float, sample_rate_hz: float, source: PathLike
-    ) -> Telemetry:
-        """:meth:`telemetry` for ``n_samples`` LDV samples from ``start_time_s``."""
+    def constants(self, source: PathLike) -> dict[str, float]:
+        """The drill-state constants given (``depth_m``, ``auger_length_m``,
+        ``rotation_speed_rpm``), each checked finite."""
         constants = {
             "depth_m": self.depth_m,
             "auger_length_m": self.auger_length_m,
@@ -251,9 +290,25 @@ class ImportOptions:
         for name, value in given.items():
             if not math.isfinite(value):
                 raise InputError(f"{source}: {name} must be finite, got {value}")
+        return given
+
+    def telemetry_for(
+        self,
+        n_samples: int,
+        start_time_s: float,
+        sample_rate_hz: float,
+        source: PathLike,
+        found: Callable[[dict[str, float]], Telemetry] | None = None,
+    ) -> Telemetry:
+        """:meth:`telemetry` for ``n_samples`` LDV samples from ``start_time_s``: the
+        telemetry CSV if one is given, else the telemetry the export itself holds (``found``,
+        called with the constants that fill its absent columns), else the constants."""
+        given = self.constants(source)
         if self.telemetry_csv is not None:
             return read_telemetry_csv(self.telemetry_csv, defaults=given)
-        missing = [k for k in constants if k not in given]
+        if found is not None:
+            return found(given)
+        missing = [k for k in ("depth_m", "auger_length_m", "rotation_speed_rpm") if k not in given]
         if missing:
             raise InputError(
                 f"{source}: no telemetry file, so {', '.join(missing)} must be given "
@@ -294,6 +349,38 @@ class ImportOptions:
             ldv_dtype=self.ldv_dtype,
         )
 
+    def write_blocks(
+        self,
+        blocks: Iterable[NDArray[np.float64]],
+        layout: LdvLayout,
+        telemetry: Telemetry,
+        source: PathLike,
+        output_path: PathLike,
+        *,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> RecordingInfo:
+        """Check the rate and the drill, then write the LDV ``blocks`` (``(rows, channels)``
+        m/s, in order) and ``telemetry`` as a recording; return its summary. The blocks must
+        add up to ``layout.n_samples`` rows (an export that stores fewer than it declares is
+        refused, the partial output discarded). ``progress(rows_done, rows)`` after each."""
+        self.check(layout.sample_rate_hz, telemetry, source)
+        rate, names, t0 = layout.sample_rate_hz, layout.channel_names, layout.start_time_s
+        with self.writer(output_path, source, rate, names, t0) as writer:
+            for block in blocks:
+                if writer.n_samples + block.shape[0] > layout.n_samples:
+                    break
+                writer.append_ldv(block)
+                if progress is not None:
+                    progress(writer.n_samples, layout.n_samples)
+            if writer.n_samples != layout.n_samples:
+                raise InputError(
+                    f"{source}: {writer.n_samples} LDV samples read of the "
+                    f"{layout.n_samples} declared (truncated or corrupt)"
+                )
+            writer.append_telemetry(telemetry)
+            writer.close()
+        return validate_recording(output_path)
+
     def write(self, signals: LdvSignals, source: PathLike, output_path: PathLike) -> RecordingInfo:
         """Write ``signals`` read from ``source`` as a recording; return its summary."""
         telemetry = self.telemetry(signals, source)
@@ -324,7 +411,7 @@ def import_csv(
     first checks every cell and keeps only the time stamps (and their lines: 12 bytes a row) for
     the rate, the second appends the velocities to the file. ``progress(rows_done, 2 × rows)``
     is called after each chunk (the command line stops there on Ctrl-C)."""
-    _check_scale(csv_path, velocity_scale)
+    check_velocity_scale(csv_path, velocity_scale)
     header = csv_header(csv_path)
     t = _time_index(csv_path, header)
     channels = [i for i, name in enumerate(header) if name != "time_s"]
@@ -341,8 +428,8 @@ def import_csv(
     del times
     line_of = np.concatenate(lines)
     del lines
-    time_s = _checked_time(csv_path, time_s, line_of)
-    rate = _uniform_rate(csv_path, time_s, line_of, time_tolerance)
+    time_s = checked_time(csv_path, time_s, line_of)
+    rate = uniform_rate(csv_path, time_s, line_of, time_tolerance)
     n, t0 = time_s.size, float(time_s[0])
     telemetry = options.telemetry_for(n, t0, rate, csv_path)
     options.check(rate, telemetry, csv_path)

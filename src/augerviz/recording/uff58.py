@@ -18,8 +18,8 @@ from augerviz.recording.importers import (
     ImportOptions,
     LdvSignals,
     PathLike,
-    _check_scale,
-    _uniform_rate,
+    check_velocity_scale,
+    uniform_rate,
 )
 from augerviz.recording.reader import (
     RecordingInfo,
@@ -111,7 +111,7 @@ def read_uff58(
     """Read the time-response functions of a UFF dataset-58 file (rules in the docstring)."""
     if not Path(path).is_file():
         raise InputError(f"{path}: no such file")
-    _check_scale(path, velocity_scale)
+    check_velocity_scale(path, velocity_scale)
     try:
         import pyuff  # a dependency of augerviz, imported for this format only
     except ImportError:
@@ -168,7 +168,7 @@ def _uff_rate(
     """``1 / abscissa_inc`` for even spacing (whole hertz if within the format's precision),
     else inferred from the abscissa values."""
     if int(first.get("abscissa_spacing", 0)) != 1 or float(first.get("abscissa_inc", 0)) <= 0:
-        return _uniform_rate(path, time_s, None, tolerance)
+        return uniform_rate(path, time_s, None, tolerance)
     rate = 1.0 / float(first["abscissa_inc"])
     return float(round(rate)) if abs(rate - round(rate)) <= _UFF_RATE_DIGITS * rate else rate
 
