@@ -238,3 +238,41 @@ def test_module_does_not_import_h5py_at_start() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("fmt", ["tdms", "mat"])
+def test_import_tdms_and_mat(capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str) -> None:
+    from field_fixtures import NAMES, samples, telemetry, write_mat_v73, write_tdms
+
+    x = samples(40_000)
+    src = tmp_path / f"run.{fmt}"
+    if fmt == "tdms":
+        write_tdms(src, x, 2000.0, ("a", "b", "c"), ldv_group="LDV", telemetry=telemetry(0, 19))
+        extra = ["--ldv-group", "LDV", "--channels", ",".join(NAMES)]
+    else:
+        write_mat_v73(src, x, 2000.0, NAMES, telemetry=telemetry(0, 19))
+        extra = []
+    out_h5 = tmp_path / "run.h5"
+    code, out, err = run(
+        capsys,
+        "import",
+        fmt,
+        str(src),
+        "-o",
+        str(out_h5),
+        "--sensor-position",
+        "0.3",
+        "--json",
+        *extra,
+    )
+    assert code == 0, err
+    record = json.loads(out)
+    assert record["channel_names"] == list(NAMES) and record["telemetry_rows"] == 12
+    assert record["n_samples"] == 40_000 and record["sample_rate_hz"] == 2000.0
+    src.write_bytes(src.read_bytes()[:-5000])  # cut short: refused, the old output kept
+    before = out_h5.read_bytes()
+    code, _, err = run(
+        capsys, "import", fmt, str(src), "-o", str(out_h5), "--sensor-position", "0.3", *extra
+    )
+    assert code == 2 and err.count("\n") == 1 and str(src) in err
+    assert out_h5.read_bytes() == before

@@ -1,8 +1,8 @@
 """``augerviz info`` and ``augerviz import``: inspect and create recordings from the shell.
 
 ``info FILE.h5`` validates a recording (every sample) and prints its summary; ``import FORMAT
-INPUT -o OUT.h5`` converts a CSV or UFF dataset-58 export. h5py and the recording modules are
-imported inside the handlers, so other sub-commands start without them.
+INPUT -o OUT.h5`` converts a CSV, UFF dataset-58, NI TDMS or MATLAB export. h5py and the
+recording modules are imported inside the handlers, so other sub-commands start without them.
 """
 
 from __future__ import annotations
@@ -69,15 +69,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     q = sub.add_parser(
         "import",
-        help="convert a CSV or UFF dataset-58 LDV export to a recording",
-        description="Convert LDV data exported by modal-test equipment into an augerviz "
-        "recording. csv: a time_s column plus one velocity column (m/s) per channel; uff58: "
-        "universal-file dataset 58 time responses, one per channel. Telemetry comes from "
-        "--telemetry (CSV with time_s and depth_m, auger_length_m, rotation_speed_rpm, "
-        "auger_torque_Nm, bit_torque_Nm, downhole_force_N, rate_of_penetration_mm_s) or, "
-        "without it, from the constants --depth, --length and --rpm.",
+        help="convert a CSV, UFF dataset-58, TDMS or MAT LDV export to a recording",
+        description="Convert LDV data exported by modal-test or acquisition equipment into an "
+        "augerviz recording. csv: a time_s column plus one velocity column (m/s) per channel; "
+        "uff58: universal-file dataset 58 time responses, one per channel; tdms: NI TDMS, the "
+        "channels of the LDV group (--ldv-group) with their wf_increment / wf_start_offset; "
+        "mat: MATLAB v5/v7/v7.3 with velocity (samples x channels, m/s) and sample_rate_hz or "
+        "time_s. Telemetry comes from --telemetry (CSV with time_s and depth_m, "
+        "auger_length_m, rotation_speed_rpm, auger_torque_Nm, bit_torque_Nm, "
+        "downhole_force_N, rate_of_penetration_mm_s), else from the file's own telemetry "
+        "(tdms: the telemetry group; mat: the telemetry struct), else from the constants "
+        "--depth, --length and --rpm (which also fill the columns a telemetry source lacks).",
     )
-    q.add_argument("format", choices=("csv", "uff58"), help="input format")
+    q.add_argument("format", choices=("csv", "uff58", "tdms", "mat"), help="input format")
     q.add_argument("input", metavar="INPUT", help="exported file")
     q.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="recording to write")
     q.add_argument(
@@ -104,7 +108,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument(
         "--channels",
         metavar="NAMES",
-        help="uff58: comma-separated channel names replacing the direction-based ones",
+        help="uff58, tdms, mat: comma-separated channel names replacing the file's own",
+    )
+    q.add_argument(
+        "--ldv-group",
+        default="ldv",
+        metavar="NAME",
+        help="tdms: the group holding the LDV channels (default ldv)",
+    )
+    q.add_argument(
+        "--telemetry-group",
+        default="telemetry",
+        metavar="NAME",
+        help="tdms: the group holding the telemetry channels (default telemetry)",
     )
     q.add_argument("--float64", action="store_true", help="store LDV as float64 (default f32)")
     q.add_argument("--json", action="store_true", help="print the written file's summary as JSON")
@@ -232,17 +248,15 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _import(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
+def _import_options(args: argparse.Namespace) -> Any:
+    """The :class:`~augerviz.recording.importers.ImportOptions` of the ``import`` arguments
+    (what every format shares: sensor, telemetry, drill state, labels; a drill profile
+    belongs here too)."""
     import numpy as np
 
-    from augerviz.cli.interrupts import checkpoint, deferred, staged
-    from augerviz.errors import InputError
-    from augerviz.recording.importers import ImportOptions, import_csv
-    from augerviz.recording.uff58 import import_uff58
+    from augerviz.recording.importers import ImportOptions
 
-    options = ImportOptions(
+    return ImportOptions(
         sensor_position_m=args.sensor_position,
         telemetry_csv=args.telemetry,
         depth_m=args.depth,
@@ -253,25 +267,62 @@ def _import(args: argparse.Namespace) -> int:
         gear_teeth=args.gear_teeth,
         ldv_dtype=np.float64 if args.float64 else np.float32,
     )
+
+
+def _convert(args: argparse.Namespace, options: Any, output: Path) -> Any:
+    """Run the importer of ``args.format`` into ``output``; stops at a pending signal."""
+    from augerviz.cli.interrupts import checkpoint
+
+    names = None if args.channels is None else [n.strip() for n in args.channels.split(",")]
+
+    def progress(done: int, total: int) -> None:
+        checkpoint()
+
+    common = {"velocity_scale": args.velocity_scale}
+    if args.format == "csv":
+        from augerviz.recording.importers import import_csv
+
+        return import_csv(args.input, output, options, progress=progress, **common)
+    if args.format == "uff58":
+        from augerviz.recording.uff58 import import_uff58
+
+        return import_uff58(args.input, output, options, channel_names=names, **common)
+    if args.format == "tdms":
+        from augerviz.recording.tdms import import_tdms
+
+        return import_tdms(
+            args.input,
+            output,
+            options,
+            ldv_group=args.ldv_group,
+            telemetry_group=args.telemetry_group,
+            channel_names=names,
+            progress=progress,
+            **common,
+        )
+    from augerviz.recording.mat import import_mat
+
+    return import_mat(args.input, output, options, channel_names=names, progress=progress, **common)
+
+
+def _import(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from augerviz.cli.interrupts import deferred, staged
+    from augerviz.errors import InputError
+
+    options = _import_options(args)
     if Path(args.input).resolve() == Path(args.output).resolve():
         raise InputError(f"{args.output}: the output would overwrite the input")
     if args.format == "csv" and args.channels is not None:
-        raise InputError("--channels is for uff58; a CSV names its channels in its header")
-    names = None if args.channels is None else [n.strip() for n in args.channels.split(",")]
+        raise InputError(
+            "--channels is for uff58, tdms and mat; a CSV names its channels in its header"
+        )
+    if args.format != "tdms" and (args.ldv_group, args.telemetry_group) != ("ldv", "telemetry"):
+        raise InputError("--ldv-group and --telemetry-group are for tdms")
     # A signal stops at the next chunk; the output is published only when complete.
     with deferred(), staged(Path(args.output)) as stage:
-        if args.format == "csv":
-            info = import_csv(
-                args.input,
-                stage,
-                options,
-                velocity_scale=args.velocity_scale,
-                progress=lambda done, total: checkpoint(),
-            )
-        else:
-            info = import_uff58(
-                args.input, stage, options, channel_names=names, velocity_scale=args.velocity_scale
-            )
+        info = _convert(args, options, stage)
     info = replace(info, path=str(args.output))
     if args.json:
         record = {
