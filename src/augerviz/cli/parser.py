@@ -19,6 +19,7 @@ _MODULES = (
     "augerviz.cli.signals_io",
     "augerviz.cli.diagnostics",
     "augerviz.cli.diagnostics_train",
+    "augerviz.cli.campaign",
     "augerviz.cli.explorer",
 )
 
