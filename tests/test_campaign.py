@@ -122,13 +122,14 @@ def test_local_processes_and_dask_give_the_rows_of_one_process(campaign_dir: Pat
 
 
 def test_bad_arguments_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "empty").mkdir()
     for args, message in (
         ([str(tmp_path / "missing.h5")], "no such file or directory"),
-        ([str(tmp_path)], "no .h5 recording"),
+        ([str(tmp_path / "empty")], "no .h5 recording"),
         ([str(tmp_path), "--jobs", "0"], "jobs must be 1 to 256"),
-        (["x.h5", "--window", "0.5"], "must be between 1 and 600 s"),
+        ([str(tmp_path / "x.h5"), "--window", "0.5"], "must be between 1 and 600 s"),
     ):
-        (tmp_path / "x.h5").touch() if args[0] == "x.h5" else None
+        (tmp_path / "x.h5").touch()
         try:
             code = main(["campaign", *args])
         except SystemExit as exc:  # argparse's own one-line error
