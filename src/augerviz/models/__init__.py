@@ -54,6 +54,8 @@ _EXPORTS = {
     "seen_frequencies": "modes",
     "DEFAULT_SCAN": "roots",
     "Scan": "roots",
+    "ROOT_SCAN": "roots",
+    "ROOT_SCAN_ENV": "roots",
     "ScanResult": "roots",
     "compiled_determinant": "roots",
     "mode_count": "roots",

@@ -1,21 +1,55 @@
 """Natural frequencies as the roots of ``det G(α)`` (:mod:`augerviz.models.characteristic`), found
-by
-a per-beam scan compiled in ``_roots.c``."""
+by a per-beam scan compiled in ``_roots.c``, or, where the extension was not built (an
+install without a C compiler), by the same scan vectorised in NumPy
+(:mod:`augerviz.models.numpy_scan`: the same roots to ``xtol``, a few times slower).
+
+:data:`ROOT_SCAN` says which runs: ``"compiled"`` or ``"numpy"``. The environment variable
+``AUGERVIZ_ROOT_SCAN=numpy`` forces the NumPy scan (``compiled`` requires the extension)."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from augerviz.models import _roots
+from augerviz.errors import InputError
+from augerviz.models import numpy_scan
 from augerviz.models.beam import BeamBatch, FloatArray
+
+#: Environment variable choosing the root scan: ``numpy`` or ``compiled`` (default: compiled
+#: where the extension is installed).
+ROOT_SCAN_ENV = "AUGERVIZ_ROOT_SCAN"
+
+
+def _choose() -> tuple[str, Any]:
+    wanted = os.environ.get(ROOT_SCAN_ENV, "").strip().lower()
+    if wanted not in ("", "compiled", "numpy"):
+        raise InputError(f"{ROOT_SCAN_ENV}={wanted!r}: must be 'compiled' or 'numpy'")
+    if wanted == "numpy":
+        return "numpy", None
+    try:
+        from augerviz.models import _roots
+    except ImportError:
+        if wanted == "compiled":
+            raise InputError(
+                f"{ROOT_SCAN_ENV}=compiled: the C extension augerviz.models._roots is not "
+                "installed (reinstall with a C compiler)"
+            ) from None
+        return "numpy", None
+    return "compiled", _roots
+
+
+#: Which root scan runs: ``"compiled"`` (``_roots.c``) or ``"numpy"`` (the fallback).
+ROOT_SCAN, _compiled = _choose()
 
 __all__ = [
     "DEFAULT_SCAN",
+    "ROOT_SCAN",
+    "ROOT_SCAN_ENV",
     "Scan",
     "ScanResult",
     "compiled_determinant",
@@ -78,8 +112,19 @@ def scan_roots(batch: BeamBatch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN) ->
     """
     if n_modes < 1:
         raise ValueError(f"n_modes = {n_modes}: must be ≥ 1")
+    if _compiled is None:
+        alphas, evaluations, rescans = numpy_scan.natural_alphas(
+            batch,
+            n_modes,
+            step=scan.step,
+            max_step=scan.max_step,
+            band_step=scan.band_step,
+            alpha_max=scan.alpha_max,
+            xtol=scan.xtol,
+        )
+        return ScanResult(alphas, evaluations, rescans)
     out = np.empty((batch.size, n_modes))
-    evaluations, rescans = _roots.natural_alphas(
+    evaluations, rescans = _compiled.natural_alphas(
         batch.nondimensional(),
         batch.n_segments,
         n_modes,
@@ -101,7 +146,10 @@ def natural_alphas(batch: BeamBatch, n_modes: int = 3, **settings: float) -> Flo
 
 def compiled_determinant(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     """``det G(α)`` of a one-beam batch as the compiled root finder sees it (for tests)."""
-    return _at_each_alpha(_roots.determinant, batch, alpha)
+    if _compiled is None:
+        _one_beam(batch)
+        return numpy_scan.determinant(batch, np.asarray(alpha, dtype=float))
+    return _at_each_alpha(_compiled.determinant, batch, alpha)
 
 
 def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
@@ -112,12 +160,21 @@ def mode_count(batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
     dynamic stiffness matrix of the tube cut into pieces too short to have a clamped–clamped
     natural frequency below ``α``. It needs no scan, so it certifies one.
     """
-    return _at_each_alpha(_roots.mode_count, batch, alpha)
+    if _compiled is None:
+        _one_beam(batch)
+        a = np.asarray(alpha, dtype=float)
+        counts = numpy_scan.mode_counts(batch.take(np.zeros(a.size, dtype=int)), a.ravel())
+        return counts.reshape(a.shape)
+    return _at_each_alpha(_compiled.mode_count, batch, alpha)
+
+
+def _one_beam(batch: BeamBatch) -> None:
+    if batch.size != 1:
+        raise ValueError(f"batch of {batch.size} beams: one beam expected")
 
 
 def _at_each_alpha(kernel: Callable[..., None], batch: BeamBatch, alpha: ArrayLike) -> FloatArray:
-    if batch.size != 1:
-        raise ValueError(f"batch of {batch.size} beams: one beam expected")
+    _one_beam(batch)
     a = np.ascontiguousarray(alpha, dtype=float)
     out = np.empty_like(a)
     kernel(batch.nondimensional(), batch.n_segments, a, out)
@@ -130,9 +187,13 @@ def unstable_modes(batch: BeamBatch) -> NDArray[np.int64]:
     out = np.zeros(batch.size, dtype=np.int64)
     loaded = np.flatnonzero(np.any(batch.segment_compression_n > 0.0, axis=1))
     if loaded.size:
-        counts = np.empty(loaded.size)
         alphas = np.full(loaded.size, _UNSTABLE_ALPHA)
-        _roots.mode_counts(batch.take(loaded).nondimensional(), batch.n_segments, alphas, counts)
+        if _compiled is None:
+            counts = numpy_scan.mode_counts(batch.take(loaded), alphas)
+        else:
+            counts = np.empty(loaded.size)
+            sub = batch.take(loaded).nondimensional()
+            _compiled.mode_counts(sub, batch.n_segments, alphas, counts)
         out[loaded] = np.where(np.isfinite(counts), counts, 0.0)
     return out
 
