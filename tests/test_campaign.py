@@ -15,8 +15,9 @@ from augerviz.cli import main
 from augerviz.cli.campaign_runners import run_dask, run_local
 from augerviz.diagnostics.campaign import CampaignSettings, campaign_row, summarise
 from augerviz.diagnostics.diagnosis import Diagnostic
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.diagnostics.scorecard import score_timeline
+from augerviz.recording.source import RecordingSource
 from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
 from augerviz.simulation.simulation import simulate
 

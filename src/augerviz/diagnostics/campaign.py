@@ -1,7 +1,7 @@
 """One summary row per recording of a field campaign: what the SHM loop found in it.
 
 :func:`diagnose_recording` runs a recording through the loop exactly as ``augerviz
-diagnose`` does (:class:`~augerviz.diagnostics.pipeline.RecordingSource` into
+diagnose`` does (:class:`~augerviz.recording.source.RecordingSource` into
 :meth:`Pipeline.for_source <augerviz.diagnostics.pipeline.Pipeline.for_source>`, the same
 window, networks, limits and identification method); :func:`summarise` turns its events into
 a :class:`CampaignRow`, a pure function of the events, the truth and the recording's span.
@@ -219,7 +219,8 @@ def diagnose_recording(
 ) -> tuple[list[Diagnostic], Any, Any]:
     """Run the SHM loop over the recording at ``path`` as ``augerviz diagnose`` does; returns
     its events, the source and the pipeline."""
-    from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+    from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.source import RecordingSource
 
     networks, limits = load_inputs(settings)
     source = RecordingSource(path)

@@ -22,7 +22,8 @@ import numpy as np
 
 from augerviz.errors import InputError
 from augerviz.explorer.settings import Settings
-from augerviz.recording.reader import RecordingWriter, Telemetry
+from augerviz.recording.reader import Telemetry
+from augerviz.recording.writer import RecordingWriter
 from augerviz.simulation.scenarios import Scenario
 from augerviz.simulation.synthesis import (
     BLOCK_S,
@@ -69,7 +70,7 @@ def session_scenario(settings: Settings, seed: int | None = None) -> Scenario:
 class SteeredSynthesizer:
     """A :class:`~augerviz.simulation.synthesis.SignalSynthesizer` steered by ``settings()`` (the
     session's sliders): pass :meth:`steer` to
-    :class:`~augerviz.diagnostics.pipeline.SyntheticSource`.
+    :class:`~augerviz.simulation.synthetic_source.SyntheticSource`.
     ``on_block`` gets every block produced."""
 
     def __init__(

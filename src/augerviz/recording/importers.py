@@ -58,6 +58,7 @@ from numpy.typing import DTypeLike, NDArray
 from augerviz.errors import InputError
 from augerviz.recording.bounds import check_drill, check_sample_rate
 from augerviz.recording.csv_table import csv_chunks, csv_header, read_csv_table
+from augerviz.recording.layout import LDV_CHUNK_ROWS
 from augerviz.recording.reader import (
     DEFAULT_GEAR_TEETH,
     TELEMETRY_FIELDS,
@@ -65,14 +66,14 @@ from augerviz.recording.reader import (
     Telemetry,
     validate_recording,
 )
-from augerviz.recording.writer import LDV_CHUNK_ROWS, RecordingWriter
+from augerviz.recording.writer import RecordingWriter
 
 __all__ = [
     "DEFAULT_TIME_TOLERANCE",
     "ImportOptions",
     "LdvLayout",
     "LdvSignals",
-    "check_velocity_scale",
+    "check_scale",
     "checked_time",
     "import_csv",
     "read_ldv_csv",
@@ -96,7 +97,8 @@ class LdvSignals:
     start_time_s: float
 
 
-def check_velocity_scale(path: PathLike, velocity_scale: float) -> None:
+def check_scale(path: PathLike, velocity_scale: float) -> None:
+    """Refuse a velocity scale that is not finite or is zero (it would erase the signal)."""
     if not (math.isfinite(velocity_scale) and velocity_scale != 0.0):
         raise InputError(
             f"{path}: velocity_scale must be finite and non-zero, got {velocity_scale}"
@@ -190,7 +192,7 @@ def read_ldv_csv(
     path: PathLike, *, velocity_scale: float = 1.0, time_tolerance: float = DEFAULT_TIME_TOLERANCE
 ) -> LdvSignals:
     """Read an LDV CSV export (layout in the module docstring)."""
-    check_velocity_scale(path, velocity_scale)
+    check_scale(path, velocity_scale)
     header, values, lines = read_csv_table(path)
     time_s = _time_column(path, header, values, lines)
     rate = uniform_rate(path, time_s, lines, time_tolerance)
@@ -411,7 +413,7 @@ def import_csv(
     first checks every cell and keeps only the time stamps (and their lines: 12 bytes a row) for
     the rate, the second appends the velocities to the file. ``progress(rows_done, 2 × rows)``
     is called after each chunk (the command line stops there on Ctrl-C)."""
-    check_velocity_scale(csv_path, velocity_scale)
+    check_scale(csv_path, velocity_scale)
     header = csv_header(csv_path)
     t = _time_index(csv_path, header)
     channels = [i for i, name in enumerate(header) if name != "time_s"]

@@ -38,7 +38,7 @@ from augerviz.recording.importers import (
     ImportOptions,
     LdvLayout,
     PathLike,
-    check_velocity_scale,
+    check_scale,
     telemetry_from_columns,
     uniform_rate,
 )
@@ -352,7 +352,7 @@ def import_mat(
     called after each block (the command line stops there on Ctrl-C)."""
     if not Path(mat_path).is_file():
         raise InputError(f"{mat_path}: no such file")
-    check_velocity_scale(mat_path, velocity_scale)
+    check_scale(mat_path, velocity_scale)
     with contextlib.ExitStack() as stack:
         if mat_version(mat_path) == "5":
             layout, blocks, found = _import_v5(

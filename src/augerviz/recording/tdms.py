@@ -40,7 +40,7 @@ from augerviz.recording.importers import (
     ImportOptions,
     LdvLayout,
     PathLike,
-    check_velocity_scale,
+    check_scale,
     telemetry_from_columns,
 )
 from augerviz.recording.reader import TELEMETRY_FIELDS, RecordingInfo, Telemetry
@@ -251,7 +251,7 @@ def import_tdms(
     called after each block (the command line stops there on Ctrl-C)."""
     if not Path(tdms_path).is_file():
         raise InputError(f"{tdms_path}: no such file")
-    check_velocity_scale(tdms_path, velocity_scale)
+    check_scale(tdms_path, velocity_scale)
     check_segments(tdms_path)
     try:
         from nptdms import TdmsFile  # a dependency of augerviz, imported for this format only

@@ -18,7 +18,7 @@ from augerviz.recording.importers import (
     ImportOptions,
     LdvSignals,
     PathLike,
-    check_velocity_scale,
+    check_scale,
     uniform_rate,
 )
 from augerviz.recording.reader import (
@@ -111,7 +111,7 @@ def read_uff58(
     """Read the time-response functions of a UFF dataset-58 file (rules in the docstring)."""
     if not Path(path).is_file():
         raise InputError(f"{path}: no such file")
-    check_velocity_scale(path, velocity_scale)
+    check_scale(path, velocity_scale)
     try:
         import pyuff  # a dependency of augerviz, imported for this format only
     except ImportError:
