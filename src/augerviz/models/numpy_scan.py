@@ -9,7 +9,8 @@ over all beams of a batch at once instead of one beam at a time:
   ``step / 2`` to ``alpha_max``, merged with a band at each foundation resonance
   ``μα⁴ = D`` uniform in the embedded wavenumber ``t = (μα⁴ − D)^¼`` (the compiled grid; its
   adaptive coarsening, a saving of evaluations, is left out, so this grid is never coarser);
-- each sign change refined by bisection to ``xtol`` (relative above ``α = 1``);
+- each sign change refined to ``xtol`` (relative above ``α = 1``) by false position
+  (Illinois), safeguarded by bisection;
 - each dip of ``|det G|`` without a sign change searched by golden sections for a pair of
   roots closer than the grid, until the determinant changes sign (two roots), the minimum is
   zero to rounding (a double root) or positive (none);
@@ -47,6 +48,8 @@ _BETA1 = 4.730040744862704
 _MAX_PIECES = 256
 _MIN_PIECE = 1e-3
 _GOLDEN = 0.3819660112501051
+#: Grid columns evaluated at a time.
+_GRID_BLOCK = 16
 
 
 def _valid(batch: BeamBatch) -> NDArray[np.bool_]:
@@ -110,28 +113,48 @@ def _grid(
 # --- refinement -----------------------------------------------------------------------------
 
 
-def _bisect(
+def _refine(
     det: _Counter,
     rows: NDArray[np.intp],
-    lo: FloatArray,
-    hi: FloatArray,
-    f_lo: FloatArray,
+    bracket: tuple[FloatArray, FloatArray],
+    values: tuple[FloatArray, FloatArray],
     *,
     xtol: float,
 ) -> FloatArray:
-    """Roots in the brackets ``[lo, hi]`` (one per row; ``f_lo`` the sign side at ``lo``)."""
-    lo, hi, f_lo = lo.copy(), hi.copy(), f_lo.copy()
+    """Roots in the brackets ``[lo, hi]`` (one per row, their values of opposite signs) to
+    ``xtol`` (relative above 1): the Illinois false position, a point never closer than half a
+    tolerance to an end (so that a side converging alone closes the bracket, as Brent's method
+    steps), and a bisection every fourth step (never slower than bisection's quarter)."""
+    lo, hi = (v.copy() for v in bracket)
+    f_lo, f_hi = (v.copy() for v in values)
+    side = np.zeros(lo.size, dtype=np.int8)  # which end moved last: -1 lo, +1 hi
     active = np.arange(lo.size)
+    step = 0
     while active.size:
-        mid = 0.5 * (lo[active] + hi[active])
-        f_mid = det(rows[active], mid[:, None])[:, 0]
-        left = (f_mid > 0.0) == (f_lo[active] > 0.0)
-        exact = f_mid == 0.0
-        lo[active] = np.where(left & ~exact, mid, lo[active])
-        hi[active] = np.where(left & ~exact, hi[active], mid)
-        lo[active[exact]] = hi[active[exact]] = mid[exact]
+        step += 1
+        a, b, fa, fb = lo[active], hi[active], f_lo[active], f_hi[active]
+        half_tol = 0.5 * xtol * np.maximum(1.0, np.abs(b))
+        if step % 4 == 0:
+            x = 0.5 * (a + b)
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = b - fb * (b - a) / (fb - fa)
+            x = np.where(np.isfinite(x), x, 0.5 * (a + b))
+            x = np.clip(x, a + 0.9 * half_tol, b - 0.9 * half_tol)
+        fx = det(rows[active], x[:, None])[:, 0]
+        exact = fx == 0.0
+        on_hi = ((fx > 0.0) == (fb > 0.0)) & ~exact
+        on_lo = ~on_hi & ~exact
+        # Illinois: an end that stays put twice running has its value halved.
+        stuck_lo = on_hi & (side[active] == 1)
+        stuck_hi = on_lo & (side[active] == -1)
+        hi[active] = np.where(on_hi | exact, x, b)
+        f_hi[active] = np.where(on_hi, fx, np.where(stuck_hi, 0.5 * fb, fb))
+        lo[active] = np.where(on_lo | exact, x, a)
+        f_lo[active] = np.where(on_lo, fx, np.where(stuck_lo, 0.5 * fa, fa))
+        side[active] = np.where(on_hi, 1, np.where(on_lo, -1, 0))
         width = hi[active] - lo[active]
-        active = active[width > xtol * np.maximum(1.0, np.abs(hi[active]))]
+        active = active[width > 2.0 * half_tol]
     return 0.5 * (lo + hi)
 
 
@@ -198,8 +221,30 @@ def _scan(
     # Pad by repeating the last point: a repeated point is skipped, as the compiled scan
     # skips a point not above the last.
     alpha = np.stack([np.pad(g, (0, width - g.size), mode="edge") for g in grids])
-    rows = np.arange(n)
-    f = det(rows, alpha)
+    f = np.empty(alpha.shape)
+    columns = np.arange(width)
+    rising = np.concatenate([np.ones((n, 1), bool), alpha[:, 1:] > alpha[:, :-1]], axis=1)
+    # The grid is evaluated a block of columns at a time, each beam until it has n_modes
+    # sign changes (a dip past its last sign change cannot hold an earlier root).
+    upto = np.full(n, width)
+    active = np.arange(n)
+    for c0 in range(0, width, _GRID_BLOCK):
+        c1 = min(width, c0 + _GRID_BLOCK)
+        f[active, c0:c1] = det(active, alpha[active, c0:c1])
+        g = f[active, :c1]
+        signs = (g[:, 1:] > 0.0) != (g[:, :-1] > 0.0)
+        signs &= (g[:, 1:] != 0.0) & (g[:, :-1] != 0.0) & rising[active, 1:c1]
+        found = signs.sum(axis=1) + ((g == 0.0) & rising[active, :c1]).sum(axis=1)
+        enough = found >= n_modes
+        upto[active[enough]] = c1
+        active = active[~enough]
+        if not active.size:
+            break
+    # Past a beam's last evaluated column: its last point repeated (skipped, as above).
+    last = upto - 1
+    beyond = columns[None, :] > last[:, None]
+    alpha = np.where(beyond, alpha[np.arange(n), last][:, None], alpha)
+    f = np.where(beyond, f[np.arange(n), last][:, None], f)
     a0, a1, a2 = alpha[:, :-2], alpha[:, 1:-1], alpha[:, 2:]
     f0, f1, f2 = f[:, :-2], f[:, 1:-1], f[:, 2:]
     # Sign changes between neighbours (exact zeros are roots themselves).
@@ -207,8 +252,12 @@ def _scan(
     change = (pos[:, 1:] != pos[:, :-1]) & (f[:, 1:] != 0.0) & (f[:, :-1] != 0.0)
     change &= alpha[:, 1:] > alpha[:, :-1]
     beam_c, col_c = np.nonzero(change)
-    roots_c = _bisect(
-        det, beam_c, alpha[beam_c, col_c], alpha[beam_c, col_c + 1], f[beam_c, col_c], xtol=xtol
+    roots_c = _refine(
+        det,
+        beam_c,
+        (alpha[beam_c, col_c], alpha[beam_c, col_c + 1]),
+        (f[beam_c, col_c], f[beam_c, col_c + 1]),
+        xtol=xtol,
     )
     zero_b, zero_c = np.nonzero(
         (f == 0.0) & np.concatenate([np.ones((n, 1), bool), alpha[:, 1:] > alpha[:, :-1]], axis=1)
@@ -234,10 +283,11 @@ def _scan(
     lo1 = np.where(left, a0[bd, cd], a1[bd, cd])
     f_lo1 = np.where(left, f0[bd, cd], f1[bd, cd])
     hi2 = np.where(left, a1[bd, cd], a2[bd, cd])
+    f_hi2 = np.where(left, f1[bd, cd], f2[bd, cd])
     pair = np.concatenate(
         [
-            _bisect(det, bd, lo1, c, f_lo1, xtol=xtol),
-            _bisect(det, bd, c.copy(), hi2, fc, xtol=xtol),
+            _refine(det, bd, (lo1, c), (f_lo1, fc), xtol=xtol),
+            _refine(det, bd, (c, hi2), (fc, f_hi2), xtol=xtol),
         ]
     )
     doubled = kind == 2
