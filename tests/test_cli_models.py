@@ -160,7 +160,11 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["--version"])
     assert exc.value.code == 0
-    assert capsys.readouterr().out.strip() == f"augerviz {__version__}"
+    out = capsys.readouterr().out.strip()  # the version's words first, then the root scan
+    assert out in (
+        f"augerviz {__version__} (root scan: compiled, C extension)",
+        f"augerviz {__version__} (root scan: numpy, no C extension)",
+    )
 
 
 def test_a_buckling_load_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -53,12 +53,13 @@ def _teeth(text: str) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "info",
-        help="validate a recording (.h5) and summarise it",
+        help="validate a recording (.h5) and summarise it; without one, describe the install",
         description="Validate an augerviz recording, every LDV sample included, and print its "
         "summary: channels, rate, duration, telemetry ranges, NaN gaps and truth episodes. "
-        "An invalid file gives one error line and exit code 2.",
+        "An invalid file gives one error line and exit code 2. Without FILE: the version, "
+        "the root scan in use (compiled C extension or NumPy fallback) and optional packages.",
     )
-    p.add_argument("file", metavar="FILE.h5", help="recording to inspect")
+    p.add_argument("file", metavar="FILE.h5", nargs="?", help="recording to inspect")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
         "--repair",
@@ -235,6 +236,12 @@ def _print_summary(s: dict[str, Any]) -> None:
 def _info(args: argparse.Namespace) -> int:
     from augerviz.recording.reader import Recording
 
+    if args.file is None:
+        if args.repair:
+            from augerviz.errors import InputError
+
+            raise InputError("info --repair: which recording? (FILE.h5)")
+        return _install_info(args)
     if args.repair:
         from augerviz.cli.live import repair
 
@@ -245,6 +252,24 @@ def _info(args: argparse.Namespace) -> int:
         print(json.dumps(summary, allow_nan=False))
     else:
         _print_summary(summary)
+    return 0
+
+
+def _install_info(args: argparse.Namespace) -> int:
+    from augerviz.cli.parser import describe_install
+
+    install: dict[str, Any] = describe_install()
+    if args.json:
+        print(json.dumps(install))
+        return 0
+    scan = install["root_scan"]
+    print(f"augerviz {install['version']}")
+    print(
+        "  root scan        "
+        + ("compiled (C extension)" if scan == "compiled" else "numpy (fallback: no C extension)")
+    )
+    for name, present in install["optional"].items():
+        print(f"  {name:<16} {'installed' if present else 'not installed'}")
     return 0
 
 
