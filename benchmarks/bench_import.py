@@ -1,19 +1,27 @@
 # ruff: noqa: I001  (the thread pin must be imported before numpy)
-"""Peak memory and CPU of ``augerviz import csv`` on a one-hour LDV export.
+"""Peak memory, wall and CPU time of ``augerviz import`` on a one-hour LDV export, in each
+format: CSV, NI TDMS, MATLAB v5 and v7.3.
 
-Writes a one-hour CSV (3 channels at 1 kHz, ``time_s`` + 3 velocity columns, ~150 MB), then
-imports it in a fresh process per mode and reads the child's peak RSS and CPU time from
+Writes one hour of 3 channels (default 2 kHz: 21.6 M values) as a CSV (``time_s`` + 3
+velocity columns, ~300 MB), a TDMS file (group ``ldv``, NI waveform properties, one segment
+per 65,536 samples, as a logger writes) and MAT files v5 (``scipy.io.savemat``, compressed)
+and v7.3 (HDF5, chunked, as MATLAB's ``save -v7.3``), the same samples in each; then imports
+each in a fresh process per mode and reads the child's peak RSS and CPU time from
 ``os.wait4``:
 
-- ``streamed``: :func:`augerviz.recording.importers.import_csv` (shipped: two chunked passes,
-  memory holds the time stamps and their line numbers, 12 bytes a row);
-- ``in memory``: :func:`read_ldv_csv` then :meth:`ImportOptions.write` (the whole table as
-  one array, as the UFF import still does).
+- ``csv streamed``: :func:`augerviz.recording.importers.import_csv` (shipped: two chunked
+  passes, memory holds the time stamps and their line numbers, 12 bytes a row);
+- ``csv in memory``: :func:`read_ldv_csv` then :meth:`ImportOptions.write` (the whole table as
+  one array, as the UFF import still does);
+- ``tdms``: :func:`augerviz.recording.tdms.import_tdms` (streamed, 2¹⁸ samples at a time);
+- ``mat v7.3``: :func:`augerviz.recording.mat.import_mat` on the HDF5 file (streamed);
+- ``mat v5``: the same on the v5 file (``scipy.io.loadmat`` reads it whole);
+- the ``import csv`` command (start-up included).
 
 ``--source DIR`` measures the ``import csv`` command of another checkout (``DIR/src`` on the
 path), e.g. the code before streaming: ``git archive 6c72e66 src | tar -x -C /tmp/before``.
 
-Run: ``.venv/bin/python benchmarks/bench_import.py [--hours 1] [--source DIR]``.
+Run: ``.venv/bin/python benchmarks/bench_import.py [--hours 1] [--rate-hz 2000] [--source DIR]``.
 """
 
 from __future__ import annotations
@@ -25,23 +33,46 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
-RATE_HZ = 1000
-ROWS_PER_WRITE = 100_000
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from field_fixtures import write_mat_v5, write_mat_v73, write_tdms
 
-MODES = {
-    "streamed": (
-        "from augerviz.recording.importers import ImportOptions, import_csv\n"
-        "import_csv(SRC, OUT, OPTIONS)\n"
+ROWS_PER_WRITE = 100_000
+NAMES = ("lateral_x", "lateral_y", "axial")
+
+#: (label, input file, code run on it).
+MODES = (
+    (
+        "csv streamed",
+        "ldv.csv",
+        "from augerviz.recording.importers import import_csv\nimport_csv(SRC, OUT, OPTIONS)\n",
     ),
-    "in memory": (
-        "from augerviz.recording.importers import ImportOptions, read_ldv_csv\n"
-        "OPTIONS.write(read_ldv_csv(SRC), SRC, OUT)\n"
+    (
+        "csv in memory",
+        "ldv.csv",
+        "from augerviz.recording.importers import read_ldv_csv\n"
+        "OPTIONS.write(read_ldv_csv(SRC), SRC, OUT)\n",
     ),
-}
+    (
+        "tdms (streamed)",
+        "ldv.tdms",
+        "from augerviz.recording.tdms import import_tdms\nimport_tdms(SRC, OUT, OPTIONS)\n",
+    ),
+    (
+        "mat v7.3 (streamed)",
+        "ldv_v73.mat",
+        "from augerviz.recording.mat import import_mat\nimport_mat(SRC, OUT, OPTIONS)\n",
+    ),
+    (
+        "mat v5 (read whole)",
+        "ldv_v5.mat",
+        "from augerviz.recording.mat import import_mat\nimport_mat(SRC, OUT, OPTIONS)\n",
+    ),
+)
 COMMAND = (
     "import sys\nfrom augerviz.cli import main\n"
     "sys.exit(main(['import', 'csv', SRC, '-o', OUT, '--sensor-position', '0.25',"
@@ -49,20 +80,26 @@ COMMAND = (
 )
 
 
-def write_csv(path: Path, hours: float) -> int:
+def write_inputs(directory: Path, hours: float, rate_hz: int) -> int:
+    """The same samples as CSV, TDMS, MAT v5 and MAT v7.3 in ``directory``; the row count."""
     rng = np.random.default_rng(0)
-    n = round(hours * 3600 * RATE_HZ)
-    with path.open("w", encoding="utf-8") as fh:
-        fh.write("time_s,lateral_x,lateral_y,axial\n")
+    n = round(hours * 3600 * rate_hz)
+    samples = rng.normal(scale=1e-4, size=(n, 3)).astype(np.float32).astype(np.float64)
+    digits = max(3, len(str(rate_hz)))
+    with (directory / "ldv.csv").open("w", encoding="utf-8") as fh:
+        fh.write("time_s," + ",".join(NAMES) + "\n")
         for lo in range(0, n, ROWS_PER_WRITE):
             i = np.arange(lo, min(n, lo + ROWS_PER_WRITE))
-            block = np.column_stack([i / RATE_HZ, rng.normal(scale=1e-4, size=(i.size, 3))])
-            np.savetxt(fh, block, fmt=["%.3f", "%.4e", "%.4e", "%.4e"], delimiter=",")
+            block = np.column_stack([i / rate_hz, samples[lo : lo + i.size]])
+            np.savetxt(fh, block, fmt=[f"%.{digits}f", "%.7e", "%.7e", "%.7e"], delimiter=",")
+    write_tdms(directory / "ldv.tdms", samples, float(rate_hz), NAMES)
+    write_mat_v73(directory / "ldv_v73.mat", samples, float(rate_hz), NAMES)
+    write_mat_v5(directory / "ldv_v5.mat", samples, float(rate_hz), NAMES)
     return n
 
 
-def measure(code: str, src: Path, out: Path, python_path: str) -> tuple[float, float]:
-    """Peak RSS (MB) and CPU seconds (user + system) of ``code`` in a fresh process."""
+def measure(code: str, src: Path, out: Path, python_path: str) -> tuple[float, float, float]:
+    """Peak RSS (MB), wall and CPU seconds (user + system) of ``code`` in a fresh process."""
     prelude = (
         "from augerviz.recording.importers import ImportOptions\n"
         f"SRC, OUT = {str(src)!r}, {str(out)!r}\n"
@@ -70,34 +107,45 @@ def measure(code: str, src: Path, out: Path, python_path: str) -> tuple[float, f
         " rotation_speed_rpm=20.0)\n"
     )
     env = {**os.environ, "PYTHONPATH": python_path}
+    t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-c", prelude + code], env=env)
     _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"import failed with exit code {proc.returncode}")
     out.unlink()
-    return usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
+    return usage.ru_maxrss / 1024.0, wall, usage.ru_utime + usage.ru_stime
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hours", type=float, default=1.0)
+    parser.add_argument("--rate-hz", type=int, default=2000)
     parser.add_argument("--source", type=Path, help="another checkout to measure (its src/)")
     args = parser.parse_args()
     print(f"machine: {_pin.machine()}")
     here = str(Path(__file__).resolve().parents[1] / "src")
     with tempfile.TemporaryDirectory() as tmp:
-        src, out = Path(tmp) / "ldv.csv", Path(tmp) / "ldv.h5"
-        n = write_csv(src, args.hours)
-        size_mb = src.stat().st_size / 1e6
-        print(f"input: {n} rows × 3 channels at {RATE_HZ} Hz, {size_mb:.0f} MB of CSV")
-        runs = [(name, code, here) for name, code in MODES.items()]
-        runs.append(("command (this checkout)", COMMAND, here))
+        directory, out = Path(tmp), Path(tmp) / "out.h5"
+        n = write_inputs(directory, args.hours, args.rate_hz)
+        sizes = ", ".join(
+            f"{name} {(directory / name).stat().st_size / 1e6:.0f} MB"
+            for name in ("ldv.csv", "ldv.tdms", "ldv_v73.mat", "ldv_v5.mat")
+        )
+        print(f"input: {n} rows × 3 channels at {args.rate_hz} Hz ({sizes})")
+        runs = [(name, directory / file, code, here) for name, file, code in MODES]
+        runs.append(("command import csv", directory / "ldv.csv", COMMAND, here))
         if args.source is not None:
-            runs.append((f"command ({args.source})", COMMAND, str(args.source / "src")))
-        for name, code, path in runs:
-            peak_mb, cpu_s = measure(code, src, out, path)
-            print(f"  {name:32s} peak RSS {peak_mb:7.0f} MB   CPU {cpu_s:6.1f} s")
+            src = str(args.source / "src")
+            runs.append((f"command ({args.source})", directory / "ldv.csv", COMMAND, src))
+        for name, src_path, code, path in runs:
+            peak_mb, wall_s, cpu_s = measure(code, src_path, out, path)
+            print(
+                f"  {name:24s} peak RSS {peak_mb:7.0f} MB   wall {wall_s:6.1f} s   "
+                f"CPU {cpu_s:6.1f} s",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
