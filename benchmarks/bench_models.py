@@ -1,8 +1,10 @@
 # ruff: noqa: I001  (the thread pin must be imported before numpy)
-"""Model speed: one parameter set, batched sweeps, the exact solver vs finite elements, and
-how often the root scan loses a mode.
+"""Model speed: one parameter set, batched sweeps, the exact solver vs finite elements, how
+often the root scan loses a mode, and the NumPy fallback of the root scan (an install without a
+C compiler) beside the compiled scan.
 
-Run: ``.venv/bin/python benchmarks/bench_models.py`` (pins itself to one core).
+Run: ``.venv/bin/python benchmarks/bench_models.py [--fallback-only]`` (pins itself to one
+core).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import _pin  # first: pins threads before numpy loads
 from _pin import best_of
 
 import csv
+import os
 import subprocess
 import sys
 import tempfile
@@ -20,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from augerviz.models.roots import Scan, scan_roots
+from augerviz.models import numpy_scan
+from augerviz.models.roots import DEFAULT_SCAN, ROOT_SCAN_ENV, Scan, scan_roots
 from augerviz.models.faults import (
     CONDITIONS,
     Condition,
@@ -39,7 +43,7 @@ def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]
     return scan_roots(batch, 3).evaluations / batch.size
 
 
-def sweep_command(n: int) -> None:
+def sweep_command(n: int, root_scan: str = "compiled") -> None:
     """Time ``augerviz frequencies --batch`` on ``n`` random rows, start-up included."""
     rng = np.random.default_rng(0)
     faults = ["", *CONDITIONS[1:]]
@@ -62,14 +66,66 @@ def sweep_command(n: int) -> None:
                 capture_output=True,
                 check=True,
                 text=True,
+                env={**os.environ, ROOT_SCAN_ENV: root_scan},
             ).stdout
             best = min(best, time.perf_counter() - t0)
         assert out.count("\n") == n
-    print(f"  {n} rows in {best:.2f} s → {n / best:8.0f} rows/s (process start-up included)")
+    print(
+        f"  {root_scan:8s} {n} rows in {best:.2f} s → {n / best:8.0f} rows/s "
+        "(process start-up included)"
+    )
+
+
+def fallback_scan(batch, n_modes: int = 3) -> tuple[np.ndarray, int, int]:  # type: ignore[no-untyped-def]
+    s = DEFAULT_SCAN
+    return numpy_scan.natural_alphas(
+        batch,
+        n_modes,
+        step=s.step,
+        max_step=s.max_step,
+        band_step=s.band_step,
+        alpha_max=s.alpha_max,
+        xtol=s.xtol,
+    )
+
+
+def fallback_section() -> None:
+    print("\n## The NumPy fallback of the root scan (no C compiler) beside the compiled scan")
+    for name, state, cond in (
+        ("nominal 1 m, 0.3 m", DrillState(1.0, 0.3), Condition()),
+        ("jam 1 m, 0.5 m, s=0.6", DrillState(1.0, 0.5), Condition("jamming", 0.6, 0.8)),
+    ):
+        batch = state_batch(state, cond)
+        t_c = best_of(lambda b=batch: scan_roots(b, 3))
+        t_n = best_of(lambda b=batch: fallback_scan(b), repeat=3, number=5)
+        print(
+            f"  one set, {name:22s} compiled {t_c * 1e3:7.3f} ms   numpy {t_n * 1e3:7.2f} ms "
+            f"({t_n / t_c:5.0f}×)"
+        )
+    for n in (200, 5000):
+        batch = random_beams(n, 0, length_m=(1.0, 4.0), kd_n_per_m2=None)
+        t0 = time.perf_counter()
+        compiled = scan_roots(batch, 3)
+        t_c = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        alphas, evaluations, _ = fallback_scan(batch)
+        t_n = time.perf_counter() - t0
+        worst = float(np.nanmax(np.abs(alphas / compiled.alphas - 1.0)))
+        print(
+            f"  {n:5d} sets, all seven: compiled {n / t_c:8.0f} sets/s "
+            f"({compiled.evaluations / n:.0f} evaluations per set), numpy {n / t_n:6.0f} sets/s "
+            f"({evaluations / n:.0f} per set), {t_n / t_c:.0f}× slower; "
+            f"largest root difference {worst:.1e}"
+        )
+    sweep_command(2000, "compiled")
+    sweep_command(2000, "numpy")
 
 
 def main() -> None:
     print(f"machine: {_pin.machine()}")
+    if "--fallback-only" in sys.argv:
+        fallback_section()
+        return
     print("\n## One parameter set, first three frequencies (natural_frequencies_hz, end to end)")
     cases = [
         ("nominal 1 m, 0.3 m", DrillState(1.0, 0.3), Condition()),
@@ -131,6 +187,7 @@ def main() -> None:
         fe = fe_from_batch(wide, i).frequencies_hz(300, 4)
         worst = max(worst, float(np.max(np.abs(exact[i] / fe - 1.0))))
     print(f"  largest relative difference in the first four frequencies: {worst:.1e}")
+    fallback_section()
 
 
 if __name__ == "__main__":
