@@ -56,9 +56,10 @@ def _valid(batch: BeamBatch) -> NDArray[np.bool_]:
     """Beams the compiled scan accepts: finite segment values, no NaN spring."""
     rows = batch.nondimensional()
     s = batch.n_segments
-    return np.all(np.isfinite(rows[:, : 4 * s]), axis=1) & ~np.any(
+    valid: NDArray[np.bool_] = np.all(np.isfinite(rows[:, : 4 * s]), axis=1) & ~np.any(
         np.isnan(rows[:, 4 * s :]), axis=1
     )
+    return valid
 
 
 class _Counter:
@@ -81,7 +82,8 @@ def determinant(batch: BeamBatch, alpha: FloatArray) -> FloatArray:
     a = np.asarray(alpha, dtype=float)
     if not _valid(batch)[0]:
         return np.full(a.shape, math.nan)
-    return CharacteristicSystem(batch).determinant(a.ravel())[0].reshape(a.shape)
+    out: FloatArray = CharacteristicSystem(batch).determinant(a.ravel())[0].reshape(a.shape)
+    return out
 
 
 # --- the grid -------------------------------------------------------------------------------
