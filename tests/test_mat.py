@@ -65,9 +65,15 @@ def test_a_v73_velocity_declaring_more_than_it_stores_is_refused(tmp_path: Path)
     src = write_mat_v73(tmp_path / "a.mat", samples(1000), 2000.0, NAMES)
     with h5py.File(src, "r+") as f:  # a chunked dataset grown past its written chunks
         del f["velocity"]
-        ds = f.create_dataset("velocity", shape=(3, 1 << 30), chunks=(3, 1 << 16), dtype="f8")
+        ds = f.create_dataset("velocity", shape=(3, 1 << 20), chunks=(3, 1 << 16), dtype="f8")
         ds[:, :10] = 0.0
-    with pytest.raises(InputError, match=r"velocity: 1 of its 16384 chunks are stored"):
+        f.create_dataset("huge", shape=(3, 1 << 30), chunks=(3, 1 << 16), dtype="f8")
+    with pytest.raises(InputError, match=r"velocity: 1 of its 16 chunks are stored"):
+        import_mat(src, tmp_path / "a.h5", CONSTANTS)
+    with h5py.File(src, "r+") as f:
+        del f["velocity"]
+        f.move("huge", "velocity")
+    with pytest.raises(InputError, match=r"velocity declares 25769803776 bytes"):
         import_mat(src, tmp_path / "a.h5", CONSTANTS)
 
 
@@ -111,3 +117,17 @@ def test_not_a_mat_file(tmp_path: Path) -> None:
     src.write_text("time_s,a\n0,1\n")
     with pytest.raises(InputError, match=r"not a MATLAB v5, v7 or v7\.3 file"):
         import_mat(src, tmp_path / "x.h5", CONSTANTS)
+
+
+def test_a_v5_header_declaring_a_huge_velocity_is_refused_before_reading(tmp_path: Path) -> None:
+    import scipy.io
+
+    src = tmp_path / "huge.mat"
+    scipy.io.savemat(src, {"velocity": np.zeros((100, 3)), "sample_rate_hz": 2000.0})
+    data = bytearray(src.read_bytes())
+    # First variable: file header (128), matrix tag (8), array flags (16), dimensions tag (8).
+    assert np.frombuffer(bytes(data[160:168]), "<i4").tolist() == [100, 3]
+    data[160:164] = np.array([1 << 30], "<i4").tobytes()
+    src.write_bytes(bytes(data))
+    with pytest.raises(InputError, match=r"velocity declares \d+ bytes, more than a \d+-byte"):
+        import_mat(src, tmp_path / "huge.h5", CONSTANTS)

@@ -12,7 +12,10 @@ Variables
     ``depth_m``, …; other fields are ignored), used when no telemetry CSV is given; its
     absent fields take the constants.
 
-A v7.3 file is streamed: ``velocity`` is read :data:`BLOCK_ROWS` samples at a time. MATLAB
+A v7.3 file is streamed: ``velocity`` is read :data:`BLOCK_ROWS` samples at a time. No
+variable may declare more bytes than the file could hold compressed
+(:data:`~augerviz.recording.storage.MAX_COMPRESSION_RATIO` times its size), so no header can
+make the import allocate or decompress without bound. MATLAB
 writes HDF5 column-major, so a samples × channels matrix is stored as channels × samples.
 A chunked ``velocity`` must store all its chunks (HDF5 reads a missing one as zeros: a file
 that declares more than it stores) and a contiguous one must fit in the file. A v5/v7 file
@@ -43,7 +46,7 @@ from augerviz.recording.importers import (
     uniform_rate,
 )
 from augerviz.recording.reader import TELEMETRY_FIELDS, RecordingInfo, Telemetry
-from augerviz.recording.storage import MAX_LDV_VALUES
+from augerviz.recording.storage import MAX_COMPRESSION_RATIO, MAX_LDV_VALUES
 
 __all__ = ["BLOCK_ROWS", "import_mat", "mat_version"]
 
@@ -94,6 +97,17 @@ def _orientation(path: PathLike, rows: int, cols: int) -> None:
         raise InputError(f"{path}: velocity holds {rows * cols} values, more than {MAX_LDV_VALUES}")
     if rows < 2:
         raise InputError(f"{path}: velocity has {rows} sample(s); at least 2 are needed")
+
+
+def _check_declared(path: PathLike, name: str, declared_bytes: int) -> None:
+    """Refuse a variable that declares more than the file could hold, compressed: reading
+    it would decompress or allocate far beyond the file (a hostile or corrupt header)."""
+    size = Path(path).stat().st_size
+    if declared_bytes > MAX_COMPRESSION_RATIO * max(size, 1):
+        raise InputError(
+            f"{path}: {name} declares {declared_bytes} bytes, more than a {size}-byte file "
+            f"can hold even compressed {MAX_COMPRESSION_RATIO:g}:1 (corrupt)"
+        )
 
 
 def _scalar(path: PathLike, name: str, value: Any) -> float:
@@ -171,6 +185,8 @@ def _read_v5(path: PathLike) -> dict[str, Any]:
         raise InputError(f"{path}: cannot read as a MAT file ({exc})") from None
     if "velocity" not in declared:
         raise InputError(f"{path}: no 'velocity' variable (variables: {', '.join(declared)})")
+    for name, dims in declared.items():
+        _check_declared(path, name, 16 * math.prod(dims))  # up to complex double
     shape = declared["velocity"]
     if len(shape) > 2:
         raise InputError(f"{path}: velocity has {len(shape)} dimensions; 2 expected")
@@ -300,13 +316,15 @@ def _import_v73(
     # MATLAB's column-major layout: a samples × channels matrix is stored channels × samples.
     m, n = (1, ds.shape[0]) if ds.ndim == 1 else ds.shape
     _orientation(path, n, m)
+    _check_declared(path, "velocity", ds.size * ds.dtype.itemsize)
     _stored_fully(path, ds)
 
     def scalar(name: str) -> Callable[[], Any]:
         def read() -> Any:
             item = f[name]
-            if not isinstance(item, h5py.Dataset) or item.size > 1 << 31:
+            if not isinstance(item, h5py.Dataset):
                 raise InputError(f"{path}: {name} must be a numeric variable")
+            _check_declared(path, name, item.size * item.dtype.itemsize)
             return item[()]
 
         return read
