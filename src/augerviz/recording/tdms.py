@@ -44,6 +44,7 @@ from augerviz.recording.importers import (
     telemetry_from_columns,
 )
 from augerviz.recording.reader import TELEMETRY_FIELDS, RecordingInfo, Telemetry
+from augerviz.recording.storage import MAX_CHANNELS
 
 __all__ = [
     "BLOCK_ROWS",
@@ -161,6 +162,8 @@ def _layout(
     label = f"{path}: group {group.name!r}"
     if not channels:
         raise InputError(f"{label}: no channel")
+    if len(channels) > MAX_CHANNELS:
+        raise InputError(f"{label}: {len(channels)} channels, at most {MAX_CHANNELS} LDV channels")
     if names is not None and len(names) != len(channels):
         raise InputError(f"{label}: {len(names)} channel names for {len(channels)} channels")
     first = f"{label}, channel {channels[0].name!r}"
