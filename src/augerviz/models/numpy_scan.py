@@ -31,7 +31,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from augerviz.models.beam import BeamBatch, FloatArray
+from augerviz._types import FloatArray
+from augerviz.models.beam import BeamBatch
 from augerviz.models.characteristic import CharacteristicSystem
 from augerviz.models.transfer import fundamental_matrix
 

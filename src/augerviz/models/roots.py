@@ -16,9 +16,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.models import numpy_scan
-from augerviz.models.beam import BeamBatch, FloatArray
+from augerviz.models.beam import BeamBatch
 
 #: Environment variable choosing the root scan: ``numpy`` or ``compiled`` (default: compiled
 #: where the extension is installed).
