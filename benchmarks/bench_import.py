@@ -123,12 +123,28 @@ def main() -> None:
     parser.add_argument("--hours", type=float, default=1.0)
     parser.add_argument("--rate-hz", type=int, default=2000)
     parser.add_argument("--source", type=Path, help="another checkout to measure (its src/)")
+    parser.add_argument("--write", type=Path, help=argparse.SUPPRESS)  # the inputs' child
     args = parser.parse_args()
+    if args.write is not None:
+        print(write_inputs(args.write, args.hours, args.rate_hz))
+        return
     print(f"machine: {_pin.machine()}")
     here = str(Path(__file__).resolve().parents[1] / "src")
     with tempfile.TemporaryDirectory() as tmp:
         directory, out = Path(tmp), Path(tmp) / "out.h5"
-        n = write_inputs(directory, args.hours, args.rate_hz)
+        # Written by a child: the parent's own peak (the samples, the writers' buffers) would
+        # otherwise count in every measured child's ru_maxrss (they are forked from it).
+        n = int(
+            subprocess.run(
+                [
+                    *(sys.executable, __file__, "--write", str(directory)),
+                    *("--hours", str(args.hours), "--rate-hz", str(args.rate_hz)),
+                ],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+        )
         sizes = ", ".join(
             f"{name} {(directory / name).stat().st_size / 1e6:.0f} MB"
             for name in ("ldv.csv", "ldv.tdms", "ldv_v73.mat", "ldv_v5.mat")
