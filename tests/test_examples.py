@@ -17,6 +17,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
         ("04_jam_sensitivity.py", "jam at 1.0 m from the head"),
         ("05_diagnose_recording.py", ": jamming (p = "),
         ("06_live_acquisition.py", ": 30 s, 15 telemetry rows, complete"),
+        ("07_field_campaign.py", "devon_logger.h5: 12 windows, jamming from 150 s"),
     ],
 )
 def test_example_runs(script: str, expected: str) -> None:
