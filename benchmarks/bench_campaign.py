@@ -96,8 +96,8 @@ def main() -> None:
         outputs = {}
         for label, extra in (("--jobs 1", ["--jobs", "1"]), ("--jobs 2", ["--jobs", "2"])):
             outputs[label] = Path(tmp) / f"summary{len(outputs)}.csv"
-            results[label] = run(directory, outputs[label], extra)
-            print(f"  {label:28s} {results[label]:7.1f} s", flush=True)
+            results[label], cpu = run(directory, outputs[label], extra)
+            print(f"  {label:28s} {results[label]:7.1f} s   (CPU {cpu:6.1f} s)", flush=True)
         from distributed import LocalCluster
 
         with LocalCluster(
@@ -105,10 +105,9 @@ def main() -> None:
         ) as cluster:
             label = "--scheduler (Dask, 2 workers)"
             outputs[label] = Path(tmp) / "summary_dask.csv"
-            results[label] = run(
-                directory, outputs[label], ["--scheduler", cluster.scheduler_address]
-            )
-            print(f"  {label:28s} {results[label]:7.1f} s", flush=True)
+            address = cluster.scheduler_address
+            results[label], cpu = run(directory, outputs[label], ["--scheduler", address])
+            print(f"  {label:28s} {results[label]:7.1f} s   (CPU here {cpu:6.1f} s)", flush=True)
         texts = {k: v.read_text() for k, v in outputs.items()}
         same = len(set(texts.values())) == 1
         print(f"rows identical on the three runners: {same}")
