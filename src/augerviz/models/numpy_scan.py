@@ -19,9 +19,10 @@ over all beams of a batch at once instead of one beam at a time:
   clamped–clamped frequency below ``α``) certifies the scan; a beam with more modes below its
   last root than found is scanned again 4, 16 and 64 times finer.
 
-Each step is a few array operations over every (beam, point) pair, so the cost is set by the
-number of determinant evaluations: a few times the compiled scan's time per batch, not per
-beam (``benchmarks/bench_models.py``).
+Each step is a few array operations over every (beam, point) pair, so a batch pays Python's
+overhead once per step, not per beam: 17–43× the compiled scan's time on batches of 200–5,000
+sets, but ~2,000× on a single set (tens of ms); ``augerviz diagnose`` takes 1.9× its CPU
+time (``benchmarks/bench_models.py``, ``docs/benchmarks/bench_models.md``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Natural frequencies as the roots of ``det G(α)`` (:mod:`augerviz.models.characteristic`), found
 by a per-beam scan compiled in ``_roots.c``, or, where the extension was not built (an
 install without a C compiler), by the same scan vectorised in NumPy
-(:mod:`augerviz.models.numpy_scan`: the same roots to ``xtol``, a few times slower).
+(:mod:`augerviz.models.numpy_scan`: the same roots to ``xtol``; 17–43× slower on a batch,
+~2,000× on a single set).
 
 :data:`ROOT_SCAN` says which runs: ``"compiled"`` or ``"numpy"``. The environment variable
 ``AUGERVIZ_ROOT_SCAN=numpy`` forces the NumPy scan (``compiled`` requires the extension)."""
