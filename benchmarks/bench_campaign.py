@@ -60,14 +60,19 @@ def make_campaign(directory: Path, count: int) -> list[Path]:
     return paths
 
 
-def run(directory: Path, out: Path, extra: list[str]) -> float:
+def run(directory: Path, out: Path, extra: list[str]) -> tuple[float, float]:
+    """Wall time of the command and the CPU time of it and its worker processes (the Dask
+    workers are not its children: there it is the command's own)."""
     exe = Path(sys.executable).with_name("augerviz")
     env = {**os.environ, **THREADS, "PYTHONPATH": str(SRC)}
+    args = [str(exe), "campaign", str(directory), "-o", str(out), *extra]
     t0 = time.perf_counter()
-    subprocess.run(
-        [str(exe), "campaign", str(directory), "-o", str(out), *extra], env=env, check=True
-    )
-    return time.perf_counter() - t0
+    proc = subprocess.Popen(args, env=env)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(args)}: exit code {proc.returncode}")
+    return time.perf_counter() - t0, usage.ru_utime + usage.ru_stime
 
 
 def main() -> None:
