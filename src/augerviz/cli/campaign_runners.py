@@ -51,12 +51,20 @@ def run_local(
         for i, path in enumerate(paths):
             yield i, campaign_row(path, settings)
         return
+    import importlib
     import multiprocessing
+    import threading
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    # spawn: a fresh interpreter per worker (the parent may hold torch's threads, which a
-    # fork would copy in an undefined state).
-    context = multiprocessing.get_context("spawn")
+    for module in ("augerviz.diagnostics.pipeline", "augerviz.recording.source"):
+        importlib.import_module(module)  # loaded once here, shared by the forks
+
+    # fork: a worker starts with this process's modules and loaded networks (a spawned one
+    # imports numpy, scipy, h5py and loads the networks again, seconds each). Only from a
+    # single-threaded parent: a fork copies no thread, and a lock another thread held stays
+    # locked in the child.
+    fork = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+    context = multiprocessing.get_context("fork" if fork else "spawn")
     stop = context.Event()
     pool = ProcessPoolExecutor(
         max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
