@@ -19,7 +19,7 @@ from augerviz.models.faults import (
     state_batch,
 )
 from augerviz.models.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
-from beam_fixtures import random_beams
+from beam_fixtures import HARD_CASES, random_beams
 from fe_reference import fe_from_batch
 
 
@@ -48,21 +48,6 @@ def test_compiled_determinant_is_the_numpy_one(
     numpy = characteristic_determinant(batch, [alpha])[0]
     # Columns are scaled to unit norm, so |det| ≤ 1 (Hadamard) and 1e-9 is rounding.
     np.testing.assert_allclose(compiled, numpy, rtol=1e-7, atol=1e-9)
-
-
-#: Beams where a scan lost modes: two roots inside one step, next to the foundation resonance
-#: μα⁴ = D (nominal, choking) or split by a jam or a binding contact. The first five defeated
-#: the first version's uniform 0.08 grid; the last two a resonance band coarsened for short
-#: embedded parts (tried and reverted). (fault, L, depth, severity, location, κD)
-HARD_CASES = [
-    ("nominal", 3.96, 3.69, 0.0, None, 1333e3),
-    ("choking", 3.59, 2.74, 0.5, None, 1333e3),
-    ("binding", 2.97, 2.01, 0.49, 1.65, 1333e3),
-    ("jamming", 1.51, 0.87, 0.99, 0.89, 1333e3),
-    ("jamming", 2.45, 1.43, 0.57, 1.87, 1333e3),
-    ("jamming", 2.68, 1.09, 0.4, 1.68, 1246e3),
-    ("jamming", 2.2, 1.03, 0.54, 1.41, 2446e3),
-]
 
 
 @pytest.mark.parametrize("case", HARD_CASES, ids=lambda c: f"{c[0]}-{c[1]}-{c[2]}")
