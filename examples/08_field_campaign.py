@@ -1,6 +1,6 @@
 """A field campaign end to end: an NI TDMS export imported, then every recording diagnosed.
 
-Run: ``.venv/bin/python examples/07_field_campaign.py``. Writes the bundled Devon Island jam
+Run: ``.venv/bin/python examples/08_field_campaign.py``. Writes the bundled Devon Island jam
 recording's LDV and telemetry as a data logger would (a TDMS file: group ``ldv`` with the NI
 waveform properties, group ``telemetry``), imports it with ``augerviz.recording.tdms`` (what
 ``augerviz import tdms`` runs) and summarises it beside the original with the campaign's
