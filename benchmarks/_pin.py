@@ -16,7 +16,7 @@ if hasattr(os, "sched_setaffinity"):
 
 
 def machine() -> str:
-    """One line naming the machine and the date, for the README tables."""
+    """One line naming the machine and the date, for the benchmark pages of the documentation."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as fh:

@@ -5,9 +5,10 @@ a pyOMA2 FDD reference and the default (``oma``), side by side.
 Run: ``.venv/bin/python benchmarks/bench_identification.py [N_PER_MODEL] [--seed S]
 [--methods paper,oma,pyoma2]`` (default 160 per model, 320 windows, seed 2026, all three
 methods; pins itself to one core and one BLAS thread; other seeds draw other windows, to see
-the spread of a 320-window figure; ``500 --seed 3 --methods oma`` a large fresh draw of the
-default alone; ``500 --seed 5 --methods oma --skip-generator 150`` seed 5 without the
-150 generator windows the old dev set shares with it). Needs the benchmark extra for
+the spread of a 320-window figure; ``500 --seed 3 --methods oma`` a large draw of the
+default alone; ``--skip-generator K`` draws but does not score a draw's first K generator
+windows, to leave out windows that were looked at while choosing a method's parameters).
+Needs the benchmark extra for
 the reference: ``pip install -e ".[bench]"`` (pyOMA2, PyPI ``pyoma-2``); without it the
 reference column is skipped.
 
@@ -268,7 +269,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="frequency identification, three methods")
     parser.add_argument("per_model", nargs="?", type=int, default=160, help="windows per model")
     parser.add_argument(
-        "--seed", type=int, default=2026, help="draw (2026: the README's; others to cross-check)"
+        "--seed", type=int, default=2026, help="draw (2026: the documented one; others cross-check)"
     )
     parser.add_argument(
         "--repeat", type=int, default=1, help="time each window this many times, keep the least"
@@ -282,8 +283,7 @@ def main() -> None:
         "--skip-generator",
         type=int,
         default=0,
-        help="draw but do not score the first K generator windows (seed 5's first 150 are "
-        "the old dev set's)",
+        help="draw but do not score the first K generator windows of the draw",
     )
     args = parser.parse_args()
     asked = [m.strip() for m in args.methods.split(",") if m.strip()]

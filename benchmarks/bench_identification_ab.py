@@ -11,7 +11,7 @@ cent within minutes, this is the comparison that is not noise: two benchmark run
 apart differ by more than most changes do.
 
 The windows: ``N`` (default 60) 3-channel windows of ``bench_identification``'s two spectral
-models (alternately, seed ``S``, default 7: a dev draw, not the README's 2026), identified
+models (alternately, seed ``S``, default 7, not ``bench_identification``'s 2026), identified
 with :func:`~augerviz.signals.analysis.analyse_window` as that benchmark does (prior warmed).
 Prints the mean CPU per window of each tree, their ratio, and how many windows the two trees
 answer differently (f1 or f2 more than 0.05 Hz apart).

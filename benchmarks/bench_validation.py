@@ -1,6 +1,6 @@
 # ruff: noqa: I001  (the thread pin must be imported before numpy)
 """CPU cost of validating a recording, per stored and per declared byte, and of refusing the
-declared-huge file (issue #13): the numbers behind the budget in :mod:`augerviz.recording.storage`.
+declared-huge file: the numbers behind the budget in :mod:`augerviz.recording.storage`.
 
 Three files, 3 float32 channels, gzip + shuffle as the writer stores them:
 

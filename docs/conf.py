@@ -22,7 +22,7 @@ import augerviz  # noqa: E402
 
 project = "augerviz"
 author = "the augerviz authors"
-copyright = "2026, the augerviz authors"  # noqa: A001
+copyright = "2026, the augerviz authors"
 release = augerviz.__version__
 version = release
 
@@ -91,14 +91,15 @@ def _entry(module: str, name: str) -> str:
     return name
 
 
-def write_api_pages(app: Any = None) -> None:
-    """Write ``api/<stage>.rst``, one autosummary per stage listing its ``__all__``.
+def write_api_pages(out: Path = DOCS / "api") -> dict[Path, list[str]]:
+    """Write ``<out>/<stage>.rst``, one autosummary per stage listing its ``__all__``, and
+    return each page with the names it lists.
 
     A page is rewritten only when its text changes, so an unchanged stage does not make
-    Sphinx read its objects again.
+    Sphinx read its objects again; the page of a name no stage exports any more is removed.
     """
-    out = DOCS / "api"
-    out.mkdir(exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    written: dict[Path, list[str]] = {}
     pages = {f"augerviz.{s}": stage_names(s) for s in STAGES}
     for mod in TOP_MODULES:
         pages[f"augerviz.{mod}"] = list(importlib.import_module(f"augerviz.{mod}").__all__)
@@ -115,6 +116,8 @@ def write_api_pages(app: Any = None) -> None:
         text = _page(module, names)
         if not path.exists() or path.read_text(encoding="utf-8") != text:
             path.write_text(text, encoding="utf-8")
+        written[path] = names
+    return written
 
 
 # Written at configuration time: autosummary reads its sources before ``builder-inited``
@@ -126,19 +129,28 @@ write_api_pages()
 nitpicky = True
 nitpick_ignore_regex = [
     (r"py:.*", r"(numpy|np|numpy\.typing|npt|h5py|torch|viser|scipy|trimesh|tqdm|pyuff)(\..*)?"),
-    (r"py:.*", r"(typing|collections|collections\.abc|pathlib|os|io|enum|dataclasses|threading|"
-     r"multiprocessing|concurrent|asyncio|argparse|subprocess|socket|types|json|queue|"
-     r"contextlib|abc|datetime|signal|weakref|functools|re|http|ssl|selectors)(\..*)?"),
-    (r"py:.*", r"(NDArray|ArrayLike|DTypeLike|Path|Callable|Iterator|Iterable|Sequence|Mapping|"
-     r"MutableMapping|Generator|Any|Self|Literal|ClassVar|Final|TypeAlias|TypeVar|Protocol|"
-     r"NamedTuple|Enum|IntEnum|StrEnum|Event|Thread|Lock|RLock|Queue|Process|Future|"
-     r"Executor|TextIO|BinaryIO|IO|Namespace|ArgumentParser|SimpleNamespace|ModuleType|"
-     r"File|Dataset|Group|Tensor|Module|ViserServer|ClientHandle|GuiApi|SceneApi|"
-     r"float64|float32|int64|bool_|floating|integer|ndarray|dtype|generic|"
-     r"AbstractContextManager|_thread\..*|Popen|CompletedProcess)"),
-    (r"py:class", r"(int|float|str|bytes|bool|complex|object|list|dict|tuple|set|frozenset|"
-     r"type|None|Exception|ValueError|RuntimeError|OSError|KeyError|TypeError|"
-     r"BaseException|slice|range|memoryview|bytearray|callable|optional)"),
+    (
+        r"py:.*",
+        r"(typing|collections|collections\.abc|pathlib|os|io|enum|dataclasses|threading|"
+        r"multiprocessing|concurrent|asyncio|argparse|subprocess|socket|types|json|queue|"
+        r"contextlib|abc|datetime|signal|weakref|functools|re|http|ssl|selectors)(\..*)?",
+    ),
+    (
+        r"py:.*",
+        r"(NDArray|ArrayLike|DTypeLike|Path|Callable|Iterator|Iterable|Sequence|Mapping|"
+        r"MutableMapping|Generator|Any|Self|Literal|ClassVar|Final|TypeAlias|TypeVar|Protocol|"
+        r"NamedTuple|Enum|IntEnum|StrEnum|Event|Thread|Lock|RLock|Queue|Process|Future|"
+        r"Executor|TextIO|BinaryIO|IO|Namespace|ArgumentParser|SimpleNamespace|ModuleType|"
+        r"File|Dataset|Group|Tensor|Module|ViserServer|ClientHandle|GuiApi|SceneApi|"
+        r"float64|float32|int64|bool_|floating|integer|ndarray|dtype|generic|"
+        r"AbstractContextManager|_thread\..*|Popen|CompletedProcess)",
+    ),
+    (
+        r"py:class",
+        r"(int|float|str|bytes|bool|complex|object|list|dict|tuple|set|frozenset|"
+        r"type|None|Exception|ValueError|RuntimeError|OSError|KeyError|TypeError|"
+        r"BaseException|slice|range|memoryview|bytearray|callable|optional)",
+    ),
     (r"py:.*", r"(\.\.\.|…|default|optional|array|array_like|array-like|sequence|iterable)"),
 ]
 
@@ -158,8 +170,7 @@ def _resolve_short(app: Any, env: Any, node: Any, contnode: Any) -> Any:
         stage = ".".join(target.split(".")[:2])
         if target.startswith("augerviz.") and stage in domain.modules:
             entry = domain.modules[stage]
-            return make_refnode(app.builder, node["refdoc"], entry.docname, entry.node_id,
-                                contnode)
+            return make_refnode(app.builder, node["refdoc"], entry.docname, entry.node_id, contnode)
         return None
     last = target.rsplit(".", 1)[-1].lstrip("~")
     candidates = [
@@ -199,8 +210,11 @@ def _augerviz_object(target: str, node: Any) -> bool:
     modules = [m for n, m in sorted(sys.modules.items()) if n.startswith("augerviz") and m]
     for mod in modules:
         obj: Any = mod
-        path = target.removeprefix(mod.__name__ + ".") if target.startswith(
-            mod.__name__ + ".") else target
+        path = (
+            target.removeprefix(mod.__name__ + ".")
+            if target.startswith(mod.__name__ + ".")
+            else target
+        )
         try:
             for part in path.split("."):
                 obj = getattr(obj, part)
@@ -236,7 +250,7 @@ def _stage_attr_docs(stage: str) -> dict[str, list[str]]:
     for info in pkgutil.iter_modules(package.__path__):
         try:
             found = ModuleAnalyzer.for_module(f"augerviz.{stage}.{info.name}").find_attr_docs()
-        except Exception:  # noqa: BLE001 - a compiled module has no source to analyse
+        except Exception:
             continue
         for (scope, name), lines in found.items():
             if not scope:
@@ -247,8 +261,9 @@ def _stage_attr_docs(stage: str) -> dict[str, list[str]]:
 _ATTR_DOCS: dict[str, dict[str, list[str]]] = {}
 
 
-def _constant_doc(app: Any, what: str, name: str, obj: Any, options: Any,
-                  lines: list[str]) -> None:
+def _constant_doc(  # noqa: PLR0917 - the signature of autodoc-process-docstring
+    app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]
+) -> None:
     """A stage's constant is documented by the doc comment in its defining module, not by the
     docstring of its type (``dict``, ``tuple``) that autodoc falls back to."""
     parts = name.split(".")

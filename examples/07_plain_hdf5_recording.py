@@ -32,8 +32,13 @@ def write(path: Path) -> None:
         f.attrs["title"] = "plain HDF5 example"
         f.attrs["site"] = "bench"
         f.attrs["gear_teeth"] = np.int64(90)
-        velocity = f.create_dataset("ldv/velocity", data=ldv, chunks=(16384, len(CHANNELS)),
-                                    compression="gzip", shuffle=True)
+        velocity = f.create_dataset(
+            "ldv/velocity",
+            data=ldv,
+            chunks=(16384, len(CHANNELS)),
+            compression="gzip",
+            shuffle=True,
+        )
         velocity.attrs["sample_rate_hz"] = RATE_HZ
         velocity.attrs["channel_names"] = np.array(CHANNELS, dtype=h5py.string_dtype())
         velocity.attrs["sensor_position_m"] = 0.3

@@ -33,8 +33,10 @@ def main() -> None:
             event = json.loads(line)
             if "scorecard" in event:
                 fused = event["scorecard"]["fused"]
-                print(f"fused: detected {fused['detected']}, delay {fused['delay_s']} s, "
-                      f"false positives {fused['false_positive_rate']:.0%}")
+                print(
+                    f"fused: detected {fused['detected']}, delay {fused['delay_s']} s, "
+                    f"false positives {fused['false_positive_rate']:.0%}"
+                )
             elif event["source"] == "fused" and event["condition"] != decided:
                 decided = event["condition"]
                 p = event["probabilities"][decided]

@@ -16,4 +16,4 @@ Nothing is imported here, and each stage loads its modules on first use, so a co
 only for what it uses.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

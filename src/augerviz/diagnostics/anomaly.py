@@ -14,7 +14,7 @@ calibrated value, the networks' training range) and the errors of the peak picki
   the nearest-harmonic fallback, ``nearest_harmonic_f1``/``_f2``): anywhere in the band,
   ``x ~ U(log f_lo, log f_hi)`` (a harmonic, a notch skirt, another mode);
 - and, for the pair, a *split* with probability ``s``: both picks on the flanks of the first
-  mode's resonance (issue #9, failure class 4), ``x1 ∈ [c1 − δ, c1]``, ``x2 ∈ [c1, c1 + δ]``
+  mode's resonance, ``x1 ∈ [c1 − δ, c1]``, ``x2 ∈ [c1, c1 + δ]``
   (uniform, widened by one σ).
 
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with

@@ -61,7 +61,7 @@ from augerviz.recording.writer import COMPRESSION, create_truth_tables
 
 __all__ = ["DEFAULT_FLUSH_EVERY_S", "LiveRecordingWriter", "RecordingHeader", "repair_recording"]
 
-#: Data seconds between flush points (the issue's bound is 2 s of data lost on a crash).
+#: Data seconds between flush points: a crash loses at most this much (well inside 2 s).
 DEFAULT_FLUSH_EVERY_S = 1.0
 _TIME = "/telemetry/time_s"
 _COLUMNS = ("time_s", *TELEMETRY_FIELDS)

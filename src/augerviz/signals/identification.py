@@ -5,52 +5,38 @@ window:
 
 1. Dropout interpolated, decimated to ≥ 4× the top of the band
    (:func:`~augerviz.signals.spectrum.decimate_for_band`).
-2. The gear-mesh harmonics of Eq. (11) *subtracted*, their phase tracked from the telemetry rpm
-   and refined on the signal (:mod:`augerviz.signals.order_tracking`): no notches, so a mode
-   next to a harmonic keeps its peak and a wandering speed leaves no skirts.
+2. The gear-mesh harmonics of Eq. (11) *subtracted*, their phase tracked from the telemetry
+   rpm and refined on the signal (:mod:`augerviz.signals.order_tracking`): no notches, so a
+   mode next to a harmonic keeps its peak and a wandering speed leaves no skirts.
 3. The lateral channels combined through their cross-spectral matrix, first singular value
    ``s₁(f)`` (:mod:`augerviz.signals.crossspectrum`, frequency-domain decomposition).
 4. Peaks: local maxima of ``s₁`` averaged over ±0.5 % of the frequency (a damped mode is
-   ≥ 2 % wide, ``2ζf`` with ζ ≥ 1 %; the average removes most of a Welch estimate's scatter,
-   which otherwise splits one resonance into several maxima), with a prominence of ≥ 3 dB
-   and ≥ 4 dB over the local noise floor (a running 30th percentile over ±15 Hz), not a
-   fraction of the global maximum — a mode at 5 % of the strongest peak is still a mode.
-   Maxima within 1.5 % of a stronger one are its flanks.
+   ≥ 2 % wide, ``2ζf`` with ζ ≥ 1 %, and the average keeps a Welch estimate's scatter from
+   splitting one resonance into several maxima), with a prominence of ≥ 3 dB and ≥ 4 dB over
+   the local noise floor (a running 30th percentile over ±15 Hz), not a fraction of the
+   global maximum: a mode at 5 % of the strongest peak is still a mode. Maxima within 1.5 %
+   of a stronger one are its flanks.
 5. The pair ``f1 < f2`` (either may be unseen) maximising
    ``ln p(f1, f2, the other peaks | depth) + ½ (e₁ + e₂) − 2 Σ max(0, ln 6 − ln SNRᵢ)
-   + ln prior from the previous window``, with ``eᵢ = min(ln SNRᵢ, ln 300)`` (a chosen peak
-   under 7.8 dB is as likely one of the window's noise maxima as a mode, and pays for it; one
-   over 25 dB is a mode beyond doubt, and more SNR says nothing about which slot it fills — a
-   long auger's lowest mode, under the observability threshold but 25–35 dB over the floor on
-   a displacement-like spectrum, outbid the true pair by its SNR alone): ``p`` the ranked
-   condition prior (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`, nominal
-   with the κD uncertainty first), each of its rows explaining the peaks on *any* of its modes
-   (a buried mode with little amplitude at the laser, which the definition of "seen" leaves out,
-   still shows a small peak) and paying ``ln min(SNR, prominence)`` for each peak it leaves
-   unexplained — the peak's height over its own base, not over the floor: a maximum on the
-   skirt of a strong resonance stands high over the floor but little over its base, and is no
-   mode of its own — so the pair is read off the condition that accounts for the whole
-   spectrum (on 2,000 dev windows, seeds 3 and 12, the cost at a weight of 1 with the
-   prominence: +20 −5 against ½ ln SNR, with the located faults' rows at seven locations;
-   at ln SNR a weight of 1 broke windows whose strong mode's skirt held maxima of SNR
-   10–100); the previous window's modes,
-   when given, as ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz``
+   + ln prior from the previous window``, with ``eᵢ = min(ln SNRᵢ, ln 300)``: a chosen peak
+   under 7.8 dB is as likely a noise maximum as a mode and pays for it, and above 25 dB more
+   SNR says nothing about which slot a mode fills (a long auger's lowest mode, unseen by the
+   definition but strong on the spectrum, would otherwise outbid the true pair). ``p`` is the
+   ranked condition prior (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`,
+   nominal with the κD uncertainty first); each of its rows explains the peaks on *any* of
+   its modes (a buried mode still shows a small peak) and pays ``ln min(SNR, prominence)``
+   for each peak it leaves unexplained — the prominence, because a maximum on the skirt of a
+   strong resonance stands high over the floor but little over its own base. So the pair is
+   read off the condition that accounts for the whole spectrum. The previous window's modes,
+   when given, weigh ``0.3 + 0.7 exp(−½ ((f − f_prev)/σ)²)`` per mode, ``σ = 2 % f + 0.5 Hz``
    (frequencies drift slowly; a fault onset is a jump the evidence must pay for).
-6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`): sub-bin
-   frequency, damping ratio, standard error. Under an SNR of 20 (13 dB) the frequency is the
-   mean of the fitted centre and the detected (smoothed, parabola-refined) maximum: on 1,200 dev
-   windows of both spectral models, chosen peaks of SNR 8–12 missed their mode by an RMS 0.58 Hz
-   fitted, 0.58 Hz detected, 0.46 Hz with the mean (our generator; the independent model
-   0.93 / 0.74 / 0.66 Hz), of SNR 12–20 by 0.54 / 0.54 / 0.47 Hz (independent 0.97 / 0.94 /
-   0.83 Hz), and on the independent model's weak second modes three fits moved 1.2–1.5 % off
-   a correct maximum (a harmonic or residue in the ±4 % span), out of the 2 % tolerance. Over
-   SNR 20 the fit alone is best (RMS 0.26 against 0.38 Hz detected, SNR 20–50). A chosen peak
-   narrower than the resolution is a line (a sideband, pickup), dropped, and the pair chosen
-   again — unless the fit could not see it: it sits on a harmonic of a comb under 5 bins
-   apart, where the fit is blind beside every harmonic, or the bin at the fitted centre is one
-   the fit left out beside a harmonic (a needle there has no bin to contradict it: at 1–2 rpm
-   modes on a harmonic fitted as ζ = 0.02 % and were dropped, 5 of 1,000 dev windows); the
-   detected peak then stands.
+6. A resonance fitted to the two chosen peaks only (:mod:`augerviz.signals.resonance`):
+   sub-bin frequency, damping ratio, standard error. Under an SNR of 20 (13 dB) the frequency
+   is the mean of the fitted centre and the detected maximum, which errs less than either
+   alone at that SNR; above it the fit alone is best. A chosen peak narrower than the
+   resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless the
+   fit could not see it: on a harmonic of a comb under 5 bins apart, or at a bin the fit left
+   out beside a harmonic, the detected peak stands.
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).

@@ -11,8 +11,8 @@ the observed ``(f1, f2)`` pairs (:func:`augerviz.models.modes.observed_modes`) o
   of the prior mass, and
 - each of the six faults at six severities 0.25–1 and five κD (and seven locations for binding
   and jamming, 5–95 % of the buried length: a located fault's seen pair jumps with its
-  location, and three locations left a binding between them to nominal drilling's rows —
-  a fifth of the dev windows' bindings were missed),
+  location, and a binding between too few location rows is otherwise explained by nominal
+  drilling's rows),
   the other half shared equally among the faults,
 
 each pair blurred by a model uncertainty ``σ = 2 % · f + 0.3 Hz`` (:func:`model_sd_hz`), plus
@@ -24,9 +24,9 @@ are the informative ranges (the nominal pairs ± 3 σ) that ``spectrum`` prints;
 Depth: the rows are solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (2 mm
 apart at the surface, 5 cm from 35 cm down) and interpolated to the window's depth, to the
 millimetre — the frequencies and the observabilities, and what the laser sees is read off the
-interpolated observabilities. A 5 cm grid rounded a window 1 cm deep on a 1 m auger to the
-free tip: the first mode at 9 Hz instead of 18.4 Hz, and the peak at 18 Hz left to a fault's
-rows.
+interpolated observabilities. Near the surface the modes move fast with depth (a 1 m auger's
+first mode is 9.0 Hz at the surface and 18.4 Hz 1 cm deep), so a coarser grid would leave a
+shallow window's peak to a fault's rows.
 """
 
 from __future__ import annotations
@@ -169,10 +169,9 @@ class ModePrior:
 
 
 def model_sd_hz(f: FloatArray | float) -> FloatArray:
-    """The model uncertainty of a mode the prior puts at ``f`` (module doc). Hits on 1,200
-    dev windows of both spectral models (seeds 7, 5, 11, 99) with 4 / 3 / 2 / 1.5 / 1 %:
-    1,122 / 1,130 / 1,135 / 1,135 / 1,128 — wider blurs rows of different κD together;
-    narrower is sharper than the independent model's ±2 % error."""
+    """The model uncertainty of a mode the prior puts at ``f`` (module doc): 2 % + 0.3 Hz. A
+    wider blur merges rows of different κD; a narrower one is sharper than the ±2 % by which
+    an independent model of the same drill differs from ours."""
     return _REL_SD * np.asarray(f) + _ABS_SD_HZ
 
 
@@ -239,17 +238,16 @@ def _node(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePr
 
 
 # A recording walks down in depth: the millimetres between nodes are rarely revisited, and
-# each entry holds every row's modes (~70 kB at 557 rows; 256 of them were 18 MB).
+# each entry holds every row's modes (~70 kB at 557 rows), so few are kept.
 @functools.lru_cache(maxsize=32)
 def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> ModePrior:
     """The prior between two depth nodes: every row's modes and observabilities interpolated
     linearly in depth (the rows of two nodes are the same conditions, severities, location
     fractions and κD), and what the laser sees read off the interpolated observabilities.
-    The nearer node's choice, used before, is wrong wherever a mode crosses the threshold
-    between the nodes (5 cm apart below 35 cm): of 838 depths on 2–3.75 m augers, the nominal
-    κD × 1 row saw another pair than the model at the exact depth at 7 with the nearer node's
-    choice, at 3 with the interpolated one (``benchmarks/bench_mode_prior_depth.py``); on the
-    dev windows +16 −3 (most of them marginal: a mode near the threshold at the true state).
+    Taking the nearer node's pair instead is wrong wherever a mode crosses the observability
+    threshold between the nodes (5 cm apart below 35 cm); how often the interpolated prior
+    still disagrees with the model at the exact depth is measured by
+    ``benchmarks/bench_mode_prior_depth.py``.
     """
     lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
     a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
