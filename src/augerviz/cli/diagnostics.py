@@ -14,7 +14,7 @@ from augerviz.errors import InputError
 __all__ = ["register"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "diagnose",
         help="run the SHM loop over a recording; timeline and (with truth) a scorecard",
@@ -83,7 +83,8 @@ def _diagnose(args: argparse.Namespace) -> int:
 
     from augerviz.diagnostics.limits import load_limits
     from augerviz.diagnostics.networks import load_networks
-    from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+    from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.source import RecordingSource
 
     if not (math.isfinite(args.window) and 1.0 <= args.window <= 600.0):
         raise InputError(f"window = {args.window}: must be between 1 and 600 s")

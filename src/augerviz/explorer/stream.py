@@ -27,9 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from augerviz.diagnostics.diagnosis import Diagnostic
-from augerviz.diagnostics.pipeline import Chunk, Pipeline
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.timeline import TIMELINE_POINTS
+from augerviz.recording.source import Chunk
 
 __all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer"]
 
@@ -223,7 +224,7 @@ class StreamPlayer:
             chunk = None
 
 
-def _finite(*values: float) -> bool:
+def _finite(*values: float | None) -> bool:
     return all(v is not None and math.isfinite(v) for v in values)
 
 
