@@ -37,7 +37,9 @@ def test_every_stage_and_top_module_is_documented(conf: ModuleType) -> None:
     modules = {
         m.name
         for m in pkgutil.iter_modules(augerviz.__path__)
-        if not m.ispkg and hasattr(importlib.import_module(f"augerviz.{m.name}"), "__all__")
+        if not m.ispkg
+        and not m.name.startswith("_")
+        and hasattr(importlib.import_module(f"augerviz.{m.name}"), "__all__")
     }
     assert set(conf.TOP_MODULES) == modules
     index = (DOCS / "api" / "index.md").read_text(encoding="utf-8")
