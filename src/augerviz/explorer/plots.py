@@ -232,8 +232,9 @@ class PlotPanel:
         self._spectrum_view().set(frequency_hz, raw, filtered, harmonics_hz, picks_hz, note=note)
 
     def show_analysis(self, analysis: Any, previous: Any | None = None) -> None:
-        """:meth:`set_spectrum` of a pipeline window (:class:`~augerviz.signals.analysis.
-        WindowAnalysis`), with the picks, their rules and the search ranges in the note."""
+        """:meth:`set_spectrum` of a pipeline window
+        (:class:`~augerviz.signals.analysis.WindowAnalysis`), with the picks, their rules and
+        the search ranges in the note."""
         self._spectrum_view().show_analysis(analysis, previous)
 
     def push_diagnosis(
