@@ -54,7 +54,8 @@ def _discard(file: h5py.File, temporary: Path) -> None:
 
 
 class RecordingWriter:
-    """Incremental, atomic writer: ``append_*`` while recording, :meth:`~RecordingWriter.close` to publish.
+    """Incremental, atomic writer: ``append_*`` while recording, then
+    :meth:`~RecordingWriter.close` to publish.
 
     Used as a context manager, an exception inside the block aborts: the temporary file is
     deleted and nothing appears under ``path`` (an existing file there is left as it was).
