@@ -20,12 +20,13 @@ FINISHING = [
     ("04_jam_sensitivity.py", [], "jam at 1.0 m from the head"),
     ("05_diagnose_recording.py", [], ": jamming (p = "),
     ("06_live_acquisition.py", [], ": 30 s, 15 telemetry rows, complete"),
+    ("07_other_drill.py", [], "without a profile (profile: none): 27 of 27 decisions"),
     (
-        "07_plain_hdf5_recording.py",
+        "08_plain_hdf5_recording.py",
         [],
         ": 30 s, 3 channels at 1000 Hz, 15 telemetry rows, complete",
     ),
-    ("08_diagnose_json.py", [], "s: jamming (p = 1.00)"),
+    ("09_diagnose_json.py", [], "s: jamming (p = 1.00)"),
 ]
 SERVING = ["01_explore.py", "02_replay.py"]
 

@@ -1,6 +1,6 @@
 """A v1 recording written with h5py alone, as an acquisition program in any language would.
 
-Run: ``.venv/bin/python examples/07_plain_hdf5_recording.py [OUT.h5]`` (default: a temporary
+Run: ``.venv/bin/python examples/08_plain_hdf5_recording.py [OUT.h5]`` (default: a temporary
 directory). Everything below follows ``docs/format.md`` and nothing else: no augerviz code
 writes the file. augerviz then opens it with every check of its reader and prints its
 summary, so the specification and the reader cannot drift apart unnoticed.

@@ -1,6 +1,6 @@
 """Read ``augerviz diagnose --json`` from a script: every change of the fused decision.
 
-Run: ``.venv/bin/python examples/08_diagnose_json.py [recordings/devon2006_jam.h5]``. The
+Run: ``.venv/bin/python examples/09_diagnose_json.py [recordings/devon2006_jam.h5]``. The
 command prints one JSON object per event, then (for a recording with truth) one object with
 the ``scorecard``; a script reads the lines as they come, so the same code follows a growing
 file with ``--follow``. Exit code 2 means bad input, with the reason on stderr.
