@@ -85,8 +85,9 @@ def test_readme_is_short_and_runs_the_ci_test_command() -> None:
 
 
 HISTORY = re.compile(
-    r"\bsessions? \d+|\bround \d+ of|\bdev (set|seed|window|draw|tall)|\btuned on (seed|the dev)"
-    r"|\bsession-\d+",
+    # Numbered rounds of work and the development set's tallies; a benchmark saying which
+    # seeds tune a method and which report it is method, not history.
+    r"\bsessions? \d+|\bsession-\d+|\bround \d+ of|\bdev (set|seed|window|draw|tall)",
     re.IGNORECASE,
 )
 
