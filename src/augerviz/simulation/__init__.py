@@ -16,6 +16,7 @@ _EXPORTS = {
     "PACE_S": "live",
     "simulate_live": "live",
     "simulate": "simulation",
+    "FaultRotation": "fault_rotation",
     "IndependentWindow": "spectral_models",
     "random_window": "spectral_models",
     "truth_of": "simulation",

@@ -18,6 +18,11 @@ differs in the physics and in the spectra it produces:
   sinusoid of 4–12 s period plus a random walk, ±0.2 rpm or more; harmonics are amplitude
   modulated at the shaft rate (sidebands at ``± f_r``) and ~3× the modal peaks. The telemetry
   reports the speed once a second with 0.05 rpm reading noise.
+- **Fault-coupled rotation.** During binding and choking the rotation sticks and slips: a
+  mean drop of a few per cent and one torque catch per revolution, the speed drooping within
+  0.1 s and recovering on a 1–2 s scale; a jam stalls it
+  (:mod:`augerviz.simulation.fault_rotation`). A harmonic then smears over the band its order
+  sweeps, a few hertz wide, with no line at the mean speed.
 - **Sensors.** 1–3 channels (lateral, then a second lateral, then axial seeing the modes weakly
   and the gearbox strongly), each with its own mode-shape gains, sampled at 1–10 kHz, white
   measurement noise.
@@ -36,11 +41,17 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
+from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.faults import state_batch as _state_batch
 from augerviz.models.modes import mode_set, observed_modes
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Telemetry
+from augerviz.simulation.fault_rotation import (
+    STALL_CONDITIONS,
+    STICK_SLIP_CONDITIONS,
+    FaultRotation,
+)
 
 __all__ = [
     "CHANNELS",
@@ -50,6 +61,7 @@ __all__ = [
     "ModalBank",
     "WanderingMesh",
     "random_window",
+    "window_of",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -173,11 +185,23 @@ class IndependentLDV:
         self.mesh = WanderingMesh(self.rng, n_channels, gear_teeth)
         self.modal = modal_velocity_m_per_s
         self.noise = noise_velocity_m_per_s
+        # Its own stream: the modal and mesh draws of a nominal run do not depend on it.
+        self.rotation = FaultRotation(np.random.default_rng([seed, 0x5715]))
+        #: The true speed at the start of the last block (what the drill's encoder reads).
+        self.block_start_rpm = math.nan
 
     def block(
-        self, t_s: FloatArray, frequencies_hz: FloatArray, observability: FloatArray, rpm: float
+        self,
+        t_s: FloatArray,
+        frequencies_hz: FloatArray,
+        observability: FloatArray,
+        rpm: float,
+        *,
+        condition: str = "nominal",
+        severity: float = 0.0,
     ) -> FloatArray:
-        """``(n, channels)`` velocity for the block's sample times ``t_s``."""
+        """``(n, channels)`` velocity for the block's sample times ``t_s``; ``rpm`` is the
+        drill's speed without the condition's rotation (stick-slip, stall: module doc)."""
         f = np.asarray(frequencies_hz, dtype=np.float64)
         finite = f[np.isfinite(f) & (f > 0)]
         first = float(finite[0]) if finite.size else 1.0
@@ -188,15 +212,29 @@ class IndependentLDV:
         )
         x = self.modal * 20.0 * self.bank.response(t_s.size, f[:_MODES], gains)
         true_rpm = self.mesh.rpm(t_s, rpm, _SCENARIO_WANDER_RPM) if rpm > 0 else np.zeros_like(t_s)
+        true_rpm = self.rotation.speed_rpm(t_s, true_rpm, condition, severity)
+        self.block_start_rpm = float(true_rpm[0]) if true_rpm.size else math.nan
         x += self.mesh.signal(true_rpm, self.rate_hz, 1.5 * self.modal)
         return x + self.noise * self.rng.standard_normal(x.shape)
+
+    def speed_reading_rpm(self, condition: str) -> float | None:
+        """The drill's encoder reading at the last block's start under a condition that moves
+        the rotation (stick-slip, stall), with 0.05 rpm noise; ``None`` otherwise (the
+        scenario's telemetry speed stands)."""
+        if condition not in STICK_SLIP_CONDITIONS + STALL_CONDITIONS:
+            return None
+        if not math.isfinite(self.block_start_rpm):
+            return None
+        noise = 0.05 * float(self.rotation.rng.standard_normal())
+        return max(self.block_start_rpm + noise, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
 class IndependentWindow:
     """One labelled window: LDV ``samples`` ``(n, channels)``, the telemetry around it, the
     truth ``f_true_hz`` (the first two modes the laser sees, with the model error applied) and
-    the draw's parameters (``drill_state`` and ``fault``: the structural model's input)."""
+    the draw's parameters (``drill_state`` and ``fault``: the structural model's input;
+    ``rotation_speed_rpm``: the commanded speed, before the wander and the fault's rotation)."""
 
     samples: FloatArray
     sample_rate_hz: float
@@ -211,6 +249,8 @@ class IndependentWindow:
     damping_ratios: tuple[float, float]
     drill_state: DrillState | None = None
     fault: Condition | None = None
+    #: The true speed at each sample (the telemetry reads it once a second).
+    true_speed_rpm: FloatArray | None = None
 
 
 def _draw_condition(rng: np.random.Generator, state: DrillState) -> Condition:
@@ -250,14 +290,44 @@ def random_window(
         slots = [int(np.argmin(np.abs(freqs - f))) for f in seen]
         if all(abs(freqs[k] / f - 1.0) < 1e-3 for k, f in zip(slots, seen, strict=True)):
             break
+    return window_of(rng, state, cond, sensor, duration_s=duration_s, near_harmonic=near_harmonic)
+
+
+def window_of(
+    rng: np.random.Generator,
+    state: DrillState,
+    condition: Condition,
+    sensor_position_m: float,
+    *,
+    duration_s: float = 20.0,
+    near_harmonic: bool | None = None,
+    rotation_speed_rpm: float | None = None,
+    sample_rate_hz: float | None = None,
+    n_channels: int | None = None,
+) -> IndependentWindow:
+    """One window of the independent model of a given drill, condition and LDV spot (the rest
+    drawn as :func:`random_window` draws it). A given speed, rate or channel count replaces
+    its draw (the draw is made all the same); a given speed places no harmonic near a mode."""
+    cond, sensor = condition, sensor_position_m
+    length, depth = state.length_m, state.depth_m
+    seen = observed_modes(_state_batch(state, cond), sensor).observed_hz[0, :2]
+    if not (np.all(np.isfinite(seen)) and seen[0] < seen[1]):
+        raise InputError(f"the LDV at {sensor} m sees fewer than two modes of this drill state")
+    modes = mode_set(state, cond, _MODES)
+    freqs = modes.frequencies_hz.copy()
+    slots = [int(np.argmin(np.abs(freqs - f))) for f in seen]
     obs = modes.observability(sensor)
     truth = seen * rng.uniform(0.98, 1.02, 2)  # the observed modes carry the model error
     freqs[slots] = truth
     rate = float(rng.choice([1000.0, 2000.0, 2500.0, 5000.0, 10000.0]))
-    n_channels = int(rng.integers(1, 4))
+    channels = int(rng.integers(1, 4))
+    rate = rate if sample_rate_hz is None else float(sample_rate_hz)
+    n_channels = channels if n_channels is None else int(n_channels)
     teeth = 90
     rpm0 = float(np.exp(rng.uniform(math.log(0.5), math.log(60.0))))
     force_near = rng.random() < 0.3 if near_harmonic is None else near_harmonic
+    if rotation_speed_rpm is not None:
+        rpm0, force_near = float(rotation_speed_rpm), False
     if force_near:  # put a harmonic within 1 Hz of one of the modes
         target = float(truth[int(rng.integers(0, 2))])
         mesh = rpm0 * teeth / 60.0
@@ -274,6 +344,11 @@ def random_window(
     modal_rms = float(np.sqrt(np.mean(x**2)))
     mesh_model = WanderingMesh(rng, n_channels, teeth)
     rpm = mesh_model.rpm(t, rpm0, wander)
+    if cond.name in STICK_SLIP_CONDITIONS + STALL_CONDITIONS:
+        # A spawned stream: a nominal window's draws, and every later window's, stay the seed's.
+        rotation = FaultRotation(rng.spawn(1)[0])
+        rotation.settle(cond.name, cond.severity)
+        rpm = rotation.speed_rpm(t, rpm, cond.name, cond.severity)
     x = x + mesh_model.signal(rpm, rate, 3.0 * modal_rms * float(rng.uniform(0.3, 1.0)))
     x = x + modal_rms * float(rng.uniform(0.02, 0.1)) * rng.standard_normal(x.shape)
     rows = np.arange(-2.0, duration_s + 2.0, _TELEMETRY_PERIOD_S)
@@ -303,4 +378,5 @@ def random_window(
         damping_ratios=(zetas[0], zetas[1]),
         drill_state=state,
         fault=cond,
+        true_speed_rpm=rpm,
     )

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -267,8 +267,15 @@ class SignalSynthesizer:
         t = t0 + np.arange(n) / self.rate_hz
         if self._independent is not None:
             samples = self._independent.block(
-                t, modes.frequencies_hz, obs, float(row.rotation_speed_rpm)
+                t,
+                modes.frequencies_hz,
+                obs,
+                float(row.rotation_speed_rpm),
+                condition=cond.name,
+                severity=cond.severity,
             )
+            if (reading := self._independent.speed_reading_rpm(cond.name)) is not None:
+                row = replace(row, rotation_speed_rpm=reading)
         else:
             seg = self._modal_segment(modes.frequencies_hz, obs)
             windowed = seg * self._window[:, None]
