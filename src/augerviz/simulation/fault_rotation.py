@@ -130,4 +130,4 @@ class FaultRotation:
             per_s = np.maximum(speed, 0.0) / 60.0
             droop -= 2.0 * severity * self.catch * 0.8 * self._kernel_mean() * per_s
         speed = speed - base_g * droop
-        return np.maximum(np.interp(t, grid, speed), 0.0)
+        return np.asarray(np.maximum(np.interp(t, grid, speed), 0.0), dtype=np.float64)
