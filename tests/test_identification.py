@@ -11,12 +11,13 @@ import pytest
 import scipy.signal
 
 from augerviz.errors import InputError
+from augerviz.models.faults import Condition, DrillState
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.identification import identify_modes
 from augerviz.signals.mode_prior import ModePrior
-from augerviz.simulation.spectral_models import random_window
+from augerviz.simulation.spectral_models import IndependentWindow, random_window, window_of
 from helpers.windows import analyse_independent, picks_hit
 
 RATE = 2000.0
@@ -407,3 +408,34 @@ def test_a_binding_between_the_prior_rows_of_old_is_found() -> None:
     assert w.condition == "binding"
     a = analyse_independent(w)
     assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+
+
+def _stick_slip_binding(fault_rotation: bool) -> IndependentWindow:
+    """A binding at 34 rpm of a 1.5 m auger 0.84 m deep (the independent model): the speed
+    drops 1.4 rpm and droops at one torque catch per turn (``fault_rotation``), or only
+    wanders (the same draws otherwise)."""
+    state = DrillState(1.5, 0.84, 1.72e6)
+    return window_of(
+        np.random.default_rng([600, 19]),
+        state,
+        Condition("binding", 0.78, 0.847),
+        0.228,
+        rotation_speed_rpm=34.37,
+        fault_rotation=fault_rotation,
+    )
+
+
+def test_a_binding_with_a_steady_speed_gets_its_pair() -> None:
+    w = _stick_slip_binding(fault_rotation=False)
+    assert picks_hit(analyse_independent(w), w.f_true_hz, tol_hz=2.4)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 25: the mesh-phase refinement does not follow the per-revolution catches "
+    "(with the true speed the pair is found); the fourth harmonic's residue is taken as f2",
+)
+def test_a_stick_slip_binding_gets_its_f2() -> None:
+    w = _stick_slip_binding(fault_rotation=True)
+    a = analyse_independent(w)
+    assert abs(a.f2_hz - w.f_true_hz[1]) <= 2.4 and picks_hit(a, w.f_true_hz, tol_hz=2.4)

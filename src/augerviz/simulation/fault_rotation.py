@@ -63,6 +63,7 @@ class FaultRotation:
         self.turns = 0.0  # shaft turns since the start
         self.next_catch = self.catch_turn + float(rng.uniform(-0.1, 0.1))
         self._catches: list[tuple[float, float]] = []  # (time, depth as a speed fraction)
+        self._last: tuple[float, float] | None = None  # (time, speed) at the last call's end
 
     def target(self, condition: str, severity: float) -> float:
         """The speed factor the condition settles at."""
@@ -102,9 +103,13 @@ class FaultRotation:
         level = goal + (self.level - goal) * decay
         speed = base_g * level
         self.level = float(level[-1] + (goal - level[-1]) * (1.0 - math.exp(-dt / tau)))
-        # Catches, once per shaft turn, while the flutes stick.
+        # Catches, once per shaft turn, while the flutes stick; the turns between the last
+        # call's end and this call's start count too.
+        if self._last is not None:
+            self.turns += self._last[1] / 60.0 * max(0.0, float(grid[0]) - self._last[0])
         turns = self.turns + np.concatenate([[0.0], np.cumsum(speed[:-1] / 60.0 * dt)])
-        self.turns = float(turns[-1] + speed[-1] / 60.0 * dt)
+        self.turns = float(turns[-1])
+        self._last = (float(grid[-1]), float(speed[-1]))
         sticking = condition in STICK_SLIP_CONDITIONS
         while self.next_catch <= self.turns:
             if sticking:
@@ -112,8 +117,6 @@ class FaultRotation:
                 depth = severity * self.catch * float(self.rng.uniform(0.6, 1.0))
                 self._catches.append((at, depth))
             self.next_catch += 1.0 + float(self.rng.uniform(-0.1, 0.1))
-        horizon = _CATCH_MEMORY * self.recovery_s
-        self._catches = [(a, d) for a, d in self._catches if a > grid[-1] - horizon]
         droop = np.zeros(steps)
         for at, depth in self._catches:
             u = grid - at
@@ -124,6 +127,9 @@ class FaultRotation:
                 * (1.0 - np.exp(-u[on] / self.catch_s))
                 * np.exp(-u[on] / self.recovery_s)
             )
+        # A catch this old no longer moves the speed of the next call.
+        horizon = _CATCH_MEMORY * self.recovery_s
+        self._catches = [(a, d) for a, d in self._catches if a > grid[-1] - horizon]
         if sticking:
             # The mean of the catch train (one per turn) is added back: the mean drop is the
             # level's, the catches swing around it.

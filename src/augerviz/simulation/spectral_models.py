@@ -304,10 +304,13 @@ def window_of(
     rotation_speed_rpm: float | None = None,
     sample_rate_hz: float | None = None,
     n_channels: int | None = None,
+    fault_rotation: bool = True,
 ) -> IndependentWindow:
     """One window of the independent model of a given drill, condition and LDV spot (the rest
     drawn as :func:`random_window` draws it). A given speed, rate or channel count replaces
-    its draw (the draw is made all the same); a given speed places no harmonic near a mode."""
+    its draw (the draw is made all the same); a given speed places no harmonic near a mode.
+    ``fault_rotation=False``: the speed wanders as in a nominal window whatever the condition
+    (the same window with and without stick-slip, for the benchmark)."""
     cond, sensor = condition, sensor_position_m
     length, depth = state.length_m, state.depth_m
     seen = observed_modes(_state_batch(state, cond), sensor).observed_hz[0, :2]
@@ -344,7 +347,7 @@ def window_of(
     modal_rms = float(np.sqrt(np.mean(x**2)))
     mesh_model = WanderingMesh(rng, n_channels, teeth)
     rpm = mesh_model.rpm(t, rpm0, wander)
-    if cond.name in STICK_SLIP_CONDITIONS + STALL_CONDITIONS:
+    if fault_rotation and cond.name in STICK_SLIP_CONDITIONS + STALL_CONDITIONS:
         # A spawned stream: a nominal window's draws, and every later window's, stay the seed's.
         rotation = FaultRotation(rng.spawn(1)[0])
         rotation.settle(cond.name, cond.severity)
