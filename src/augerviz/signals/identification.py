@@ -339,10 +339,11 @@ def _discount_residues(
     exclusion: not a line), and what the subtraction leaves of it is spread the same way at
     every order: its maxima at orders ``n`` and ``m`` stand at the same mesh frequency,
     ``f_n / n = f_m / m``. A peak inside the swept band of order ``n`` with a peak inside the
-    band of another order ``m`` at that mesh frequency (within a bin at each order and a twentieth of the sweep) is taken
-    for residue, in the bands narrower than half the mesh frequency (wider, they run into
-    each other and every peak is inside one); a mode there keeps its place as a candidate (the prior may still choose it)
-    but is no longer evidence against the pair the prior prefers."""
+    band of another order ``m`` at that mesh frequency (within a bin at each order and a
+    twentieth of the sweep) is taken for residue, in the bands narrower than half the mesh
+    frequency (wider, they run into each other and every peak is inside one). A mode there
+    keeps its place as a candidate (the prior may still choose it) but is no longer evidence
+    against the pair the prior prefers."""
     df = cs.resolution_hz
     span = swept_hz[:, 1] - swept_hz[:, 0]
     # Smeared (wider than the fit's exclusion), and apart from the neighbouring orders'
