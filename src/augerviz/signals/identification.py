@@ -354,8 +354,8 @@ def _discount_residues(
     located: list[tuple[int, int, float]] = []  # (peak index, order, mesh frequency)
     for i, p in enumerate(peaks):
         f = p.frequency_hz
-        for n in np.flatnonzero(wide & (swept_hz[:, 0] - df <= f) & (f <= swept_hz[:, 1] + df)):
-            located.append((i, int(n) + 1, f / (int(n) + 1)))
+        inside = wide & (swept_hz[:, 0] - df <= f) & (f <= swept_hz[:, 1] + df)
+        located.extend((i, int(k) + 1, f / (int(k) + 1)) for k in np.flatnonzero(inside))
     residue: set[int] = set()
     # A bin at each order, and a twentieth of the sweep: a smeared maximum wanders with it.
     slack = _SWEEP_SLACK * float(span[0])
