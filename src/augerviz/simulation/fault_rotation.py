@@ -31,11 +31,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+
+from augerviz._types import FloatArray
 
 __all__ = ["STALL_CONDITIONS", "STICK_SLIP_CONDITIONS", "FaultRotation"]
-
-FloatArray = NDArray[np.float64]
 
 #: Conditions whose rotation sticks and slips once per revolution.
 STICK_SLIP_CONDITIONS = ("binding", "choking")

@@ -39,8 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
-from numpy.typing import NDArray
 
+from augerviz._types import FloatArray
 from augerviz.errors import InputError
 from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, Condition, DrillState
 from augerviz.models.faults import state_batch as _state_batch
@@ -64,7 +64,6 @@ __all__ = [
     "window_of",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Channel names by channel count.
 CHANNELS = {
