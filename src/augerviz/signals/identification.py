@@ -124,13 +124,6 @@ _EXPLAIN_WEIGHT = 1.0
 #: Below this SNR (7.8 dB) a chosen peak pays ``_WEAK_PENALTY`` per unit of ``ln SNR`` short.
 _WEAK_LOG_SNR = math.log(6.0)
 _WEAK_PENALTY = 2.0
-#: The tracked mesh rate is smoothed over this long before its range is read (s).
-_SWEEP_SMOOTH_S = 0.1
-#: A swept band is tested only while narrower than this fraction of the mesh frequency.
-_SWEEP_APART = 0.5
-#: Two orders' maxima at mesh frequencies within this fraction of the first order's sweep
-#: (and a bin) are one mesh frequency.
-_SWEEP_SLACK = 0.05
 
 
 @dataclass(frozen=True)
@@ -306,73 +299,6 @@ def _explained_evidence(peaks: list[Resonance]) -> FloatArray:
     return out
 
 
-def swept_bands_hz(
-    track: OrderTrack, rate_hz: float, rotation_speed_rpm: FloatArray, gear_teeth: int
-) -> FloatArray:
-    """``(orders, 2)``: the band each subtracted order sweeps over the window, its order times
-    the least and the greatest mesh frequency — of the tracked phase (its rate smoothed over
-    ``_SWEEP_SMOOTH_S``) and of the telemetry's readings, whichever reaches further (the
-    refinement follows a torque catch only in part). Empty when nothing was subtracted."""
-    h = track.harmonics_hz
-    phase = track.mesh_phase_rad
-    if h.size == 0 or phase.size < 3:
-        return np.empty((0, 2))
-    inst = np.diff(phase) * (rate_hz / (2.0 * math.pi))
-    width = max(1, round(_SWEEP_SMOOTH_S * rate_hz))
-    if inst.size > width:
-        inst = np.convolve(inst, np.ones(width) / width, mode="valid")
-    lo, hi = float(np.percentile(inst, 1)), float(np.percentile(inst, 99))
-    rpm = np.asarray(rotation_speed_rpm, dtype=np.float64)
-    read = rpm[np.isfinite(rpm)] * gear_teeth / 60.0
-    if read.size:
-        lo, hi = min(lo, float(read.min())), max(hi, float(read.max()))
-    orders = np.arange(1, h.size + 1, dtype=np.float64)
-    return np.stack([orders * lo, orders * hi], axis=1)
-
-
-def _discount_residues(
-    peaks: list[Resonance], cs: CrossSpectrum, swept_hz: FloatArray, rules: list[str]
-) -> list[Resonance]:
-    """Peaks that are a smeared harmonic's residue lose their evidence (SNR and prominence 1).
-
-    Under stick-slip a harmonic smears over the band its order sweeps (wider than the fit's
-    exclusion: not a line), and what the subtraction leaves of it is spread the same way at
-    every order: its maxima at orders ``n`` and ``m`` stand at the same mesh frequency,
-    ``f_n / n = f_m / m``. A peak inside the swept band of order ``n`` with a peak inside the
-    band of another order ``m`` at that mesh frequency (within a bin at each order and a
-    twentieth of the sweep) is taken for residue, in the bands narrower than half the mesh
-    frequency (wider, they run into each other and every peak is inside one). A mode there
-    keeps its place as a candidate (the prior may still choose it) but is no longer evidence
-    against the pair the prior prefers."""
-    df = cs.resolution_hz
-    span = swept_hz[:, 1] - swept_hz[:, 0]
-    # Smeared (wider than the fit's exclusion), and apart from the neighbouring orders'
-    # bands: where the bands run together every peak is in one and the test says nothing.
-    wide = (span > 2.0 * _EXCLUDE_BINS * df) & (span < _SWEEP_APART * swept_hz[0, 0])
-    if not np.any(wide) or len(peaks) < 2:
-        return peaks
-    located: list[tuple[int, int, float]] = []  # (peak index, order, mesh frequency)
-    for i, p in enumerate(peaks):
-        f = p.frequency_hz
-        inside = wide & (swept_hz[:, 0] - df <= f) & (f <= swept_hz[:, 1] + df)
-        located.extend((i, int(k) + 1, f / (int(k) + 1)) for k in np.flatnonzero(inside))
-    residue: set[int] = set()
-    # A bin at each order, and a twentieth of the sweep: a smeared maximum wanders with it.
-    slack = _SWEEP_SLACK * float(span[0])
-    for i, n, mesh in located:
-        for j, m, other in located:
-            if j != i and m != n and abs(mesh - other) <= df * (1.0 / n + 1.0 / m) + slack:
-                residue.update((i, j))
-    if not residue:
-        return peaks
-    if "swept_residue" not in rules:
-        rules.append("swept_residue")
-    return [
-        dataclasses.replace(p, snr=1.0, prominence=1.0) if i in residue else p
-        for i, p in enumerate(peaks)
-    ]
-
-
 def _choose(
     peaks: list[Resonance],
     prior: ModePrior,
@@ -412,13 +338,10 @@ def _select(
     previous_hz: tuple[float, float] | None,
     *,
     rules: list[str],
-    swept_hz: FloatArray | None = None,
 ) -> tuple[list[Resonance], tuple[int, int]]:
     """Peaks, then the pair, fitting only what is chosen; a chosen line is dropped and the
     pair chosen again (at most ``_MAX_CANDIDATES`` rounds)."""
     peaks = _peaks(cs, band, rules)
-    if swept_hz is not None and swept_hz.size:
-        peaks = _discount_residues(peaks, cs, swept_hz, rules)
     fitted: set[int] = set()
     for _ in range(_MAX_CANDIDATES):
         pair = _choose(peaks, prior, previous_hz)
@@ -506,8 +429,7 @@ def identify_modes(
     if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
         prev = previous_hz
         rules.append("previous_window_prior")
-    swept = swept_bands_hz(track, rate, rpm_d, gear_teeth)
-    fits, (i1, i2) = _select(cs, band, track.harmonics_hz, prior, prev, rules=rules, swept_hz=swept)
+    fits, (i1, i2) = _select(cs, band, track.harmonics_hz, prior, prev, rules=rules)
     modes: list[ModeEstimate] = []
     for slot, idx in enumerate((i1, i2)):
         if idx >= 0:
