@@ -14,7 +14,9 @@ decimated for a modal band with a top of 150–400 Hz, then
 telemetry speed. The figure is the residual's power in the band (5 Hz to the top, Welch, 4 s
 segments, the first and last second left out) over the noise's own: 0 dB is a perfect
 subtraction; what is left above it is harmonic residue that the peak picker sees as peaks.
-Printed: median, mean, 75th and 90th percentile over the windows, the worst windows with their
+With ``--stick-slip`` the same windows' speed also sticks and slips
+(:class:`~augerviz.simulation.fault_rotation.FaultRotation`, a binding at severity 0.8: a few
+per cent lower, one catch per turn recovering in 1–2 s). Printed: median, mean, 75th and 90th percentile over the windows, the worst windows with their
 rpm, and the CPU of ``subtract_orders`` per window.
 """
 
@@ -32,6 +34,7 @@ import scipy.signal
 from augerviz.signals.order_tracking import subtract_orders
 from augerviz.signals.rotation import rpm_per_sample
 from augerviz.signals.spectrum import decimate_for_band, design_grid_hz
+from augerviz.simulation.fault_rotation import FaultRotation
 from augerviz.simulation.spectral_models import WanderingMesh
 
 GEAR_TEETH = 90
@@ -46,7 +49,9 @@ def in_band_excess_db(residual: np.ndarray, noise: np.ndarray, rate: float, top:
     return 10.0 * math.log10(float(p[band].sum() / q[band].sum()))
 
 
-def one_window(rng: np.random.Generator) -> tuple[float, float, float, float]:
+def one_window(
+    rng: np.random.Generator, stick_slip: bool = False
+) -> tuple[float, float, float, float]:
     """``(excess dB, rpm, sample rate, CPU s)`` of one drawn window (module doc)."""
     rate = float(rng.choice([1000.0, 2000.0, 2500.0, 5000.0, 10000.0]))
     rpm0 = float(np.exp(rng.uniform(math.log(0.5), math.log(60.0))))
@@ -55,6 +60,10 @@ def one_window(rng: np.random.Generator) -> tuple[float, float, float, float]:
     t = np.arange(n) / rate
     mesh = WanderingMesh(rng, 1, GEAR_TEETH)
     rpm = mesh.rpm(t, rpm0, wander)
+    if stick_slip:  # a spawned stream: the window's other draws stay the seed's
+        rotation = FaultRotation(rng.spawn(1)[0])
+        rotation.settle("binding", 0.8)
+        rpm = rotation.speed_rpm(t, rpm, "binding", 0.8)
     x = mesh.signal(rpm, rate, 3.0 * float(rng.uniform(0.3, 1.0)))
     noise = float(rng.uniform(0.02, 0.1)) * rng.standard_normal(x.shape)
     rows = np.arange(-2.0, 22.0, 1.0)
@@ -77,10 +86,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="order-tracking residual, mesh-only windows")
     parser.add_argument("windows", nargs="?", type=int, default=60)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--stick-slip",
+        action="store_true",
+        help="the speed also sticks and slips (a binding at severity 0.8, fault_rotation)",
+    )
     args = parser.parse_args()
     print(f"machine: {_pin.machine()}, seed {args.seed}, {args.windows} windows")
     rng = np.random.default_rng(args.seed)
-    rows = [one_window(rng) for _ in range(args.windows)]
+    rows = [one_window(rng, args.stick_slip) for _ in range(args.windows)]
     db = np.array([r[0] for r in rows])
     cpu = np.mean([r[3] for r in rows])
     print(
