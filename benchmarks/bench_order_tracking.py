@@ -16,8 +16,9 @@ segments, the first and last second left out) over the noise's own: 0 dB is a pe
 subtraction; what is left above it is harmonic residue that the peak picker sees as peaks.
 With ``--stick-slip`` the same windows' speed also sticks and slips
 (:class:`~augerviz.simulation.fault_rotation.FaultRotation`, a binding at severity 0.8: a few
-per cent lower, one catch per turn recovering in 1–2 s). Printed: median, mean, 75th and 90th percentile over the windows, the worst windows with their
-rpm, and the CPU of ``subtract_orders`` per window.
+per cent lower, one catch per turn recovering in 1–2 s). Printed: median, mean, 75th and
+90th percentile over the windows, the worst windows with their rpm, and the CPU of
+``subtract_orders`` per window.
 """
 
 from __future__ import annotations
