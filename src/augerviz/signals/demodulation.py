@@ -6,9 +6,9 @@ on the other harmonics), its unwrapped angle ``n δφ(t)`` pooled over ``orders`
 
 Where ``|z_n|`` dips under ``_DIP_LEVEL`` of its median the angle is bridged linearly instead
 of unwrapped: a strong mode about a hertz from a harmonic beats with it and cancels it there,
-its angle is noise, and unwrapping through the dip slipped the order-1 phase by a fraction of a
-turn for the rest of the window (4.3 rad from 10 s on in one of the dev windows; the later
-passes then locked onto the slipped phase). No I/O: numpy only.
+its angle is noise, and unwrapping through the dip can slip the order-1 phase by a fraction of
+a turn for the rest of the window (the later passes then lock onto the slipped phase). No I/O:
+numpy only.
 """
 
 from __future__ import annotations

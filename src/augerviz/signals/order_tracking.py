@@ -18,9 +18,8 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    ``n² |z_n|²`` over orders ≤ 1, 3, 8 (coarse: it tolerates a large speed error), bridged
    across the hops where ``|z_n|`` dips under 0.3 of its median (a strong mode about a hertz
    from the harmonic beats with it and cancels it there: unwrapping the angle through those
-   dips slipped the order-1 phase by 4 rad halfway through a window, and the later passes
-   locked onto the slipped phase; :mod:`augerviz.signals.demodulation`; on 2,000 dev
-   windows +3 −0, on 5,850 test windows +2 net); then
+   dips can slip the order-1 phase by a fraction of a turn for the rest of the window, and
+   the later passes lock onto the slipped phase; :mod:`augerviz.signals.demodulation`); then
    Gauss–Newton on the carriers ``h(φ) = Re Σ a_n e^{i n φ}`` (constant amplitudes: the
    slow modulations of step 3 would absorb a slow phase error, ``n δ(t)`` being an amplitude
    drift of every order, and the step then leaves it: 0.015 rad after four steps on a
@@ -247,8 +246,7 @@ def _refined_phase(
         if (power := captured(phase)) > best_power:
             best, best_power = phase, power
     # Last, the same on knots a quarter of a second apart, orders ≤ 32: a random walk of
-    # the speed bends the phase faster than half-second knots follow (the residual of a
-    # wandering mesh's harmonics fell from 12 to 5 dB over the noise, median of 60 windows).
+    # the speed bends the phase faster than half-second knots follow.
     # Knots this fine can also follow the beat of a mode a hertz from a harmonic, which
     # captures *more* power at that order: the step is kept only if most orders capture more.
     limit = min(count, max(_NEWTON_ORDERS))
