@@ -41,6 +41,11 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    around each harmonic and sideband: a mode 1 Hz away keeps its peak, and a mode *on* a
    harmonic keeps its skirts (its half-power width ``2ζf`` is 1–10 Hz).
 
+A limit: under stick-slip (a torque catch once a revolution, the speed drooping within 0.1 s
+and recovering in 1–2 s) the refinement follows the catches only in part, and the residue of
+the harmonics, smeared over the band each order sweeps, stands ~14 dB higher
+(``benchmarks/bench_order_tracking.py --stick-slip``).
+
 No I/O: numpy only.
 """
 
