@@ -29,12 +29,15 @@ import numpy as np
 
 from augerviz._types import ConditionName, FloatArray, MethodName
 from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
+from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
 from augerviz.diagnostics.diagnosis import Diagnostic, SignalStatus, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
-from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, TelemetryMonitor
+from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, limits_for
 from augerviz.diagnostics.persistence import PersistenceFilter
+from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
 from augerviz.models.faults import CONDITIONS, condition_name
 from augerviz.models.tube import PAPER_KD_N_PER_M2
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.source import Chunk, Source
 from augerviz.recording.telemetry import Telemetry, TelemetrySample
 from augerviz.signals.analysis import DEFAULT_WINDOW_S, WindowAnalysis, analyse_window
@@ -47,6 +50,12 @@ __all__ = ["Pipeline"]
 
 #: A signal result older than this many windows no longer enters the fused decision.
 STALE_WINDOWS = 1.0
+#: The start of a stream (s): while the telemetry's baseline is still learning this early, an
+#: anomalous signal window speaks in full in the fused decision and makes the telemetry forget
+#: what it learnt (a fault present from the first sample must not become the baseline). Later
+#: the signal path's word alone no longer holds the baseline off: on a drill whose gear mesh
+#: sits among its modes the signal path can be wrong for the whole run.
+START_S = 60.0
 #: A likelihood ratio is reported up to this (beyond, the window is simply anomalous).
 MAX_LIKELIHOOD_RATIO = 1e12
 
@@ -73,6 +82,8 @@ class Pipeline:
         method: MethodName = DEFAULT_METHOD,
         anomaly: AnomalyModel | None = None,
         persistence: PersistenceFilter | None = None,
+        drill_profile: DrillProfile | None = None,
+        hold: HoldSettings | None = None,
     ) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             raise ValueError(f"window_s = {window_s}: must be > 0")
@@ -86,7 +97,15 @@ class Pipeline:
         self.joint: JointClassifier | None = None
         if networks is not None:
             self.bank, self.joint = networks
-        self.monitor = TelemetryMonitor(limits)
+        # The profile's ratings are the absolute limits unless ``limits`` is given (``--limits``
+        # is read on top of the profile, :func:`~augerviz.diagnostics.limits.load_limits`).
+        self.drill_profile = drill_profile
+        self.monitor = TelemetryMonitor(
+            limits if limits is not None else limits_for(drill_profile),
+            None if drill_profile is None else drill_profile.name,
+        )
+        self.hold = DecisionHold(hold)
+        self._first_row_s: float | None = None
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
         self.method = method
@@ -103,6 +122,13 @@ class Pipeline:
 
     @classmethod
     def for_source(cls, source: Source, **kwargs: Any) -> Pipeline:
+        """A pipeline for ``source``, with the drill profile it carries: a recording's
+        (``source.info.drill_profile``) or a synthetic stream's (``source.drill_profile``);
+        ``drill_profile=None`` ignores it."""
+        profile = getattr(source, "drill_profile", None)
+        if profile is None:
+            profile = getattr(getattr(source, "info", None), "drill_profile", None)
+        kwargs.setdefault("drill_profile", profile)
         return cls(
             sample_rate_hz=source.sample_rate_hz,
             channel_names=source.channel_names,
@@ -144,7 +170,15 @@ class Pipeline:
     def _telemetry_table(self) -> Telemetry:
         return Telemetry.from_rows(self._rows)
 
+    def _at_start(self, time_s: float) -> bool:
+        """Whether ``time_s`` is in the stream's first :data:`START_S` with the telemetry
+        baseline still learning."""
+        first = self._first_row_s
+        return first is not None and time_s - first <= START_S and not self.monitor.established
+
     def _telemetry_event(self, row: TelemetrySample, out: list[Diagnostic]) -> None:
+        if self._first_row_s is None:
+            self._first_row_s = row.time_s
         self._rows.append(row)
         keep = 4 * self.window_s
         while len(self._rows) > 2 and self._rows[0].time_s < row.time_s - keep:
@@ -162,6 +196,8 @@ class Pipeline:
                 condition_name(diag.condition),
                 diag.rules,
                 diag.degraded,
+                profile=diag.profile,
+                baseline=diag.baseline,
             ),
             out,
         )
@@ -171,17 +207,29 @@ class Pipeline:
             if signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
             else None
         )
-        fused = fuse(
-            fresh.probabilities["filtered"] if fresh else None,
-            diag.probabilities,
-            diag.degraded,
-        )
+        signal_probs = None
+        in_full = False
+        if fresh is not None:
+            signal_probs = dict(fresh.probabilities["filtered"])
+            if fresh.signal_status == "anomalous" and self._at_start(row.time_s):
+                # No telemetry baseline yet: the model-based test, which needs none, speaks
+                # for a fault present from the start.
+                p = fresh.anomaly["probability"] if fresh.anomaly else 0.0
+                signal_probs[fresh.condition] = max(
+                    signal_probs.get(fresh.condition, 0.0), float(p)
+                )
+                in_full = True
+        fused = fuse(signal_probs, diag.probabilities, diag.degraded, in_full)
         rules = tuple(f"telemetry:{r}" for r in diag.rules)
         if fresh:
             rules += (f"signal:{fresh.condition}",)
         else:
             rules += ("signal:none",)
         degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
+        raw = decide(fused)
+        held, held_s = self.hold.update(row.time_s, raw, fused.get(raw, 0.0))
+        if held != raw:
+            rules += (f"held:{held}",)
         self._emit(
             Diagnostic(
                 row.time_s,
@@ -190,9 +238,10 @@ class Pipeline:
                 fresh.f1_hz if fresh else None,
                 fresh.f2_hz if fresh else None,
                 fused,
-                decide(fused),
+                condition_name(held),
                 rules,
                 degraded,
+                held_s=held_s,
             ),
             out,
         )
@@ -251,6 +300,8 @@ class Pipeline:
             condition = (
                 condition_name(max(faults, key=faults.__getitem__)) if anomalous else "nominal"
             )
+            if anomalous and self._at_start(analysis.time_s):
+                self.monitor.discard_learning()
             confidence, alternatives = assessment.confidence_of(condition)
             anomaly = {
                 "probability": p_anomalous,
