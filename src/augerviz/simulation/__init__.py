@@ -17,6 +17,7 @@ _EXPORTS = {
     "PACE_S": "live",
     "simulate_live": "live",
     "simulate": "simulation",
+    "FaultRotation": "fault_rotation",
     "LIVE_BLOCKS_KEPT": "synthetic_source",
     "BlockGenerator": "synthetic_source",
     "SyntheticSource": "synthetic_source",
