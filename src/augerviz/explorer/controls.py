@@ -15,6 +15,7 @@ disabled while jamming is imposed.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -238,12 +239,21 @@ class Controls:
     # ------------------------------------------------------------------ driven modes
 
     def apply_reading(
-        self, length_m: float, depth_m: float, rpm: float, *, nominal: bool = False
+        self,
+        length_m: float,
+        depth_m: float,
+        rpm: float,
+        *,
+        nominal: bool = False,
+        sensor_m: float | None = None,
     ) -> None:
         """Set the drill sliders from a telemetry reading (Replay, Training) without
         calling ``on_change`` (the caller recomputes once). ``nominal`` also clears the
-        imposed condition (the drawn model must not show a hidden one)."""
+        imposed condition (the drawn model must not show a hidden one); ``sensor_m`` sets
+        the LDV spot (a recording's own)."""
         with self.quiet():
+            if sensor_m is not None and math.isfinite(sensor_m):
+                self.sensor_choice_m = float(sensor_m)
             self.length.value = float(min(max(length_m, self.length.min), self.length.max))
             self.depth.max = float(self.length.value)
             self.depth.value = float(min(max(depth_m, 0.0), self.length.value))

@@ -14,15 +14,18 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
 from augerviz.diagnostics.follow import FollowSource
 from augerviz.diagnostics.pipeline import Pipeline
-from augerviz.recording.reader import RecordingInfo
+from augerviz.errors import InputError
+from augerviz.recording.reader import Recording, RecordingInfo
+from augerviz.recording.truth import Truth
 from augerviz.signals.analysis import DEFAULT_WINDOW_S
 
-__all__ = ["LIVE_LEAD_WINDOWS", "LIVE_SPEED", "LiveStream", "live_start_s"]
+__all__ = ["LIVE_LEAD_WINDOWS", "LIVE_SPEED", "LiveStream", "LiveTruth", "live_start_s"]
 
 #: Analysis windows of data before the newest sample where a live view starts (the first
 #: window's signal diagnosis comes right away, the second one live).
@@ -68,3 +71,36 @@ class LiveStream:
             return f"live recording stopped growing at {newest:.1f} s (its writer died?)"
         behind = max(0.0, newest - position_s)
         return f"live · {behind:.1f} s behind the newest sample ({newest:.1f} s written)"
+
+
+class LiveTruth:
+    """The truth of a growing recording (a synthetic one writes its truth as it goes), as
+    ``at(t)`` → ``(condition, severity)`` or ``None``: re-read from the file when asked about
+    a time past the last row read, at most every ``reload_s`` of wall time."""
+
+    def __init__(self, path: Path, truth: Truth | None, reload_s: float = 5.0) -> None:
+        self.path = path
+        self.truth = truth
+        self._reload_s = reload_s
+        self._loaded_at = time.monotonic()
+        self._lock = threading.Lock()
+
+    def reload(self) -> Truth | None:
+        """Read the file's truth again (the old one stays if the file cannot be read)."""
+        try:
+            with Recording.open(self.path) as recording:
+                truth = recording.truth
+        except InputError:
+            truth = self.truth
+        with self._lock:
+            self.truth, self._loaded_at = truth, time.monotonic()
+        return truth
+
+    def __call__(self, time_s: float) -> tuple[str, float] | None:
+        with self._lock:
+            truth, due = self.truth, time.monotonic() - self._loaded_at >= self._reload_s
+        stale = truth is None or len(truth) == 0 or time_s > float(truth.time_s[-1])
+        if stale and due:
+            truth = self.reload()
+        state = None if truth is None else truth.at(time_s)
+        return None if state is None else (state.condition, state.severity)

@@ -244,13 +244,16 @@ class PlotPanel:
         truth: tuple[str, float] | None = None,
         *,
         send: bool = True,
+        extras: Sequence[float] = (),
     ) -> None:
         """Hook (the diagnosis pipeline): append one set of condition probabilities of
         ``source`` (``signal``, ``telemetry`` or ``fused``) to the diagnostics timeline,
         with the truth ``(condition, severity)`` when known. ``send=False`` only stores it
-        (then :meth:`flush_diagnosis`). Creates the *Diagnostics* tab on first call."""
+        (then :meth:`flush_diagnosis`); ``extras``: a signal point's other classifiers
+        (:func:`~augerviz.explorer.timeline.signal_extras`). Creates the *Diagnostics* tab on
+        first call."""
         timeline = self._timeline()
-        timeline.push(time_s, probabilities, source, truth)
+        timeline.push(time_s, probabilities, source, truth, extras)
         if send:
             timeline.send()
 
@@ -258,6 +261,15 @@ class PlotPanel:
         """Draw the timeline points stored with ``send=False``."""
         if self.timeline is not None:
             self.timeline.send()
+
+    def set_time_end(self, end_s: float | None) -> None:
+        """End the timeline's x axes at ``end_s`` (a recording's end; ``None``: open)."""
+        self._timeline().end_s = end_s
+
+    def retruth_diagnosis(self, truth: Any) -> None:
+        """Redraw the timeline's truth dots from ``truth(t)`` (a live file's, completed)."""
+        if self.timeline is not None:
+            self.timeline.retruth(truth)
 
     def clear_diagnosis(self, after_s: float | None = None) -> None:
         """Empty the timeline (``after_s``: drop only the points from then on)."""

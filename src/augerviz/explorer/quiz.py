@@ -35,6 +35,7 @@ from augerviz.explorer.quiz_cases import (
 from augerviz.explorer.scores import ScoreEvent, ScoreLog
 from augerviz.explorer.settings import CONDITION_WORDS, condition_id
 from augerviz.explorer.stream import StreamContext
+from augerviz.explorer.timeline import signal_extras
 from augerviz.models.faults import CONDITIONS
 
 if TYPE_CHECKING:
@@ -229,7 +230,12 @@ class TrainingDriver:
         assert run is not None and session is not None
         for e in run.events:
             session.plots.push_diagnosis(
-                e.time_s, e.method_probabilities(), e.source, self._truth(e.time_s), send=False
+                e.time_s,
+                e.method_probabilities(),
+                e.source,
+                self._truth(e.time_s),
+                send=False,
+                extras=signal_extras(e) if e.source == "signal" else (),
             )
         session.plots.flush_diagnosis()
 

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import RecordingSource
 from augerviz.errors import InputError
-from augerviz.explorer.live import LIVE_SPEED, live_start_s
+from augerviz.explorer.live import LIVE_SPEED, LiveTruth
 from augerviz.explorer.stream import DiagnosisFeed, StreamContext
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
@@ -143,13 +143,16 @@ class RecordingChooser:
             slider.min, slider.max = round(start), max(round(end), round(start) + 1)
             self._set_quietly("time", float(round(start)))
         assert self.feed is not None
-        self.feed.truth = self._truth_lookup(source)
+        live = not source.info.complete
+        self.feed.truth = LiveTruth(path, source.truth) if live else self._truth_lookup(source)
         self.feed.reset()
+        assert self._session is not None
+        self._session.plots.set_time_end(None if live else source.info.end_time_s)
         self._apply_first_reading(source)
-        if not source.info.complete:  # a growing recording: Live, pinned to the newest data
+        if live:  # a growing recording: Live, every decision from its start, then the newest
             if self.gui:
                 self._set_quietly("speed", LIVE_SPEED)
-            self._start_player(live_start_s(source.info), playing=True)
+            self._start_player(source.info.start_time_s, playing=True)
         else:
             self._close_live()
             self._start_player(source.info.start_time_s, playing=False)
@@ -175,7 +178,7 @@ class RecordingChooser:
             values = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
             if all(math.isfinite(v) for v in values):
                 assert self._session is not None
-                self._session.apply_reading(*values)
+                self._session.apply_reading(*values, sensor_m=source.info.sensor_position_m)
                 return
 
     # ------------------------------------------------------------------ uploads

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.errors import InputError
-from augerviz.explorer.live import LiveStream
+from augerviz.explorer.live import LiveStream, LiveTruth
 from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
 from augerviz.explorer.stream import (
     DiagnosisFeed,
@@ -80,6 +80,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         session.set_readout_subject(READOUT_SUBJECT)
         if not self.gui:
             self.feed = DiagnosisFeed(session, follow_reading=True)
+            self.feed.on_flush = self._show_status
             self._build(session)
         self.gui["folder"].visible = True
         self._active = True
@@ -176,6 +177,29 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         src = RecordingSource(source.path, start_s=start_s)
         return src.chunks(), Pipeline.for_source(src, networks=self.context.networks())
 
+    def _live_truth(self) -> bool:
+        truth = self.feed.truth if self.feed is not None else None
+        return isinstance(truth, LiveTruth) and truth.truth is not None
+
+    def _live_finished(self) -> None:
+        """The writer has finished: the title, the duration and the truth marks from the
+        finished file (its truth is complete now)."""
+        source, feed = self.source, self.feed
+        if source is None or feed is None or self._session is None:
+            return
+        try:
+            finished = RecordingSource(source.path)
+        except InputError:
+            return  # the file went: keep what is shown
+        with self._lock:
+            self.source = finished
+        feed.truth = self._truth_lookup(finished)
+        self._session.plots.set_time_end(finished.info.end_time_s)
+        if feed.truth is not None:
+            self._session.plots.retruth_diagnosis(feed.truth)
+        if self.gui:
+            self.gui["time"].max = max(round(finished.info.end_time_s), self.gui["time"].min + 1)
+
     def _close_live(self) -> None:
         live, self.live = self.live, None
         if live is not None:
@@ -184,6 +208,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def _start_player(self, start_s: float, *, playing: bool) -> None:
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
+        source = self.source
         player = StreamPlayer(
             self._open_stream,
             self._on_chunk,
@@ -191,6 +216,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             speed=speed,
             start_s=start_s,
             playing=playing,
+            origin_s=None if source is None else source.info.start_time_s,
+            unpaced=source is not None and not source.info.complete,
             name=f"augerviz-replay-{self._session.client_id}",
         )
         with self._lock:
@@ -222,22 +249,35 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             player.pause()
 
     def seek(self, time_s: float) -> None:
-        """Restart the pipeline at ``time_s`` (clamped to the recording)."""
+        """Show the decision at ``time_s`` (clamped to the recording): the pipeline computes
+        the stretch before it on the player's thread (:class:`StreamPlayer`), the status
+        says how far it is."""
         player, source = self._player, self.source
         if player is None or source is None:
             return
-        t = min(max(float(time_s), source.info.start_time_s), source.info.end_time_s - 1e-6)
+        end_s = source.info.end_time_s
+        if self.live is not None:
+            end_s = max(end_s, self.live.source.newest_time_s)
+        t = min(max(float(time_s), source.info.start_time_s), end_s - 1e-6)
         player.seek(t)
 
+    @property
+    def computing(self) -> bool:
+        """The pipeline is still computing up to a seek time."""
+        player = self._player
+        return player is not None and player.computing
+
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
-        if self.feed is not None and self.feed.handle(chunk, events, pipeline):
-            self._show_status()
+        if self.feed is not None:
+            self.feed.handle(chunk, events, pipeline)
 
     def _on_state(self, state: str, detail: str) -> None:
         if state == "error":
             self._notify_error("Replay stopped", detail)
         if state == "opened" and self.feed is not None and self._player is not None:
             self.feed.reset(after_s=self._player.position_s)
+        if state == "finished" and self.live is not None:
+            self._live_finished()
         if self.feed is not None:
             self.feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):
@@ -279,17 +319,29 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         )
         assert self.feed is not None
         live = self.live
-        end_s = info.end_time_s
-        if live is not None:
+        end_s, duration_s = info.end_time_s, info.duration_s
+        if live is not None and live.source.info is not None:
             newest = end_s = live.source.newest_time_s
+            duration_s = newest - info.start_time_s
             top = max(self.gui["time"].max, round(newest))
             if top != self.gui["time"].max:  # the timeline grows with the file
                 self.gui["time"].max = top
             what = live.status(pos)
+        truth = "with" if source.truth is not None or self._live_truth() else "no"
+        computing = ""
+        target = player.computing_to_s
+        if target is not None:
+            reached = player.fed_to_s if player.fed_to_s is not None else info.start_time_s
+            computing = (
+                f"  \n*Still working: computing the decisions up to {target:.1f} s: "
+                f"{reached:.0f} s of {target:.0f} s done…*"
+            )
         self.gui["status"].content = (
-            f"**{self.label}** — {info.title} ({info.duration_s:.0f} s, "
-            f"{'with' if source.truth is not None else 'no'} truth)  \n"
+            f"**{self.label}** — {info.title} ({duration_s:.0f} s, {truth} truth; "
+            f"LDV spot {info.sensor_position_m:.2f} m from the head)  \n"
             f"t = {pos:.1f} s of {end_s:.1f} s · {what} at {player.speed:.0f}× · "
-            f"{self.context.networks_note or 'networks not loaded yet'}  \n"
+            f"{self.context.networks_note or 'networks not loaded yet'}"
+            + computing
+            + "  \n"
             + self.feed.summary_markdown()
         )

@@ -330,11 +330,19 @@ class ExplorerSession:
         with self._driver_lock:
             return self._driver
 
-    def apply_reading(self, length_m: float, depth_m: float, rpm: float, **kw: bool) -> None:
+    def apply_reading(
+        self,
+        length_m: float,
+        depth_m: float,
+        rpm: float,
+        *,
+        nominal: bool = False,
+        sensor_m: float | None = None,
+    ) -> None:
         """Set the drawn drill from a telemetry reading (length, depth, rotation speed) and
         recompute the model (modes of the drawn tube); ``nominal=True`` also clears the
-        imposed condition."""
-        self.controls.apply_reading(length_m, depth_m, rpm, **kw)
+        imposed condition; ``sensor_m``: the recording's LDV spot (m from the head)."""
+        self.controls.apply_reading(length_m, depth_m, rpm, nominal=nominal, sensor_m=sensor_m)
         self.request_update()
 
     def notify(self, title: str, body: str, *, error: bool = False) -> None:

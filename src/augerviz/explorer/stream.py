@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from augerviz.diagnostics.diagnosis import Diagnostic
+from augerviz.diagnostics.diagnosis import Diagnostic, decide
 from augerviz.diagnostics.pipeline import Chunk, Pipeline
 from augerviz.errors import InputError
-from augerviz.explorer.timeline import TIMELINE_POINTS
+from augerviz.explorer.timeline import CLASSIFIER_NAMES, TIMELINE_POINTS, signal_extras
 
-__all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer"]
+__all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer", "signal_markdown"]
 
 Stream = tuple[Iterator[Chunk], Pipeline]
 #: Truth lookup: time → ``(condition, severity)`` or ``None``.
@@ -82,9 +82,19 @@ class StreamPlayer:
 
     ``open_stream(start_s)`` returns ``(chunks, pipeline)`` starting at ``start_s``;
     ``on_chunk(chunk, events, pipeline)`` gets each fed chunk and the events it produced;
-    ``on_state(state, detail)`` gets ``"opened"``, ``"playing"``, ``"paused"``,
-    ``"finished"`` and ``"error"`` (``detail``: the message). All callbacks run on the
-    player's thread.
+    ``on_state(state, detail)`` gets ``"opened"``, ``"computing"`` (a seek's catch-up under
+    way; ``detail``: the recording time reached), ``"ready"`` (the catch-up reached the seek
+    time), ``"playing"``, ``"paused"``, ``"finished"`` and ``"error"`` (``detail``: the
+    message). All callbacks run on the player's thread, never on a GUI handler's.
+
+    A seek is answered by the pipeline, not by a cold start: with ``origin_s`` set (a
+    recording), every stream opens there, and a seek to ``t`` feeds every chunk up to ``t``
+    as fast as the pipeline goes (the stretch of a forward seek from the current position; a
+    backward one from ``origin_s`` again, dropping the events before ``t``, which the same
+    pipeline gave before and the timeline kept). The decision shown at ``t`` is then the one
+    ``augerviz diagnose`` gives there. Without ``origin_s`` (a synthetic stream) a stream opens
+    at the seek time. ``unpaced``: feed each chunk as soon as the stream gives it (a live
+    file: nothing waits for the clock).
     """
 
     def __init__(
@@ -96,6 +106,8 @@ class StreamPlayer:
         speed: float = 1.0,
         start_s: float = 0.0,
         playing: bool = False,
+        origin_s: float | None = None,
+        unpaced: bool = False,
         name: str = "augerviz-stream",
     ) -> None:
         self._open = open_stream
@@ -106,9 +118,15 @@ class StreamPlayer:
         self._playing = playing
         self._seek: float | None = float(start_s)
         self._stop = False
+        self.origin_s = origin_s
+        self.unpaced = unpaced
         self.position_s = float(start_s)
         self.finished = False
         self.chunks_fed = 0
+        #: The seek time the pipeline is still computing up to (``None``: caught up).
+        self.computing_to_s: float | None = None
+        #: Recording time the pipeline has reached (end of the last chunk fed).
+        self.fed_to_s: float | None = None
         #: The chunk taken from the stream but not fed when the player stopped.
         self.pending: Chunk | None = None
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
@@ -130,6 +148,11 @@ class StreamPlayer:
     def playing(self) -> bool:
         return self._playing
 
+    @property
+    def computing(self) -> bool:
+        """A seek's catch-up is under way (the page says so)."""
+        return self.computing_to_s is not None
+
     def play(self) -> None:
         with self._cv:
             self._playing = True
@@ -143,7 +166,8 @@ class StreamPlayer:
         self._on_state("paused", "")
 
     def seek(self, time_s: float) -> None:
-        """Restart the stream at ``time_s`` (coalesced: the newest request wins)."""
+        """Show the pipeline's decision at ``time_s`` (see the class docstring; coalesced:
+        the newest request wins). Returns at once: the player's thread does the work."""
         with self._cv:
             self._seek = float(time_s)
             self._cv.notify_all()
@@ -162,15 +186,16 @@ class StreamPlayer:
 
     # ------------------------------------------------------------------ thread
 
-    def _reopen(self, start_s: float) -> Stream | None:
+    def _reopen(self, open_s: float, seek_s: float) -> Stream | None:
+        self.position_s, self.finished, self.fed_to_s = seek_s, False, None
         try:
-            stream = self._open(start_s)
+            stream = self._open(open_s)
         except Exception as exc:  # InputError: the file changed or vanished
             with self._cv:
                 self._playing = False
+            self.computing_to_s = None
             self._on_state("error", str(exc))
             return None
-        self.position_s, self.finished = start_s, False
         self._on_state("opened", "")
         return stream
 
@@ -179,6 +204,9 @@ class StreamPlayer:
         chunk: Chunk | None = None
         clock = self.position_s
         last = time.perf_counter()
+        # Events before this time are on the timeline already (a backward seek's recompute).
+        shown_before = -math.inf
+        progress_at = 0.0
         while True:
             with self._cv:
                 if self._stop:
@@ -189,23 +217,47 @@ class StreamPlayer:
             now = time.perf_counter()
             dt, last = now - last, now
             if seek is not None:
-                stream, chunk, clock = self._reopen(seek), None, seek
+                fed = self.fed_to_s
+                forward = self.origin_s is not None and fed is not None and seek >= fed
+                if stream is None or not forward:
+                    open_s = seek if self.origin_s is None else self.origin_s
+                    shown_before = seek if self.origin_s is not None else -math.inf
+                    # The target first: the "opened" handler reads it.
+                    self.computing_to_s = seek if open_s < seek else None
+                    stream, chunk = self._reopen(open_s, seek), None
+                else:
+                    self.position_s, self.finished = seek, False
+                    self.computing_to_s = seek if fed is not None and fed < seek else None
+                clock, progress_at = seek, 0.0
+                if self.computing_to_s is not None:
+                    self._on_state("computing", f"{self.fed_to_s or open_s:.1f}")
                 continue
-            if stream is None or not playing or self.finished:
+            if stream is None or self.finished:
                 self._wait(0.1)
                 continue
-            clock += dt * speed
+            target = self.computing_to_s
+            if target is None and not playing:
+                self._wait(0.1)
+                continue
+            if target is None:
+                clock = math.inf if self.unpaced else clock + dt * speed
             if chunk is None:
                 chunk = next(stream[0], None)
                 if chunk is None:
                     self.finished = True
+                    self.computing_to_s = None
                     with self._cv:
                         self._playing = False
                     self._on_state("finished", "")
                     continue
             duration = chunk.samples.shape[0] / stream[1].rate_hz
             end = chunk.start_time_s + duration
-            if clock < end:
+            if target is not None and end > target + 1e-9:
+                # The stretch up to the seek time is computed: the decision there is shown.
+                self.computing_to_s, clock = None, target
+                self._on_state("ready", "")
+                continue
+            if target is None and clock < end:
                 self._wait(min(0.05, (end - clock) / speed))
                 continue
             try:
@@ -213,18 +265,59 @@ class StreamPlayer:
             except Exception as exc:  # a bug or unforeseen data: pause, keep serving
                 with self._cv:
                     self._playing = False
+                self.computing_to_s = None
                 self._on_state("error", f"pipeline failed at {chunk.start_time_s:.1f} s: {exc}")
                 chunk = None
                 continue
-            self.position_s, self.chunks_fed = end, self.chunks_fed + 1
-            # After a stall (a window's analysis), catch up at most half a second of wall.
-            clock = min(clock, end + max(duration, 0.5 * speed))
+            self.fed_to_s, self.chunks_fed = end, self.chunks_fed + 1
+            if target is None:
+                self.position_s = end
+                # After a stall (a window's analysis), catch up at most half a second of wall.
+                if not self.unpaced:
+                    clock = min(clock, end + max(duration, 0.5 * speed))
+            events = [e for e in events if e.time_s >= shown_before]
             self._on_chunk(chunk, events, stream[1])
+            if target is not None and now - progress_at >= 0.2:
+                progress_at = now
+                self._on_state("computing", f"{end:.1f}")
             chunk = None
 
 
-def _finite(*values: float) -> bool:
+def _finite(*values: float | None) -> bool:
     return all(v is not None and math.isfinite(v) for v in values)
+
+
+def _name(condition: str) -> str:
+    return condition.replace("_", " ")
+
+
+def signal_markdown(event: Diagnostic) -> str:
+    """A signal event as the status shows it, each classifier named as in the timeline's
+    legend (:data:`~augerviz.explorer.timeline.CLASSIFIER_NAMES`): the anomaly test (its
+    probability that the window is not nominal drilling; it decides the event's condition),
+    the per-condition networks and the joint classifier (each one's decision and its
+    probability), and the picks."""
+    anomaly_p, _joint_fault = signal_extras(event)
+    if event.signal_status == "no_data":
+        head = f"signal, {CLASSIFIER_NAMES['anomaly']}: **no data** (no two frequencies)"
+    else:
+        head = (
+            f"signal, {CLASSIFIER_NAMES['anomaly']}: **{_name(event.condition)}** "
+            f"(P anomalous {anomaly_p:.2f})"
+        )
+    others = []
+    for method in ("filtered", "joint"):
+        probabilities = event.probabilities.get(method)
+        if probabilities:
+            decided = decide(probabilities)
+            others.append(
+                f"{CLASSIFIER_NAMES[method]}: {_name(decided)} "
+                f"({probabilities.get(decided, 0.0):.2f})"
+            )
+    text = head + (" · " + " · ".join(others) if others else "")
+    if _finite(event.f1_hz, event.f2_hz):
+        text += f" · f1 = {event.f1_hz:.1f} Hz, f2 = {event.f2_hz:.1f} Hz"
+    return text
 
 
 class DiagnosisFeed:
@@ -264,6 +357,9 @@ class DiagnosisFeed:
         self._applied: tuple[float, float, float] | None = None
         self._last_flush = 0.0
         self._dirty = False
+        #: Called (under the feed's lock) just before the timeline is drawn or cleared: the
+        #: driver writes its status there, so the status and the plots change together.
+        self.on_flush: Callable[[], None] | None = None
 
     @property
     def total(self) -> int:
@@ -293,7 +389,12 @@ class DiagnosisFeed:
             # The next flush redraws the tube in the kept decision's colours: a seek while
             # paused left the colours of the decisions it dropped.
             self._dirty = True
-        self._session.plots.clear_diagnosis(after_s)
+            self._status()
+            self._session.plots.clear_diagnosis(after_s)
+
+    def _status(self) -> None:
+        if self.on_flush is not None and not self._session.closed:
+            self.on_flush()
 
     def handle(self, chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> bool:
         """Take one chunk's events; returns True if the GUI was updated now."""
@@ -304,7 +405,12 @@ class DiagnosisFeed:
                 self._history[event.source].append(event)
                 truth = self.truth(event.time_s) if self.truth is not None else None
                 self._session.plots.push_diagnosis(
-                    event.time_s, event.method_probabilities(), event.source, truth, send=False
+                    event.time_s,
+                    event.method_probabilities(),
+                    event.source,
+                    truth,
+                    send=False,
+                    extras=signal_extras(event) if event.source == "signal" else (),
                 )
             analysis = pipeline.last_analysis
             if analysis is not None and analysis is not self._analysis:
@@ -327,6 +433,7 @@ class DiagnosisFeed:
             if not self._dirty:
                 return
             self._dirty = False
+            self._status()
             plots = self._session.plots
             plots.flush_diagnosis()
             if self._analysis is not None and self._analysis is not self._shown_analysis:
@@ -356,19 +463,19 @@ class DiagnosisFeed:
         with self._lock:
             latest, counts = dict(self.latest), Counter(self.counts)
         parts = []
-        for source in ("fused", "telemetry", "signal"):
+        for source in ("fused", "telemetry"):
             event = latest.get(source)
             if event is None:
                 continue
             p = event.method_probabilities().get(event.condition, 0.0)
-            text = f"{source}: **{event.condition.replace('_', ' ')}** ({p:.2f})"
-            if source == "signal" and _finite(event.f1_hz, event.f2_hz):
-                text += f", f1 = {event.f1_hz:.1f} Hz, f2 = {event.f2_hz:.1f} Hz"
-            parts.append(text)
+            parts.append(f"{source}: **{_name(event.condition)}** ({p:.2f})")
+        text = " · ".join(parts) or "no diagnosis yet"
+        signal = latest.get("signal")
+        if signal is not None:
+            text += "  \n" + signal_markdown(signal)
         total = sum(counts.values())
         return (
-            (" · ".join(parts) or "no diagnosis yet")
-            + f"  \nDiagnostics received: {total} (signal {counts['signal']}, telemetry "
+            text + f"  \nDiagnostics received: {total} (signal {counts['signal']}, telemetry "
             f"{counts['telemetry']}, fused {counts['fused']})"
         )
 

@@ -38,11 +38,14 @@ from augerviz.explorer.colours import FAULT_COLOURS
 from augerviz.models.faults import CONDITIONS
 
 __all__ = [
+    "CLASSIFIER_NAMES",
     "PLOTTED_SOURCES",
+    "SIGNAL_EXTRAS",
     "TIMELINE_POINTS",
     "DiagnosisTimeline",
     "SpectrumView",
     "axis_range",
+    "signal_extras",
     "spectrum_note",
 ]
 
@@ -52,6 +55,20 @@ FAULTS = CONDITIONS[1:]
 TIMELINE_POINTS = 2000
 #: Timeline plots, one per diagnostic source, top to bottom.
 PLOTTED_SOURCES = ("signal", "telemetry", "fused")
+#: The signal system's classifiers, as the legend and the Replay / Synthetic status name them
+#: (the probabilities of a signal event, :mod:`augerviz.diagnostics.diagnosis`).
+CLASSIFIER_NAMES = {
+    "filtered": "per-condition networks",
+    "joint": "joint classifier",
+    "anomaly": "anomaly test",
+}
+#: The signal plot's two curves beyond the networks' faults: the anomaly test's probability
+#: that the window is not nominal drilling (what decides the signal event's condition) and
+#: the joint classifier's probability of any fault.
+SIGNAL_EXTRAS = (
+    f"{CLASSIFIER_NAMES['anomaly']}: P(anomalous)",
+    f"{CLASSIFIER_NAMES['joint']}: P(fault)",
+)
 _TITLES = {
     "signal": "Signal-based system (LDV, every window)",
     "telemetry": "Telemetry-based (BC) system (every 2 s)",
@@ -65,6 +82,18 @@ _RULES = {
     "best_candidate": "best candidate",
     "none": "not found",
 }
+
+
+def signal_extras(event: Any) -> tuple[float, float]:
+    """A signal event's :data:`SIGNAL_EXTRAS`: the anomaly test's probability (NaN without
+    data) and the joint classifier's 1 − P(nominal) (a
+    :class:`~augerviz.diagnostics.diagnosis.Diagnostic`)."""
+    anomaly = event.anomaly or {}
+    joint = event.probabilities.get("joint", {})
+    return (
+        float(anomaly.get("probability", math.nan)),
+        1.0 - float(joint.get("nominal", math.nan)),
+    )
 
 
 def _rgb(name: str, alpha: float = 1.0) -> str:
@@ -264,20 +293,32 @@ class DiagnosisTimeline:
 
     def __init__(self, gui: Any, panel: Any, maxlen: int = TIMELINE_POINTS) -> None:
         self._lock = threading.Lock()
-        self._points: dict[str, deque[tuple[float, tuple[float, ...], tuple[float, ...]]]] = {
-            s: deque(maxlen=maxlen) for s in PLOTTED_SOURCES
-        }
+        self._points: dict[
+            str, deque[tuple[float, tuple[float, ...], tuple[float, ...], tuple[float, ...]]]
+        ] = {s: deque(maxlen=maxlen) for s in PLOTTED_SOURCES}
         self._dirty: set[str] = set()
         self.plots: dict[str, Any] = {}
-        series = (
+        #: The recording's end: no x axis runs past it (``None``: a stream without one).
+        self.end_s: float | None = None
+        truth = tuple(_dots(f"truth {c.replace('_', ' ')}", _rgb(c, 0.45), 4.0) for c in FAULTS)
+        networks = CLASSIFIER_NAMES["filtered"]
+        signal_series = (
+            {"label": "time (s)"},
+            *(_line(f"{networks}: {c.replace('_', ' ')}", _rgb(c)) for c in FAULTS),
+            *truth,
+            {**_line(SIGNAL_EXTRAS[0], "#000000", 2.0), "dash": (6.0, 3.0)},
+            {**_line(SIGNAL_EXTRAS[1], "#777777", 1.5), "dash": (2.0, 3.0)},
+        )
+        plain_series = (
             {"label": "time (s)"},
             *(_line(c.replace("_", " "), _rgb(c)) for c in FAULTS),
-            *(_dots(f"truth {c.replace('_', ' ')}", _rgb(c, 0.45), 4.0) for c in FAULTS),
+            *truth,
         )
         with panel.add_tab("Diagnostics"):
             for k, source in enumerate(PLOTTED_SOURCES):
+                series = signal_series if source == "signal" else plain_series
                 self.plots[source] = gui.add_uplot(
-                    data=_at_least_two(np.zeros(0), [np.zeros(0)] * (2 * len(FAULTS))),
+                    data=_at_least_two(np.zeros(0), [np.zeros(0)] * (len(series) - 1)),
                     series=series,
                     title=_TITLES[source],
                     scales={
@@ -285,13 +326,17 @@ class DiagnosisTimeline:
                         "y": {"range": _PROBABILITY},
                     },
                     axes=({"label": "time (s)"}, {"label": "probability"}),
-                    legend={"show": k == 0},
+                    legend={"show": k != 1},
                     aspect=1.9 if k else 1.5,
                     padding=PLOT_PADDING,
                 )
             self.note = gui.add_markdown(
                 "Lines: probability of each fault; dots: the recording's truth (severity of "
-                "the imposed fault), where it has one. Nominal = no fault line high."
+                "the imposed fault), where it has one. Nominal = no fault line high. Signal "
+                f"plot: the fault lines are the paper's {networks} (after the heuristic "
+                f"filter); dashed black, the {CLASSIFIER_NAMES['anomaly']} (the window is "
+                f"not nominal drilling: it decides the signal status); dotted grey, the "
+                f"{CLASSIFIER_NAMES['joint']}. The status names the same three."
             )
 
     def push(
@@ -300,18 +345,47 @@ class DiagnosisTimeline:
         probabilities: Mapping[str, float],
         source: str = "signal",
         truth: tuple[str, float] | None = None,
+        extras: Sequence[float] = (),
     ) -> None:
         """Store one point of ``source`` (``signal``, ``telemetry`` or ``fused``); ``truth``
-        is ``(condition, severity)`` holding at ``time_s``."""
+        is ``(condition, severity)`` holding at ``time_s``; ``extras``: a signal point's
+        :data:`SIGNAL_EXTRAS` (NaN where missing)."""
         if source not in self._points:
             raise ValueError(f"source {source!r} is not one of {PLOTTED_SOURCES}")
         probs = tuple(float(probabilities.get(c, 0.0)) for c in FAULTS)
         true = tuple(
             float(truth[1]) if truth is not None and truth[0] == c else math.nan for c in FAULTS
         )
+        more = tuple(float(v) for v in extras)
+        if source == "signal":
+            more = (more + (math.nan,) * len(SIGNAL_EXTRAS))[: len(SIGNAL_EXTRAS)]
         with self._lock:
-            self._points[source].append((float(time_s), probs, true))
+            self._points[source].append((float(time_s), probs, true, more))
             self._dirty.add(source)
+
+    def retruth(self, truth: Any) -> None:
+        """Redraw the truth dots from ``truth(t)`` → ``(condition, severity)`` or ``None``
+        (a live file's truth, complete once its writer has finished)."""
+        with self._lock:
+            for source, rows in self._points.items():
+                new = []
+                for t, probs, _true, more in rows:
+                    state = truth(t)
+                    new.append(
+                        (
+                            t,
+                            probs,
+                            tuple(
+                                float(state[1]) if state is not None and state[0] == c else math.nan
+                                for c in FAULTS
+                            ),
+                            more,
+                        )
+                    )
+                rows.clear()
+                rows.extend(new)
+                self._dirty.add(source)
+        self.send()
 
     def send(self) -> None:
         """Draw the sources that received points since the last call."""
@@ -321,7 +395,10 @@ class DiagnosisTimeline:
                 columns = self._columns(source)
                 rows = self._points[source]
                 times = [rows[0][0], rows[-1][0]] if rows else []
-                _set_x_range(self.plots[source], axis_range(times), _PROBABILITY)
+                lo, hi = axis_range(times)
+                if self.end_s is not None and self.end_s > lo:
+                    hi = min(hi, math.ceil(self.end_s))
+                _set_x_range(self.plots[source], (lo, hi), _PROBABILITY)
                 self.plots[source].data = columns
 
     def _columns(self, source: str) -> tuple[FloatArray, ...]:
@@ -329,7 +406,11 @@ class DiagnosisTimeline:
         x = np.array([r[0] for r in rows], float)
         probs = np.array([r[1] for r in rows], float).reshape(len(rows), len(FAULTS))
         true = np.array([r[2] for r in rows], float).reshape(len(rows), len(FAULTS))
-        return _at_least_two(x, [*probs.T, *true.T])
+        columns = [*probs.T, *true.T]
+        if source == "signal":
+            more = np.array([r[3] for r in rows], float).reshape(len(rows), len(SIGNAL_EXTRAS))
+            columns += list(more.T)
+        return _at_least_two(x, columns)
 
     def clear(self, after_s: float | None = None) -> None:
         """Forget every point (``after_s``: only those at or after it, e.g. on a seek)."""
