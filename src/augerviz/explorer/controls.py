@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
+from augerviz.explorer.clamping import clamp_sliders
 from augerviz.explorer.colours import legend_markdown
 from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 
@@ -183,6 +184,21 @@ class Controls:
         #: the free length, and it comes back when the free length does.
         self.sensor_choice_m = float(s.sensor_position_m)
 
+        clamp_sliders(
+            self.length,
+            self.depth,
+            self.kd,
+            self.rpm,
+            self.jam_strength,
+            self.jam_location,
+            self.severity,
+            self.location,
+            self.amplitude,
+            self.speed,
+            self.ks,
+            self.bs,
+            self.sensor,
+        )
         for handle in (
             self.kd,
             self.rpm,
@@ -246,12 +262,18 @@ class Controls:
         *,
         nominal: bool = False,
         sensor_m: float | None = None,
+        soil: Settings | None = None,
     ) -> None:
         """Set the drill sliders from a telemetry reading (Replay, Training) without
         calling ``on_change`` (the caller recomputes once). ``nominal`` also clears the
         imposed condition (the drawn model must not show a hidden one); ``sensor_m`` sets
-        the LDV spot (a recording's own)."""
+        the LDV spot (a recording's own); ``soil``: take κD and the head springs from these
+        settings (a Training case's own model, not what another mode left)."""
         with self.quiet():
+            if soil is not None:
+                self.kd.value = float(round(soil.kd_n_per_m2 / 1e3))
+                self.ks.value = float(round(soil.ks_n_per_m / 1e3))
+                self.bs.value = float(round(soil.bs_nm_per_rad))
             if sensor_m is not None and math.isfinite(sensor_m):
                 self.sensor_choice_m = float(sensor_m)
             self.length.value = float(min(max(length_m, self.length.min), self.length.max))

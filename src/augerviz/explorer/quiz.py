@@ -33,7 +33,7 @@ from augerviz.explorer.quiz_cases import (
     telemetry_table,
 )
 from augerviz.explorer.scores import ScoreEvent, ScoreLog
-from augerviz.explorer.settings import CONDITION_WORDS, condition_id
+from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 from augerviz.explorer.stream import StreamContext
 from augerviz.explorer.timeline import signal_extras
 from augerviz.models.faults import CONDITIONS
@@ -193,7 +193,12 @@ class TrainingDriver:
             return
         last = run.telemetry[-1]
         session.apply_reading(
-            last.auger_length_m, last.depth_m, last.rotation_speed_rpm, nominal=True
+            last.auger_length_m,
+            last.depth_m,
+            last.rotation_speed_rpm,
+            nominal=True,
+            sensor_m=run.case.scenario.sensor_position_m,
+            soil=Settings(kd_n_per_m2=run.case.scenario.kd_n_per_m2),
         )
         session.plots.clear_diagnosis()
         if run.windows:
@@ -287,9 +292,9 @@ class TrainingDriver:
         assert run is not None
         case = run.case
         verdict = (
-            "✅ **Correct.**"
+            "✔ **Correct.**"
             if outcome.correct
-            else f"❌ **Not quite** (you said {outcome.answer.replace('_', ' ')})."
+            else f"✘ **Not quite** (you said {outcome.answer.replace('_', ' ')})."
         )
         what = case.condition.replace("_", " ")
         if case.condition != "nominal":

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
 from augerviz.errors import InputError
+from augerviz.explorer.clamping import clamp_sliders
 from augerviz.explorer.live import LiveStream, LiveTruth
 from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
 from augerviz.explorer.stream import (
@@ -138,6 +139,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
                 L["time"], 0.0, 1.0, 1.0, 0.0, hint="Seek: the pipeline restarts here."
             )
             self.gui["status"] = gui.add_markdown("")
+        clamp_sliders(self.gui["speed"], self.gui["time"])
         self.gui["recording"].on_update(self._on_choice)
         self.gui["play"].on_click(lambda _e: self.play())
         self.gui["pause"].on_click(lambda _e: self.pause())
@@ -279,6 +281,9 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         if state == "finished" and self.live is not None:
             self._live_finished()
         if self.feed is not None:
+            computing = self._player is not None and self._player.computing
+            if computing != self.feed.holding:
+                self.feed.hold(computing)
             self.feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):
             player = self._player

@@ -338,11 +338,15 @@ class ExplorerSession:
         *,
         nominal: bool = False,
         sensor_m: float | None = None,
+        soil: Settings | None = None,
     ) -> None:
         """Set the drawn drill from a telemetry reading (length, depth, rotation speed) and
         recompute the model (modes of the drawn tube); ``nominal=True`` also clears the
-        imposed condition; ``sensor_m``: the recording's LDV spot (m from the head)."""
-        self.controls.apply_reading(length_m, depth_m, rpm, nominal=nominal, sensor_m=sensor_m)
+        imposed condition; ``sensor_m``: the recording's LDV spot (m from the head); ``soil``:
+        κD and the head springs of these settings."""
+        self.controls.apply_reading(
+            length_m, depth_m, rpm, nominal=nominal, sensor_m=sensor_m, soil=soil
+        )
         self.request_update()
 
     def notify(self, title: str, body: str, *, error: bool = False) -> None:

@@ -221,7 +221,11 @@ class StreamPlayer:
                 forward = self.origin_s is not None and fed is not None and seek >= fed
                 if stream is None or not forward:
                     open_s = seek if self.origin_s is None else self.origin_s
-                    shown_before = seek if self.origin_s is not None else -math.inf
+                    # The timeline keeps what came before both the seek and the stretch
+                    # computed so far: those events are not drawn twice.
+                    shown_before = (
+                        -math.inf if self.origin_s is None else min(seek, fed or self.origin_s)
+                    )
                     # The target first: the "opened" handler reads it.
                     self.computing_to_s = seek if open_s < seek else None
                     stream, chunk = self._reopen(open_s, seek), None
@@ -360,6 +364,9 @@ class DiagnosisFeed:
         #: Called (under the feed's lock) just before the timeline is drawn or cleared: the
         #: driver writes its status there, so the status and the plots change together.
         self.on_flush: Callable[[], None] | None = None
+        #: While a seek's stretch is computed: draw the timeline only (the spectrum and the
+        #: drawn drill follow once it reaches the seek time, :meth:`release`).
+        self.holding = False
 
     @property
     def total(self) -> int:
@@ -436,13 +443,28 @@ class DiagnosisFeed:
             self._status()
             plots = self._session.plots
             plots.flush_diagnosis()
-            if self._analysis is not None and self._analysis is not self._shown_analysis:
+            holding = self.holding
+            if (
+                not holding
+                and self._analysis is not None
+                and self._analysis is not self._shown_analysis
+            ):
                 self._shown_analysis = self._analysis
                 plots.show_analysis(self._analysis, self._previous)
             reading = self._reading
+        if holding:
+            return
         if self._follow and reading is not None:
             self._apply_reading(reading)
         self.apply_colours()
+
+    def hold(self, holding: bool) -> None:
+        """Start or end holding (see :attr:`holding`); ending it draws what was held."""
+        with self._lock:
+            self.holding = holding
+            self._dirty = self._dirty or not holding
+        if not holding:
+            self.flush()
 
     def _apply_reading(self, reading: tuple[float, float, float]) -> None:
         length, depth, rpm = reading

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
 from augerviz.errors import InputError
+from augerviz.explorer.clamping import clamp_sliders
 from augerviz.explorer.steering import (
     MAX_SAVED_S,
     SessionRecorder,
@@ -129,6 +130,7 @@ class SyntheticDriver(PlayerDriver):
                 "into the sessions directory (printed by augerviz serve), listed by Replay.",
             )
             self.gui["status"] = gui.add_markdown("")
+        clamp_sliders(self.gui["speed"])
         self.gui["speed"].on_update(self._on_speed)
         self.gui["run"].on_click(lambda _e: self._run(True))
         self.gui["hold"].on_click(lambda _e: self._run(False))
