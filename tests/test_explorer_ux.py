@@ -318,13 +318,15 @@ def test_conditions_are_shown_in_words() -> None:
 
 
 def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
+    from augerviz.explorer.camera import camera_framing
     from augerviz.explorer.controls import MODE_HINTS
     from augerviz.explorer.plots import foundation_cutoff_hz
-    from augerviz.explorer.scene import camera_framing
+    from augerviz.explorer.rig import MAST_TOP_ABOVE_LENGTH_M
 
-    # The app's initial camera is the framing of the default 1 m auger, 0.3 m deep.
-    position, look_at = camera_framing(1.0, 0.3)
-    assert np.allclose(position, (-1.3, -1.7, 0.75)) and np.allclose(look_at, (0, 0, 0.05))
+    # The app's initial camera is the framing of the default 1 m auger, 0.3 m deep: the
+    # bit and the mast top both in view (test_explorer_camera checks every auger).
+    _, look_at = camera_framing(1.0, 0.3)
+    assert look_at[2] == pytest.approx((1.0 + MAST_TOP_ABOVE_LENGTH_M - 0.3) / 2, abs=0.02)
     assert foundation_cutoff_hz(1333e3) == pytest.approx(93.6, abs=0.05)
     with _tab(recordings_dir=RECORDINGS, use_networks=False) as (client, session):
         assert MODE_HINTS["Explore"] in session.controls.mode_hint.content
@@ -337,10 +339,10 @@ def test_first_screen_hints_cutoff_mark_and_camera_framing() -> None:
         assert MODE_HINTS["Replay"] in session.controls.mode_hint.content
         client.set_value(R["recording"], JAM)
         # The 3.75 m auger: the camera looks at the middle of the whole tube.
-        _wait(lambda: session.framed_length_m == 3.75, timeout=30.0)
-        depth = session.view.settings.depth_m
+        _wait(lambda: session.framed is not None and session.framed[0] == 3.75, timeout=30.0)
+        depth = session.framed[1]
         _wait(lambda: np.allclose(session.client.camera.look_at, camera_framing(3.75, depth)[1]))
-        middle = (3.75 - depth) / 2.0 - depth / 2.0  # head above ground, bit below
+        middle = (3.75 + MAST_TOP_ABOVE_LENGTH_M - depth) / 2.0  # mast top above, bit below
         assert session.client.camera.look_at[2] == pytest.approx(middle, abs=0.2)
 
 

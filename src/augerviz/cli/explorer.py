@@ -90,8 +90,11 @@ def _serve(args: argparse.Namespace) -> int:
         if args.recording is not None:
             raise InputError("give --follow or --recording, not both")
         args.recording = args.follow
-    if args.recording is not None and not args.recording.is_file():
+    follow = args.follow is not None
+    if args.recording is not None and not follow and not args.recording.is_file():
         raise InputError(f"recording {str(args.recording)!r}: no such file")
+    if follow and args.recording.exists() and not args.recording.is_file():
+        raise InputError(f"recording {str(args.recording)!r}: not a regular file")
     from augerviz.recording.library import default_recordings_dir
 
     library = default_recordings_dir() if args.recordings is None else args.recordings
@@ -111,6 +114,7 @@ def _serve(args: argparse.Namespace) -> int:
         recordings_dir=args.recordings,
         access=access,
         scores=args.scores,
+        follow=follow,
     )
     app.serve_forever()  # prints the URL; returns after Ctrl-C (raises InputError: bad host)
     return 0

@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 from augerviz.errors import InputError
 from augerviz.explorer.access import AccessGuard, guarding
 from augerviz.explorer.binding import check_bindable
+from augerviz.explorer.camera import camera_framing
 from augerviz.explorer.controls import LABELS
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.quiz import TrainingDriver
@@ -144,8 +145,9 @@ class ExplorerApp:
         access: AccessGuard | None = None,
         sessions_dir: str | Path | None = None,
         scores: str | Path | None = None,
+        follow: bool = False,
     ) -> None:
-        if recording is not None and not Path(recording).is_file():
+        if recording is not None and not follow and not Path(recording).is_file():
             raise InputError(f"recording {str(recording)!r}: no such file")
         self.host, self._port = host, port
         self.recording = None if recording is None else Path(recording)
@@ -156,7 +158,11 @@ class ExplorerApp:
             library = Path(recordings_dir)
             saved = library if sessions_dir is None else Path(sessions_dir)
         self.context = StreamContext(
-            library.absolute(), self.recording, use_networks, sessions_dir=saved.absolute()
+            library.absolute(),
+            self.recording,
+            use_networks,
+            sessions_dir=saved.absolute(),
+            follow=follow,
         )
         self.scores = None if scores is None else ScoreLog(scores)
         self.drivers: dict[str, DriverFactory] = (
@@ -199,8 +205,10 @@ class ExplorerApp:
         if not self.access.installed:  # fail closed if viser stops using websockets' serve
             server.stop()
             raise InputError("viser: cannot install the origin check on this viser version")
-        server.initial_camera.position = (-1.3, -1.7, 0.75)
-        server.initial_camera.look_at = (0.0, 0.0, 0.05)
+        default = Settings()
+        position, look_at = camera_framing(default.length_m, default.depth_m)
+        server.initial_camera.position = tuple(position)
+        server.initial_camera.look_at = tuple(look_at)
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
         self.server = server
@@ -253,7 +261,9 @@ class ExplorerApp:
                 f"no recordings in {ctx.recordings_dir}: pass --recordings DIR, set "
                 f"{RECORDINGS_ENV}, or rebuild the library with `augerviz simulate --all`"
             ]
-        if self.recording is not None:
+        if self.recording is not None and ctx.follow and not self.recording.exists():
+            lines.append(f"waiting for {self.recording.absolute()} to appear (live)")
+        elif self.recording is not None:
             lines.append(f"preselected recording {self.recording.absolute()}")
         lines.append(f"saved sessions go to {ctx.save_dir}")
         return lines

@@ -231,6 +231,11 @@ class PlotPanel:
         Creates the *Spectrum* tab on first call."""
         self._spectrum_view().set(frequency_hz, raw, filtered, harmonics_hz, picks_hz, note=note)
 
+    def clear_spectrum(self, note: str = "") -> None:
+        """Empty the *Spectrum* tab (if shown), with ``note`` under it."""
+        if self.spectrum is not None:
+            self.spectrum.clear(note)
+
     def show_analysis(self, analysis: Any, previous: Any | None = None) -> None:
         """:meth:`set_spectrum` of a pipeline window (:class:`~augerviz.signals.analysis.
         WindowAnalysis`), with the picks, their rules and the search ranges in the note."""

@@ -2,20 +2,21 @@
 
 The recording comes from ``recordings/`` or is uploaded from the browser (what is listed,
 how one is validated and opened, the uploads: :mod:`augerviz.explorer.recordings`). Play,
-pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
-pipeline at that time (a new :class:`~augerviz.diagnostics.pipeline.RecordingSource` with
-``start_s``
-and a new :class:`~augerviz.diagnostics.pipeline.Pipeline`). As it plays, the drawn drill follows
-the
-telemetry (depth, auger length, rotation; the modes are recomputed for the drawn tube), the
-tube colours follow the fused probabilities — localised mid-embedded, since a real diagnosis
-does not know where a jam is (the recording's truth location is not used) — and the plots
-show the current window's spectrum and the diagnostics timeline, with the truth if the
-recording has one.
+pause, speed 1×–100× and a timeline slider (seconds). A seek, forward or back, shows the
+decision the pipeline gives at that time, as ``augerviz diagnose`` does: the stretch before
+it is computed on the player's thread as fast as the pipeline goes (the status says how far
+it is), the timeline is drawn up to it (:class:`~augerviz.explorer.stream.StreamPlayer`).
+As it plays, the drawn drill follows the telemetry (depth, auger length, rotation; the modes
+are recomputed for the drawn tube) at the recording's LDV spot, the tube colours follow the
+fused probabilities — a located fault (jamming, binding) drawn at the truth's ``L′`` (m from
+the drill head) when the recording has a truth, else mid-embedded, since a diagnosis alone
+does not say where a jam is — and the plots show the current window's spectrum and the
+diagnostics timeline, with the truth if the recording has one.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -72,6 +73,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.gui: dict[str, Any] = {}
         #: The follower of a growing recording (Live mode), else None.
         self.live: LiveStream | None = None
+        self._waiter: threading.Thread | None = None
+        self._waiting = threading.Event()  # set: stop waiting for a live file
 
     # ------------------------------------------------------------------ Driver
 
@@ -79,8 +82,10 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
         session.set_readout_subject(READOUT_SUBJECT)
+        if self.gui and self.feed is not None:
+            self.feed.redraw()  # another mode drew into the plots meanwhile
         if not self.gui:
-            self.feed = DiagnosisFeed(session, follow_reading=True)
+            self.feed = DiagnosisFeed(session, follow_reading=True, location=self._truth_location)
             self.feed.on_flush = self._show_status
             self._build(session)
         self.gui["folder"].visible = True
@@ -89,6 +94,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         ready, self._ready = self._ready, None
         if ready is not None and ready in self._paths and self.select(ready):
             pass  # the upload checked while another mode was shown
+        elif self.source is None and self._awaits_live_file():
+            self._wait_for_live_file()
         elif self.source is None:
             first = self._preselected()
             if first is not None:
@@ -97,8 +104,44 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._start_player(self._resume_s, playing=False)
         self._show_status()
 
+    def _awaits_live_file(self) -> bool:
+        given = self.context.recording
+        return self.context.follow and given is not None and not given.is_file()
+
+    def _wait_for_live_file(self) -> None:
+        """``serve --follow FILE`` before FILE exists: wait for it on a thread (as
+        ``diagnose --follow`` does), saying so in the status, then open it live."""
+        given = self.context.recording
+        if given is None or (self._waiter is not None and self._waiter.is_alive()):
+            return
+        self._waiting.clear()
+        if self.gui:
+            self.gui["status"].content = (
+                f"Waiting for `{given}` to appear (`augerviz serve --follow`): it opens live "
+                "as soon as the acquisition has written its first samples."
+            )
+
+        def wait() -> None:
+            while not self._waiting.wait(0.25):
+                if not given.is_file():
+                    continue
+                try:
+                    RecordingSource(given)
+                except InputError:
+                    continue  # created, not yet a recording with samples
+                if self._active and not self._waiting.is_set():
+                    self.refresh()
+                    label = self._preselected()
+                    if label is not None:
+                        self.select(label)
+                return
+
+        self._waiter = threading.Thread(target=wait, name="augerviz-await-live", daemon=True)
+        self._waiter.start()
+
     def stop(self) -> None:
         self._active = False
+        self._waiting.set()
         with self._lock:
             player, self._player = self._player, None
         self._close_live()
@@ -178,6 +221,20 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             return live.stream()
         src = RecordingSource(source.path, start_s=start_s)
         return src.chunks(), Pipeline.for_source(src, networks=self.context.networks())
+
+    def _truth_location(self) -> float | None:
+        """``L′`` (m from the drill head, the truth's and the models' convention) of the
+        located fault the recording's truth holds at the latest fused decision; ``None``
+        (mid-embedded) without one: a diagnosis alone does not say where a jam is."""
+        feed, source = self.feed, self.source
+        fused = feed.latest.get("fused") if feed is not None else None
+        truth = source.truth if source is not None else None
+        if fused is None or truth is None:
+            return None
+        state = truth.at(fused.time_s)
+        if state is None or not math.isfinite(state.location_m):
+            return None
+        return state.location_m
 
     def _live_truth(self) -> bool:
         truth = self.feed.truth if self.feed is not None else None
@@ -302,6 +359,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         if not self.gui or (self._session is not None and self._session.closed):
             return
         source, player = self.source, self._player
+        if source is None and self._awaits_live_file():
+            return  # the waiting note stays
         if source is None or player is None:
             listed = self._paths or list_recordings(self.context.recordings_dir)
             self.gui["status"].content = (

@@ -18,6 +18,7 @@ __all__ = [
     "HEAD_HEIGHT_M",
     "LDV_AZIMUTHS_RAD",
     "LDV_STANDOFF_M",
+    "MAST_TOP_ABOVE_LENGTH_M",
     "bit_marker",
     "ground_pieces",
     "head_piece",
@@ -33,6 +34,8 @@ LDV_AZIMUTHS_RAD: tuple[float, float, float] = (math.pi, 1.25 * math.pi, 1.5 * m
 LDV_STANDOFF_M = 0.3
 #: Height of the drill head housing above the tube's top, m.
 HEAD_HEIGHT_M = 0.14
+#: The mast's top bar above the auger length (the head's highest position and a clearance).
+MAST_TOP_ABOVE_LENGTH_M = HEAD_HEIGHT_M + 0.15 + 0.04
 _HEAD_HALF_WIDTH_M = 0.05
 _MAST_X_M = 0.12
 _MAST_Y_M = 0.1
@@ -102,7 +105,7 @@ def _box(lo: ArrayLike, hi: ArrayLike) -> MeshPiece:
 def mast_piece(length_m: float) -> MeshPiece:
     """The drill platform in world coordinates: two rails behind the bore (``y > 0``) from
     the ground to above the highest head position, a top cross-bar and two feet."""
-    top = length_m + HEAD_HEIGHT_M + 0.15
+    top = length_m + MAST_TOP_ABOVE_LENGTH_M - 0.04
     w = 0.02
     parts = []
     for x in (-_MAST_X_M, _MAST_X_M):

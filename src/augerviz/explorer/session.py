@@ -14,11 +14,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from augerviz.errors import InputError
+from augerviz.explorer.camera import DEFAULT_FOV_RAD, camera_framing, needs_reframing
 from augerviz.explorer.colours import imposed_probabilities, segment_colours
 from augerviz.explorer.controls import Controls
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
-from augerviz.explorer.scene import Animator, SceneLayout, SessionScene, camera_framing
+from augerviz.explorer.scene import Animator, SceneLayout, SessionScene
 from augerviz.explorer.settings import Settings, readout_markdown
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set
@@ -125,8 +126,8 @@ class ExplorerSession:
         self._physics_key: tuple[DrillState, Condition] | None = None
         self._plot_key: tuple[Any, ...] | None = None
         self.view: ModelView | None = None
-        #: The auger length the camera frames (the app's initial camera: the 1 m auger).
-        self.framed_length_m = 1.0
+        #: The ``(length, depth)`` the camera frames (``None``: not yet).
+        self.framed: tuple[float, float] | None = None
         self._framing: tuple[Any, ...] | None = None
         self._camera_hooked = False
         #: What the readout's header says it shows (``None``: the imposed condition).
@@ -210,7 +211,7 @@ class ExplorerSession:
         self._physics_key = key
         view = ModelView(s, state, condition, freqs, nominal, modes, observed)
         self.scene.set_layout(self._layout(s))
-        if s.length_m != self.framed_length_m:
+        if needs_reframing(self.framed, s.length_m, s.depth_m):
             self.frame_camera(s.length_m, s.depth_m)
         self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
         self.scene.set_markers(s.condition_name, s.fault_location_m)
@@ -235,13 +236,13 @@ class ExplorerSession:
         self.animator.redraw()
 
     def frame_camera(self, length_m: float, depth_m: float) -> None:
-        """Point this browser's camera at the whole tube (after a length change: a 3.75 m
-        auger ran off the initial view). Before the browser has reported its camera, the
-        framing waits for it."""
-        self.framed_length_m = length_m
+        """Point this browser's camera at the whole rig, bit to mast top (at start-up, after
+        a length change, or a depth that moved the rig). Before the browser has reported its
+        camera, the framing waits for it."""
+        self.framed = (length_m, depth_m)
         with self._count_lock:
             hook, self._camera_hooked = not self._camera_hooked, True
-            self._framing = camera_framing(length_m, depth_m)
+            self._framing = (length_m, depth_m)
         if hook:
             self.client.camera.on_update(lambda _camera: self._apply_framing())
         self._apply_framing()
@@ -251,7 +252,11 @@ class ExplorerSession:
             framing, self._framing = self._framing, None
         if framing is None:
             return
-        position, look_at = framing
+        try:
+            fov = float(self.client.camera.fov)
+        except AssertionError:  # no camera from the browser yet
+            fov = DEFAULT_FOV_RAD
+        position, look_at = camera_framing(*framing, fov_rad=fov)
         try:
             self.client.camera.position = tuple(position)
             self.client.camera.look_at = tuple(look_at)

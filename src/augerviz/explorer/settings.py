@@ -18,6 +18,7 @@ __all__ = [
     "Settings",
     "condition_id",
     "format_frequency_line",
+    "imposed_text",
     "parse_readout",
     "readout_markdown",
 ]
@@ -80,11 +81,31 @@ class Settings:
             return 0.0
         return self.jam_strength if self.condition_name == "jamming" else self.severity
 
+    @property
+    def imposes_fault(self) -> bool:
+        """A fault is imposed (a condition other than nominal, at a strength above 0: a jam
+        of strength 0 is a free tube, nominal drilling)."""
+        return self.condition_name != "nominal" and self.fault_severity > 0.0
+
     def condition(self) -> Condition:
         """The imposed condition (library input)."""
         if self.condition_name == "nominal":
             return Condition()
         return Condition(self.condition_name, self.fault_severity, self.fault_location_m)
+
+
+def imposed_text(settings: Settings) -> str:
+    """What the settings impose, in words: ``nominal drilling`` (also for a fault at strength
+    0), else e.g. ``jamming, s = 0.40 at L′ = 0.85 m``."""
+    s = settings
+    if not s.imposes_fault:
+        if s.condition_name == "nominal":
+            return "nominal drilling"
+        return f"nominal drilling ({s.condition_name.replace('_', ' ')} at strength 0)"
+    what = f"{s.condition_name.replace('_', ' ')}, s = {s.fault_severity:.2f}"
+    if s.fault_location_m is not None:
+        what += f" at L′ = {s.fault_location_m:.2f} m"
+    return what
 
 
 #: One readout line, e.g. ``f1 = 66.59 Hz (+0.00 Hz, +0.0 %)``.
@@ -120,14 +141,7 @@ def readout_markdown(
     condition), one :func:`format_frequency_line` per mode and the modes' relative amplitude
     at the LDV spot."""
     s = settings
-    if subject is not None:
-        what = subject
-    elif s.condition_name == "nominal":
-        what = "nominal drilling"
-    else:
-        what = f"{s.condition_name.replace('_', ' ')}, s = {s.fault_severity:.2f}"
-        if s.fault_location_m is not None:
-            what += f" at L′ = {s.fault_location_m:.2f} m"
+    what = subject if subject is not None else imposed_text(s)
     f, f0 = np.asarray(frequencies_hz, float), np.asarray(nominal_hz, float)
     lines = "\n".join(
         format_frequency_line(n + 1, a, b) for n, (a, b) in enumerate(zip(f, f0, strict=True))

@@ -47,6 +47,9 @@ class StreamContext:
     use_networks: bool = True
     #: Where saved sessions go (``None``: into :attr:`recordings_dir`).
     sessions_dir: Path | None = None
+    #: :attr:`recording` is a live file to follow (``serve --follow``): Replay waits for it
+    #: to appear.
+    follow: bool = False
     save_lock: threading.Lock = field(default_factory=threading.Lock)
     _lock: threading.Lock = field(default_factory=threading.Lock)
     _networks: tuple[Any, Any] | None = None
@@ -398,6 +401,8 @@ class DiagnosisFeed:
             self._dirty = True
             self._status()
             self._session.plots.clear_diagnosis(after_s)
+            if after_s is None:
+                self._session.plots.clear_spectrum("Waiting for the first analysis window…")
 
     def _status(self) -> None:
         if self.on_flush is not None and not self._session.closed:
@@ -457,6 +462,30 @@ class DiagnosisFeed:
         if self._follow and reading is not None:
             self._apply_reading(reading)
         self.apply_colours()
+
+    def redraw(self) -> None:
+        """Draw this stream's own state again (its mode is shown again after another mode
+        drew into the shared plots): the timeline from its events, its latest spectrum or
+        an empty one, its colours."""
+        plots = self._session.plots
+        with self._lock:
+            plots.clear_diagnosis()
+            for source in ("signal", "telemetry", "fused"):
+                for event in self._history.get(source, ()):
+                    truth = self.truth(event.time_s) if self.truth is not None else None
+                    plots.push_diagnosis(
+                        event.time_s,
+                        event.method_probabilities(),
+                        source,
+                        truth,
+                        send=False,
+                        extras=signal_extras(event) if source == "signal" else (),
+                    )
+            self._shown_analysis = None
+            if self._analysis is None:
+                plots.clear_spectrum("Waiting for this stream's first analysis window…")
+            self._dirty = True
+        self.flush()
 
     def hold(self, holding: bool) -> None:
         """Start or end holding (see :attr:`holding`); ending it draws what was held."""

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 from augerviz.diagnostics.pipeline import Pipeline, SyntheticSource
 from augerviz.errors import InputError
 from augerviz.explorer.clamping import clamp_sliders
+from augerviz.explorer.settings import imposed_text
 from augerviz.explorer.steering import (
     MAX_SAVED_S,
     SessionRecorder,
@@ -97,6 +98,8 @@ class SyntheticDriver(PlayerDriver):
         if self._stream is None:
             self.restart()
         else:  # back from another mode: the same stream goes on
+            assert self.feed is not None
+            self.feed.redraw()
             self._start_player(self._resume_s)
 
     def stop(self) -> None:
@@ -228,15 +231,7 @@ class SyntheticDriver(PlayerDriver):
         if not self.gui or session is None or session.closed or player is None or recorder is None:
             return
         s = session.controls.settings()
-        what = (
-            "nominal drilling"
-            if s.condition_name == "nominal"
-            else s.condition_name.replace("_", " ")
-        )
-        if s.condition_name != "nominal":
-            what = f"{what.replace('_', ' ')}, s = {s.fault_severity:.2f}"
-            if s.fault_location_m is not None:
-                what += f" at L′ = {s.fault_location_m:.2f} m"
+        what = imposed_text(s)
         assert self.feed is not None
         self.gui["status"].content = (
             f"t = {player.position_s:.0f} s · imposed now: **{what}** · "

@@ -264,6 +264,10 @@ class SpectrumView:
             self.note.content = note
             self.points = int(f.size)
 
+    def clear(self, note: str = "") -> None:
+        """No spectrum (a new stream, before its first window): empty plot, ``note``."""
+        self.set(np.zeros(0), np.zeros(0), note=note)
+
     def show_analysis(self, analysis: Any, previous: Any | None = None) -> None:
         """Show a :class:`~augerviz.signals.analysis.WindowAnalysis` (cropped to its band)."""
         f = np.asarray(analysis.raw.frequency_hz, float)

@@ -243,7 +243,7 @@ def load_scenario(name_or_path: str) -> Scenario:
 def _library() -> dict[str, Scenario]:
     jam = Scenario(
         name="devon2006_jam",
-        title="Devon Island 2006: jamming at 2.77 m",
+        title="Devon Island 2006: a jam at L′ = 1.05 m from the head, drilling 2.72–2.82 m deep",
         site="Haughton Crater Research Station, Devon Island",
         duration_s=240.0,
         auger_length_m=((0.0, 3.75),),
