@@ -1,13 +1,18 @@
-"""The explorer's *Live* mode: Replay pinned to the newest data of a growing recording.
+"""The explorer's *Live* mode: Replay of a growing recording, every decision from its start.
 
 A recording not marked complete (being written by ``augerviz simulate --realtime`` or an
 acquisition using :class:`~augerviz.recording.live.LiveRecordingWriter`, picked in Replay or
-given to ``augerviz serve --follow``) is played from a
-:class:`~augerviz.diagnostics.follow.FollowSource` instead of a
-:class:`~augerviz.diagnostics.pipeline.RecordingSource`: it starts two analysis windows before
-the newest sample and plays at the top speed, so each chunk is fed as soon as it is in the
-file — the timeline, the spectrum and the tube colours update as windows complete. Every
-browser has its own follower (its own SWMR reader), so several may watch one file.
+given to ``augerviz serve --follow``, which waits for the file to appear) is played from a
+:class:`~augerviz.recording.follower.FollowSource` instead of a
+:class:`~augerviz.recording.source.RecordingSource`: from the file's start, each chunk fed as
+soon as it is in the file (an unpaced player), so the page catches up with what was written
+before it opened and then keeps pace — every decision ``augerviz diagnose`` gives on the
+finished file reaches the timeline and the counts, whatever the browser's pace (the
+timeline is a log the page redraws from, not a latest value). The truth is re-read as the
+file grows (:class:`LiveTruth`), and the title, the duration and the truth marks are taken
+from the finished file once the writer closes it. Every browser has its own follower (its own
+SWMR reader), so several may watch one file. :func:`live_start_s` is where a view pinned to
+the newest data would start (two analysis windows before it).
 """
 
 from __future__ import annotations
@@ -18,9 +23,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from augerviz.diagnostics.follow import FollowSource
 from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
+from augerviz.recording.follower import FollowSource
 from augerviz.recording.reader import Recording, RecordingInfo
 from augerviz.recording.truth import Truth
 from augerviz.signals.analysis import DEFAULT_WINDOW_S

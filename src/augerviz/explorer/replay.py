@@ -21,11 +21,11 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from augerviz.diagnostics.pipeline import Pipeline, RecordingSource
+from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
 from augerviz.explorer.clamping import clamp_sliders
 from augerviz.explorer.live import LiveStream, LiveTruth
-from augerviz.explorer.recordings import _NONE, RecordingChooser, list_recordings
+from augerviz.explorer.recordings import NO_RECORDINGS, RecordingChooser, list_recordings
 from augerviz.explorer.stream import (
     DiagnosisFeed,
     PlayerDriver,
@@ -34,6 +34,7 @@ from augerviz.explorer.stream import (
     StreamPlayer,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
+from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
     from augerviz.explorer.session import ExplorerSession
@@ -164,7 +165,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self.gui["folder"] = folder
             self.gui["recording"] = gui.add_dropdown(
                 L["recording"],
-                (_NONE,),
+                (NO_RECORDINGS,),
                 hint=f"Recordings (*.h5) in {self.context.recordings_dir}, the sessions "
                 f"saved in {self.context.save_dir}, and the ones you uploaded.",
             )
