@@ -1,0 +1,130 @@
+"""Driving the explorer in the real (headless) Chromium: launching it on a served app, and
+finding viser's controls by their labels. Every wait is on a state of the page or of the
+server, never a fixed sleep."""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+#: Page waits (ms): generous, for a software-WebGL page on a contended machine.
+PAGE_TIMEOUT_MS = 60_000
+
+
+def need_browser() -> None:
+    """Skip without Debian's Chromium (fail instead with ``AUGERVIZ_REQUIRE_BROWSER=1``)."""
+    if CHROMIUM.exists():
+        return
+    reason = f"{CHROMIUM} is missing (apt-get install -y chromium)"
+    if os.environ.get("AUGERVIZ_REQUIRE_BROWSER") == "1":
+        pytest.fail(reason + " and AUGERVIZ_REQUIRE_BROWSER=1")
+    pytest.skip(reason)
+
+
+def by_label(page: Any, label: str) -> Any:
+    """The input a viser control's label points at (exact label text)."""
+    exact = re.compile(f"^{re.escape(label)}$")
+    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
+    return page.locator(f"[id='{uuid}']")
+
+
+def slider_box(page: Any, label: str) -> Any:
+    """The number box next to a viser slider."""
+    return by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
+
+
+def type_number(page: Any, label: str, value: float) -> None:
+    """Type ``value`` into a slider's number box and press Enter, as a user does."""
+    box = slider_box(page, label)
+    box.fill(f"{value:g}", force=True)
+    box.press("Enter")
+
+
+def choose(page: Any, label: str, option: str) -> None:
+    """Pick ``option`` in a viser dropdown."""
+    by_label(page, label).click(force=True)
+    page.get_by_role("option", name=option, exact=True).click(force=True)
+
+
+def wait_for_text(page: Any, pattern: str, timeout_ms: int = PAGE_TIMEOUT_MS) -> None:
+    """Wait until the page's text matches the regular expression ``pattern``."""
+    page.wait_for_function(
+        "p => new RegExp(p).test(document.body.innerText)", arg=pattern, timeout=timeout_ms
+    )
+
+
+def page_text(page: Any) -> str:
+    return str(page.inner_text("body"))
+
+
+#: The timeline charts as drawn: viser registers every uPlot under
+#: ``window.__viserTestpoints.uplots``; ``data`` is what the chart plots.
+CHARTS_JS = """() => {
+  const reg = (window.__viserTestpoints || {}).uplots || {};
+  const out = {};
+  for (const {chart} of Object.values(reg)) {
+    const title = chart.root.querySelector('.u-title');
+    const legend = Array.from(chart.root.querySelectorAll('.u-legend .u-label'))
+      .map(e => e.textContent);
+    out[title ? title.textContent : '?'] = {
+      data: chart.data.map(c => Array.from(c)), legend: legend,
+      min: chart.scales.x.min, max: chart.scales.x.max,
+    };
+  }
+  return out;
+}"""
+
+
+def charts(page: Any) -> dict[str, dict[str, Any]]:
+    """Every uPlot chart of the page by title: its data columns, legend labels, x range."""
+    return dict(page.evaluate(CHARTS_JS))
+
+
+def chart(page: Any, prefix: str) -> dict[str, Any] | None:
+    """The chart whose title starts with ``prefix`` (None: not drawn yet)."""
+    return next((c for t, c in charts(page).items() if t.startswith(prefix)), None)
+
+
+@contextmanager
+def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
+    """An :class:`~augerviz.explorer.app.ExplorerApp` (``app_kwargs``) and a Chromium page on
+    it, past the first readout: ``(app, page, session)``, the tube standing still (software
+    WebGL redraws a moving tube at about a frame a second, which slows every action)."""
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from augerviz.explorer.app import LABELS, ExplorerApp
+    from helpers.explorer_client import wait_for
+
+    app = ExplorerApp(port=0, **app_kwargs).start()
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.goto(app.url)
+                page.wait_for_selector("canvas", timeout=PAGE_TIMEOUT_MS)
+                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=PAGE_TIMEOUT_MS)
+                (session,) = app.wait_for_sessions(1)
+                by_label(page, LABELS["animate"]).click(force=True)
+                wait_for(lambda: not session.controls.animate.value, timeout=60.0)
+                yield app, page, session
+            finally:
+                browser.close()
+    finally:
+        app.stop()
