@@ -3,7 +3,11 @@ through the pipeline while animating, a classroom of 30 simultaneous clients.
 
 Run: ``.venv/bin/python benchmarks/bench_explorer.py`` (the server pins itself to one core;
 ``--classroom-only`` runs the bandwidth and classroom rows alone, ``--clients N`` sets the
-classroom's size). Clients are headless viser websocket clients that receive and decode
+classroom's size, ``--replay-only`` the rows of :mod:`explorer_replay` alone — seeks to a
+decision, Live over a 1-hour file at 20×, slider → readout and recording selection quiet and
+with the server's core busy — and ``--no-live`` skips its 3-minute Live row).
+
+Clients are headless viser websocket clients that receive and decode
 every message (zstd + msgpack), as a browser would, without rendering: in this process
 (``tests/test_explorer_server.py``) for the single-client rows, in a child process on the
 other core for the classroom, so that the server's process CPU time is the server's alone.
@@ -32,6 +36,7 @@ from pathlib import Path
 import _pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import explorer_replay
 from augerviz.explorer.app import ExplorerApp
 from helpers.explorer_client import CAMERA, HeadlessClient, SocketMeter
 
@@ -386,6 +391,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--classroom-only", action="store_true")
     parser.add_argument("--clients", type=int, default=30)
+    parser.add_argument("--replay-only", action="store_true")
+    parser.add_argument("--no-live", action="store_true")
     parser.add_argument("--clients-process", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.clients_process:
@@ -393,14 +400,18 @@ def main() -> None:
         _clients_process(int(port), int(n), float(seconds))
         return
     print(f"machine: {_pin.machine()}, load average {os.getloadavg()[0]:.1f}")
-    with ExplorerApp(port=0) as app:
-        bench_bandwidth(app)
-    if not args.classroom_only:
+    if args.replay_only:
+        explorer_replay.run(report, live=not args.no_live)
+    else:
         with ExplorerApp(port=0) as app:
-            bench_single(app)
-        bench_replay()
-        bench_synthetic()
-    bench_classroom(args.clients)
+            bench_bandwidth(app)
+        if not args.classroom_only:
+            with ExplorerApp(port=0) as app:
+                bench_single(app)
+            bench_replay()
+            bench_synthetic()
+            explorer_replay.run(report, live=not args.no_live)
+        bench_classroom(args.clients)
     width = max(len(r[0]) for r in rows)
     print(f"\n{'measure':{width}s}  {'value':>30s}  {'budget':>10s}  ok")
     for name, value, budget, ok in rows:

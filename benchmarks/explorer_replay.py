@@ -1,0 +1,226 @@
+"""The explorer as a replaying and monitoring user meets it (issue 29), for
+``benchmarks/bench_explorer.py``: a forward seek to a decision on a 240 s and a 1-hour
+recording, Live over a 1-hour recording written at 20× (decisions lost against ``diagnose``
+on the finished file), and slider → readout and recording selection, quiet and with the
+server's core busy (a busy loop this benchmark starts, pinned to the server's core).
+
+Every figure is from a user's edit as the browser sends it (a headless websocket client's
+``GuiUpdateMessage``) to the state the page is sent: the readout's text, the recording's
+status, the decision at the seek time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from augerviz.explorer.app import LABELS, ExplorerApp
+from augerviz.explorer.replay import REPLAY_LABELS as R
+from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
+from helpers.explorer_client import HeadlessClient
+
+RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+Report = Callable[[str, str, str, bool], None]
+SOURCES = ("signal", "telemetry", "fused")
+
+
+def hour_scenario() -> Any:
+    """A 1-hour run with six faults (as ``bench_pipeline.py``'s)."""
+    return replace(
+        LIBRARY["devon2008_campaign"],
+        name="hour",
+        duration_s=3600.0,
+        rate_of_penetration_mm_s=0.15,
+        episodes=tuple(
+            FaultEpisode(c, onset_s=300.0 + 500.0 * i, duration_s=120.0, severity=0.8)
+            for i, c in enumerate(
+                ("choking", "binding", "bit_inclusion", "jamming", "hard_material", "corkscrewing")
+            )
+        ),
+    )
+
+
+@contextlib.contextmanager
+def busy_core() -> Iterator[None]:
+    """A busy loop in another process on this process's (the server's) core."""
+    core = min(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    pin = "" if core is None else f"os.sched_setaffinity(0, {{{core}}})\n"
+    code = f"import os\n{pin}while True: pass"
+    loop = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        time.sleep(0.5)
+        yield
+    finally:
+        loop.kill()
+        loop.wait()
+
+
+def _until(predicate: Callable[[], bool], timeout: float = 300.0) -> float:
+    """Wall seconds until ``predicate()`` holds (polling every 5 ms)."""
+    t0 = time.perf_counter()
+    while not predicate():
+        if time.perf_counter() - t0 > timeout:
+            raise TimeoutError(f"not reached in {timeout:g} s")
+        time.sleep(0.005)
+    return time.perf_counter() - t0
+
+
+def _replay_tab(app: ExplorerApp) -> tuple[HeadlessClient, Any, Any]:
+    client = HeadlessClient(app.port)
+    (session,) = app.wait_for_sessions(1, timeout=60.0)
+    session.plots.wait_idle(60.0)
+    client.set_value(LABELS["mode"], "Replay")
+    _until(lambda: type(session.driver).__name__ == "ReplayDriver", 60.0)
+    return client, session, session.driver
+
+
+def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> tuple[float, int]:
+    """Open ``label`` paused at its start, type ``target_s`` into *Time (s)*: wall seconds
+    until the page has the decision at ``target_s`` (the stretch before it computed), and
+    the decisions drawn."""
+    client, _session, replay = _replay_tab(app)
+    try:
+        client.set_value(R["recording"], label)
+        _until(lambda: replay.label == label and replay.player is not None, 120.0)
+        _until(lambda: not replay.computing, 60.0)
+        t0 = time.perf_counter()
+        client.set_value(R["time"], float(target_s))
+
+        def decided() -> bool:
+            fused = replay.feed.latest.get("fused")
+            return (
+                replay.player.position_s == target_s
+                and not replay.computing
+                and fused is not None
+                and fused.time_s >= target_s - 4.0
+            )
+
+        _until(decided, 600.0)
+        return time.perf_counter() - t0, replay.feed.total
+    finally:
+        client.close()
+
+
+def slider_and_selection(app: ExplorerApp, n: int = 15) -> tuple[list[float], list[float]]:
+    """Wall seconds from a depth edit to the new readout (Explore), and from a recording's
+    choice to its status (Replay), ``n`` of each."""
+    client = HeadlessClient(app.port)
+    try:
+        (session,) = app.wait_for_sessions(1, timeout=60.0)
+        session.plots.wait_idle(60.0)
+        slider = []
+        for k in range(n):
+            before = session.readout_text
+            client.set_value(LABELS["depth"], round(0.2 + 0.03 * (k + 1), 2))
+            slider.append(_until(lambda b=before: session.readout_text != b, 60.0))
+        client.set_value(LABELS["mode"], "Replay")
+        _until(lambda: type(session.driver).__name__ == "ReplayDriver", 60.0)
+        replay = session.driver
+        names = ("devon2006_jam.h5", "jpl2007_blind.h5")
+        selection = []
+        for k in range(n):
+            name = names[k % 2]
+            if replay.label == name:
+                name = names[(k + 1) % 2]
+            t0 = time.perf_counter()
+            client.set_value(R["recording"], name)
+            _until(
+                lambda nm=name: (
+                    replay.label == nm and str(replay.gui["status"].content).startswith(f"**{nm}**")
+                ),
+                120.0,
+            )
+            selection.append(time.perf_counter() - t0)
+        return slider, selection
+    finally:
+        client.close()
+
+
+def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], float]:
+    """``serve --follow`` on a 1-hour recording written at ``speed``×: the decisions the page
+    holds at the end and the ones ``diagnose`` gives on the finished file (per source), and
+    the page's lag behind the writer's end (s)."""
+    from augerviz.diagnostics.networks import load_networks
+    from augerviz.diagnostics.pipeline import Pipeline
+    from augerviz.recording.source import RecordingSource
+    from augerviz.simulation.live import simulate_live
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "live.h5"
+        with ExplorerApp(port=0, recording=path, recordings_dir=tmp, follow=True) as app:
+            client = HeadlessClient(app.port)
+            try:
+                (session,) = app.wait_for_sessions(1, timeout=60.0)
+                writer = threading.Thread(
+                    target=simulate_live, args=(hour_scenario(), path), kwargs={"speed": speed}
+                )
+                writer.start()
+                writer.join()
+                written = time.perf_counter()
+                replay = session.driver
+                _until(lambda: replay.player is not None and replay.player.finished, 600.0)
+                lag = time.perf_counter() - written
+                shown = tuple(len(replay.feed.events(s)) for s in SOURCES)
+            finally:
+                client.close()
+        source = RecordingSource(path)
+        events = Pipeline.for_source(source, networks=load_networks()).run(source)
+        expected = tuple(sum(e.source == s for e in events) for s in SOURCES)
+    return shown, expected, lag
+
+
+def run(report: Report, *, live: bool = True) -> None:
+    """All of this module's rows."""
+    from augerviz.simulation.simulation import simulate
+
+    with tempfile.TemporaryDirectory() as tmp:
+        hour = Path(tmp) / "hour.h5"
+        print("synthesising a 1-hour recording…", flush=True)
+        simulate(hour_scenario(), hour)
+        (Path(tmp) / "devon2006_jam.h5").symlink_to(RECORDINGS / "devon2006_jam.h5")
+        for label, target, goal in (("devon2006_jam.h5", 230.0, 2.0), ("hour.h5", 3590.0, 10.0)):
+            with ExplorerApp(port=0, recordings_dir=tmp) as app:
+                wall, total = seek_to_decision(app, label, target)
+            report(
+                f"forward seek 0 → {target:.0f} s to a decision ({label})",
+                f"{wall:.2f} s ({total} decisions drawn)",
+                f"≤ {goal:g} s",
+                wall <= goal,
+            )
+    for busy, name in ((False, "quiet"), (True, "one core busy")):
+        load = busy_core() if busy else contextlib.nullcontext()
+        with load, ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
+            slider, selection = slider_and_selection(app)
+        report(
+            f"depth slider → readout, {name}: median / max",
+            f"{statistics.median(slider) * 1e3:.0f} / {max(slider) * 1e3:.0f} ms",
+            "(measured)",
+            True,
+        )
+        report(
+            f"recording selection → its status, {name}: median / max",
+            f"{statistics.median(selection) * 1e3:.0f} / {max(selection) * 1e3:.0f} ms",
+            "(measured)",
+            True,
+        )
+    if live:
+        print("Live: a 1-hour recording written at 20× (3 minutes)…", flush=True)
+        shown, expected, lag = live_hour()
+        lost = sum(max(e - s, 0) for s, e in zip(shown, expected, strict=True))
+        report(
+            "Live, 1-hour recording written at 20×: decisions lost vs diagnose",
+            f"{lost} of {sum(expected)} (signal/telemetry/fused {'/'.join(map(str, shown))}); "
+            f"done {lag:.1f} s after the writer",
+            "0",
+            lost == 0 and shown == expected,
+        )
