@@ -84,16 +84,17 @@ def _replay_tab(app: ExplorerApp) -> tuple[HeadlessClient, Any, Any]:
     return client, session, session.driver
 
 
-def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> tuple[float, int]:
+def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> tuple[float, float, int]:
     """Open ``label`` paused at its start, type ``target_s`` into *Time (s)*: wall seconds
     until the page has the decision at ``target_s`` (the stretch before it computed), and
-    the decisions drawn."""
+    the server's CPU seconds meanwhile (all threads: pipeline, GUI, animation) and the
+    decisions drawn."""
     client, _session, replay = _replay_tab(app)
     try:
         client.set_value(R["recording"], label)
         _until(lambda: replay.label == label and replay.player is not None, 120.0)
         _until(lambda: not replay.computing, 60.0)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         client.set_value(R["time"], float(target_s))
 
         def decided() -> bool:
@@ -106,7 +107,7 @@ def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> tuple[flo
             )
 
         _until(decided, 600.0)
-        return time.perf_counter() - t0, replay.feed.total
+        return time.perf_counter() - t0, time.process_time() - c0, replay.feed.total
     finally:
         client.close()
 
@@ -190,10 +191,10 @@ def run(report: Report, *, live: bool = True) -> None:
         (Path(tmp) / "devon2006_jam.h5").symlink_to(RECORDINGS / "devon2006_jam.h5")
         for label, target, goal in (("devon2006_jam.h5", 230.0, 2.0), ("hour.h5", 3590.0, 10.0)):
             with ExplorerApp(port=0, recordings_dir=tmp) as app:
-                wall, total = seek_to_decision(app, label, target)
+                wall, cpu, total = seek_to_decision(app, label, target)
             report(
-                f"forward seek 0 → {target:.0f} s to a decision ({label})",
-                f"{wall:.2f} s ({total} decisions drawn)",
+                f"forward seek 0 → {target:.0f} s to a decision ({label}), wall (CPU)",
+                f"{wall:.2f} s ({cpu:.2f} s; {total} decisions drawn)",
                 f"≤ {goal:g} s",
                 wall <= goal,
             )

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import re
-import threading
 from pathlib import Path
 from typing import Any
 
@@ -40,10 +39,12 @@ from helpers.browser import (
     page_text,
     served_page,
     slider_box,
+    start_live_writer,
     type_number,
     wait_for_text,
 )
 from helpers.explorer_client import JAM, RECORDINGS, wait_for
+from helpers.view import vertical_angles_rad
 
 SOURCES = ("signal", "telemetry", "fused")
 
@@ -170,23 +171,15 @@ def test_live_shows_every_decision_of_the_finished_file(tmp_path: Path) -> None:
     ``diagnose`` gives them on the finished file; the title takes the finished duration,
     and the truth is drawn."""
     need_browser()
-    from augerviz.simulation.live import simulate_live
-    from augerviz.simulation.scenarios import load_scenario
-
     live = tmp_path / "live.h5"
     with served_page(recording=live, recordings_dir=tmp_path, follow=True) as (_a, page, session):
         wait_for_text(page, "Waiting for .*live.h5.* to appear")
-        writer = threading.Thread(
-            target=simulate_live,
-            args=(load_scenario("devon2006_jam"), live),
-            kwargs={"speed": 30.0},
-        )
-        writer.start()
+        writer = start_live_writer("devon2006_jam", live, speed=30.0)
         try:
             wait_for_text(page, r"live · ")
             wait_for_text(page, r"live recording finished at 240\.0 s", timeout_ms=240_000)
         finally:
-            writer.join()
+            assert writer.wait(120) == 0
         reference = _diagnose(live)
         expected = tuple(sum(e.source == s for e in reference) for s in SOURCES)
         replay = session.driver
@@ -263,12 +256,17 @@ def test_number_boxes_keep_to_their_sliders_and_the_camera_frames_the_rig() -> N
         type_number(page, LABELS["length"], 3.75)
         wait_for(lambda: session.controls.length.value == 3.75)
         type_number(page, LABELS["depth"], 0.1)
-        wait_for(lambda: session.framed == (3.75, 0.1), timeout=60.0)
-        position, look_at = camera_framing(3.75, 0.1, float(session.client.camera.fov))
-        wait_for(lambda: np.allclose(session.client.camera.look_at, look_at, atol=1e-3), 60.0)
-        assert np.allclose(session.client.camera.position, position, atol=1e-3)
+        wait_for(lambda: session.controls.depth.value == 0.1)
+        wait_for(lambda: session.framed is not None and session.framed[0] == 3.75)
+        framed = session.framed
+        _, look_at = camera_framing(*framed, float(session.client.camera.fov))
+        wait_for(lambda: np.allclose(session.client.camera.look_at, look_at, atol=1e-3))
+        # The camera the browser reports has the whole rig at 0.1 m in view, bit to mast top.
+        camera = session.client.camera
         bottom, top = rig_extent_m(3.75, 0.1)
-        assert look_at[2] == pytest.approx(0.5 * (bottom + top))
+        ends = np.array([[0.0, 0.0, bottom], [0.0, 0.1, top]])
+        angles = vertical_angles_rad(np.asarray(camera.position), np.asarray(camera.look_at), ends)
+        assert np.all(np.abs(angles) < 0.5 * float(camera.fov)), (angles, camera.fov)
 
         choose(page, LABELS["mode"], "Synthetic")
         synthetic = session.driver

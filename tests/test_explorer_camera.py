@@ -17,17 +17,7 @@ from augerviz.explorer.camera import (
     needs_reframing,
     rig_extent_m,
 )
-
-
-def _vertical_angles(position: np.ndarray, look_at: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Each point's angle above (+) or below (−) the view axis, in the camera's vertical
-    plane (world z up)."""
-    forward = (look_at - position) / np.linalg.norm(look_at - position)
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    rel = points - position
-    return np.arctan2(rel @ up, rel @ forward)
+from helpers.view import vertical_angles_rad
 
 
 @settings(max_examples=200, deadline=None)
@@ -43,7 +33,7 @@ def test_the_whole_rig_is_in_view(length: float, depth_share: float, fov_deg: fl
     bottom, top = rig_extent_m(length, depth)
     # The rig's extremes: the bit, the mast's top bar (its rails stand 0.1 m behind the bore).
     points = np.array([[0.0, 0.0, bottom], [0.0, 0.1, top], [-0.15, 0.1, top], [0.15, 0.1, top]])
-    angles = _vertical_angles(position, look_at, points)
+    angles = vertical_angles_rad(position, look_at, points)
     assert np.all(np.abs(angles) <= 0.5 * fov), (angles, fov)
     # ... and it fills the view, not a speck in it.
     assert angles.max() - angles.min() >= 0.6 * FILL * fov
@@ -53,7 +43,7 @@ def test_the_start_up_view_shows_the_mast_top() -> None:
     """The default 1 m auger 0.3 m deep: the mast top was cut off by the old fixed view."""
     position, look_at = camera_framing(1.0, 0.3)
     _, top = rig_extent_m(1.0, 0.3)
-    (angle,) = _vertical_angles(position, look_at, np.array([[0.0, 0.1, top]]))
+    (angle,) = vertical_angles_rad(position, look_at, np.array([[0.0, 0.1, top]]))
     assert angle < 0.5 * DEFAULT_FOV_RAD
 
 

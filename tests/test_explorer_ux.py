@@ -252,8 +252,8 @@ def test_replay_readouts_agree_with_each_other() -> None:
 
 
 def _table_numbers(table: str, column: int) -> list[float]:
-    rows = [line for line in table.splitlines() if re.match(r"\|\s+\d", line)]
-    return [float(line.strip("|").split("|")[column]) for line in rows]
+    rows = [line for line in table.splitlines() if re.match(r"\s*\d", line)]
+    return [float(line.split("|")[column]) for line in rows]
 
 
 def test_the_explanation_quotes_the_table_the_trainee_sees() -> None:

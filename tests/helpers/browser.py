@@ -25,7 +25,7 @@ CHROMIUM_ARGS = [
     "--disable-sync",
 ]
 #: Page waits (ms): generous, for a software-WebGL page on a contended machine.
-PAGE_TIMEOUT_MS = 60_000
+PAGE_TIMEOUT_MS = 120_000
 
 
 def need_browser() -> None:
@@ -40,7 +40,8 @@ def need_browser() -> None:
 
 def by_label(page: Any, label: str) -> Any:
     """The input a viser control's label points at (exact label text)."""
-    exact = re.compile(f"^{re.escape(label)}$")
+    # The label's text, maybe followed by the hint's icon (no text of its own).
+    exact = re.compile(f"^\\s*{re.escape(label)}\\s*$")
     uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
     return page.locator(f"[id='{uuid}']")
 
@@ -109,7 +110,6 @@ def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
     WebGL redraws a moving tube at about a frame a second, which slows every action)."""
     sync_api = pytest.importorskip("playwright.sync_api")
     from augerviz.explorer.app import LABELS, ExplorerApp
-    from helpers.explorer_client import wait_for
 
     app = ExplorerApp(port=0, **app_kwargs).start()
     try:
@@ -117,14 +117,27 @@ def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.set_default_timeout(PAGE_TIMEOUT_MS)
                 page.goto(app.url)
                 page.wait_for_selector("canvas", timeout=PAGE_TIMEOUT_MS)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=PAGE_TIMEOUT_MS)
                 (session,) = app.wait_for_sessions(1)
-                by_label(page, LABELS["animate"]).click(force=True)
-                wait_for(lambda: not session.controls.animate.value, timeout=60.0)
+                session.controls.animate.value = False  # (sent to the page)
                 yield app, page, session
             finally:
                 browser.close()
     finally:
         app.stop()
+
+
+def start_live_writer(scenario: str, path: Path, speed: float) -> Any:
+    """``augerviz simulate SCENARIO -o PATH --realtime --speed X`` in its own process, as an
+    acquisition writes (a writer in the watching process shares its HDF5 library state)."""
+    import subprocess
+    import sys
+
+    code = "import sys; from augerviz.cli import main; sys.exit(main())"
+    args = [sys.executable, "-c", code, "simulate", scenario, "-o", str(path), "--realtime"]
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen([*args, "--speed", f"{speed:g}"], env=env)

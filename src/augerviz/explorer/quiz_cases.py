@@ -292,7 +292,8 @@ def explain(run: QuizRun) -> str:
 
 #: The operator's table shows one telemetry row every this many seconds.
 TABLE_EVERY_S = 4.0
-_TABLE_COLUMNS = ("t (s)", "depth (m)", "rpm", "torque", "bit torque", "force (N)", "ROP")
+#: Short headers (the units are under the table): all seven columns fit the GUI panel.
+_TABLE_COLUMNS = ("t", "depth", "rpm", "torq", "bit", "force", "ROP")
 
 
 def table_rows(run: QuizRun, every_s: float = TABLE_EVERY_S) -> tuple[TelemetryRow, ...]:
@@ -303,21 +304,28 @@ def table_rows(run: QuizRun, every_s: float = TABLE_EVERY_S) -> tuple[TelemetryR
 def telemetry_table(run: QuizRun, every_s: float = TABLE_EVERY_S) -> str:
     """The operator's telemetry, one row every ``every_s`` seconds: a fixed-width table in a
     code block (a markdown table is drawn without cell padding, and its numbers ran
-    together); torques in N·m, ROP in mm/s."""
-    width = [max(len(c), 5) for c in _TABLE_COLUMNS]
-    header = " | ".join(c.rjust(w) for c, w in zip(_TABLE_COLUMNS, width, strict=True))
-    lines = [f"| {header} |", "|" + "|".join("-" * (w + 2) for w in width) + "|"]
-    for r in table_rows(run, every_s):
-        cells = (
+    together), each column as wide as its widest cell, so that all seven fit the GUI panel;
+    the units are under it."""
+    rows = [
+        (
             f"{r.time_s:.0f}",
             f"{r.depth_m:.3f}",
-            f"{r.rotation_speed_rpm:.1f}",
+            f"{r.rotation_speed_rpm:.0f}",
             f"{r.auger_torque_Nm:.1f}",
             f"{r.bit_torque_Nm:.1f}",
             f"{r.downhole_force_N:.0f}",
             f"{r.rate_of_penetration_mm_s:.2f}",
         )
-        lines.append(
-            "| " + " | ".join(c.rjust(w) for c, w in zip(cells, width, strict=True)) + " |"
-        )
-    return "```\n" + "\n".join(lines) + "\n```\n\ntorque, bit torque: N·m · ROP: mm/s"
+        for r in table_rows(run, every_s)
+    ]
+    width = [max(len(c), *(len(row[k]) for row in rows)) for k, c in enumerate(_TABLE_COLUMNS)]
+
+    def line(cells: tuple[str, ...]) -> str:
+        return " | ".join(c.rjust(w) for c, w in zip(cells, width, strict=True))
+
+    lines = [line(_TABLE_COLUMNS), "-+-".join("-" * w for w in width)]
+    lines += [line(row) for row in rows]
+    return (
+        "```\n" + "\n".join(lines) + "\n```\n\nt: s · depth: m · rpm · torq, bit (auger and "
+        "bit torque): N·m · force (downhole): N · ROP: mm/s"
+    )

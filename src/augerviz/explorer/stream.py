@@ -35,6 +35,8 @@ from augerviz.recording.source import Chunk
 __all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer", "signal_markdown"]
 
 Stream = tuple[Iterator[Chunk], Pipeline]
+#: Seconds between timeline redraws while a seek's stretch is computed.
+HOLDING_INTERVAL_S = 0.75
 #: Truth lookup: time → ``(condition, severity)`` or ``None``.
 TruthAt = Callable[[float], tuple[str, float] | None]
 
@@ -432,7 +434,10 @@ class DiagnosisFeed:
                 if _finite(row.auger_length_m, row.depth_m, row.rotation_speed_rpm):
                     self._reading = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
             self._dirty = True
-            if time.perf_counter() - self._last_flush < self._interval:
+            # While a seek's stretch is computed, the timeline is redrawn less often: each
+            # redraw sends every point, and the pipeline is what the user waits for.
+            interval = HOLDING_INTERVAL_S if self.holding else self._interval
+            if time.perf_counter() - self._last_flush < interval:
                 return False
         self.flush()
         return True
