@@ -103,7 +103,7 @@ def test_a_seek_shows_the_decision_diagnose_gives_there() -> None:
         _watch_for(page, "Still working: computing the decisions up to 170.0 s")
         type_number(page, R["time"], 170)
         wait_for_text(page, r"t = 170\.0 s of 240\.0 s · paused")
-        wait_for(lambda: not replay.computing and replay.feed.total > 0, timeout=120.0)
+        wait_for(lambda: not replay.computing and replay.feed.total > 0)
         wait_for_text(page, r"fused: jamming")
         assert page.evaluate("() => window.__seen")  # the progress note was on the page
 
@@ -183,11 +183,11 @@ def test_live_shows_every_decision_of_the_finished_file(tmp_path: Path) -> None:
         reference = _diagnose(live)
         expected = tuple(sum(e.source == s for e in reference) for s in SOURCES)
         replay = session.driver
-        wait_for(lambda: tuple(len(replay.feed.events(s)) for s in SOURCES) == expected, 120.0)
+        wait_for(lambda: tuple(len(replay.feed.events(s)) for s in SOURCES) == expected)
         for source in SOURCES:
             shown = replay.feed.events(source)
             assert _is_prefix(shown, [e for e in reference if e.source == source])
-        wait_for(lambda: _counts(page_text(page))[1:] == expected, timeout=60.0)
+        wait_for(lambda: _counts(page_text(page))[1:] == expected)
         text = page_text(page)
         assert "(240 s, with truth" in text, text
         last = [e for e in reference if e.source == "signal"][-1]
@@ -217,13 +217,13 @@ def test_training_shows_the_cases_own_model_and_a_table_that_fits() -> None:
         wait_for(lambda: session.controls.kd.value == 3000)
         choose(page, LABELS["mode"], "Training")
         quiz = session.driver
-        wait_for(lambda: getattr(quiz, "run", None) is not None, timeout=120.0)
+        wait_for(lambda: getattr(quiz, "run", None) is not None)
         wait_for_text(page, r"Scenario \d+")
         case = quiz.run.case
         last = quiz.run.telemetry[-1]
         state = DrillState(last.auger_length_m, round(last.depth_m, 2), case.scenario.kd_n_per_m2)
         f1 = natural_frequencies_hz(state)[0]
-        wait_for(lambda: abs(parse_readout(page_text(page))[1][0] - f1) < 0.05, timeout=60.0)
+        wait_for(lambda: abs(parse_readout(page_text(page))[1][0] - f1) < 0.05)
         # The table's every column is shown: its box is as wide as its text.
         page.get_by_text("ROP").first.wait_for(timeout=30_000)
         clipped = page.evaluate(
@@ -270,7 +270,7 @@ def test_number_boxes_keep_to_their_sliders_and_the_camera_frames_the_rig() -> N
 
         choose(page, LABELS["mode"], "Synthetic")
         synthetic = session.driver
-        wait_for(lambda: getattr(synthetic, "gui", {}).get("speed") is not None, timeout=60.0)
+        wait_for(lambda: getattr(synthetic, "gui", {}).get("speed") is not None)
         type_number(page, S["speed"], 200)
         wait_for_text(page, "out of range")
         wait_for(lambda: synthetic.gui["speed"].value == 20.0)

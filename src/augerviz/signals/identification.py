@@ -71,8 +71,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.ndimage
 import scipy.signal
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from augerviz._types import FloatArray, MethodName
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mode_prior import ModePrior, model_sd_hz
@@ -94,11 +95,10 @@ __all__ = [
     "modal_band_hz",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: The identification methods: ``"oma"`` (this module, the default) and ``"paper"``.
-METHODS = ("oma", "paper")
-DEFAULT_METHOD = "oma"
+METHODS: tuple[MethodName, ...] = ("oma", "paper")
+DEFAULT_METHOD: MethodName = "oma"
 _PROMINENCE = math.log(10 ** (3.0 / 10))
 _MIN_SNR = 10 ** (4.0 / 10)
 _FLOOR_HALF_WIDTH_HZ = 15.0
