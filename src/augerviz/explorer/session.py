@@ -129,7 +129,7 @@ class ExplorerSession:
         self.view: ModelView | None = None
         #: The ``(length, depth)`` the camera frames (``None``: not yet).
         self.framed: tuple[float, float] | None = None
-        self._framing: tuple[Any, ...] | None = None
+        self._framing: tuple[float, float] | None = None
         self._camera_hooked = False
         #: What the readout's header says it shows (``None``: the imposed condition).
         self.readout_subject: str | None = None
@@ -257,7 +257,8 @@ class ExplorerSession:
             fov = float(self.client.camera.fov)
         except AssertionError:  # no camera from the browser yet
             fov = DEFAULT_FOV_RAD
-        position, look_at = camera_framing(*framing, fov_rad=fov)
+        length_m, depth_m = framing
+        position, look_at = camera_framing(length_m, depth_m, fov_rad=fov)
         try:
             self.client.camera.position = tuple(position)
             self.client.camera.look_at = tuple(look_at)
