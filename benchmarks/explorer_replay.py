@@ -17,7 +17,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -154,7 +153,6 @@ def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], fl
     from augerviz.diagnostics.networks import load_networks
     from augerviz.diagnostics.pipeline import Pipeline
     from augerviz.recording.source import RecordingSource
-    from augerviz.simulation.live import simulate_live
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "live.h5"
@@ -162,11 +160,21 @@ def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], fl
             client = HeadlessClient(app.port)
             try:
                 (session,) = app.wait_for_sessions(1, timeout=60.0)
-                writer = threading.Thread(
-                    target=simulate_live, args=(hour_scenario(), path), kwargs={"speed": speed}
+                # The writer in its own process, as an acquisition (on the other core).
+                code = (
+                    "import os, sys; cores = set(range(os.cpu_count() or 1)) - {int(sys.argv[4])}\n"
+                    "if cores and hasattr(os, 'sched_setaffinity'):\n    os.sched_setaffinity(0, cores)\n"
+                    "sys.path.insert(0, sys.argv[1]); from explorer_replay import hour_scenario\n"
+                    "from augerviz.simulation.live import simulate_live\n"
+                    "simulate_live(hour_scenario(), sys.argv[2], speed=float(sys.argv[3]))"
                 )
-                writer.start()
-                writer.join()
+                here = str(Path(__file__).resolve().parent)
+                core = min(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else -1
+                writer = subprocess.Popen(
+                    [sys.executable, "-c", code, here, str(path), str(speed), str(core)]
+                )
+                if writer.wait() != 0:
+                    raise RuntimeError("the live writer failed")
                 written = time.perf_counter()
                 replay = session.driver
                 _until(lambda: replay.player is not None and replay.player.finished, 600.0)
