@@ -162,8 +162,10 @@ def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], fl
                 (session,) = app.wait_for_sessions(1, timeout=60.0)
                 # The writer in its own process, as an acquisition (on the other core).
                 code = (
-                    "import os, sys; cores = set(range(os.cpu_count() or 1)) - {int(sys.argv[4])}\n"
-                    "if cores and hasattr(os, 'sched_setaffinity'):\n    os.sched_setaffinity(0, cores)\n"
+                    "import os, sys\n"
+                    "cores = set(range(os.cpu_count() or 1)) - {int(sys.argv[4])}\n"
+                    "if cores and hasattr(os, 'sched_setaffinity'):\n"
+                    "    os.sched_setaffinity(0, cores)\n"
                     "sys.path.insert(0, sys.argv[1]); from explorer_replay import hour_scenario\n"
                     "from augerviz.simulation.live import simulate_live\n"
                     "simulate_live(hour_scenario(), sys.argv[2], speed=float(sys.argv[3]))"
