@@ -357,6 +357,13 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._session.notify(title, body, error=True)
 
     def _show_status(self, state: str | None = None) -> None:
+        if self.feed is None:
+            self._write_status(state)
+            return
+        with self.feed.lock:  # after the player's status, never before it
+            self._write_status(state)
+
+    def _write_status(self, state: str | None = None) -> None:
         if not self.gui or (self._session is not None and self._session.closed):
             return
         source, player = self.source, self._player

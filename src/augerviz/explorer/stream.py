@@ -375,6 +375,13 @@ class DiagnosisFeed:
         self.holding = False
 
     @property
+    def lock(self) -> threading.RLock:
+        """Held while the feed changes and while it calls :attr:`on_flush`: a driver writing
+        its status from another thread holds it too, so that an older status never lands
+        after a newer one."""
+        return self._lock
+
+    @property
     def total(self) -> int:
         """Diagnostic events received since the last :meth:`reset`."""
         return sum(self.counts.values())
