@@ -166,7 +166,8 @@ def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], fl
                     "cores = set(range(os.cpu_count() or 1)) - {int(sys.argv[4])}\n"
                     "if cores and hasattr(os, 'sched_setaffinity'):\n"
                     "    os.sched_setaffinity(0, cores)\n"
-                    "sys.path.insert(0, sys.argv[1]); from explorer_replay import hour_scenario\n"
+                    "sys.path[:0] = [sys.argv[1], sys.argv[1] + '/../tests']\n"
+                    "from explorer_replay import hour_scenario\n"
                     "from augerviz.simulation.live import simulate_live\n"
                     "simulate_live(hour_scenario(), sys.argv[2], speed=float(sys.argv[3]))"
                 )
@@ -190,8 +191,13 @@ def live_hour(speed: float = 20.0) -> tuple[tuple[int, ...], tuple[int, ...], fl
     return shown, expected, lag
 
 
-def run(report: Report, *, live: bool = True) -> None:
-    """All of this module's rows."""
+def run(rows: Report, *, live: bool = True) -> None:
+    """All of this module's rows (each printed as soon as it is measured, too)."""
+
+    def report(name: str, value: str, budget: str, ok: bool) -> None:
+        print(f"{name}: {value} (goal {budget}, {'met' if ok else 'NOT met'})", flush=True)
+        rows(name, value, budget, ok)
+
     from augerviz.simulation.simulation import simulate
 
     with tempfile.TemporaryDirectory() as tmp:
