@@ -29,6 +29,7 @@ pytest.importorskip("viser")
 from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.explorer.app import LABELS
 from augerviz.explorer.colours import FAULT_COLOURS
+from augerviz.explorer.quiz import QUIZ_LABELS
 from augerviz.explorer.replay import REPLAY_LABELS as R
 from augerviz.explorer.synthetic import SYNTHETIC_LABELS as S
 from augerviz.explorer.timeline import CLASSIFIER_NAMES, SIGNAL_EXTRAS
@@ -231,7 +232,9 @@ def test_training_shows_the_cases_own_model_and_a_table_that_fits() -> None:
                  p => p.innerText.includes('ROP')).map(p => p.scrollWidth - p.clientWidth)"""
         )
         assert clipped and max(clipped) <= 1, clipped
-        page.get_by_role("button", name=re.compile("Submit")).first.click(force=True)
+        choose(page, QUIZ_LABELS["answer"], "jamming")
+        wait_for(lambda: quiz.gui["answer"].value == "jamming")
+        page.get_by_role("button", name=QUIZ_LABELS["submit"]).click(force=True)
         wait_for_text(page, "Correct|Not quite")
         glyph = "✔" if "Correct." in page_text(page) else "✘"
         # A glyph no font has draws as the same box as a private-use character.
