@@ -57,13 +57,14 @@ def main() -> None:
         save(page, STATIC / "explorer_explore.png")
 
         choose(page, LABELS["mode"], "Synthetic")
-        wait_for(lambda: session.driver.feed is not None and session.driver.feed.total > 20)
+        wait_for(lambda: getattr(getattr(session.driver, "feed", None), "total", 0) > 20)
         diagnostics_tab(page)
         save(page, STATIC / "explorer_synthetic.png")
 
         choose(page, LABELS["mode"], "Replay")
         choose(page, R["recording"], JAM)
         wait_for_text(page, "Devon Island 2006")
+        wait_for(lambda: type(session.driver).__name__ == "ReplayDriver")
         replay = session.driver
         type_number(page, R["time"], 190)
         wait_for(lambda: replay.player.position_s == 190.0 and not replay.computing)
@@ -92,7 +93,7 @@ def main() -> None:
             writer.start()
             try:
                 wait_for_text(page, r"live · ")
-                wait_for(lambda: s.driver.feed.total > 60)
+                wait_for(lambda: getattr(getattr(s.driver, "feed", None), "total", 0) > 60)
                 diagnostics_tab(page)
                 save(page, STATIC / "explorer_live.png")
             finally:
