@@ -15,6 +15,7 @@ import h5py
 import numpy as np
 from numpy.typing import DTypeLike
 
+from augerviz.recording.drill_profile import DrillProfile, write_profile
 from augerviz.recording.types import FORMAT_NAME, FORMAT_VERSION, TELEMETRY_FIELDS
 
 __all__ = [
@@ -47,9 +48,11 @@ def create_layout(
     start_s: float,
     dtype: np.dtype[Any],
     filters: dict[str, Any],
+    drill_profile: DrillProfile | None = None,
 ) -> None:
-    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes and the empty
-    ``/telemetry`` columns (the v1 layout; rows are appended by resizing)."""
+    """Root attributes, an empty resizable ``/ldv/velocity`` with its attributes, the empty
+    ``/telemetry`` columns (the v1 layout; rows are appended by resizing) and the optional
+    ``/drill_profile``."""
     f.attrs["format"] = FORMAT_NAME
     f.attrs["format_version"] = np.int64(FORMAT_VERSION)
     f.attrs["title"] = str(title)
@@ -70,6 +73,8 @@ def create_layout(
     velocity.attrs["units"] = "m/s"
     for name in ("time_s", *TELEMETRY_FIELDS):
         create_table(f, "telemetry", name, np.float64, filters)
+    if drill_profile is not None:
+        write_profile(f, drill_profile)
 
 
 def create_table(

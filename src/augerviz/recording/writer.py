@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, DTypeLike
 
 from augerviz.errors import InputError
+from augerviz.recording.drill_profile import DrillProfile
 from augerviz.recording.layout import (
     COMPRESSION,
     LDV_CHUNK_ROWS,
@@ -74,6 +75,7 @@ class RecordingWriter:
         start_time_s: float = 0.0,
         compression: bool = True,
         ldv_dtype: DTypeLike = np.float32,
+        drill_profile: DrillProfile | None = None,
     ) -> None:
         self.path = Path(path)
         names = tuple(channel_names)
@@ -104,6 +106,7 @@ class RecordingWriter:
                 start_s=start_time_s,
                 dtype=self._dtype,
                 filters=self._filters,
+                drill_profile=drill_profile,
             )
         except BaseException:
             self.abort()
@@ -285,6 +288,7 @@ def write_recording(
     start_time_s: float = 0.0,
     compression: bool = True,
     ldv_dtype: DTypeLike = np.float32,
+    drill_profile: DrillProfile | None = None,
 ) -> Path:
     """Write a complete recording atomically; ``ldv`` is ``(n_samples, n_channels)`` in m/s.
 
@@ -305,6 +309,7 @@ def write_recording(
         start_time_s=start_time_s,
         compression=compression,
         ldv_dtype=ldv_dtype,
+        drill_profile=drill_profile,
     ) as writer:
         step = 16 * LDV_CHUNK_ROWS
         for lo in range(0, samples.shape[0], step):
