@@ -216,9 +216,10 @@ class ExplorerSession:
             self.frame_camera(s.length_m, s.depth_m)
         self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
         self.scene.set_markers(s.condition_name, s.fault_location_m)
+        # The readout first: whoever sees the new view sees its readout too.
+        self.controls.readout.content = view.readout_markdown(self.readout_subject)
         self.view, self._display = view, s
         self.model_version += 1
-        self.controls.readout.content = view.readout_markdown(self.readout_subject)
         with self._driver_lock:
             driver = self._driver
         if driver is not None:
