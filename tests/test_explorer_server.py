@@ -397,7 +397,7 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
         assert session.plots.timeline is None or session.plots.timeline.count("fused") == 0
         shown = quiz.gui["question"].content + quiz.gui["telemetry"].content
         assert truth not in shown.replace(" ", "_")
-        assert "| t (s) |" in quiz.gui["telemetry"].content
+        assert " t | depth | rpm | torq | bit | force |  ROP" in quiz.gui["telemetry"].content
         assert "f1 = " in session.plots.spectrum.note.content
         assert session.controls.settings().condition_name == "nominal"
         client.set_value(Q["answer"], truth)
