@@ -222,7 +222,7 @@ def test_training_shows_the_cases_own_model_and_a_table_that_fits() -> None:
         wait_for_text(page, r"Scenario \d+")
         case = quiz.run.case
         last = quiz.run.telemetry[-1]
-        state = DrillState(last.auger_length_m, round(last.depth_m, 2), case.scenario.kd_n_per_m2)
+        state = DrillState(last.auger_length_m, last.depth_m, case.scenario.kd_n_per_m2)
         f1 = natural_frequencies_hz(state)[0]
         wait_for(lambda: abs(parse_readout(page_text(page))[1][0] - f1) < 0.05)
         # The table's every column is shown: its box is as wide as its text.
