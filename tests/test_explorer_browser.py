@@ -106,7 +106,9 @@ def _sees_the_tube_move(page, session) -> None:
             break
     assert changed > 200, changed
     assert session.scene.frame_count > frames0
-    assert session.scene.geometry_sends == sends0  # the frames were bone poses only
+    # The frames were bone poses only: no geometry per frame (the first displaced frame may
+    # carry the skin weights the depth change left pending while the tube stood still).
+    assert session.scene.geometry_sends - sends0 <= 1
 
 
 @contextmanager

@@ -15,11 +15,13 @@ disabled while jamming is imposed.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
+from augerviz.explorer.clamping import clamp_sliders
 from augerviz.explorer.colours import legend_markdown
 from augerviz.explorer.settings import CONDITION_WORDS, Settings, condition_id
 
@@ -182,6 +184,21 @@ class Controls:
         #: the free length, and it comes back when the free length does.
         self.sensor_choice_m = float(s.sensor_position_m)
 
+        clamp_sliders(
+            self.length,
+            self.depth,
+            self.kd,
+            self.rpm,
+            self.jam_strength,
+            self.jam_location,
+            self.severity,
+            self.location,
+            self.amplitude,
+            self.speed,
+            self.ks,
+            self.bs,
+            self.sensor,
+        )
         for handle in (
             self.kd,
             self.rpm,
@@ -238,12 +255,27 @@ class Controls:
     # ------------------------------------------------------------------ driven modes
 
     def apply_reading(
-        self, length_m: float, depth_m: float, rpm: float, *, nominal: bool = False
+        self,
+        length_m: float,
+        depth_m: float,
+        rpm: float,
+        *,
+        nominal: bool = False,
+        sensor_m: float | None = None,
+        soil: Settings | None = None,
     ) -> None:
         """Set the drill sliders from a telemetry reading (Replay, Training) without
         calling ``on_change`` (the caller recomputes once). ``nominal`` also clears the
-        imposed condition (the drawn model must not show a hidden one)."""
+        imposed condition (the drawn model must not show a hidden one); ``sensor_m`` sets
+        the LDV spot (a recording's own); ``soil``: take κD and the head springs from these
+        settings (a Training case's own model, not what another mode left)."""
         with self.quiet():
+            if soil is not None:
+                self.kd.value = float(round(soil.kd_n_per_m2 / 1e3))
+                self.ks.value = float(round(soil.ks_n_per_m / 1e3))
+                self.bs.value = float(round(soil.bs_nm_per_rad))
+            if sensor_m is not None and math.isfinite(sensor_m):
+                self.sensor_choice_m = float(sensor_m)
             self.length.value = float(min(max(length_m, self.length.min), self.length.max))
             self.depth.max = float(self.length.value)
             self.depth.value = float(min(max(depth_m, 0.0), self.length.value))

@@ -2,27 +2,29 @@
 
 The recording comes from ``recordings/`` or is uploaded from the browser (what is listed,
 how one is validated and opened, the uploads: :mod:`augerviz.explorer.recordings`). Play,
-pause, speed 1×–100× and a timeline slider (seconds): a seek restarts the
-pipeline at that time (a new :class:`~augerviz.recording.source.RecordingSource` with
-``start_s``
-and a new :class:`~augerviz.diagnostics.pipeline.Pipeline`). As it plays, the drawn drill follows
-the
-telemetry (depth, auger length, rotation; the modes are recomputed for the drawn tube), the
-tube colours follow the fused probabilities — localised mid-embedded, since a real diagnosis
-does not know where a jam is (the recording's truth location is not used) — and the plots
-show the current window's spectrum and the diagnostics timeline, with the truth if the
-recording has one.
+pause, speed 1×–100× and a timeline slider (seconds). A seek, forward or back, shows the
+decision the pipeline gives at that time, as ``augerviz diagnose`` does: the stretch before
+it is computed on the player's thread as fast as the pipeline goes (the status says how far
+it is), the timeline is drawn up to it (:class:`~augerviz.explorer.stream.StreamPlayer`).
+As it plays, the drawn drill follows the telemetry (depth, auger length, rotation; the modes
+are recomputed for the drawn tube) at the recording's LDV spot, the tube colours follow the
+fused probabilities — a located fault (jamming, binding) drawn at the truth's ``L′`` (m from
+the drill head) when the recording has a truth, else mid-embedded, since a diagnosis alone
+does not say where a jam is — and the plots show the current window's spectrum and the
+diagnostics timeline, with the truth if the recording has one.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.errors import InputError
-from augerviz.explorer.live import LiveStream
+from augerviz.explorer.clamping import clamp_sliders
+from augerviz.explorer.live import LiveStream, LiveTruth
 from augerviz.explorer.recordings import NO_RECORDINGS, RecordingChooser, list_recordings
 from augerviz.explorer.spectrogram import SpectrogramPanel
 from augerviz.explorer.stream import (
@@ -74,6 +76,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         #: The follower of a growing recording (Live mode), else None.
         self.live: LiveStream | None = None
         self.spectrogram: SpectrogramPanel | None = None
+        self._waiter: threading.Thread | None = None
+        self._waiting = threading.Event()  # set: stop waiting for a live file
 
     # ------------------------------------------------------------------ Driver
 
@@ -81,8 +85,11 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._session = session
         session.controls.set_layout(follow_drill=True, show_faults=False)
         session.set_readout_subject(READOUT_SUBJECT)
+        if self.gui and self.feed is not None:
+            self.feed.redraw()  # another mode drew into the plots meanwhile
         if not self.gui:
-            self.feed = DiagnosisFeed(session, follow_reading=True)
+            self.feed = DiagnosisFeed(session, follow_reading=True, location=self._truth_location)
+            self.feed.on_flush = self._show_status
             self._build(session)
             self.spectrogram = SpectrogramPanel(session.client.gui, session.plots.panel)
         self.gui["folder"].visible = True
@@ -91,6 +98,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         ready, self._ready = self._ready, None
         if ready is not None and ready in self._paths and self.select(ready):
             pass  # the upload checked while another mode was shown
+        elif self.source is None and self._awaits_live_file():
+            self._wait_for_live_file()
         elif self.source is None:
             first = self._preselected()
             if first is not None:
@@ -99,8 +108,44 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._start_player(self._resume_s, playing=False)
         self._show_status()
 
+    def _awaits_live_file(self) -> bool:
+        given = self.context.recording
+        return self.context.follow and given is not None and not given.is_file()
+
+    def _wait_for_live_file(self) -> None:
+        """``serve --follow FILE`` before FILE exists: wait for it on a thread (as
+        ``diagnose --follow`` does), saying so in the status, then open it live."""
+        given = self.context.recording
+        if given is None or (self._waiter is not None and self._waiter.is_alive()):
+            return
+        self._waiting.clear()
+        if self.gui:
+            self.gui["status"].content = (
+                f"Waiting for `{given}` to appear (`augerviz serve --follow`): it opens live "
+                "as soon as the acquisition has written its first samples."
+            )
+
+        def wait() -> None:
+            while not self._waiting.wait(0.25):
+                if not given.is_file():
+                    continue
+                try:
+                    RecordingSource(given)
+                except InputError:
+                    continue  # created, not yet a recording with samples
+                if self._active and not self._waiting.is_set():
+                    self.refresh()
+                    label = self._preselected()
+                    if label is not None:
+                        self.select(label)
+                return
+
+        self._waiter = threading.Thread(target=wait, name="augerviz-await-live", daemon=True)
+        self._waiter.start()
+
     def stop(self) -> None:
         self._active = False
+        self._waiting.set()
         with self._lock:
             player, self._player = self._player, None
         self._close_live()
@@ -143,6 +188,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
                 L["time"], 0.0, 1.0, 1.0, 0.0, hint="Seek: the pipeline restarts here."
             )
             self.gui["status"] = gui.add_markdown("")
+        clamp_sliders(self.gui["speed"], self.gui["time"])
         self.gui["recording"].on_update(self._on_choice)
         self.gui["play"].on_click(lambda _e: self.play())
         self.gui["pause"].on_click(lambda _e: self.pause())
@@ -184,6 +230,43 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         src = RecordingSource(source.path, start_s=start_s)
         return src.chunks(), Pipeline.for_source(src, networks=self.context.networks())
 
+    def _truth_location(self) -> float | None:
+        """``L′`` (m from the drill head, the truth's and the models' convention) of the
+        located fault the recording's truth holds at the latest fused decision; ``None``
+        (mid-embedded) without one: a diagnosis alone does not say where a jam is."""
+        feed, source = self.feed, self.source
+        fused = feed.latest.get("fused") if feed is not None else None
+        truth = source.truth if source is not None else None
+        if fused is None or truth is None:
+            return None
+        state = truth.at(fused.time_s)
+        if state is None or not math.isfinite(state.location_m):
+            return None
+        return state.location_m
+
+    def _live_truth(self) -> bool:
+        truth = self.feed.truth if self.feed is not None else None
+        return isinstance(truth, LiveTruth) and truth.truth is not None
+
+    def _live_finished(self) -> None:
+        """The writer has finished: the title, the duration and the truth marks from the
+        finished file (its truth is complete now)."""
+        source, feed = self.source, self.feed
+        if source is None or feed is None or self._session is None:
+            return
+        try:
+            finished = RecordingSource(source.path)
+        except InputError:
+            return  # the file went: keep what is shown
+        with self._lock:
+            self.source = finished
+        feed.truth = self._truth_lookup(finished)
+        self._session.plots.set_time_end(finished.info.end_time_s)
+        if feed.truth is not None:
+            self._session.plots.retruth_diagnosis(feed.truth)
+        if self.gui:
+            self.gui["time"].max = max(round(finished.info.end_time_s), self.gui["time"].min + 1)
+
     def _close_live(self) -> None:
         live, self.live = self.live, None
         if live is not None:
@@ -192,6 +275,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def _start_player(self, start_s: float, *, playing: bool) -> None:
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
+        source = self.source
         player = StreamPlayer(
             self._open_stream,
             self._on_chunk,
@@ -199,6 +283,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             speed=speed,
             start_s=start_s,
             playing=playing,
+            origin_s=None if source is None else source.info.start_time_s,
+            unpaced=source is not None and not source.info.complete,
             name=f"augerviz-replay-{self._session.client_id}",
         )
         with self._lock:
@@ -230,25 +316,41 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             player.pause()
 
     def seek(self, time_s: float) -> None:
-        """Restart the pipeline at ``time_s`` (clamped to the recording)."""
+        """Show the decision at ``time_s`` (clamped to the recording): the pipeline computes
+        the stretch before it on the player's thread (:class:`StreamPlayer`), the status
+        says how far it is."""
         player, source = self._player, self.source
         if player is None or source is None:
             return
-        t = min(max(float(time_s), source.info.start_time_s), source.info.end_time_s - 1e-6)
+        end_s = source.info.end_time_s
+        if self.live is not None:
+            end_s = max(end_s, self.live.source.newest_time_s)
+        t = min(max(float(time_s), source.info.start_time_s), end_s - 1e-6)
         player.seek(t)
+
+    @property
+    def computing(self) -> bool:
+        """The pipeline is still computing up to a seek time."""
+        player = self._player
+        return player is not None and player.computing
 
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
         if self.spectrogram is not None:
             self.spectrogram.feed(chunk)
-        if self.feed is not None and self.feed.handle(chunk, events, pipeline):
-            self._show_status()
+        if self.feed is not None:
+            self.feed.handle(chunk, events, pipeline)
 
     def _on_state(self, state: str, detail: str) -> None:
         if state == "error":
             self._notify_error("Replay stopped", detail)
         if state == "opened" and self.feed is not None and self._player is not None:
             self.feed.reset(after_s=self._player.position_s)
+        if state == "finished" and self.live is not None:
+            self._live_finished()
         if self.feed is not None:
+            computing = self._player is not None and self._player.computing
+            if computing != self.feed.holding:
+                self.feed.hold(computing)
             self.feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):
             player = self._player
@@ -264,9 +366,18 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._session.notify(title, body, error=True)
 
     def _show_status(self, state: str | None = None) -> None:
+        if self.feed is None:
+            self._write_status(state)
+            return
+        with self.feed.lock:  # after the player's status, never before it
+            self._write_status(state)
+
+    def _write_status(self, state: str | None = None) -> None:
         if not self.gui or (self._session is not None and self._session.closed):
             return
         source, player = self.source, self._player
+        if source is None and self._awaits_live_file():
+            return  # the waiting note stays
         if source is None or player is None:
             listed = self._paths or list_recordings(self.context.recordings_dir)
             self.gui["status"].content = (
@@ -289,18 +400,30 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         )
         assert self.feed is not None
         live = self.live
-        end_s = info.end_time_s
-        if live is not None:
+        end_s, duration_s = info.end_time_s, info.duration_s
+        if live is not None and live.source.info is not None:
             newest = end_s = live.source.newest_time_s
+            duration_s = newest - info.start_time_s
             top = max(self.gui["time"].max, round(newest))
             if top != self.gui["time"].max:  # the timeline grows with the file
                 self.gui["time"].max = top
             what = live.status(pos)
+        truth = "with" if source.truth is not None or self._live_truth() else "no"
+        computing = ""
+        target = player.computing_to_s
+        if target is not None:
+            reached = player.fed_to_s if player.fed_to_s is not None else info.start_time_s
+            computing = (
+                f"  \n*Still working: computing the decisions up to {target:.1f} s: "
+                f"{reached:.0f} s of {target:.0f} s done…*"
+            )
         self.gui["status"].content = (
-            f"**{self.label}** — {info.title} ({info.duration_s:.0f} s, "
-            f"{'with' if source.truth is not None else 'no'} truth)  \n"
+            f"**{self.label}** — {info.title} ({duration_s:.0f} s, {truth} truth; "
+            f"LDV spot {info.sensor_position_m:.2f} m from the head)  \n"
             f"t = {pos:.1f} s of {end_s:.1f} s · {what} at {player.speed:.0f}× · "
-            f"{self.context.networks_note or 'networks not loaded yet'}  \n"
+            f"{self.context.networks_note or 'networks not loaded yet'}"
+            + computing
+            + "  \n"
             + self.feed.summary_markdown()
         )
         if self.spectrogram is not None:  # after the status: it reads what the feed holds

@@ -15,11 +15,12 @@ from numpy.typing import NDArray
 
 from augerviz.errors import InputError
 from augerviz.explorer.animation import Animator
+from augerviz.explorer.camera import DEFAULT_FOV_RAD, camera_framing, needs_reframing
 from augerviz.explorer.colours import imposed_probabilities, segment_colours
 from augerviz.explorer.controls import Controls
 from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
-from augerviz.explorer.scene import SceneLayout, SessionScene, camera_framing
+from augerviz.explorer.scene import SceneLayout, SessionScene
 from augerviz.explorer.settings import Settings, readout_markdown
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set
@@ -126,9 +127,9 @@ class ExplorerSession:
         self._physics_key: tuple[DrillState, Condition] | None = None
         self._plot_key: tuple[Any, ...] | None = None
         self.view: ModelView | None = None
-        #: The auger length the camera frames (the app's initial camera: the 1 m auger).
-        self.framed_length_m = 1.0
-        self._framing: tuple[Any, ...] | None = None
+        #: The ``(length, depth)`` the camera frames (``None``: not yet).
+        self.framed: tuple[float, float] | None = None
+        self._framing: tuple[float, float] | None = None
         self._camera_hooked = False
         #: What the readout's header says it shows (``None``: the imposed condition).
         self.readout_subject: str | None = None
@@ -211,13 +212,14 @@ class ExplorerSession:
         self._physics_key = key
         view = ModelView(s, state, condition, freqs, nominal, modes, observed)
         self.scene.set_layout(self._layout(s))
-        if s.length_m != self.framed_length_m:
+        if needs_reframing(self.framed, s.length_m, s.depth_m):
             self.frame_camera(s.length_m, s.depth_m)
         self.scene.set_mode_shape(modes.z_m, modes.normalised[s.shape_mode - 1])
         self.scene.set_markers(s.condition_name, s.fault_location_m)
+        # The readout first: whoever sees the new view sees its readout too.
+        self.controls.readout.content = view.readout_markdown(self.readout_subject)
         self.view, self._display = view, s
         self.model_version += 1
-        self.controls.readout.content = view.readout_markdown(self.readout_subject)
         with self._driver_lock:
             driver = self._driver
         if driver is not None:
@@ -236,13 +238,13 @@ class ExplorerSession:
         self.animator.redraw()
 
     def frame_camera(self, length_m: float, depth_m: float) -> None:
-        """Point this browser's camera at the whole tube (after a length change: a 3.75 m
-        auger ran off the initial view). Before the browser has reported its camera, the
-        framing waits for it."""
-        self.framed_length_m = length_m
+        """Point this browser's camera at the whole rig, bit to mast top (at start-up, after
+        a length change, or a depth that moved the rig). Before the browser has reported its
+        camera, the framing waits for it."""
+        self.framed = (length_m, depth_m)
         with self._count_lock:
             hook, self._camera_hooked = not self._camera_hooked, True
-            self._framing = camera_framing(length_m, depth_m)
+            self._framing = (length_m, depth_m)
         if hook:
             self.client.camera.on_update(lambda _camera: self._apply_framing())
         self._apply_framing()
@@ -252,7 +254,12 @@ class ExplorerSession:
             framing, self._framing = self._framing, None
         if framing is None:
             return
-        position, look_at = framing
+        try:
+            fov = float(self.client.camera.fov)
+        except AssertionError:  # no camera from the browser yet
+            fov = DEFAULT_FOV_RAD
+        length_m, depth_m = framing
+        position, look_at = camera_framing(length_m, depth_m, fov_rad=fov)
         try:
             self.client.camera.position = tuple(position)
             self.client.camera.look_at = tuple(look_at)
@@ -331,11 +338,23 @@ class ExplorerSession:
         with self._driver_lock:
             return self._driver
 
-    def apply_reading(self, length_m: float, depth_m: float, rpm: float, **kw: bool) -> None:
+    def apply_reading(
+        self,
+        length_m: float,
+        depth_m: float,
+        rpm: float,
+        *,
+        nominal: bool = False,
+        sensor_m: float | None = None,
+        soil: Settings | None = None,
+    ) -> None:
         """Set the drawn drill from a telemetry reading (length, depth, rotation speed) and
         recompute the model (modes of the drawn tube); ``nominal=True`` also clears the
-        imposed condition."""
-        self.controls.apply_reading(length_m, depth_m, rpm, **kw)
+        imposed condition; ``sensor_m``: the recording's LDV spot (m from the head); ``soil``:
+        κD and the head springs of these settings."""
+        self.controls.apply_reading(
+            length_m, depth_m, rpm, nominal=nominal, sensor_m=sensor_m, soil=soil
+        )
         self.request_update()
 
     def notify(self, title: str, body: str, *, error: bool = False) -> None:
