@@ -217,8 +217,9 @@ def test_training_shows_the_cases_own_model_and_a_table_that_fits() -> None:
         type_number(page, LABELS["kd"], 3000)
         wait_for(lambda: session.controls.kd.value == 3000)
         choose(page, LABELS["mode"], "Training")
+        # The mode changes when the server has handled the choice: read the driver then.
+        wait_for(lambda: getattr(session.driver, "run", None) is not None)
         quiz = session.driver
-        wait_for(lambda: getattr(quiz, "run", None) is not None)
         wait_for_text(page, r"Scenario \d+")
         case = quiz.run.case
         last = quiz.run.telemetry[-1]
