@@ -19,7 +19,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -83,30 +83,50 @@ def _replay_tab(app: ExplorerApp) -> tuple[HeadlessClient, Any, Any]:
     return client, session, session.driver
 
 
-def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> tuple[float, float, int]:
+@dataclass(frozen=True)
+class Seek:
+    """One forward seek's figures (seconds)."""
+
+    wall_s: float
+    #: The server process's CPU (every thread: pipeline, GUI, animation, this client).
+    cpu_s: float
+    #: The player thread's CPU, and the part of it inside ``Pipeline.feed``.
+    player_cpu_s: float
+    pipeline_cpu_s: float
+    decisions: int
+
+
+def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> Seek:
     """Open ``label`` paused at its start, type ``target_s`` into *Time (s)*: wall seconds
-    until the page has the decision at ``target_s`` (the stretch before it computed), and
-    the server's CPU seconds meanwhile (all threads: pipeline, GUI, animation) and the
-    decisions drawn."""
+    until the page has been sent the decision at ``target_s`` (the stretch before it
+    computed and drawn), the CPU seconds meanwhile and the decisions drawn."""
     client, _session, replay = _replay_tab(app)
     try:
         client.set_value(R["recording"], label)
         _until(lambda: replay.label == label and replay.player is not None, 120.0)
         _until(lambda: not replay.computing, 60.0)
+        player = replay.player
         t0, c0 = time.perf_counter(), time.process_time()
+        p0, f0 = player.cpu_s, player.pipeline_cpu_s
         client.set_value(R["time"], float(target_s))
 
         def decided() -> bool:
             fused = replay.feed.latest.get("fused")
             return (
-                replay.player.position_s == target_s
-                and not replay.computing
+                player.position_s == target_s
+                and player.state == "ready"  # drawn: timeline, status, spectrum, colours
                 and fused is not None
                 and fused.time_s >= target_s - 4.0
             )
 
         _until(decided, 600.0)
-        return time.perf_counter() - t0, time.process_time() - c0, replay.feed.total
+        return Seek(
+            time.perf_counter() - t0,
+            time.process_time() - c0,
+            player.cpu_s - p0,
+            player.pipeline_cpu_s - f0,
+            replay.feed.total,
+        )
     finally:
         client.close()
 
@@ -207,12 +227,18 @@ def run(rows: Report, *, live: bool = True) -> None:
         (Path(tmp) / "devon2006_jam.h5").symlink_to(RECORDINGS / "devon2006_jam.h5")
         for label, target, goal in (("devon2006_jam.h5", 230.0, 2.0), ("hour.h5", 3590.0, 10.0)):
             with ExplorerApp(port=0, recordings_dir=tmp) as app:
-                wall, cpu, total = seek_to_decision(app, label, target)
+                seek = seek_to_decision(app, label, target)
             report(
-                f"forward seek 0 → {target:.0f} s to a decision ({label}), wall (CPU)",
-                f"{wall:.2f} s ({cpu:.2f} s; {total} decisions drawn)",
+                f"forward seek 0 → {target:.0f} s to a decision ({label}), wall",
+                f"{seek.wall_s:.2f} s ({seek.decisions} decisions drawn)",
                 f"≤ {goal:g} s",
-                wall <= goal,
+                seek.wall_s <= goal,
+            )
+            report(
+                f"  its CPU: server process / player thread / pipeline ({label})",
+                f"{seek.cpu_s:.2f} / {seek.player_cpu_s:.2f} / {seek.pipeline_cpu_s:.2f} s",
+                "(measured)",
+                True,
             )
     for busy, name in ((False, "quiet"), (True, "one core busy")):
         load = busy_core() if busy else contextlib.nullcontext()

@@ -347,11 +347,13 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self.feed.reset(after_s=self._player.position_s)
         if state == "finished" and self.live is not None:
             self._live_finished()
-        if self.feed is not None:
-            computing = self._player is not None and self._player.computing
-            if computing != self.feed.holding:
-                self.feed.hold(computing)
-            self.feed.flush()
+        feed, player = self.feed, self._player
+        if feed is not None:
+            computing = player is not None and player.computing
+            if computing != feed.holding:
+                feed.hold(computing)  # ending it draws the stretch computed, at once
+            elif not computing:
+                feed.flush()
         if self.gui and not (self._session is not None and self._session.closed):
             player = self._player
             playing = player is not None and player.playing
@@ -426,5 +428,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             + "  \n"
             + self.feed.summary_markdown()
         )
-        if self.spectrogram is not None:  # after the status: it reads what the feed holds
+        if self.spectrogram is not None and target is None:
+            # After the status: it reads what the feed holds (the picks of a seek's stretch
+            # once it is computed: the map is not redrawn for each window on the way).
             self.spectrogram.follow(pos, self.feed.events("signal"), playing=player.playing)

@@ -35,8 +35,8 @@ from augerviz.recording.source import Chunk
 __all__ = ["DiagnosisFeed", "StreamContext", "StreamPlayer", "signal_markdown"]
 
 Stream = tuple[Iterator[Chunk], Pipeline]
-#: Seconds between timeline redraws while a seek's stretch is computed.
-HOLDING_INTERVAL_S = 0.75
+#: Seconds between two progress notes (``"computing"``) while a seek's stretch is computed.
+PROGRESS_INTERVAL_S = 0.5
 #: Truth lookup: time → ``(condition, severity)`` or ``None``.
 TruthAt = Callable[[float], tuple[str, float] | None]
 
@@ -118,7 +118,7 @@ class StreamPlayer:
     ) -> None:
         self._open = open_stream
         self._on_chunk = on_chunk
-        self._on_state = on_state or (lambda _s, _d: None)
+        self._on_state_callback = on_state or (lambda _s, _d: None)
         self._cv = threading.Condition()
         self._speed = float(speed)
         self._playing = playing
@@ -133,8 +133,15 @@ class StreamPlayer:
         self.computing_to_s: float | None = None
         #: Recording time the pipeline has reached (end of the last chunk fed).
         self.fed_to_s: float | None = None
+        #: The last state ``on_state`` has returned from (the page has been told).
+        self.state = ""
         #: The chunk taken from the stream but not fed when the player stopped.
         self.pending: Chunk | None = None
+        #: CPU seconds of this thread inside the pipeline (``Pipeline.feed``) and in all
+        #: (``cpu_s``, as of the last chunk fed), since the player started: the difference
+        #: is what handing the results to the page costs.
+        self.pipeline_cpu_s = 0.0
+        self.cpu_s = 0.0
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
@@ -184,6 +191,10 @@ class StreamPlayer:
             self._cv.notify_all()
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout)
+
+    def _on_state(self, state: str, detail: str) -> None:
+        self._on_state_callback(state, detail)
+        self.state = state
 
     def _wait(self, seconds: float) -> None:
         with self._cv:
@@ -238,7 +249,7 @@ class StreamPlayer:
                 else:
                     self.position_s, self.finished = seek, False
                     self.computing_to_s = seek if fed is not None and fed < seek else None
-                clock, progress_at = seek, 0.0
+                clock, progress_at = seek, time.perf_counter()
                 if self.computing_to_s is not None:
                     self._on_state("computing", f"{self.fed_to_s or open_s:.1f}")
                 continue
@@ -266,10 +277,12 @@ class StreamPlayer:
                 # The stretch up to the seek time is computed: the decision there is shown.
                 self.computing_to_s, clock = None, target
                 self._on_state("ready", "")
+                self.cpu_s = time.thread_time()
                 continue
             if target is None and clock < end:
                 self._wait(min(0.05, (end - clock) / speed))
                 continue
+            cpu = time.thread_time()
             try:
                 events = stream[1].feed(chunk)
             except Exception as exc:  # a bug or unforeseen data: pause, keep serving
@@ -279,6 +292,7 @@ class StreamPlayer:
                 self._on_state("error", f"pipeline failed at {chunk.start_time_s:.1f} s: {exc}")
                 chunk = None
                 continue
+            self.pipeline_cpu_s += time.thread_time() - cpu
             self.fed_to_s, self.chunks_fed = end, self.chunks_fed + 1
             if target is None:
                 self.position_s = end
@@ -287,7 +301,8 @@ class StreamPlayer:
                     clock = min(clock, end + max(duration, 0.5 * speed))
             events = [e for e in events if e.time_s >= shown_before]
             self._on_chunk(chunk, events, stream[1])
-            if target is not None and now - progress_at >= 0.2:
+            self.cpu_s = time.thread_time()
+            if target is not None and now - progress_at >= PROGRESS_INTERVAL_S:
                 progress_at = now
                 self._on_state("computing", f"{end:.1f}")
             chunk = None
@@ -370,8 +385,9 @@ class DiagnosisFeed:
         #: Called (under the feed's lock) just before the timeline is drawn or cleared: the
         #: driver writes its status there, so the status and the plots change together.
         self.on_flush: Callable[[], None] | None = None
-        #: While a seek's stretch is computed: draw the timeline only (the spectrum and the
-        #: drawn drill follow once it reaches the seek time, :meth:`release`).
+        #: While a seek's stretch is computed: draw nothing but the status; the timeline,
+        #: the spectrum, the colours and the drawn drill follow at once when it reaches the
+        #: seek time (:meth:`hold`).
         self.holding = False
 
     @property
@@ -419,7 +435,8 @@ class DiagnosisFeed:
             self.on_flush()
 
     def handle(self, chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> bool:
-        """Take one chunk's events; returns True if the GUI was updated now."""
+        """Take one chunk's events; returns True if the GUI was updated now (never while
+        :attr:`holding`: a seek's stretch is drawn once, when it reaches the seek time)."""
         with self._lock:
             for event in events:
                 self.counts[event.source] += 1
@@ -441,19 +458,21 @@ class DiagnosisFeed:
                 if _finite(row.auger_length_m, row.depth_m, row.rotation_speed_rpm):
                     self._reading = (row.auger_length_m, row.depth_m, row.rotation_speed_rpm)
             self._dirty = True
-            # While a seek's stretch is computed, the timeline is redrawn less often: each
-            # redraw sends every point, and the pipeline is what the user waits for.
-            interval = HOLDING_INTERVAL_S if self.holding else self._interval
-            if time.perf_counter() - self._last_flush < interval:
+            if self.holding or time.perf_counter() - self._last_flush < self._interval:
                 return False
         self.flush()
         return True
 
     def flush(self) -> None:
-        """Draw everything pending: timeline, spectrum, colours, drill reading."""
+        """Draw everything pending: timeline, spectrum, colours, drill reading. While
+        :attr:`holding`, only the status (the driver's progress note): each timeline redraw
+        sends every point, and the pipeline is what the user waits for."""
         if self._session.closed:
             return
         with self._lock:
+            if self.holding:
+                self._status()
+                return
             self._last_flush = time.perf_counter()
             if not self._dirty:
                 return
@@ -461,17 +480,10 @@ class DiagnosisFeed:
             self._status()
             plots = self._session.plots
             plots.flush_diagnosis()
-            holding = self.holding
-            if (
-                not holding
-                and self._analysis is not None
-                and self._analysis is not self._shown_analysis
-            ):
+            if self._analysis is not None and self._analysis is not self._shown_analysis:
                 self._shown_analysis = self._analysis
                 plots.show_analysis(self._analysis, self._previous)
             reading = self._reading
-        if holding:
-            return
         if self._follow and reading is not None:
             self._apply_reading(reading)
         self.apply_colours()
