@@ -161,3 +161,35 @@ def test_fault_colours_reach_the_skinned_segments(app: ExplorerApp) -> None:
         assert "jamming" in session.controls.legend.content
     finally:
         client.close()
+
+
+def test_a_busy_session_animates_at_the_busy_rate() -> None:
+    """While the session computes what the page waits for (``busy()``), frames come at
+    :data:`BUSY_FRAME_RATE_HZ` at most; at the full rate again once it is done."""
+    import threading
+    import time
+
+    from augerviz.explorer.animation import BUSY_FRAME_RATE_HZ, Animator
+    from augerviz.explorer.settings import Settings
+
+    times: list[float] = []
+    drawn = threading.Event()
+    busy = threading.Event()
+    busy.set()
+
+    class Scene:
+        def render_frame(self, displacement_m: float, angle_rad: float) -> None:
+            times.append(time.perf_counter())
+            if len(times) >= 6:
+                drawn.set()
+
+    animator = Animator(Scene(), Settings, lambda _dt: None, 200.0, busy=busy.is_set)
+    try:
+        assert drawn.wait(WAIT_CEILING_S)
+        busy.clear()
+        wait_for(lambda: len(times) >= 60)
+    finally:
+        animator.stop()
+    # A loaded machine only lengthens the gaps: the shortest busy one bounds the rate.
+    gaps = np.diff(times[:6])
+    assert gaps.min() >= 0.9 / BUSY_FRAME_RATE_HZ, gaps

@@ -3,6 +3,8 @@
 At the session's frame rate it calls the mode's driver (``tick(dt)``) and, while *Animate*
 is on, draws a frame of the scene (:meth:`~augerviz.explorer.scene.SessionScene.render_frame`):
 the mode shape oscillating at the (slowed-down) display speed, the tube turning at the set rpm.
+While the session is busy computing for the page (a seek's catch-up through the pipeline),
+frames come at :data:`BUSY_FRAME_RATE_HZ`: the server's core goes to what the user waits for.
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ from typing import Protocol
 
 from augerviz.explorer.settings import Settings
 
-__all__ = ["Animator", "FrameRenderer"]
+__all__ = ["BUSY_FRAME_RATE_HZ", "Animator", "FrameRenderer"]
+
+#: Frames per second while the session is busy (``busy()`` true).
+BUSY_FRAME_RATE_HZ = 8.0
 
 
 class FrameRenderer(Protocol):
@@ -30,7 +35,8 @@ class Animator:
     driver) and, while *Animate* is on, draws a frame of the chosen mode shape at
     ``amplitude × sin(phase)``, the phase advancing at the (slowed-down) display speed and
     the tube turning at the set rpm (*Animate* off: the drawing stands still).
-    ``display()`` returns the current :class:`~augerviz.explorer.controls.Settings`."""
+    ``display()`` returns the current :class:`~augerviz.explorer.controls.Settings`; while
+    ``busy()``, frames come at :data:`BUSY_FRAME_RATE_HZ` at most."""
 
     def __init__(
         self,
@@ -39,11 +45,15 @@ class Animator:
         tick: Callable[[float], None],
         frame_rate_hz: float,
         name: str = "augerviz-anim",
+        *,
+        busy: Callable[[], bool] = lambda: False,
     ) -> None:
         self._scene = scene
         self._display = display
         self._tick = tick
+        self._busy = busy
         self._period = 1.0 / frame_rate_hz
+        self._busy_period = max(self._period, 1.0 / BUSY_FRAME_RATE_HZ)
         self._redraw = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
@@ -82,8 +92,9 @@ class Animator:
                 failures += 1
                 if failures > 10:
                     return
-            next_t += self._period
+            period = self._busy_period if self._busy() else self._period
+            next_t += period
             delay = next_t - time.perf_counter()
-            if delay < -self._period:  # fell behind: don't try to catch up
+            if delay < -period:  # fell behind: don't try to catch up
                 next_t = time.perf_counter()
             self._stop.wait(max(delay, 0.0))

@@ -93,6 +93,8 @@ class QuizOutcome:
 class TrainingDriver:
     """Training mode of one session (see the module docstring)."""
 
+    computing = False
+
     def __init__(
         self, context: StreamContext, seed: int | None = None, scores: ScoreLog | None = None
     ) -> None:

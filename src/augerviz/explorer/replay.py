@@ -328,12 +328,6 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         t = min(max(float(time_s), source.info.start_time_s), end_s - 1e-6)
         player.seek(t)
 
-    @property
-    def computing(self) -> bool:
-        """The pipeline is still computing up to a seek time."""
-        player = self._player
-        return player is not None and player.computing
-
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
         if self.spectrogram is not None:
             self.spectrogram.feed(chunk)

@@ -61,8 +61,13 @@ class Driver(Protocol):
 
     ``start`` is called when the mode is chosen, ``stop`` when another is (or the browser
     leaves), ``tick(dt)`` from the session's animation thread at the frame rate, and
-    ``on_model_changed(view)`` from the GUI thread after every model recompute.
+    ``on_model_changed(view)`` from the GUI thread after every model recompute. ``computing``
+    is true while the mode computes what the page waits for (a seek's catch-up): the
+    animation slows down meanwhile.
     """
+
+    @property
+    def computing(self) -> bool: ...
 
     def start(self, session: ExplorerSession) -> None: ...
 
@@ -76,6 +81,8 @@ class Driver(Protocol):
 class ExploreDriver:
     """Explore mode: the user sets everything; the tube is coloured where the *imposed*
     condition acts, at its severity (a picture of the input, not a diagnosis)."""
+
+    computing = False
 
     def __init__(self) -> None:
         self._session: ExplorerSession | None = None
@@ -162,6 +169,7 @@ class ExplorerSession:
             self._tick,
             frame_rate_hz,
             name=f"augerviz-anim-{self.client_id}",
+            busy=self._computing,
         )
         self.request_update()
         self.set_driver(mode)
@@ -375,6 +383,10 @@ class ExplorerSession:
             driver = self._driver
         if driver is not None:
             driver.tick(dt)
+
+    def _computing(self) -> bool:
+        driver = self._driver
+        return driver is not None and driver.computing
 
     def animation_stats(self) -> tuple[int, float]:
         """``(frames drawn, server CPU seconds spent drawing them)``."""

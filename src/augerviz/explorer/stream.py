@@ -575,6 +575,12 @@ class PlayerDriver:
     def player(self) -> StreamPlayer | None:
         return self._player
 
+    @property
+    def computing(self) -> bool:
+        """The pipeline is still computing up to a seek time."""
+        player = self._player
+        return player is not None and player.computing
+
     def tick(self, dt: float) -> None:
         return None
 
