@@ -5,15 +5,19 @@
 (never whole) into :func:`~augerviz.signals.spectrogram.spectrogram_of_blocks`, the gear-mesh
 harmonics over it (:func:`~augerviz.signals.spectrogram.harmonic_tracks_hz`, Eq. 11, from the
 telemetry rpm and the recording's ``gear_teeth``) and its Campbell view. :class:`MapCache`
-computes each in a background daemon thread (one at a time in the process) and keeps them by
-file content, bounded in bytes; :data:`MAPS` is the one every session shares.
+computes each in a background daemon thread (one at a time in the process, at the lowest CPU
+priority the system grants a thread: a seek's catch-up through the pipeline, which the user
+waits for, goes first) and keeps them by file content, bounded in bytes; :data:`MAPS` is the
+one every session shares.
 :class:`LiveMap` is a growing recording's map, built from the chunks a live view feeds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import sys
 import threading
 import time
 from collections import OrderedDict, deque
@@ -66,6 +70,8 @@ LIVE_SPAN_S = 600.0
 #: most 0.45 × the sample rate.
 BAND_FACTOR = 2.5
 _DEPTH_SAMPLES = 24
+#: The ``nice`` value of the thread computing a map (Linux: per thread; elsewhere ignored).
+MAP_THREAD_NICE = 19
 #: rpm bins of the Campbell view, and how many must hold columns for it to be shown.
 CAMPBELL_BINS = 60
 MIN_CAMPBELL_SPEEDS = 12
@@ -180,6 +186,15 @@ def recording_map(
     )
 
 
+def _lower_priority() -> None:
+    """This thread at :data:`MAP_THREAD_NICE` (Linux schedules each thread by its own
+    ``nice``; where a thread cannot be singled out, nothing changes)."""
+    if not hasattr(os, "setpriority") or not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), MAP_THREAD_NICE)
+
+
 def _content_key(path: Path) -> tuple[Any, ...]:
     st = path.stat()
     return (str(path.resolve()), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
@@ -223,6 +238,7 @@ class MapCache:
         return job
 
     def _run(self, key: tuple[Any, ...], path: Path, job: MapJob) -> None:
+        _lower_priority()
         with self._compute:
             try:
                 job.result = recording_map(path, progress=lambda f: setattr(job, "progress", f))
