@@ -50,7 +50,7 @@ from augerviz.models.faults import state_batch
 from augerviz.models.modes import OBSERVED_THRESHOLD, observed_modes, seen_frequencies
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import analyse_window, search_ranges_hz
-from augerviz.signals.mode_prior import mode_prior
+from augerviz.signals.prior import mode_prior
 from augerviz.signals.order_tracking import subtract_orders
 from augerviz.signals.rotation import rpm_per_sample
 from augerviz.signals.spectrum import decimate_for_band, fill_dropouts, select_channels

@@ -16,7 +16,7 @@ from tqdm import tqdm
 
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
-from augerviz.signals.mode_prior import mode_prior
+from augerviz.signals.prior import mode_prior
 
 LENGTHS_M = (2.0, 3.0, 3.75)
 SENSORS_M = (0.2, 0.3)

@@ -11,7 +11,6 @@ import importlib
 import inspect
 import pkgutil
 import sys
-import types
 from pathlib import Path
 from typing import Any
 
@@ -78,17 +77,8 @@ def _page(module: str, names: list[str]) -> str:
         "   :nosignatures:",
         "",
     ]
-    lines += [f"   {_entry(module, name)}" for name in names]
+    lines += [f"   {name}" for name in names]
     return "\n".join(lines) + "\n"
-
-
-def _entry(module: str, name: str) -> str:
-    """The autosummary line of *name*: the name itself, or, where a submodule of the same
-    name shadows it as a package attribute once imported, its defining module's name."""
-    obj = getattr(importlib.import_module(module), name)
-    if isinstance(obj, types.ModuleType):
-        return f"{name}.{name}"
-    return name
 
 
 def write_api_pages(out: Path = DOCS / "api") -> dict[Path, list[str]]:
@@ -104,7 +94,7 @@ def write_api_pages(out: Path = DOCS / "api") -> dict[Path, list[str]]:
     for mod in TOP_MODULES:
         pages[f"augerviz.{mod}"] = list(importlib.import_module(f"augerviz.{mod}").__all__)
     expected = {
-        f"{module}.{_entry(module, name)}.rst" for module, names in pages.items() for name in names
+        f"{module}.{name}.rst" for module, names in pages.items() for name in names
     }
     generated = out / "generated"
     if generated.is_dir():  # a name no stage exports any more loses its page

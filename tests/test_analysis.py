@@ -7,7 +7,7 @@ import numpy as np
 from augerviz.models.faults import CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes
 from augerviz.recording.reader import Telemetry
-from augerviz.signals.drill_reading import drill_reading
+from augerviz.signals.reading import drill_reading
 from augerviz.signals.search_ranges import search_ranges_hz
 from signal_fixtures import ramp_hits
 

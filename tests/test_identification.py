@@ -16,7 +16,7 @@ from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.identification import identify_modes
-from augerviz.signals.mode_prior import ModePrior
+from augerviz.signals.prior import ModePrior
 from augerviz.simulation.spectral_models import IndependentWindow, random_window, window_of
 from helpers.windows import analyse_independent, picks_hit
 

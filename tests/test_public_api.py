@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import importlib
+import pkgutil
 import subprocess
 import sys
+import types
 
 import pytest
 
@@ -110,3 +112,26 @@ def test_a_stage_loads_its_modules_only_on_use() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def _import_every_module() -> None:
+    import augerviz
+
+    for info in pkgutil.walk_packages(augerviz.__path__, prefix="augerviz."):
+        importlib.import_module(info.name)
+
+
+@pytest.mark.parametrize("stage", [*STAGES, "cli"])
+def test_public_names_survive_importing_every_module(stage: str) -> None:
+    """Importing a submodule sets it as an attribute of its package; a submodule named like
+    one of the stage's public names would then replace that name (``from augerviz.signals
+    import x`` would give the module). Every name must still be the object its defining
+    module holds (what the stage's lazy loader resolves) once every module is imported."""
+    _import_every_module()
+    package = importlib.import_module(f"augerviz.{stage}")
+    resolve = getattr(package, "__getattr__", None)
+    for name in package.__all__:
+        obj = getattr(package, name)
+        assert not isinstance(obj, types.ModuleType), f"augerviz.{stage}.{name} is a module"
+        if resolve is not None:
+            assert obj is resolve(name), f"augerviz.{stage}.{name}"

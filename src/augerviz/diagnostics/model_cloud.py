@@ -20,7 +20,7 @@ Grid (documented, fixed):
 
 Solved on the depth nodes of :mod:`augerviz.models.depth_nodes` (cached per auger length,
 sensor position and ``κD``) and interpolated linearly in depth the same way (every mode, its
-observability, then the seen pair; as :mod:`augerviz.signals.mode_prior` does): ~40 ms per
+observability, then the seen pair; as :mod:`augerviz.signals.prior` does): ~40 ms per
 node; nodes are
 2 mm apart at the surface, where the first centimetre of soil doubles a short auger's first
 mode, and 5 cm apart (≈ 100 s of drilling at the library's rates of penetration) from 35 cm

@@ -10,10 +10,10 @@ from augerviz.exports import lazy_exports
 
 _EXPORTS = {
     "DEFAULT_WINDOW_S": "analysis",
-    "DrillReading": "drill_reading",
+    "DrillReading": "reading",
     "WindowAnalysis": "analysis",
     "analyse_window": "analysis",
-    "drill_reading": "drill_reading",
+    "drill_reading": "reading",
     "search_ranges_hz": "search_ranges",
     "CrossSpectrum": "crossspectrum",
     "cross_spectrum": "crossspectrum",
@@ -37,8 +37,8 @@ _EXPORTS = {
     "ModalIdentification": "identification",
     "ModeEstimate": "identification",
     "identify_modes": "identification",
-    "ModePrior": "mode_prior",
-    "mode_prior": "mode_prior",
+    "ModePrior": "prior",
+    "mode_prior": "prior",
     "OrderTrack": "order_tracking",
     "mesh_phase_rad": "order_tracking",
     "subtract_orders": "order_tracking",

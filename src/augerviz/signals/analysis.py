@@ -16,7 +16,7 @@ as they were (the anti-alias decimation before the notches is the one both metho
 The default, ``method="oma"`` (:mod:`augerviz.signals.identification`), subtracts the harmonics
 instead of notching them, combines the channels through their cross-spectral matrix, fits a
 resonance to each peak and ranks candidate pairs by the condition prior at this depth
-(:mod:`augerviz.signals.mode_prior`, nominal first), optionally with the previous window's
+(:mod:`augerviz.signals.prior`, nominal first), optionally with the previous window's
 modes as a prior. Its ``search_ranges_hz`` are the nominal ranges with the κD uncertainty.
 
 Either way a window without a finite LDV sample has no frequencies: f1, f2 NaN, rule
@@ -37,7 +37,6 @@ from augerviz.errors import InputError
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.crossspectrum import CrossSpectrum
-from augerviz.signals.drill_reading import DrillReading, drill_reading
 from augerviz.signals.harmonics import filter_window
 from augerviz.signals.identification import (
     DEFAULT_METHOD,
@@ -45,8 +44,9 @@ from augerviz.signals.identification import (
     ModalIdentification,
     identify_modes,
 )
-from augerviz.signals.mode_prior import mode_prior
 from augerviz.signals.peaks import ModePick, PeakPick, pick_natural_frequencies
+from augerviz.signals.prior import mode_prior
+from augerviz.signals.reading import DrillReading, drill_reading
 from augerviz.signals.rotation import rpm_per_sample
 from augerviz.signals.search_ranges import Ranges, search_ranges_hz
 from augerviz.signals.spectrum import Spectrum, averaged_spectrum, select_channels

@@ -22,7 +22,7 @@ window:
    under 7.8 dB is as likely a noise maximum as a mode and pays for it, and above 25 dB more
    SNR says nothing about which slot a mode fills (a long auger's lowest mode, unseen by the
    definition but strong on the spectrum, would otherwise outbid the true pair). ``p`` is the
-   ranked condition prior (:meth:`~augerviz.signals.mode_prior.ModePrior.log_pair_density`,
+   ranked condition prior (:meth:`~augerviz.signals.prior.ModePrior.log_pair_density`,
    nominal with the κD uncertainty first); each of its rows explains the peaks on *any* of
    its modes (a buried mode still shows a small peak) and pays ``ln min(SNR, prominence)``
    for each peak it leaves unexplained — the prominence, because a maximum on the skirt of a
@@ -62,8 +62,8 @@ from numpy.typing import ArrayLike
 from augerviz._types import FloatArray, MethodName
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
-from augerviz.signals.mode_prior import ModePrior, model_sd_hz
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
+from augerviz.signals.prior import ModePrior, model_sd_hz
 from augerviz.signals.resonance import Resonance, excluded_bins, fit_resonance
 from augerviz.signals.spectrum import (
     decimate_for_band,
@@ -386,7 +386,7 @@ def identify_modes(
 
     ``samples`` ``(n, channels)`` at ``sample_rate_hz`` (NaN: dropout);
     ``rotation_speed_rpm`` a scalar or one value per sample; ``prior`` the ranked condition
-    prior at this depth (:func:`~augerviz.signals.mode_prior.mode_prior`); ``previous_hz`` the
+    prior at this depth (:func:`~augerviz.signals.prior.mode_prior`); ``previous_hz`` the
     previous window's ``(f1, f2)`` (NaN entries are ignored).
     """
     x = np.asarray(samples, dtype=np.float64)

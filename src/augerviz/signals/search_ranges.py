@@ -5,7 +5,7 @@ structural dynamic models". Here: the envelope, over all seven conditions (three
 three locations for binding and jamming, a spread of foundation moduli), of the first two
 modes the LDV at the sensor position can see (:func:`augerviz.models.modes.observed_modes`),
 with a 6 % margin. ``method="paper"`` searches these; the default method ranks candidates by
-:mod:`augerviz.signals.mode_prior` instead.
+:mod:`augerviz.signals.prior` instead.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ import pytest
 from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import observed_modes
 from augerviz.signals.analysis import search_ranges_hz
-from augerviz.signals.mode_prior import ModePrior, mode_prior
+from augerviz.signals.prior import ModePrior, mode_prior
 
 
 def test_nominal_ranges_are_informative_and_contain_nominal() -> None:
