@@ -41,7 +41,7 @@ html_static_path: list[str] = []
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 
-autosummary_generate = True
+autosummary_generate = False
 autosummary_imported_members = True
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
@@ -62,6 +62,11 @@ def stage_names(stage: str) -> list[str]:
 
 
 def _page(module: str, names: list[str]) -> str:
+    """One page per stage: a summary table of its names, then each name's documentation.
+
+    The names are documented on their stage's page rather than one generated page each: a
+    few hundred pages made the build spend most of its time rendering each page's navigation.
+    """
     title = f"``{module}``"
     lines = [
         title,
@@ -73,34 +78,44 @@ def _page(module: str, names: list[str]) -> str:
         f".. currentmodule:: {module}",
         "",
         ".. autosummary::",
-        "   :toctree: generated",
         "   :nosignatures:",
         "",
     ]
     lines += [f"   {name}" for name in names]
+    lines.append("")
+    package = importlib.import_module(module)
+    for name in names:
+        lines += _directive(getattr(package, name), name)
     return "\n".join(lines) + "\n"
 
 
+def _directive(obj: Any, name: str) -> list[str]:
+    """The autodoc directive documenting *obj*, exported as *name*."""
+    if isinstance(obj, type) and issubclass(obj, BaseException):
+        return [f".. autoexception:: {name}", "   :members:", ""]
+    if isinstance(obj, type):
+        return [f".. autoclass:: {name}", "   :members:", ""]
+    if inspect.isroutine(obj):
+        return [f".. autofunction:: {name}", ""]
+    return [f".. autodata:: {name}", ""]
+
+
 def write_api_pages(out: Path = DOCS / "api") -> dict[Path, list[str]]:
-    """Write ``<out>/<stage>.rst``, one autosummary per stage listing its ``__all__``, and
+    """Write ``<out>/<stage>.rst``, one page per stage documenting its ``__all__``, and
     return each page with the names it lists.
 
     A page is rewritten only when its text changes, so an unchanged stage does not make
-    Sphinx read its objects again; the page of a name no stage exports any more is removed.
+    Sphinx read its objects again.
     """
     out.mkdir(parents=True, exist_ok=True)
     written: dict[Path, list[str]] = {}
     pages = {f"augerviz.{s}": stage_names(s) for s in STAGES}
     for mod in TOP_MODULES:
         pages[f"augerviz.{mod}"] = list(importlib.import_module(f"augerviz.{mod}").__all__)
-    expected = {
-        f"{module}.{name}.rst" for module, names in pages.items() for name in names
-    }
     generated = out / "generated"
-    if generated.is_dir():  # a name no stage exports any more loses its page
+    if generated.is_dir():  # the per-name pages of earlier builds are not part of the site
         for stale in generated.glob("*.rst"):
-            if stale.name not in expected:
-                stale.unlink()
+            stale.unlink()
     for module, names in pages.items():
         path = out / f"{module.removeprefix('augerviz.')}.rst"
         text = _page(module, names)
