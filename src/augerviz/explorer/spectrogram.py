@@ -176,7 +176,7 @@ class SpectrogramPanel:
 
     def show_source(self, source: Any, label: str, start_s: float) -> None:
         """:meth:`show_recording` or, for a growing file, :meth:`show_live` of a
-        :class:`~augerviz.diagnostics.pipeline.RecordingSource` opened at ``start_s``."""
+        :class:`~augerviz.recording.RecordingSource` opened at ``start_s``."""
         if source.info.complete:
             self.show_recording(source.path, label)
         else:
