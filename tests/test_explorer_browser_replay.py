@@ -273,6 +273,10 @@ def test_number_boxes_keep_to_their_sliders_and_the_camera_frames_the_rig() -> N
         assert np.all(np.abs(angles) < 0.5 * float(camera.fov)), (angles, camera.fov)
 
         choose(page, LABELS["mode"], "Synthetic")
+        # The mode changes when the server has handled the choice: read the driver then.
+        from augerviz.explorer.synthetic import SyntheticDriver
+
+        wait_for(lambda: isinstance(session.driver, SyntheticDriver))
         synthetic = session.driver
         wait_for(lambda: getattr(synthetic, "gui", {}).get("speed") is not None)
         type_number(page, S["speed"], 200)

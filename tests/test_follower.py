@@ -267,14 +267,15 @@ def test_random_sigkills_of_a_real_writer(scenario: Path, tmp_path: Path) -> Non
             assert writer.stderr is not None
             lines = writer.stderr.read().splitlines()  # (communicate would skip the buffer)
             flushed = [float(line.split()[1]) for line in lines if line.startswith("flushed")]
-            if not flushed:  # killed before the first flush point: nothing under the name yet
-                assert not path.exists()
+            if not flushed and not path.exists():  # killed before the first flush point
                 continue
+            # (A file with no flush logged: killed between publishing it at its first flush
+            # point and logging that flush. It must open and hold a prefix all the same.)
             assert np.all(np.diff([0.0, *flushed]) <= 1.0 + 1e-9)
             with Recording.open(path) as rec:
                 if rec.info.complete:  # under load the writer can finish before its kill
                     continue
-                assert rec.info.duration_s >= flushed[-1]
+                assert rec.info.duration_s >= (flushed[-1] if flushed else 0.0)
                 np.testing.assert_array_equal(rec.read_ldv(), expected[: rec.info.n_samples])
             killed.append(path)
     assert len(killed) >= KILLS // 2

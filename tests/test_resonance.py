@@ -7,24 +7,48 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from augerviz.signals.resonance import fit_resonance, resonance_psd
+from augerviz.signals.resonance import Resonance, fit_resonance, resonance_psd
 
 
-@settings(max_examples=30, deadline=None, derandomize=True)
-@given(f0=st.floats(8.0, 300.0), zeta=st.floats(0.01, 0.03), snr=st.floats(30.0, 1e4))
-def test_recovers_frequency_and_damping(f0: float, zeta: float, snr: float) -> None:
-    """On a Welch-like estimate (χ² noise, 18 degrees of freedom) f₀ within a tenth of the
-    half-power width (or 1.5 bins), ζ within 50 %."""
-    rng = np.random.default_rng(int(f0 * 1000) % 2**32)
+def _fit_noisy(f0: float, zeta: float, snr: float, seed: int) -> tuple[float, Resonance]:
+    """A Welch-like estimate (χ² noise, 18 degrees of freedom, 0.25 Hz bins) of a resonance
+    and the fit started at its highest bin."""
+    rng = np.random.default_rng(seed)
     f = np.arange(0.0, 2.5 * f0, 0.25)
     true = resonance_psd(f, f0, zeta, (2 * zeta) ** 2 * snr, 1.0)
     noisy = true * rng.chisquare(18, f.size) / 18
     guess = f[np.argmax(noisy[1:]) + 1]
-    fit = fit_resonance(f, noisy, float(guess), 1.0)
+    return 2 * zeta * f0, fit_resonance(f, noisy, float(guess), 1.0)
+
+
+# Every example's noise is its own draw: Hypothesis also tries the literal constants it finds in
+# the code under test, so the examples move with that code and must each hold on their own.
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(f0=st.floats(8.0, 300.0), zeta=st.floats(0.01, 0.03), snr=st.floats(30.0, 1e4))
+def test_recovers_the_frequency(f0: float, zeta: float, snr: float) -> None:
+    """f₀ within a tenth of the half-power width (or 1.5 bins), and a standard deviation
+    smaller than that width."""
+    width_hz, fit = _fit_noisy(f0, zeta, snr, int(f0 * 1000) % 2**32)
     assert fit.converged
-    assert abs(fit.frequency_hz - f0) <= max(0.15 * 2 * zeta * f0, 0.375)
-    assert abs(fit.damping_ratio / zeta - 1.0) < 0.5
-    assert 0 < fit.frequency_sd_hz < 2 * zeta * f0
+    assert abs(fit.frequency_hz - f0) <= max(0.15 * width_hz, 0.375)
+    assert 0 < fit.frequency_sd_hz < width_hz
+
+
+@pytest.mark.parametrize(
+    ("f0", "zeta", "snr"),
+    [(23.0, 0.015625, 30.0), (50.0, 0.01, 100.0), (100.0, 0.01, 30.0), (150.0, 0.03, 1e3)],
+)
+def test_recovers_the_damping_of_a_resolved_peak(f0: float, zeta: float, snr: float) -> None:
+    """ζ is a width: on a peak whose half-power band spans ≥ 2 bins, over 200 noise draws the
+    median error is under 25 % and nine in ten are within 50 % (χ² noise of 18 degrees of
+    freedom scatters a three-bin peak's width by tens of per cent: one draw proves nothing)."""
+    errors = []
+    for seed in range(200):
+        width_hz, fit = _fit_noisy(f0, zeta, snr, seed)
+        assert width_hz >= 2 * 0.25
+        errors.append(abs(fit.damping_ratio / zeta - 1.0))
+    assert np.median(errors) < 0.25
+    assert np.percentile(errors, 90) < 0.5
 
 
 def test_too_few_bins_keeps_the_peak() -> None:
