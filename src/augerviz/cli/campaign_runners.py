@@ -6,10 +6,18 @@ Every runner calls :func:`augerviz.diagnostics.campaign.campaign_row` with a fil
 a process), and yields ``(index, row)`` as the rows complete. Closing the generator (the
 command stopped, Ctrl-C) stops the work: the local workers see a shared event at their next
 2-s chunk and end their recording there; the Dask tasks not yet finished are cancelled.
+
+The parallel runners hand out the recordings longest first (:func:`longest_first`, by file
+size: a recording's samples are most of its file), so that the last recording started is a
+short one and the workers finish together (LPT scheduling); the rows still come back under
+their input index. Each local worker runs its numerical libraries on one thread
+(:func:`one_thread_each`): the workers are the parallelism, and a BLAS or OpenMP pool per
+worker only oversubscribes the cores.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 from collections.abc import Generator, Sequence
 from typing import Any
@@ -17,7 +25,17 @@ from typing import Any
 from augerviz.diagnostics.campaign import CampaignRow, CampaignSettings, campaign_row
 from augerviz.errors import InputError
 
-__all__ = ["run_dask", "run_local"]
+__all__ = ["THREAD_VARIABLES", "longest_first", "one_thread_each", "run_dask", "run_local"]
+
+#: The environment variables that size the BLAS and OpenMP thread pools numpy and scipy use.
+THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "BLIS_NUM_THREADS",
+    "VECLIB_MAXIMUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+)
 
 #: A worker process's stop event (``"stop"``), set by the parent to stop the campaign.
 _WORKER: dict[str, Any] = {}
@@ -27,7 +45,42 @@ class _Stopped(KeyboardInterrupt):
     """Raised in a worker when the parent stopped the campaign (not an error row)."""
 
 
+def longest_first(paths: Sequence[str]) -> list[int]:
+    """The indices of ``paths`` by decreasing file size (ties, and files that cannot be
+    read, which give error rows at once, in input order)."""
+
+    def size(i: int) -> int:
+        try:
+            return os.path.getsize(paths[i])
+        except OSError:
+            return 0
+
+    return sorted(range(len(paths)), key=lambda i: (-size(i), i))
+
+
+def one_thread_each() -> None:
+    """Size this process's BLAS and OpenMP pools to one thread: the environment for what it
+    loads from now on (a spawned worker, before numpy) and, where ``threadpoolctl`` is
+    installed, the pools already loaded (a forked worker inherits the parent's numpy)."""
+    for name in THREAD_VARIABLES:
+        os.environ[name] = "1"
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    _WORKER["threads"] = threadpool_limits(limits=1)  # kept: the limit lasts while it lives
+
+
+def _restore(saved: dict[str, str | None]) -> None:
+    for name, value in saved.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
+
+
 def _init_worker(stop: Any) -> None:
+    one_thread_each()
     _WORKER["stop"] = stop
     # The parent handles Ctrl-C for the whole campaign and tells the workers through `stop`.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -56,7 +109,11 @@ def run_local(
     import threading
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    for module in ("augerviz.diagnostics.pipeline", "augerviz.recording.source"):
+    for module in (
+        "augerviz.diagnostics.pipeline",
+        "augerviz.diagnostics.scorecard",
+        "augerviz.recording.source",
+    ):
         importlib.import_module(module)  # loaded once here, shared by the forks
 
     # fork: a worker starts with this process's modules and loaded networks (a spawned one
@@ -66,14 +123,21 @@ def run_local(
     fork = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
     context = multiprocessing.get_context("fork" if fork else "spawn")
     stop = context.Event()
+    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
+    for name in THREAD_VARIABLES:  # a spawned worker reads them before it imports numpy
+        os.environ[name] = "1"
     pool = ProcessPoolExecutor(
         max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
     )
     try:
-        futures = {pool.submit(_worker_row, path, settings): i for i, path in enumerate(paths)}
+        # Submitted longest first: the pool's queue hands them out in this order. The workers
+        # start at the first submissions, with the one-thread environment.
+        futures = {pool.submit(_worker_row, paths[i], settings): i for i in longest_first(paths)}
+        _restore(saved)
         for future in as_completed(futures):
             yield futures[future], future.result()
     finally:
+        _restore(saved)
         stop.set()
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -96,10 +160,17 @@ def run_dask(
         raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
     futures: list[Any] = []
     try:
-        futures = [
-            client.submit(campaign_row, path, settings, key=f"campaign-{i}-{path}", pure=False)
-            for i, path in enumerate(paths)
-        ]
+        order = longest_first(paths)
+        futures = [None] * len(paths)
+        for rank, i in enumerate(order):  # the longest first: Dask runs higher priority first
+            futures[i] = client.submit(
+                campaign_row,
+                paths[i],
+                settings,
+                key=f"campaign-{i}-{paths[i]}",
+                pure=False,
+                priority=len(paths) - rank,
+            )
         index = {future.key: i for i, future in enumerate(futures)}
         completed: Any = distributed.as_completed
         with client.as_current():  # as_completed collects through the current client
