@@ -5,14 +5,22 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from augerviz.cli import main
-from augerviz.cli.campaign_runners import run_dask, run_local
+from augerviz.cli.campaign_runners import (
+    THREAD_VARIABLES,
+    longest_first,
+    run_dask,
+    run_local,
+)
 from augerviz.diagnostics.campaign import CampaignSettings, campaign_row, summarise
 from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.diagnostics.pipeline import Pipeline
@@ -120,6 +128,50 @@ def test_local_processes_and_dask_give_the_rows_of_one_process(campaign_dir: Pat
     ) as cluster:
         assert dict(run_dask(paths, SETTINGS, cluster.scheduler_address)) == serial
     assert serial[1].error is not None and serial[0].error is None
+
+
+def test_longest_first_by_file_size_ties_and_missing_in_input_order(tmp_path: Path) -> None:
+    sizes = {"a": 10, "b": 30, "c": 10, "d": 30, "e": 20}
+    for name, size in sizes.items():
+        (tmp_path / name).write_bytes(b"x" * size)
+    paths = [str(tmp_path / n) for n in sizes] + [str(tmp_path / "missing")]
+    assert longest_first(paths) == [1, 3, 4, 0, 2, 5]
+    assert longest_first([]) == []
+
+
+def test_local_processes_return_rows_under_their_input_index(campaign_dir: Path) -> None:
+    # Input order shortest first, so the longest-first hand-out reverses it.
+    paths = [str(campaign_dir / n) for n in ("b_corrupt.h5", "b_nominal.h5", "day2/c_jam_copy.h5")]
+    assert longest_first(paths) == [2, 1, 0]
+    serial = list(run_local(paths, SETTINGS, 1))
+    assert [i for i, _ in serial] == [0, 1, 2]
+    parallel = dict(run_local(paths, SETTINGS, 2))
+    assert parallel == dict(serial)
+    assert [parallel[i].recording for i in range(3)] == paths
+    assert os.environ.get("OMP_NUM_THREADS") == SAVED_OMP  # the parent's own left as it was
+
+
+SAVED_OMP = os.environ.get("OMP_NUM_THREADS")
+
+
+def test_one_thread_each_sizes_the_pools_of_a_process() -> None:
+    code = (
+        "import numpy, os\n"
+        "from augerviz.cli.campaign_runners import THREAD_VARIABLES, one_thread_each\n"
+        "one_thread_each()\n"
+        "print(all(os.environ[v] == '1' for v in THREAD_VARIABLES))\n"
+        "try:\n"
+        "    from threadpoolctl import threadpool_info\n"
+        "except ImportError:\n"
+        "    print(True)\n"
+        "else:\n"
+        "    print(all(p['num_threads'] == 1 for p in threadpool_info()))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out == ["True", "True"]
 
 
 def test_bad_arguments_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
