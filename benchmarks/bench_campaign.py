@@ -198,8 +198,16 @@ def main() -> None:
             outputs[label] = Path(tmp) / f"summary{len(outputs)}.csv"
             results[label], cpu = run(directory, outputs[label], extra)
             print(f"  {label:28s} {results[label]:7.1f} s   (CPU {cpu:6.1f} s)", flush=True)
+        import dask
         from distributed import LocalCluster
 
+        # distributed's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which also
+        # fixes glibc's mmap threshold: every numpy temporary above 128 kB is then mapped and
+        # unmapped anew, and a diagnosis runs ~3x slower than in a plain process (measured on
+        # one recording). The cluster started here leaves glibc's default.
+        environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+        environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+        dask.config.set({"distributed.nanny.pre-spawn-environ": environ})
         t0 = time.perf_counter()
         with LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
