@@ -18,7 +18,10 @@ Scoring (``fused`` = the held fused decision, ``telemetry`` = the per-sample dec
 false alarms — the share of a nominal run's decisions that name a fault; detected — some
 fused decision inside the episode names a fault; named right — the most frequent fault the
 fused decision names inside the episode is the truth; jam — the first fused ``jamming`` at
-most one telemetry period after the onset; inside — after the first detection, the share of
+most one telemetry period after the onset, and, as the paper means it (a jam's sudden stop is
+flagged on the first telemetry sample that shows it), on the first sample at which the stall is
+visible (the rotation under :data:`STALL_FRACTION` of its median over the 20 s before the onset),
+with the delay from the onset in telemetry periods; inside — after the first detection, the share of
 the episode's fused decisions that are nominal; clears — the first nominal fused decision
 within 10 s of the episode's end; start — a fused fault within 30 s of a recording that
 starts inside one.
@@ -58,6 +61,8 @@ OLD_COMMIT = "1e59b88"
 SEED_SETS = {"tune": 1000, "report": 2000}
 FAULTS = CONDITIONS[1:]
 CLEAR_S = 10.0
+#: A jam is visible in the telemetry once the rotation is under this share of its baseline.
+STALL_FRACTION = 0.5
 START_S = 30.0
 
 
@@ -71,6 +76,8 @@ class Tally:
     named: int = 0
     jams: int = 0
     jams_at_once: int = 0
+    jams_on_visible: int = 0
+    jam_periods: list[float] = field(default_factory=list)
     inside_nominal: int = 0
     inside_total: int = 0
     ends: int = 0
@@ -102,6 +109,17 @@ class Tally:
                 f"    jams within one telemetry sample: {self.jams_at_once}/{self.jams} "
                 f"({100 * self.jams_at_once / self.jams:.1f} %)"
             )
+            lines.append(
+                f"    jams flagged on the first sample showing the stall (rotation < "
+                f"{100 * STALL_FRACTION:.0f} % of baseline): {self.jams_on_visible}/{self.jams} "
+                f"({100 * self.jams_on_visible / self.jams:.1f} %)"
+            )
+            if self.jam_periods:
+                delays = self.jam_periods
+                lines.append(
+                    f"    jam delay from onset, telemetry periods: median "
+                    f"{statistics.median(delays):.2f}, worst {max(delays):.2f}"
+                )
         if self.inside_total:
             lines.append(
                 f"    inside episodes, once detected: {self.inside_nominal}/{self.inside_total} "
@@ -145,6 +163,8 @@ def score_episodes(
     episodes: list[tuple[float, float, str]],
     period_s: float,
     end_s: float,
+    *,
+    telemetry: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> None:
     """Detection, naming, jam delay, nominal share inside, clearing (module doc)."""
     for onset, stop, condition in episodes:
@@ -167,12 +187,32 @@ def score_episodes(
             tally.jams += 1
             jam = [t for t, c in inside if c == "jamming"]
             tally.jams_at_once += bool(jam) and jam[0] - onset <= period_s + 1e-9
+            if jam:
+                tally.jam_periods.append((jam[0] - onset) / period_s)
+            visible = stall_visible_s(telemetry, onset, stop)
+            tally.jams_on_visible += bool(jam) and visible is not None and jam[0] <= visible + 1e-9
         if stop + CLEAR_S <= end_s:
             tally.ends += 1
             cleared = any(stop <= t <= stop + CLEAR_S and c == "nominal" for t, c in timeline)
             tally.cleared += cleared
             if not cleared:
                 tally.late_by_fault[condition] += 1
+
+
+def stall_visible_s(
+    telemetry: tuple[np.ndarray, np.ndarray] | None, onset_s: float, stop_s: float
+) -> float | None:
+    """The first telemetry sample in the jam whose rotation is under :data:`STALL_FRACTION` of
+    the median rotation over the 20 s before the onset."""
+    if telemetry is None:
+        return None
+    time_s, rpm = telemetry
+    before = rpm[(time_s >= onset_s - 20.0) & (time_s < onset_s)]
+    if not before.size:
+        return None
+    baseline = float(np.median(before))
+    stalled = (time_s >= onset_s) & (time_s < stop_s) & (rpm < STALL_FRACTION * baseline)
+    return float(time_s[stalled][0]) if stalled.any() else None
 
 
 def truth_episodes(source: RecordingSource) -> list[tuple[float, float, str]]:
@@ -299,6 +339,10 @@ def drills_section(args: argparse.Namespace, tmp: Path) -> None:
                             truth_episodes(source),
                             drill.period_s,
                             source.info.end_time_s,
+                            telemetry=(
+                                np.asarray(source.telemetry.time_s, float),
+                                np.asarray(source.telemetry.rotation_speed_rpm, float),
+                            ),
                         )
                     else:
                         tally.starts += 1
@@ -331,7 +375,15 @@ def library_section() -> None:
         fused = decisions(events, "fused")
         episodes = truth_episodes(source)
         tally = Tally()
-        score_episodes(tally, fused, episodes, 2.0, source.info.end_time_s)
+        tel = source.telemetry
+        score_episodes(
+            tally,
+            fused,
+            episodes,
+            2.0,
+            source.info.end_time_s,
+            telemetry=(np.asarray(tel.time_s, float), np.asarray(tel.rotation_speed_rpm, float)),
+        )
         quiet = [c for t, c in fused if not any(a <= t < b + CLEAR_S for a, b, _ in episodes)]
         alarms = sum(c != "nominal" for c in quiet) / max(1, len(quiet))
         print(

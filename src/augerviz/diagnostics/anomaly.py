@@ -17,6 +17,11 @@ calibrated value, the networks' training range) and the errors of the peak picki
   mode's resonance, ``x1 ∈ [c1 − δ, c1]``, ``x2 ∈ [c1, c1 + δ]``
   (uniform, widened by one σ).
 
+A pick that falls on a gear-mesh order, within one σ of ``k · N_teeth · rpm / 60``
+(:func:`mesh_order_rules`), counts as a fallback pick too: where the mesh line sits among the
+modes, its residue after the harmonic removal is as likely as the mode, so an anomaly explained
+only by such a pick is not evidence of a fault.
+
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with
 ``W = log(f_hi / f_lo)``.
 
@@ -69,6 +74,7 @@ __all__ = [
     "assess_picks",
     "assess_window",
     "finite_picks",
+    "mesh_order_rules",
     "nominal_shift",
     "pick_likelihood",
 ]
@@ -153,8 +159,40 @@ def finite_picks(f1_hz: float | None, f2_hz: float | None) -> bool:
     return all(v is not None and math.isfinite(v) and v > 0 for v in (f1_hz, f2_hz))
 
 
+#: The highest gear-mesh order a pick is checked against.
+MAX_MESH_ORDER = 6
+
+
+def mesh_order_rules(
+    f1_hz: float,
+    f2_hz: float,
+    rotation_speed_rpm: float,
+    gear_teeth: int,
+    noise: PickNoise | None = None,
+) -> tuple[str, ...]:
+    """``mesh_order_f1`` / ``mesh_order_f2`` for a pick within one pick σ of a gear-mesh order
+    ``k · N_teeth · rpm / 60`` (k = 1 … :data:`MAX_MESH_ORDER`; the rpm and the tooth count are
+    known, so where the mesh lines fall is known): such a pick may be the line's residue."""
+    n = noise or PickNoise()
+    mesh_hz = gear_teeth * rotation_speed_rpm / 60.0
+    if not (math.isfinite(mesh_hz) and mesh_hz > 0):
+        return ()
+    orders = mesh_hz * np.arange(1, MAX_MESH_ORDER + 1)
+    out = []
+    for name, f in (("mesh_order_f1", f1_hz), ("mesh_order_f2", f2_hz)):
+        if not (math.isfinite(f) and f > 0):
+            continue
+        sigma = float(n.sigma(np.array([math.log(f)]))[0])
+        if float(np.min(np.abs(np.log(f / orders)))) <= sigma:
+            out.append(name)
+    return tuple(out)
+
+
 def _fallbacks(rules: Sequence[str]) -> tuple[bool, bool]:
-    return ("nearest_harmonic_f1" in rules, "nearest_harmonic_f2" in rules)
+    return (
+        "nearest_harmonic_f1" in rules or "mesh_order_f1" in rules,
+        "nearest_harmonic_f2" in rules or "mesh_order_f2" in rules,
+    )
 
 
 def pick_likelihood(

@@ -28,7 +28,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from augerviz._types import ConditionName, FloatArray, MethodName
-from augerviz.diagnostics.anomaly import AnomalyModel, assess_window, finite_picks
+from augerviz.diagnostics.anomaly import (
+    AnomalyModel,
+    assess_window,
+    finite_picks,
+    mesh_order_rules,
+)
 from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
 from augerviz.diagnostics.diagnosis import Diagnostic, SignalStatus, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
@@ -106,6 +111,7 @@ class Pipeline:
         )
         self.hold = DecisionHold(hold)
         self._first_row_s: float | None = None
+        self._telemetry_fault_s = -math.inf
         self.heuristics = heuristics
         self.kd = kd_n_per_m2
         self.method = method
@@ -176,6 +182,18 @@ class Pipeline:
         first = self._first_row_s
         return first is not None and time_s - first <= START_S and not self.monitor.established
 
+    def _signal_fresh(self, signal: Diagnostic, telemetry: TelemetryDiagnosis) -> bool:
+        """Whether the latest signal result still enters the fused decision: not older than
+        :data:`STALE_WINDOWS` windows, and not a window that saw a fault the telemetry has
+        since seen end (a telemetry fault inside or after the window, nominal now). The window
+        looks back 20 s; the telemetry says at once when the drilling turned nominal again."""
+        time_s = telemetry.time_s
+        if time_s - signal.time_s > STALE_WINDOWS * self.window_s:
+            return False
+        window_start_s = signal.time_s - 0.5 * self.window_s
+        ended = telemetry.condition == "nominal" and self._telemetry_fault_s >= window_start_s
+        return not ended
+
     def _telemetry_event(self, row: TelemetrySample, out: list[Diagnostic]) -> None:
         if self._first_row_s is None:
             self._first_row_s = row.time_s
@@ -201,12 +219,10 @@ class Pipeline:
             ),
             out,
         )
+        if diag.condition != "nominal":
+            self._telemetry_fault_s = row.time_s
         signal = self.last_signal
-        fresh = (
-            signal
-            if signal is not None and row.time_s - signal.time_s <= STALE_WINDOWS * self.window_s
-            else None
-        )
+        fresh = signal if signal is not None and self._signal_fresh(signal, diag) else None
         signal_probs = None
         in_full = False
         if fresh is not None:
@@ -267,7 +283,11 @@ class Pipeline:
         state = (r.depth_m, r.auger_length_m)
         usable = finite_picks(f1, f2) and all(math.isfinite(v) for v in state)
         assessment = None
+        mesh_rules: tuple[str, ...] = ()
         if usable:
+            mesh_rules = mesh_order_rules(
+                float(f1), float(f2), r.rotation_speed_rpm, self.gear_teeth, self.anomaly.noise
+            )
             assessment = assess_window(
                 f1,
                 f2,
@@ -275,7 +295,7 @@ class Pipeline:
                 length_m=r.auger_length_m,
                 sensor_position_m=self.sensor_position_m,
                 kd_n_per_m2=self.kd,
-                rules=analysis.rules,
+                rules=tuple(analysis.rules) + mesh_rules,
                 model=self.anomaly,
             )
         if assessment is not None and self.bank is not None and self.joint is not None:
@@ -284,7 +304,11 @@ class Pipeline:
         else:
             network, joint = _uniform(), _uniform()
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
-        rules = tuple(analysis.rules) + tuple(f"heuristic:{h}" for h in heuristic_rules)
+        rules = (
+            tuple(analysis.rules)
+            + mesh_rules
+            + tuple(f"heuristic:{h}" for h in heuristic_rules)
+        )
         p_anomalous = self.persistence.observe(assessment)
         status: SignalStatus
         condition: ConditionName
