@@ -15,6 +15,7 @@ from augerviz.diagnostics.anomaly import (
     assess_picks,
     assess_window,
     finite_picks,
+    mesh_order_rules,
     nominal_shift,
 )
 from augerviz.diagnostics.database import observed_frequencies_hz
@@ -230,6 +231,41 @@ def test_a_wrong_pick_flagged_as_fallback_is_not_an_anomaly() -> None:
     }
     a = assess_window(f1, 330.0, rules=("nearest_harmonic_f2",), **kwargs)
     assert a is not None and a.window_probability < 0.2
+
+
+def test_a_pick_on_a_gear_mesh_order_is_named() -> None:
+    """57 rpm and 90 teeth: mesh lines at 85.5, 171, 256.5 Hz … A pick within one pick σ of
+    one (2.5 % + 0.4 Hz) is named, a pick between two orders is not."""
+    assert mesh_order_rules(40.0, 171.8, 57.0, 90) == ("mesh_order_f2",)
+    assert mesh_order_rules(86.0, 120.0, 57.0, 90) == ("mesh_order_f1",)
+    assert mesh_order_rules(40.0, 128.0, 57.0, 90) == ()
+    assert mesh_order_rules(40.0, 171.0, math.nan, 90) == ()
+    assert mesh_order_rules(40.0, 171.0, 0.0, 90) == ()
+
+
+def test_an_anomaly_explained_only_by_a_pick_on_a_mesh_order_is_not_evidence() -> None:
+    """The true f1 and, for f2, a residue of the gear mesh 30 % above the nominal mode: taken at
+    face value the window is anomalous (a fault mode explains it); the rpm says the pick sits on
+    the mesh's second order, so it says nothing and f1, nominal, decides. The same pick away from
+    any mesh order stays anomalous (the rule is about where the mesh lines fall)."""
+    length, depth = 1.5, 0.6
+    f1, f2 = _nominal_hz(length, depth, np.array([1.0]))[0]
+    f2_off = 1.3 * f2
+    kwargs = {
+        "depth_m": depth,
+        "length_m": length,
+        "sensor_position_m": SENSOR_M,
+        "kd_n_per_m2": PAPER_KD_N_PER_M2,
+    }
+    face = assess_window(f1, f2_off, **kwargs)
+    assert face is not None and face.window_probability > 0.5
+    rpm_on = 60.0 * f2_off / (2 * 90)  # the mesh's second order on the pick
+    rules = mesh_order_rules(f1, f2_off, rpm_on, 90)
+    assert "mesh_order_f2" in rules
+    on_mesh = assess_window(f1, f2_off, rules=rules, **kwargs)
+    assert on_mesh is not None and on_mesh.window_probability < 0.5
+    rpm_off = 60.0 * f2_off / (2.5 * 90)  # the pick half-way between two orders
+    assert mesh_order_rules(f1, f2_off, rpm_off, 90) == ()
 
 
 @pytest.mark.parametrize("picks", [(None, 80.0), (math.nan, 80.0), (50.0, None), (50.0, 0.0)])

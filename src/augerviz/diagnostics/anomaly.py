@@ -18,9 +18,10 @@ calibrated value, the networks' training range) and the errors of the peak picki
   (uniform, widened by one σ).
 
 A pick that falls on a gear-mesh order, within one σ of ``k · N_teeth · rpm / 60``
-(:func:`mesh_order_rules`), counts as a fallback pick too: where the mesh line sits among the
-modes, its residue after the harmonic removal is as likely as the mode, so an anomaly explained
-only by such a pick is not evidence of a fault.
+(:func:`mesh_order_rules`), is wrong with probability ``ε_mesh`` (``mesh_error_probability``,
+1 by default: the pick says nothing, and the window is judged by the other one). Where the
+mesh line sits among the modes its residue after the harmonic removal is as likely as the
+mode, so an anomaly explained only by such a pick is not evidence of a fault.
 
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with
 ``W = log(f_hi / f_lo)``.
@@ -94,6 +95,8 @@ class PickNoise:
     absolute_sigma_hz: float = 0.4
     error_probability: float = 0.01
     fallback_error_probability: float = 0.5
+    #: A pick on a gear-mesh order (module docstring).
+    mesh_error_probability: float = 1.0
     split_probability: float = 0.05
     split_width: float = 0.15
     #: The band a wrong pick lands in: this factor below the lowest / above the highest
@@ -189,10 +192,11 @@ def mesh_order_rules(
 
 
 def _fallbacks(rules: Sequence[str]) -> tuple[bool, bool]:
-    return (
-        "nearest_harmonic_f1" in rules or "mesh_order_f1" in rules,
-        "nearest_harmonic_f2" in rules or "mesh_order_f2" in rules,
-    )
+    return ("nearest_harmonic_f1" in rules, "nearest_harmonic_f2" in rules)
+
+
+def _mesh_orders(rules: Sequence[str]) -> tuple[bool, bool]:
+    return ("mesh_order_f1" in rules, "mesh_order_f2" in rules)
 
 
 def pick_likelihood(
@@ -201,14 +205,23 @@ def pick_likelihood(
     noise: PickNoise,
     band_log_hz: tuple[float, float],
     fallback: tuple[bool, bool] = (False, False),
+    mesh: tuple[bool, bool] = (False, False),
 ) -> FloatArray:
-    """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2)."""
+    """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2);
+    ``fallback`` / ``mesh``: which picks are the picker's fallback / on a gear-mesh order."""
     width = band_log_hz[1] - band_log_hz[0]
     sigma = noise.sigma(centres)
     z = (log_picks[None, :] - centres) / sigma
     gauss = np.exp(-0.5 * z * z) / (math.sqrt(2.0 * math.pi) * sigma)
     eps = np.array(
-        [noise.fallback_error_probability if fb else noise.error_probability for fb in fallback]
+        [
+            noise.mesh_error_probability
+            if on_mesh
+            else noise.fallback_error_probability
+            if fb
+            else noise.error_probability
+            for fb, on_mesh in zip(fallback, mesh, strict=True)
+        ]
     )
     inside = (band_log_hz[0] <= log_picks) & (log_picks <= band_log_hz[1])
     wrong = np.where(inside, 1.0 / width, 0.0)
@@ -237,7 +250,9 @@ def assess_picks(
     lo = float(np.min(cloud.log_f_hz[finite])) + math.log(m.noise.band_factor[0])
     hi = float(np.max(cloud.log_f_hz[finite])) + math.log(m.noise.band_factor[1])
     band = (lo, hi)
-    p = pick_likelihood(log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules))
+    p = pick_likelihood(
+        log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules), _mesh_orders(rules)
+    )
     wp = p * cloud.weight
     like = np.bincount(cloud.condition, weights=wp, minlength=len(CONDITIONS))
     severe = (cloud.condition == 0) | (cloud.severity >= CONFIDENT_SEVERITY)
