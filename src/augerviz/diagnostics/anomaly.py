@@ -205,6 +205,7 @@ def pick_likelihood(
     noise: PickNoise,
     band_log_hz: tuple[float, float],
     fallback: tuple[bool, bool] = (False, False),
+    *,
     mesh: tuple[bool, bool] = (False, False),
 ) -> FloatArray:
     """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2);
@@ -251,7 +252,7 @@ def assess_picks(
     hi = float(np.max(cloud.log_f_hz[finite])) + math.log(m.noise.band_factor[1])
     band = (lo, hi)
     p = pick_likelihood(
-        log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules), _mesh_orders(rules)
+        log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules), mesh=_mesh_orders(rules)
     )
     wp = p * cloud.weight
     like = np.bincount(cloud.condition, weights=wp, minlength=len(CONDITIONS))
