@@ -87,6 +87,7 @@ class Tally:
     confusion: Counter[tuple[str, str]] = field(default_factory=Counter)
     inside_by_fault: Counter[str] = field(default_factory=Counter)
     late_by_fault: Counter[str] = field(default_factory=Counter)
+    starts_missed_by_fault: Counter[str] = field(default_factory=Counter)
 
     def report(self, name: str) -> list[str]:
         fa = self.false_alarms
@@ -143,6 +144,9 @@ class Tally:
                 f"{self.starts_found}/{self.starts} "
                 f"({100 * self.starts_found / self.starts:.1f} %, goal ≥ 90 %)"
             )
+            if self.starts_missed_by_fault:
+                shown = ", ".join(f"{k} {v}" for k, v in self.starts_missed_by_fault.most_common())
+                lines.append(f"      missed, by fault: {shown}")
         if self.confusion:
             wrong = [(k, v) for k, v in self.confusion.items() if k[0] != k[1]]
             if wrong:
@@ -346,9 +350,10 @@ def drills_section(args: argparse.Namespace, tmp: Path) -> None:
                         )
                     else:
                         tally.starts += 1
-                        tally.starts_found += any(
-                            c != "nominal" and t <= START_S for t, c in timeline
-                        )
+                        found = any(c != "nominal" and t <= START_S for t, c in timeline)
+                        tally.starts_found += found
+                        if not found:
+                            tally.starts_missed_by_fault[FAULTS[i % len(FAULTS)]] += 1
         shutil.rmtree(folder)
     rpm = [d.rotation_speed_rpm for d in levels]
     torque = [d.auger_torque_nm for d in levels]
