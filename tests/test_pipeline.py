@@ -13,7 +13,8 @@ from augerviz.diagnostics.diagnosis import Diagnostic
 from augerviz.diagnostics.pipeline import Pipeline
 from augerviz.diagnostics.scorecard import score_timeline
 from augerviz.models.faults import CONDITIONS
-from augerviz.recording.source import RecordingSource
+from augerviz.recording.source import Chunk, RecordingSource
+from augerviz.recording.telemetry import TelemetrySample
 from augerviz.simulation.scenarios import LIBRARY, FaultEpisode
 from augerviz.simulation.simulation import simulate
 from augerviz.simulation.synthesis import SignalSynthesizer
@@ -156,3 +157,54 @@ def test_the_anomaly_probability_is_the_larger_of_band_and_kd_track(events) -> N
         assert 0.0 <= a["band_probability"] <= 1.0 and 0.0 <= a["jump_probability"] <= 1.0
         assert a["probability"] == max(a["band_probability"], a["jump_probability"])
         assert (r["signal_status"] == "anomalous") == (a["probability"] >= 0.5)
+
+
+def _row(t: float, rpm: float = 30.0, torque: float = 10.0) -> TelemetrySample:
+    return TelemetrySample(t, 1.0, 2.0, rpm, torque, 4.0, 200.0, 1.0)
+
+
+def _fused_after_signal(fault_rows: tuple[float, ...]) -> list[Diagnostic]:
+    """A pipeline fed nominal telemetry every 2 s, a certain signal-only hard material whose
+    window is 80–100 s, and the telemetry's jam on ``fault_rows``; the fused events after it."""
+    pipeline = Pipeline(sample_rate_hz=1000.0, channel_names=("ldv",), sensor_position_m=0.25)
+    rng = np.random.default_rng(3)
+    out: list[Diagnostic] = []
+    for t in np.arange(0.0, 120.0, 2.0):
+        if t == 100.0:
+            pipeline.last_signal = _signal_only_fault(90.0)
+        jam = t in fault_rows
+        rpm = 3.0 if jam else 30.0 + 0.1 * rng.standard_normal()
+        row = _row(float(t), rpm, 14.0 if jam else 10.0)
+        events = pipeline.feed(Chunk(float(t), np.empty((0, 1)), (row,)))
+        out += [e for e in events if e.source == "fused" and t >= 100.0]
+    return out
+
+
+def _signal_only_fault(time_s: float) -> Diagnostic:
+    probs = {c: (1.0 if c == "hard_material" else 0.0) for c in CONDITIONS}
+    return Diagnostic(
+        time_s,
+        "signal",
+        1.0,
+        50.0,
+        90.0,
+        {"network": probs, "joint": probs, "filtered": probs, "likelihood": probs},
+        "hard_material",
+        (),
+        False,
+        signal_status="anomalous",
+        anomaly={"probability": 1.0},
+    )
+
+
+def test_a_signal_window_whose_fault_the_telemetry_saw_end_is_stale() -> None:
+    """The signal window looks back 20 s; the telemetry says at once that drilling is nominal
+    again. A signal-only fault on quiet telemetry still speaks (hard material the telemetry
+    cannot see); a window that saw the fault the telemetry has since seen end does not."""
+    quiet = _fused_after_signal(())
+    assert "signal:hard_material" in quiet[0].rules
+    assert quiet[0].probabilities["hard_material"] >= 0.5  # decides alone, at half weight
+    assert quiet[1].condition == "hard_material"  # confirmed on the second sample
+    ended = _fused_after_signal((94.0, 96.0))
+    assert all("signal:hard_material" not in e.rules for e in ended)
+    assert all(e.probabilities["hard_material"] == 0.0 for e in ended)
