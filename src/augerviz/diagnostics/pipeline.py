@@ -305,9 +305,7 @@ class Pipeline:
             network, joint = _uniform(), _uniform()
         filtered, heuristic_rules = apply_heuristics(network, self.last_telemetry, self.heuristics)
         rules = (
-            tuple(analysis.rules)
-            + mesh_rules
-            + tuple(f"heuristic:{h}" for h in heuristic_rules)
+            tuple(analysis.rules) + mesh_rules + tuple(f"heuristic:{h}" for h in heuristic_rules)
         )
         p_anomalous = self.persistence.observe(assessment)
         status: SignalStatus
