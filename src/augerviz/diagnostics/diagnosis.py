@@ -29,7 +29,8 @@ profile's name, or ``none``) and ``baseline`` (``learning`` or ``established``,
 :mod:`augerviz.diagnostics.telemetry_monitor`).
 
 Fusion (every telemetry sample, :func:`fuse`): with the signal system's latest filtered
-probabilities (a result older than one window counts as absent), a fault the telemetry also
+probabilities (a result older than one window counts as absent, and so does one whose
+fault the telemetry has seen end), a fault the telemetry also
 sees is the noisy-OR of both, one it does not see counts at half weight — in full while the
 telemetry's baseline is still learning and the signal path finds the window anomalous (the
 model-based test needs no baseline: a fault present from the start). The ``fused`` event's
