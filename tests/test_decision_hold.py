@@ -78,19 +78,3 @@ def test_a_sustained_signature_clears_sooner_than_catches() -> None:
     assert feed(jam, "JJJJNNN")[-3:] == "*NN"  # * held through a nominal sample
     assert feed(pebble, "bbbbNNN", p=0.9)[-3:] == "***"
 
-
-def test_a_recently_cleared_fault_returns_on_its_first_sample() -> None:
-    """A light binding whose catches the samples miss for longer than the hold: once it has
-    been confirmed, its next catch brings it back at once (a fresh weak sample needs two)."""
-    hold = DecisionHold()
-    held = feed(hold, "bbbb" + "N" * 8 + "bN")
-    assert held[4 + 8 - 1] == "N"  # cleared in the long gap
-    assert held[12] == "b"  # back on its first sample
-    fresh = DecisionHold()
-    assert feed(fresh, "bN")[0] == "N"
-
-
-def test_recall_expires() -> None:
-    hold = DecisionHold(HoldSettings(recall_s=10.0))
-    held = feed(hold, "bbbb" + "N" * 12 + "bN")
-    assert held[16] == "N"

@@ -9,9 +9,7 @@ when the evidence is strong or the fault is immediate (jamming, corkscrewing), e
 is seen on ``confirm_samples`` of the last ``confirm_window`` samples, so a lone noisy sample
 is not held for seconds as an alarm. A fault with a sustained signature (:data:`SUSTAINED`: a
 stopped auger, a pull on it, a harder formation's specific energy) has no gaps to bridge and
-clears after ``sustained_clear_after_s``. A fault held and cleared less than ``recall_s`` ago is
-taken up again on its first sample: the catches of a binding are its own confirmation once it
-has been confirmed. It reports how long the present decision has held.
+clears after ``sustained_clear_after_s``. It reports how long the present decision has held.
 """
 
 from __future__ import annotations
@@ -40,8 +38,6 @@ class HoldSettings:
     clear_after_s: float = 8.0
     #: … and a fault with a sustained signature (:data:`SUSTAINED`) after this long.
     sustained_clear_after_s: float = 4.0
-    #: A fault cleared less than this long ago is taken up again on its first sample (s).
-    recall_s: float = 30.0
     #: A per-sample fault at least this probable is taken up at once.
     strong_probability: float = 0.75
     #: Otherwise it must be seen on this many of the last ``confirm_window`` samples.
@@ -49,7 +45,7 @@ class HoldSettings:
     confirm_window: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("clear_after_s", "sustained_clear_after_s", "recall_s"):
+        for name in ("clear_after_s", "sustained_clear_after_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise InputError(f"{name} = {value}: must be ≥ 0")
@@ -66,19 +62,14 @@ class DecisionHold:
         self.since_s: float | None = None
         self._last_fault_s = -math.inf
         self._raw: deque[str] = deque(maxlen=self.settings.confirm_window)
-        self._cleared: tuple[str, float] | None = None
 
     def reset(self) -> None:
         self.__init__(self.settings)  # type: ignore[misc]
 
-    def _takes_up(self, raw: str, probability: float, time_s: float) -> bool:
+    def _takes_up(self, raw: str, probability: float) -> bool:
         s = self.settings
         if raw in IMMEDIATE or probability >= s.strong_probability:
             return True
-        if self._cleared is not None:
-            fault, cleared_s = self._cleared
-            if fault == raw and time_s - cleared_s <= s.recall_s:
-                return True
         return sum(r == raw for r in self._raw) >= s.confirm_samples
 
     def _clear_after_s(self) -> float:
@@ -93,9 +84,8 @@ class DecisionHold:
             self.since_s = time_s
         if raw != "nominal":
             self._last_fault_s = time_s
-            if raw != self.condition and self._takes_up(raw, probability, time_s):
+            if raw != self.condition and self._takes_up(raw, probability):
                 self.condition, self.since_s = raw, time_s
         elif self.condition != "nominal" and time_s - self._last_fault_s >= self._clear_after_s():
-            self._cleared = (self.condition, time_s)
             self.condition, self.since_s = "nominal", time_s
         return self.condition, time_s - self.since_s
