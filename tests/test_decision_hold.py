@@ -77,4 +77,3 @@ def test_a_sustained_signature_clears_sooner_than_catches() -> None:
     jam, pebble = DecisionHold(), DecisionHold()
     assert feed(jam, "JJJJNNN")[-3:] == "*NN"  # * held through a nominal sample
     assert feed(pebble, "bbbbNNN", p=0.9)[-3:] == "***"
-
