@@ -15,6 +15,7 @@ _EXPORTS = {
     "assess_picks": "anomaly",
     "assess_window": "anomaly",
     "finite_picks": "anomaly",
+    "mesh_order_rules": "anomaly",
     "nominal_shift": "anomaly",
     "pick_likelihood": "anomaly",
     "ConditionCloud": "model_cloud",
