@@ -430,15 +430,11 @@ def test_a_binding_with_a_steady_speed_gets_its_pair() -> None:
     assert picks_hit(analyse_independent(w), w.f_true_hz, tol_hz=2.4)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 25, open: the mesh-phase refinement follows the per-revolution catches only "
-    "in part; the harmonics' residue (orders 1, 3, 4 at one mesh frequency) outbids the true f2",
-)
 def test_a_stick_slip_binding_gets_its_f2() -> None:
-    """The same window as above with the speed sticking and slipping: with the true speed as
-    telemetry the pair is found; with the telemetry's once-a-second reading the fourth
-    harmonic's residue (193 Hz) or the first's is taken and the true f2 (120 Hz) is lost."""
+    """The same window as above with the speed sticking and slipping (the speed droops within
+    0.1 s at each catch): the mesh phase must follow the catches from the signal itself, the
+    telemetry reading the speed once a second, or the residue of the fourth harmonic (193 Hz)
+    or of the first is taken for f2 and the true f2 (120 Hz) is lost."""
     w = _stick_slip_binding(fault_rotation=True)
     a = analyse_independent(w)
     assert abs(a.f2_hz - w.f_true_hz[1]) <= 2.4 and picks_hit(a, w.f_true_hz, tol_hz=2.4)

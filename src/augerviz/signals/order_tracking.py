@@ -41,10 +41,14 @@ inside the window. Here the tooth-meshing vibration of Eq. (10),
    around each harmonic and sideband: a mode 1 Hz away keeps its peak, and a mode *on* a
    harmonic keeps its skirts (its half-power width ``2ζf`` is 1–10 Hz).
 
-A limit: under stick-slip (a torque catch once a revolution, the speed drooping within 0.1 s
-and recovering in 1–2 s) the refinement follows the catches only in part, and the residue of
-the harmonics, smeared over the band each order sweeps, stands ~14 dB higher
-(``benchmarks/bench_order_tracking.py --stick-slip``).
+Stick-slip (a torque catch once a revolution, the speed drooping within 0.1 s and recovering in
+1–2 s) bends the phase faster than a 1 s boxcar or 0.25 s knots follow: from the start, a
+second chain demodulates order 1 alone over five mesh periods (≈ 0.1 s at 50 Hz; its nulls
+still fall on the other harmonics), which follows a phase error of a mesh cycle or more, then
+single orders 3 and 8 in turn on the same boxcar, each kept only if it captures more (one order
+at a time: a mode beside one harmonic beats with it within the short boxcar and would pull a
+pooled estimate). The chain competes with the slow one on captured power, and the Gauss–Newton
+passes start from the winner.
 
 No I/O: numpy only.
 """
@@ -88,6 +92,11 @@ MIN_MESH_HZ = 0.5
 _MIN_BOXCAR_S = 1.0
 #: Highest order used by each successive demodulation pass.
 _REFINE_ORDERS = (1, 3, 8)
+#: The fast chain (stick-slip): mesh periods per boxcar, and the orders demodulated in turn.
+_FAST_PERIODS = 5
+_FAST_ORDERS = (1, 3, 8)
+#: The fast chain replaces the slow one only if it captures this much more (relative).
+_FAST_MARGIN = 0.01
 #: Highest order used by each Gauss–Newton pass.
 _NEWTON_ORDERS = (8, 32)
 #: The reference channel's rate over its highest refined order's frequency.
@@ -246,6 +255,20 @@ def _refined_phase(
         phase = demodulation_pass(ref, phase, orders[orders <= limit], width)
     if (power := captured(phase)) > best_power:
         best, best_power = phase, power
+    # Stick-slip bends the phase within a tenth of a second (module doc): order 1 over a few
+    # mesh periods, then single orders, each kept only if it captures more.
+    fast_width = max(1, round(_FAST_PERIODS / mesh_hz * rate))
+    fast = demodulation_pass(ref, starts[start], orders[:1], fast_width)
+    fast_power = captured(fast)
+    for k in _FAST_ORDERS[1:]:
+        if k > count:
+            break
+        trial = demodulation_pass(ref, fast, orders[k - 1 : k], fast_width)
+        if (power := captured(trial)) > fast_power:
+            fast, fast_power = trial, power
+    # By a margin: on a phase already right, the short boxcar's noise must not win by rounding.
+    if fast_power > (1.0 + _FAST_MARGIN) * best_power:
+        best, best_power = fast, fast_power
     for limit in sorted({min(limit, count) for limit in _NEWTON_ORDERS}):
         phase = _gauss_newton(ref, best, carriers_of(best, limit), gear_teeth, rate)
         if (power := captured(phase)) > best_power:
