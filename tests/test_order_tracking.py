@@ -188,3 +188,22 @@ def test_a_strong_mode_beside_the_first_harmonic_does_not_pull_the_phase(seed: i
     error = track.mesh_phase_rad - phase
     inner = slice(round(RATE), -round(RATE))
     assert np.std(error[inner]) < 0.05
+
+
+def test_a_stick_slip_speed_is_tracked() -> None:
+    """A torque catch once a revolution: the speed droops 2 rpm within 0.1 s and recovers
+    over ~1 s, which the once-a-second telemetry does not see. The harmonics must still go."""
+    rng = np.random.default_rng(5)
+    n = round(20 * RATE)
+    t = np.arange(n) / RATE
+    true_rpm = np.full(n, 30.0)
+    for at in np.arange(0.5, 20.0, 2.0):  # one catch per turn at 30 rpm
+        u = np.clip(t - at, 0.0, None)
+        true_rpm -= 4.0 * (1.0 - np.exp(-u / 0.08)) * np.exp(-u / 0.4) * (t > at)
+    phase = 2 * np.pi * np.cumsum(true_rpm * 90 / 60) / RATE
+    x = sum(np.cos(k * phase + rng.uniform(0, 6)) / k for k in range(1, 6))
+    noise = 0.01 * rng.standard_normal(n)
+    rows = np.arange(0.0, 21.0)
+    telemetry_rpm = np.interp(t, rows, np.interp(rows, t, true_rpm))
+    tracked = subtract_orders(x + noise, RATE, telemetry_rpm, 90, 400.0)
+    assert np.std(tracked.samples[:, 0] - noise) < 0.05 * np.std(x)
