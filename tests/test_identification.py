@@ -271,7 +271,7 @@ def test_second_spectral_model_accuracy() -> None:
             a = analyse_independent(w, method)
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
     assert hits["oma"] >= hits["paper"] + 8
-    assert hits["oma"] >= 13  # 14 of 16 measured; 9 with session 3's picker
+    assert hits["oma"] >= 13  # 14 of 16 measured; the paper's 30 % rule alone finds fewer
 
 
 def test_a_lone_mode_of_a_jam_goes_to_the_first_slot() -> None:
