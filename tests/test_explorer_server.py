@@ -397,7 +397,13 @@ def test_training_scores_a_right_and_a_wrong_answer(app: ExplorerApp) -> None:
         assert session.plots.timeline is None or session.plots.timeline.count("fused") == 0
         shown = quiz.gui["question"].content + quiz.gui["telemetry"].content
         assert truth not in shown.replace(" ", "_")
-        assert " t | depth | rpm | torq | bit | force |  ROP" in quiz.gui["telemetry"].content
+        # Each column is as wide as its widest cell: the case's numbers set the spacing.
+        header = next(
+            line for line in quiz.gui["telemetry"].content.splitlines() if "depth" in line
+        )
+        assert [c.strip() for c in header.split("|")] == [
+            "t", "depth", "rpm", "torq", "bit", "force", "ROP"
+        ]  # fmt: skip
         assert "f1 = " in session.plots.spectrum.note.content
         assert session.controls.settings().condition_name == "nominal"
         client.set_value(Q["answer"], truth)

@@ -162,7 +162,7 @@ def test_the_telemetry_reading_the_gearbox_followed_is_chosen() -> None:
     assert np.std(chosen.samples[:, 0]) < 0.1 * np.std(plain.samples[:, 0])
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: a strong mode beside order 1 pulls the tracked phase")
+@pytest.mark.xfail(strict=True, reason="known gap: a strong mode beside order 1 pulls the phase")
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_strong_mode_beside_the_first_harmonic_does_not_pull_the_phase(seed: int) -> None:
     """The independent model's seed 5106: a 1 m auger's first mode 0.7 Hz above the first
