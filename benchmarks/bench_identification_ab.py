@@ -3,8 +3,9 @@
 
 Run: ``.venv/bin/python benchmarks/bench_identification_ab.py OLD_SRC NEW_SRC [--windows N]
 [--repeat K] [--seed S]``. ``OLD_SRC``/``NEW_SRC`` are ``src`` directories with their compiled
-root scan built in place (an editable install builds it; e.g. ``git checkout OLD && cp -r src
-/tmp/old-src && git checkout -``). Both trees are timed in one run, each in its own worker
+root scan built in place (an editable install builds it), e.g. a release's and the working
+tree's (``git worktree add ../augerviz-old <commit>`` and ``python setup.py build_ext
+--inplace`` there). Both trees are timed in one run, each in its own worker
 process pinned to the same core: window ``i`` by A, then by B (the order swapped every other
 window), ``K`` times, the least of each kept. On a shared VM whose speed drifts by tens of per
 cent within minutes, this is the comparison that is not noise: two benchmark runs an hour

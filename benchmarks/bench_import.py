@@ -19,7 +19,7 @@ each in a fresh process per mode and reads the child's peak RSS and CPU time fro
 - the ``import csv`` command (start-up included).
 
 ``--source DIR`` measures the ``import csv`` command of another checkout (``DIR/src`` on the
-path), e.g. the code before streaming: ``git archive 6c72e66 src | tar -x -C /tmp/before``.
+path), e.g. a release's: ``git archive <commit> src | tar -x -C ../augerviz-old``.
 
 Run: ``.venv/bin/python benchmarks/bench_import.py [--hours 1] [--rate-hz 2000] [--source DIR]``.
 """

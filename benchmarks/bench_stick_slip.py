@@ -23,10 +23,10 @@ few per cent and droops at one torque catch per revolution, recovering on a 1–
    flagged when the anomaly test calls it within two windows. False alarms: the signal source's
    and the anomaly test's on the windows whose span holds no fault.
 
-Goal (issue 25): ≥ 90 % of the qualifying episodes flagged within two windows, ≤ 5 % false
+Goal: ≥ 90 % of the qualifying episodes flagged within two windows, ≤ 5 % false
 alarms on the nominal windows around them.
 
-Seeds 600–603 drew the windows the code was developed on; the default seed 31 was not used.
+The method was set on windows of seeds 600–603; the default seed 31 was never used to set it.
 """
 
 from __future__ import annotations

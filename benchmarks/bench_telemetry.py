@@ -1,5 +1,5 @@
 # ruff: noqa: I001  (the thread pin must be imported before numpy)
-"""Telemetry that holds on drills other than ours: the figures of issue 25's "Numbers".
+"""Telemetry that holds on drills other than ours: false alarms, detection, naming, jams, clearing.
 
 Run: ``.venv/bin/python benchmarks/bench_telemetry.py`` (one core; ~30 drills, progress bar).
 Options: ``--drills N`` (default 30), ``--seeds tune|report`` (default ``report``: the drills

@@ -1,4 +1,4 @@
-"""The explorer as a replaying and monitoring user meets it (issue 29), for
+"""The explorer as a replaying and monitoring user meets it, for
 ``benchmarks/bench_explorer.py``: a forward seek to a decision on a 240 s and a 1-hour
 recording, Live over a 1-hour recording written at 20× (decisions lost against ``diagnose``
 on the finished file), and slider → readout and recording selection, quiet and with the

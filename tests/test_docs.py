@@ -86,8 +86,12 @@ def test_readme_is_short_and_runs_the_ci_test_command() -> None:
 
 HISTORY = re.compile(
     # Numbered rounds of work and the development set's tallies; a benchmark saying which
-    # seeds tune a method and which report it is method, not history.
-    r"\bsessions? \d+|\bsession-\d+|\bround \d+ of|\bdev (set|seed|window|draw|tall)",
+    # seeds tune a method and which report it is method, not history. The people and the
+    # tracker of the work (its helpers and integrator, issue numbers) and this machine's
+    # paths are not the product's either. A browser tab's session and `tests/helpers/` are.
+    r"\bsessions? \d+|\bsession-\d+|\bround \d+ of|\bdev (set|seed|window|draw|tall)"
+    r"|\bintegrator\b|\bintegration branch\b|\bother (helpers|sessions)\b|\bhelpers?'"
+    r"|\bsessions'|\bissues? #?\d+|\bissue-\d+|\(#\d+\)|/work/",
     re.IGNORECASE,
 )
 
