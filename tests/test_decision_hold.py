@@ -68,3 +68,12 @@ def test_settings_are_checked() -> None:
         HoldSettings(clear_after_s=-1.0)
     with pytest.raises(InputError):
         HoldSettings(confirm_samples=4, confirm_window=3)
+
+
+def test_a_sustained_signature_clears_sooner_than_catches() -> None:
+    """A jam's stop (and a pull, a harder formation's specific energy) lasts as long as the
+    fault: there is no gap between catches to bridge, so it clears after two nominal samples;
+    a bit inclusion (catches) is held through a 6 s gap."""
+    jam, pebble = DecisionHold(), DecisionHold()
+    assert feed(jam, "JJJJNNN")[-3:] == "*NN"  # * held through a nominal sample
+    assert feed(pebble, "bbbbNNN", p=0.9)[-3:] == "***"

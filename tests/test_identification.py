@@ -16,7 +16,7 @@ from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.identification import identify_modes
-from augerviz.signals.mode_prior import ModePrior
+from augerviz.signals.prior import ModePrior
 from augerviz.simulation.spectral_models import IndependentWindow, random_window, window_of
 from helpers.windows import analyse_independent, picks_hit
 
@@ -271,7 +271,7 @@ def test_second_spectral_model_accuracy() -> None:
             a = analyse_independent(w, method)
             hits[method] += bool(np.all(np.abs(np.array([a.f1_hz, a.f2_hz]) - truth) <= tol))
     assert hits["oma"] >= hits["paper"] + 8
-    assert hits["oma"] >= 13  # 14 of 16 measured; 9 with session 3's picker
+    assert hits["oma"] >= 13  # 14 of 16 measured; the paper's 30 % rule alone finds fewer
 
 
 def test_a_lone_mode_of_a_jam_goes_to_the_first_slot() -> None:
@@ -430,15 +430,11 @@ def test_a_binding_with_a_steady_speed_gets_its_pair() -> None:
     assert picks_hit(analyse_independent(w), w.f_true_hz, tol_hz=2.4)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 25, open: the mesh-phase refinement follows the per-revolution catches only "
-    "in part; the harmonics' residue (orders 1, 3, 4 at one mesh frequency) outbids the true f2",
-)
 def test_a_stick_slip_binding_gets_its_f2() -> None:
-    """The same window as above with the speed sticking and slipping: with the true speed as
-    telemetry the pair is found; with the telemetry's once-a-second reading the fourth
-    harmonic's residue (193 Hz) or the first's is taken and the true f2 (120 Hz) is lost."""
+    """The same window as above with the speed sticking and slipping (the speed droops within
+    0.1 s at each catch): the mesh phase must follow the catches from the signal itself, the
+    telemetry reading the speed once a second, or the residue of the fourth harmonic (193 Hz)
+    or of the first is taken for f2 and the true f2 (120 Hz) is lost."""
     w = _stick_slip_binding(fault_rotation=True)
     a = analyse_independent(w)
     assert abs(a.f2_hz - w.f_true_hz[1]) <= 2.4 and picks_hit(a, w.f_true_hz, tol_hz=2.4)

@@ -17,6 +17,12 @@ calibrated value, the networks' training range) and the errors of the peak picki
   mode's resonance, ``x1 ∈ [c1 − δ, c1]``, ``x2 ∈ [c1, c1 + δ]``
   (uniform, widened by one σ).
 
+A pick that falls on a gear-mesh order, within one σ of ``k · N_teeth · rpm / 60``
+(:func:`mesh_order_rules`), is wrong with probability ``ε_mesh`` (``mesh_error_probability``,
+1 by default: the pick says nothing, and the window is judged by the other one). Where the
+mesh line sits among the modes its residue after the harmonic removal is as likely as the
+mode, so an anomaly explained only by such a pick is not evidence of a fault.
+
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with
 ``W = log(f_hi / f_lo)``.
 
@@ -69,6 +75,7 @@ __all__ = [
     "assess_picks",
     "assess_window",
     "finite_picks",
+    "mesh_order_rules",
     "nominal_shift",
     "pick_likelihood",
 ]
@@ -88,6 +95,8 @@ class PickNoise:
     absolute_sigma_hz: float = 0.4
     error_probability: float = 0.01
     fallback_error_probability: float = 0.5
+    #: A pick on a gear-mesh order (module docstring).
+    mesh_error_probability: float = 1.0
     split_probability: float = 0.05
     split_width: float = 0.15
     #: The band a wrong pick lands in: this factor below the lowest / above the highest
@@ -153,8 +162,41 @@ def finite_picks(f1_hz: float | None, f2_hz: float | None) -> bool:
     return all(v is not None and math.isfinite(v) and v > 0 for v in (f1_hz, f2_hz))
 
 
+#: The highest gear-mesh order a pick is checked against.
+MAX_MESH_ORDER = 6
+
+
+def mesh_order_rules(
+    f1_hz: float,
+    f2_hz: float,
+    rotation_speed_rpm: float,
+    gear_teeth: int,
+    noise: PickNoise | None = None,
+) -> tuple[str, ...]:
+    """``mesh_order_f1`` / ``mesh_order_f2`` for a pick within one pick σ of a gear-mesh order
+    ``k · N_teeth · rpm / 60`` (k = 1 … :data:`MAX_MESH_ORDER`; the rpm and the tooth count are
+    known, so where the mesh lines fall is known): such a pick may be the line's residue."""
+    n = noise or PickNoise()
+    mesh_hz = gear_teeth * rotation_speed_rpm / 60.0
+    if not (math.isfinite(mesh_hz) and mesh_hz > 0):
+        return ()
+    orders = mesh_hz * np.arange(1, MAX_MESH_ORDER + 1)
+    out = []
+    for name, f in (("mesh_order_f1", f1_hz), ("mesh_order_f2", f2_hz)):
+        if not (math.isfinite(f) and f > 0):
+            continue
+        sigma = float(n.sigma(np.array([math.log(f)]))[0])
+        if float(np.min(np.abs(np.log(f / orders)))) <= sigma:
+            out.append(name)
+    return tuple(out)
+
+
 def _fallbacks(rules: Sequence[str]) -> tuple[bool, bool]:
     return ("nearest_harmonic_f1" in rules, "nearest_harmonic_f2" in rules)
+
+
+def _mesh_orders(rules: Sequence[str]) -> tuple[bool, bool]:
+    return ("mesh_order_f1" in rules, "mesh_order_f2" in rules)
 
 
 def pick_likelihood(
@@ -163,14 +205,24 @@ def pick_likelihood(
     noise: PickNoise,
     band_log_hz: tuple[float, float],
     fallback: tuple[bool, bool] = (False, False),
+    *,
+    mesh: tuple[bool, bool] = (False, False),
 ) -> FloatArray:
-    """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2)."""
+    """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2);
+    ``fallback`` / ``mesh``: which picks are the picker's fallback / on a gear-mesh order."""
     width = band_log_hz[1] - band_log_hz[0]
     sigma = noise.sigma(centres)
     z = (log_picks[None, :] - centres) / sigma
     gauss = np.exp(-0.5 * z * z) / (math.sqrt(2.0 * math.pi) * sigma)
     eps = np.array(
-        [noise.fallback_error_probability if fb else noise.error_probability for fb in fallback]
+        [
+            noise.mesh_error_probability
+            if on_mesh
+            else noise.fallback_error_probability
+            if fb
+            else noise.error_probability
+            for fb, on_mesh in zip(fallback, mesh, strict=True)
+        ]
     )
     inside = (band_log_hz[0] <= log_picks) & (log_picks <= band_log_hz[1])
     wrong = np.where(inside, 1.0 / width, 0.0)
@@ -199,7 +251,9 @@ def assess_picks(
     lo = float(np.min(cloud.log_f_hz[finite])) + math.log(m.noise.band_factor[0])
     hi = float(np.max(cloud.log_f_hz[finite])) + math.log(m.noise.band_factor[1])
     band = (lo, hi)
-    p = pick_likelihood(log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules))
+    p = pick_likelihood(
+        log_picks, cloud.log_f_hz, m.noise, band, _fallbacks(rules), mesh=_mesh_orders(rules)
+    )
     wp = p * cloud.weight
     like = np.bincount(cloud.condition, weights=wp, minlength=len(CONDITIONS))
     severe = (cloud.condition == 0) | (cloud.severity >= CONFIDENT_SEVERITY)
