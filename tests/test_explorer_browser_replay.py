@@ -177,7 +177,8 @@ def test_live_shows_every_decision_of_the_finished_file(tmp_path: Path) -> None:
         wait_for_text(page, "Waiting for .*live.h5.* to appear")
         writer = start_live_writer("devon2006_jam", live, speed=30.0)
         try:
-            wait_for_text(page, r"live · ")
+            # (At 30× the file is written in 8 s: the playing status, "live · …", can come
+            # and go between two polls of a loaded page; the finished status stays.)
             wait_for_text(page, r"live recording finished at 240\.0 s", timeout_ms=240_000)
         finally:
             assert writer.wait(120) == 0
