@@ -37,7 +37,12 @@ from augerviz.diagnostics.anomaly import (
 from augerviz.diagnostics.decision_hold import DecisionHold, HoldSettings
 from augerviz.diagnostics.diagnosis import Diagnostic, SignalStatus, decide, fuse
 from augerviz.diagnostics.heuristics import HeuristicRules, apply_heuristics
-from augerviz.diagnostics.limits import TelemetryDiagnosis, TelemetryLimits, limits_for
+from augerviz.diagnostics.limits import (
+    BASELINE_STATES,
+    TelemetryDiagnosis,
+    TelemetryLimits,
+    limits_for,
+)
 from augerviz.diagnostics.persistence import PersistenceFilter
 from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
 from augerviz.models.faults import CONDITIONS, condition_name
@@ -186,10 +191,14 @@ class Pipeline:
         """Whether the latest signal result still enters the fused decision: not older than
         :data:`STALE_WINDOWS` windows, and not a window that saw a fault the telemetry has
         since seen end (a telemetry fault inside or after the window, nominal now). The window
-        looks back 20 s; the telemetry says at once when the drilling turned nominal again."""
+        looks back 20 s; the telemetry says at once when the drilling turned nominal again —
+        but only an established baseline says so: while it is still learning, a sample reads
+        nominal because its ratios are not used yet, not because the fault has ended."""
         time_s = telemetry.time_s
         if time_s - signal.time_s > STALE_WINDOWS * self.window_s:
             return False
+        if telemetry.baseline != BASELINE_STATES[1]:
+            return True
         window_start_s = signal.time_s - 0.5 * self.window_s
         ended = telemetry.condition == "nominal" and self._telemetry_fault_s >= window_start_s
         return not ended
