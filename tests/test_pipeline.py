@@ -163,20 +163,23 @@ def _row(t: float, rpm: float = 30.0, torque: float = 10.0) -> TelemetrySample:
     return TelemetrySample(t, 1.0, 2.0, rpm, torque, 4.0, 200.0, 1.0)
 
 
-def _fused_after_signal(fault_rows: tuple[float, ...]) -> list[Diagnostic]:
+def _fused_after_signal(
+    fault_rows: tuple[float, ...], signal_end_s: float = 100.0
+) -> list[Diagnostic]:
     """A pipeline fed nominal telemetry every 2 s, a certain signal-only hard material whose
-    window is 80–100 s, and the telemetry's jam on ``fault_rows``; the fused events after it."""
+    20 s window ends at ``signal_end_s``, and the telemetry's jam on ``fault_rows``; the fused
+    events from the window's end on."""
     pipeline = Pipeline(sample_rate_hz=1000.0, channel_names=("ldv",), sensor_position_m=0.25)
     rng = np.random.default_rng(3)
     out: list[Diagnostic] = []
-    for t in np.arange(0.0, 120.0, 2.0):
-        if t == 100.0:
-            pipeline.last_signal = _signal_only_fault(90.0)
+    for t in np.arange(0.0, signal_end_s + 20.0, 2.0):
+        if t == signal_end_s:
+            pipeline.last_signal = _signal_only_fault(signal_end_s - 10.0)
         jam = t in fault_rows
         rpm = 3.0 if jam else 30.0 + 0.1 * rng.standard_normal()
         row = _row(float(t), rpm, 14.0 if jam else 10.0)
         events = pipeline.feed(Chunk(float(t), np.empty((0, 1)), (row,)))
-        out += [e for e in events if e.source == "fused" and t >= 100.0]
+        out += [e for e in events if e.source == "fused" and t >= signal_end_s]
     return out
 
 
@@ -208,3 +211,13 @@ def test_a_signal_window_whose_fault_the_telemetry_saw_end_is_stale() -> None:
     ended = _fused_after_signal((94.0, 96.0))
     assert all("signal:hard_material" not in e.rules for e in ended)
     assert all(e.probabilities["hard_material"] == 0.0 for e in ended)
+
+
+def test_a_learning_baseline_does_not_say_a_fault_ended() -> None:
+    """While the baseline is still learning, a telemetry sample reads nominal because its
+    ratios are not used yet, not because the fault it saw has ended: a recording that starts
+    inside a fault keeps the signal window that saw it."""
+    events = _fused_after_signal((6.0, 8.0), signal_end_s=20.0)
+    assert any("telemetry:warming_up" in e.rules for e in events)
+    assert "signal:hard_material" in events[0].rules
+    assert events[0].probabilities["hard_material"] >= 0.5
