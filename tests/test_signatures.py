@@ -34,7 +34,11 @@ def test_signatures_do_not_depend_on_the_drills_level(scale: float) -> None:
 def test_a_catch_is_measured_from_the_floor_between_catches() -> None:
     # Between catches the torque returns to 10: a 16 N·m sample is a 60 % catch even when
     # most recent samples were catches too.
-    assert catch_ratio(16.0, [10.0, 17.0, 16.0, 18.0]) == pytest.approx(0.6)
+    assert catch_ratio(16.0, [10.0, 17.0, 10.0, 18.0, 16.0]) == pytest.approx(0.6)
+    assert catch_ratio(16.0, [10.0, 17.0]) == pytest.approx(0.6)
+    # One low noise sample is not the level between catches: the next ordinary sample
+    # over it is no catch.
+    assert catch_ratio(10.2, [10.0, 9.9, 8.5, 10.1]) == pytest.approx(0.3 / 9.9)
     assert catch_ratio(math.nan, [10.0, 11.0]) == 0.0
     assert catch_ratio(16.0, [10.0]) == 0.0  # no history
 

@@ -40,12 +40,15 @@ def _finite(values: Sequence[float]) -> list[float]:
 
 
 def catch_ratio(value: float, recent: Sequence[float]) -> float:
-    """``value``'s rise over the lowest of ``recent`` (its floor between catches), as a
-    fraction of that floor; 0 without a positive floor or with fewer than 2 recent values."""
+    """``value``'s rise over the floor of ``recent`` (the level between catches), as a
+    fraction of that floor; 0 without a positive floor or with fewer than 2 recent values.
+    The floor is the lowest value, or the second lowest of four or more: one low noise
+    sample is not the level between catches, and over it the next ordinary sample would
+    read as a catch."""
     past = _finite(recent)
     if len(past) < 2 or not math.isfinite(value):
         return 0.0
-    floor = min(past)
+    floor = sorted(past)[1] if len(past) >= 4 else min(past)
     return max(0.0, (value - floor) / floor) if floor > 0 else 0.0
 
 
