@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,9 +46,18 @@ from augerviz.models.modes import observed_modes, seen_frequencies
 __all__ = [
     "KD_FACTOR_RANGE",
     "SEVERITIES",
+    "CloudNode",
     "ConditionCloud",
+    "cloud_nodes",
     "condition_cloud",
+    "install_cloud_nodes",
+    "solve_cloud_nodes",
 ]
+
+#: A depth node of the model cloud: ``(length_cm, depth_mm, sensor_mm, kd_kilo)`` (auger
+#: length in cm, node depth in mm, LDV spot in mm, ``κD`` in kN/m²), the key
+#: :func:`condition_cloud` solves and caches the cloud's modes under.
+CloudNode = tuple[int, int, int, int]
 
 
 #: The networks' training range of ``κD`` around the calibrated value (DatabaseSpec).
@@ -150,21 +160,66 @@ def _weights(condition: NDArray[np.int64], good: NDArray[np.bool_]) -> FloatArra
     return w
 
 
+#: Nodes solved in another process and installed here (:func:`install_cloud_nodes`): read
+#: before the solver's cache, never evicted (the caller installs what it will read).
+_INSTALLED: dict[CloudNode, tuple[FloatArray, FloatArray]] = {}
+
+
+def _solved(node: CloudNode) -> tuple[FloatArray, FloatArray]:
+    installed = _INSTALLED.get(node)
+    return installed if installed is not None else _node(*node)
+
+
+def _state(
+    length_m: float, depth_m: float, sensor_position_m: float, kd_n_per_m2: float
+) -> tuple[tuple[CloudNode, ...], float]:
+    """The nodes the cloud at this state is read from and the weight of the upper one."""
+    length_cm = max(1, round(length_m * 100.0))
+    lo, hi, t = depth_bracket(depth_m, length_cm / 100.0)
+    sensor_mm, kd_kilo = round(sensor_position_m * 1000.0), round(kd_n_per_m2 / 1e3)
+    if t > 0.0:
+        return ((length_cm, lo, sensor_mm, kd_kilo), (length_cm, hi, sensor_mm, kd_kilo)), t
+    return ((length_cm, lo, sensor_mm, kd_kilo),), t
+
+
+def cloud_nodes(
+    length_m: float, depth_m: float, sensor_position_m: float, kd_n_per_m2: float
+) -> tuple[CloudNode, ...]:
+    """The depth nodes :func:`condition_cloud` reads at this drill state (one, or the two
+    around the depth)."""
+    return _state(length_m, depth_m, sensor_position_m, kd_n_per_m2)[0]
+
+
+def solve_cloud_nodes(
+    nodes: Iterable[CloudNode],
+) -> dict[CloudNode, tuple[FloatArray, FloatArray]]:
+    """Every mode's ``log f`` and observability of the cloud at each of ``nodes`` (from this
+    process's cache where it holds them): a table to hand to :func:`install_cloud_nodes` in
+    another process. The cloud at a node is a pure function of the node."""
+    return {node: _solved(node) for node in nodes}
+
+
+def install_cloud_nodes(table: Mapping[CloudNode, tuple[FloatArray, FloatArray]]) -> None:
+    """Make :func:`condition_cloud` read these nodes from ``table`` (a
+    :func:`solve_cloud_nodes` result, e.g. solved by another process) instead of solving
+    them; the arrays are made read-only, as the solver's own are."""
+    for node, (log_f, observability) in table.items():
+        log_f.flags.writeable = observability.flags.writeable = False
+        _INSTALLED[node] = (log_f, observability)
+
+
 def condition_cloud(
     length_m: float, depth_m: float, sensor_position_m: float, kd_n_per_m2: float
 ) -> ConditionCloud:
     """The model cloud at this drill state (module docstring), interpolated in depth."""
-    length_cm = max(1, round(length_m * 100.0))
-    length = length_cm / 100.0
-    lo, hi, t = depth_bracket(depth_m, length)
-    key = (round(sensor_position_m * 1000.0), round(kd_n_per_m2 / 1e3))
-    log_every, obs = _node(length_cm, lo, *key)
+    nodes, t = _state(length_m, depth_m, sensor_position_m, kd_n_per_m2)
+    log_every, obs = _solved(nodes[0])
     if t > 0.0:
         # Every mode and its observability interpolated in depth, and what the laser sees
         # read off the result: where a mode crosses the threshold between two nodes (5 cm
         # apart below 35 cm) a slot-by-slot interpolation made values of no mode at all, and
         # the nearer node's pair is another pair than the model's at the depth.
-        b_every, b_obs = _node(length_cm, hi, *key)
+        b_every, b_obs = _solved(nodes[1])
         log_every, obs = between_nodes(log_every, b_every, t), between_nodes(obs, b_obs, t)
     every = np.exp(log_every)
     log_f = np.log(with_stand_ins(seen_frequencies(every, obs), every))

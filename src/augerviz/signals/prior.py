@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,7 +45,20 @@ from augerviz.models.faults import CONDITIONS, LOCATED_CONDITIONS, beam_batch
 from augerviz.models.modes import observed_modes, seen_frequencies
 from augerviz.models.tube import PAPER_KD_N_PER_M2
 
-__all__ = ["ModePrior", "mode_prior", "model_sd_hz"]
+__all__ = [
+    "ModePrior",
+    "PriorNode",
+    "install_prior_nodes",
+    "mode_prior",
+    "model_sd_hz",
+    "prior_nodes",
+    "solve_prior_nodes",
+]
+
+#: A depth node of the prior: ``(length_cm, depth_mm, sensor_cm, kd_kilo)`` (auger length in
+#: cm, node depth in mm, LDV spot in cm, ``κD`` in kN/m²), the key :func:`mode_prior` solves
+#: and caches the model under.
+PriorNode = tuple[int, int, int, int]
 
 Ranges = tuple[tuple[float, float], tuple[float, float]]
 
@@ -253,8 +267,8 @@ def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> Mod
     ``benchmarks/bench_mode_prior_depth.py``.
     """
     lo_mm, hi_mm, t = depth_bracket(depth_mm / 1000, length_cm / 100)
-    a = _node(length_cm, lo_mm, sensor_cm, kd_kilo)
-    b = _node(length_cm, hi_mm, sensor_cm, kd_kilo)
+    a = _solved((length_cm, lo_mm, sensor_cm, kd_kilo))
+    b = _solved((length_cm, hi_mm, sensor_cm, kd_kilo))
     every = between_nodes(a.modes_hz, b.modes_hz, t)
     obs = between_nodes(a.observability, b.observability, t)
     seen = seen_frequencies(every, obs)
@@ -263,6 +277,64 @@ def _between(length_cm: int, depth_mm: int, sensor_cm: int, kd_kilo: int) -> Mod
     return dataclasses.replace(
         a, f1_hz=f1, f2_hz=f2, envelope_hz=_envelope(f1, f2), modes_hz=every, observability=obs
     )
+
+
+#: Nodes solved in another process and installed here (:func:`install_prior_nodes`): read
+#: before the solver's cache, never evicted (the caller installs what it will read).
+_INSTALLED: dict[PriorNode, ModePrior] = {}
+
+
+def _solved(node: PriorNode) -> ModePrior:
+    installed = _INSTALLED.get(node)
+    return installed if installed is not None else _node(*node)
+
+
+def _state(
+    length_m: float, depth_m: float, sensor_position_m: float, kd_n_per_m2: float
+) -> tuple[PriorNode, tuple[PriorNode, ...], float]:
+    """The state's key (depth in mm), the nodes the prior there is read from, and the weight
+    of the upper one (0 or 1: the prior is that node's)."""
+    length = max(_LENGTH_GRID_M, round(length_m / _LENGTH_GRID_M) * _LENGTH_GRID_M)
+    length_cm = round(length * 100)
+    depth_mm = min(max(round(depth_m * 1000.0), 0), length_cm * 10)
+    lo, hi, t = depth_bracket(depth_mm / 1000, length)
+    sensor_cm = round(min(max(sensor_position_m, 0.0), length - depth_mm / 1000) * 100)
+    kd_kilo = round(kd_n_per_m2 / 1e3)
+    key = (length_cm, depth_mm, sensor_cm, kd_kilo)
+    if t <= 0.0:
+        return key, ((length_cm, lo, sensor_cm, kd_kilo),), t
+    if t >= 1.0:
+        return key, ((length_cm, hi, sensor_cm, kd_kilo),), t
+    # _between brackets the depth on the length in cm: the nodes it reads
+    lo_mm, hi_mm, _ = depth_bracket(depth_mm / 1000, length_cm / 100)
+    return key, ((length_cm, lo_mm, sensor_cm, kd_kilo), (length_cm, hi_mm, sensor_cm, kd_kilo)), t
+
+
+def prior_nodes(
+    length_m: float,
+    depth_m: float,
+    sensor_position_m: float,
+    kd_n_per_m2: float = PAPER_KD_N_PER_M2,
+) -> tuple[PriorNode, ...]:
+    """The depth nodes :func:`mode_prior` reads at this drill state (one, or the two around
+    the depth)."""
+    return _state(length_m, depth_m, sensor_position_m, kd_n_per_m2)[1]
+
+
+def solve_prior_nodes(nodes: Iterable[PriorNode]) -> dict[PriorNode, ModePrior]:
+    """The prior solved at each of ``nodes`` (from this process's cache where it holds them):
+    a table to hand to :func:`install_prior_nodes` in another process. The prior at a node is
+    a pure function of the node, so a table solved anywhere gives the same priors."""
+    return {node: _solved(node) for node in nodes}
+
+
+def install_prior_nodes(table: Mapping[PriorNode, ModePrior]) -> None:
+    """Make :func:`mode_prior` read these nodes from ``table`` (a
+    :func:`solve_prior_nodes` result, e.g. solved by another process) instead of solving
+    them; the arrays are made read-only, as the solver's own are."""
+    for node, prior in table.items():
+        _frozen(prior.weights, prior.f1_hz, prior.f2_hz, prior.modes_hz, prior.observability)
+        _INSTALLED[node] = prior
 
 
 def mode_prior(
@@ -274,14 +346,7 @@ def mode_prior(
     """The ranked prior at this auger length, depth and LDV spot: solved on the depth nodes
     of :func:`~augerviz.models.depth_nodes.depth_bracket` (fine near the surface, where the
     modes move fastest with depth) and interpolated to the millimetre between them; cached."""
-    length = max(_LENGTH_GRID_M, round(length_m / _LENGTH_GRID_M) * _LENGTH_GRID_M)
-    length_cm = round(length * 100)
-    depth_mm = min(max(round(depth_m * 1000.0), 0), length_cm * 10)
-    lo, hi, t = depth_bracket(depth_mm / 1000, length)
-    sensor_cm = round(min(max(sensor_position_m, 0.0), length - depth_mm / 1000) * 100)
-    kd_kilo = round(kd_n_per_m2 / 1e3)
-    if t <= 0.0:
-        return _node(length_cm, lo, sensor_cm, kd_kilo)
-    if t >= 1.0:
-        return _node(length_cm, hi, sensor_cm, kd_kilo)
-    return _between(length_cm, depth_mm, sensor_cm, kd_kilo)
+    key, nodes, _ = _state(length_m, depth_m, sensor_position_m, kd_n_per_m2)
+    if len(nodes) == 1:
+        return _solved(nodes[0])
+    return _between(*key)
