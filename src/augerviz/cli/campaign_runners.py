@@ -13,6 +13,14 @@ short one and the workers finish together (LPT scheduling); the rows still come 
 their input index. Each local worker runs its numerical libraries on one thread
 (:func:`one_thread_each`): the workers are the parallelism, and a BLAS or OpenMP pool per
 worker only oversubscribes the cores.
+
+Before the diagnoses, a first parallel pass solves the depth nodes the campaign will visit
+once each (:mod:`augerviz.diagnostics.campaign_nodes`): the workers name each recording's
+nodes, then solve the campaign's nodes, split between them. The local runner installs the
+tables in the command's caches and forks the diagnosing workers after (they share them
+copy-on-write); the Dask runner scatters them to every worker, where each task installs them.
+Without it, every worker solves the nodes of the depths it sees, and the nodes two workers
+both visit (every recording starts near the surface) are solved twice.
 """
 
 from __future__ import annotations
@@ -23,6 +31,12 @@ from collections.abc import Generator, Sequence
 from typing import Any
 
 from augerviz.diagnostics.campaign import CampaignRow, CampaignSettings, campaign_row
+from augerviz.diagnostics.campaign_nodes import (
+    CampaignNodes,
+    NodeTables,
+    recording_nodes,
+    solve_nodes,
+)
 from augerviz.errors import InputError
 
 __all__ = ["THREAD_VARIABLES", "longest_first", "one_thread_each", "run_dask", "run_local"]
@@ -79,9 +93,11 @@ def _restore(saved: dict[str, str | None]) -> None:
             os.environ[name] = value
 
 
-def _init_worker(stop: Any) -> None:
+def _init_worker(stop: Any, tables: NodeTables | None) -> None:
     one_thread_each()
     _WORKER["stop"] = stop
+    if tables is not None:
+        tables.install()
     # The parent handles Ctrl-C for the whole campaign and tells the workers through `stop`.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -94,6 +110,20 @@ def _check_stop(_: float) -> None:
 
 def _worker_row(path: str, settings: CampaignSettings) -> CampaignRow:
     return campaign_row(path, settings, progress=_check_stop)
+
+
+def _installed_row(path: str, settings: CampaignSettings, tables: NodeTables) -> CampaignRow:
+    tables.install()  # a dictionary update: cheap on every task
+    return campaign_row(path, settings)
+
+
+def _shares(found: Sequence[CampaignNodes], workers: int) -> list[CampaignNodes]:
+    """The campaign's nodes, each once, in shares for ``workers`` (several each: a worker
+    that ends its share early takes the next)."""
+    everything = CampaignNodes()
+    for nodes in found:
+        everything = everything | nodes
+    return everything.split(4 * workers)
 
 
 def run_local(
@@ -126,12 +156,24 @@ def run_local(
     saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
     for name in THREAD_VARIABLES:  # a spawned worker reads them before it imports numpy
         os.environ[name] = "1"
-    pool = ProcessPoolExecutor(
-        max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
-    )
+
+    def pool_of(initargs: tuple[Any, ...]) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=initargs
+        )
+
+    pool = pool_of((stop, None))
     try:
-        # Submitted longest first: the pool's queue hands them out in this order. The workers
-        # start at the first submissions, with the one-thread environment.
+        # First pass: the nodes, solved once and split between the workers.
+        found = list(pool.map(recording_nodes, paths, [settings] * len(paths)))
+        tables = NodeTables()
+        for solved in pool.map(solve_nodes, _shares(found, jobs)):
+            tables = tables | solved
+        pool.shutdown(wait=True)
+        # Forked after the install, the workers share the tables; spawned ones get them once.
+        tables.install()
+        pool = pool_of((stop, None if fork else tables))
+        # Submitted longest first: the pool's queue hands them out in this order.
         futures = {pool.submit(_worker_row, paths[i], settings): i for i in longest_first(paths)}
         _restore(saved)
         for future in as_completed(futures):
@@ -160,13 +202,23 @@ def run_dask(
         raise InputError(f"--scheduler {address}: cannot connect ({exc})") from None
     futures: list[Any] = []
     try:
+        # First pass: the nodes, solved once, split between the workers, then on every worker.
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        futures = client.map(recording_nodes, paths, settings=settings, pure=False)
+        found = client.gather(futures)
+        futures = client.map(solve_nodes, _shares(found, workers), pure=False)
+        tables = NodeTables()
+        for solved in client.gather(futures):
+            tables = tables | solved
+        shared = client.scatter(tables, broadcast=True)
         order = longest_first(paths)
         futures = [None] * len(paths)
         for rank, i in enumerate(order):  # the longest first: Dask runs higher priority first
             futures[i] = client.submit(
-                campaign_row,
+                _installed_row,
                 paths[i],
                 settings,
+                shared,
                 key=f"campaign-{i}-{paths[i]}",
                 pure=False,
                 priority=len(paths) - rank,

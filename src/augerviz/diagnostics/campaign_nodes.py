@@ -26,7 +26,6 @@ from augerviz.diagnostics.model_cloud import (
     install_cloud_nodes,
     solve_cloud_nodes,
 )
-from augerviz.errors import InputError
 from augerviz.signals.prior import (
     ModePrior,
     PriorNode,
@@ -95,14 +94,18 @@ def recording_nodes(path: str, settings: CampaignSettings) -> CampaignNodes:
     nodes of the prior (with the ``oma`` method) and of the model cloud there (a window whose
     picks the test later refuses costs one node solved for nothing). A file that cannot be
     read has none: its diagnosis gives its error row."""
+    try:
+        return _nodes_of(path, settings)
+    except Exception:  # any file the loop cannot read: its own diagnosis reports the error
+        return CampaignNodes()
+
+
+def _nodes_of(path: str, settings: CampaignSettings) -> CampaignNodes:
     from augerviz.diagnostics.pipeline import Pipeline
     from augerviz.recording.source import RecordingSource
     from augerviz.signals.reading import drill_reading
 
-    try:
-        source = RecordingSource(path)
-    except (InputError, OSError):
-        return CampaignNodes()
+    source = RecordingSource(path)
     pipeline = Pipeline.for_source(source, window_s=settings.window_s, method=settings.method)
     info = source.info
     # the pipeline sees the rows timed from the recording's first sample on
