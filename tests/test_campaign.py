@@ -189,3 +189,36 @@ def test_bad_arguments_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtur
             code = int(exc.code or 0)
         err = capsys.readouterr().err
         assert code == 2 and message in err and err.count("\n") == 1, err
+
+
+WORKERS_SOLVE_NOTHING = """
+import sys
+from augerviz.cli import campaign_runners
+from augerviz.diagnostics import model_cloud
+from augerviz.diagnostics.campaign import CampaignSettings, campaign_row
+from augerviz.signals import prior
+
+def forbidden(*_args, **_kwargs):
+    raise AssertionError("a diagnosing worker solved a depth node")
+
+def row_without_solver(path, settings, progress=None):
+    prior.observed_modes = model_cloud.observed_modes = forbidden
+    return campaign_row(path, settings, progress)
+
+campaign_runners.campaign_row = row_without_solver  # what the forked workers run
+rows = dict(campaign_runners.run_local(sys.argv[1:], CampaignSettings(window_s=10.0), 2))
+print(";".join(str(rows[i].error) for i in range(len(rows))))
+"""
+
+
+def test_the_diagnosing_workers_read_the_nodes_of_the_first_pass(campaign_dir: Path) -> None:
+    # The first pass solves every node; a diagnosing worker that solved one would raise.
+    paths = [str(campaign_dir / n) for n in ("a_jam.h5", "b_nominal.h5", "b_corrupt.h5")]
+    out = subprocess.run(
+        [sys.executable, "-c", WORKERS_SOLVE_NOTHING, *paths],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    errors = out.split(";")
+    assert errors[:2] == ["None", "None"] and "truncated" in errors[2]
