@@ -52,6 +52,12 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} CPUs, Python {sys.version.split()[0]}, {date.today()}"
 
 
+def load() -> str:
+    """The load average (1, 5, 15 min): other work on the machine inflates wall and CPU
+    times alike, so each figure is read beside it."""
+    return "load average " + ", ".join(f"{v:.1f}" for v in os.getloadavg())
+
+
 def _stretched(scenario: Scenario, duration_s: float, seed: int) -> Scenario:
     """``scenario`` with every time (episodes, rpm and auger-length steps, gaps) scaled to
     last ``duration_s``: the same story told over a longer or shorter run."""
@@ -177,7 +183,7 @@ def main() -> None:
     os.environ["PYTHONPATH"] = os.pathsep.join(
         p for p in (str(SRC), os.environ.get("PYTHONPATH", "")) if p
     )
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         directory = args.dir or Path(tmp) / "campaign"
         runs = (field_campaign if args.campaign == "field" else short_campaign)(args.recordings)
@@ -220,7 +226,7 @@ def main() -> None:
             print(f"  {label:28s} {results[label]:7.1f} s   (CPU here {cpu:6.1f} s)", flush=True)
         texts = {k: v.read_text() for k, v in outputs.items()}
         same = len(set(texts.values())) == 1
-        print(f"rows identical on the three runners: {same}")
+        print(f"rows identical on the three runners: {same}; {load()}")
         one = results["--jobs 1"]
         for label in list(results)[1:]:
             print(f"  speed-up {label}: {one / results[label]:.2f}x")
