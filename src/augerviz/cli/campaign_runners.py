@@ -25,6 +25,7 @@ both visit (every recording starts near the surface) are solved twice.
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 from collections.abc import Generator, Sequence
@@ -158,6 +159,9 @@ def run_local(
         os.environ[name] = "1"
 
     def pool_of(initargs: tuple[Any, ...]) -> ProcessPoolExecutor:
+        # A forked worker's collections would write the header of every object it inherited,
+        # copying the pages they sit on: the command's objects are frozen out of them.
+        gc.freeze()
         return ProcessPoolExecutor(
             max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=initargs
         )
@@ -182,6 +186,7 @@ def run_local(
         _restore(saved)
         stop.set()
         pool.shutdown(wait=True, cancel_futures=True)
+        gc.unfreeze()
 
 
 def run_dask(
