@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import multiprocessing
 import os
 import shutil
 import subprocess
@@ -222,3 +223,29 @@ def test_the_diagnosing_workers_read_the_nodes_of_the_first_pass(campaign_dir: P
     ).stdout.strip()
     errors = out.split(";")
     assert errors[:2] == ["None", "None"] and "truncated" in errors[2]
+
+
+FORKS = """
+import multiprocessing, sys
+from augerviz.cli import main
+
+methods = []
+context = multiprocessing.get_context
+multiprocessing.get_context = lambda method=None: methods.append(method) or context(method)
+code = main(["campaign", *sys.argv[1:], "--jobs", "2", "--window", "10"])
+print(code, *methods)
+"""
+
+
+def test_the_command_forks_its_workers(campaign_dir: Path, tmp_path: Path) -> None:
+    # Forked from the command, the workers share its loaded libraries and networks.
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork on this platform")
+    paths = [str(campaign_dir / n) for n in ("a_jam.h5", "b_nominal.h5")]
+    out = subprocess.run(
+        [sys.executable, "-c", FORKS, *paths, "-o", str(tmp_path / "s.csv")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    assert out == ["0", "fork"]

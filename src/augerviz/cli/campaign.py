@@ -116,6 +116,9 @@ def _campaign(args: argparse.Namespace) -> int:
         runner = run_local(paths, settings, args.jobs)
     rows: list[Any] = [None] * len(paths)
     shown = 0
+    # No tqdm monitor thread: the local runner forks its workers only from a single-threaded
+    # command (a spawned worker imports the libraries and loads the networks again).
+    tqdm.monitor_interval = 0
     bar = tqdm(total=len(paths), unit="rec", disable=not sys.stderr.isatty(), leave=False)
     try:
         for i, row in runner:
