@@ -28,6 +28,7 @@ from augerviz.explorer.live import LIVE_SPEED, LiveTruth
 from augerviz.explorer.stream import DiagnosisFeed, StreamContext
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
+from augerviz.explorer.worker import LatestOnlyWorker
 from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
@@ -64,6 +65,9 @@ class RecordingChooser:
     label: str | None
     feed: DiagnosisFeed | None
     gui: dict[str, Any]
+    _opener: LatestOnlyWorker | None
+    opening: str | None
+    _choice: int
 
     if TYPE_CHECKING:  # the driver's, used here
 
@@ -110,6 +114,43 @@ class RecordingChooser:
                 if path.resolve() == given.resolve():
                     return label
         return next(iter(self._paths), None)
+
+    def choose(self, label: str) -> None:
+        """Open ``label`` on the opener's thread and return at once (a GUI handler never
+        waits for the old player to stop or for the model): the status says *Opening …*
+        until it is open; a newer choice supersedes this one."""
+        with self._lock:
+            self._choice += 1
+            number, self.opening = self._choice, label
+            if self._opener is None:
+                name = (
+                    "augerviz-open"
+                    if self._session is None
+                    else (f"augerviz-open-{self._session.client_id}")
+                )
+                self._opener = LatestOnlyWorker(name=name, delay_s=0.0)
+            opener = self._opener
+        self._show_status()
+        opener.submit(lambda: self._open_chosen(number, label))
+
+    def _open_chosen(self, number: int, label: str) -> None:
+        if number != self._choice:
+            return  # superseded before it started
+        try:
+            if self._active:
+                self.select(label)
+            else:  # the user switched modes meanwhile: open it on return
+                self._ready = label
+        finally:
+            with self._lock:
+                if number == self._choice:
+                    self.opening = None
+            self._show_status()
+
+    def wait_opened(self, timeout: float = 60.0) -> bool:
+        """Wait until no chosen recording is still being opened."""
+        opener = self._opener
+        return opener is None or opener.wait_idle(timeout)
 
     def select(self, label: str) -> bool:
         """Open the recording listed as ``label``; False (and a notification) if it is not

@@ -35,6 +35,7 @@ from augerviz.explorer.stream import (
     StreamPlayer,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
+from augerviz.explorer.worker import LatestOnlyWorker
 from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
@@ -78,6 +79,12 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.spectrogram: SpectrogramPanel | None = None
         self._waiter: threading.Thread | None = None
         self._waiting = threading.Event()  # set: stop waiting for a live file
+        #: Opens a chosen recording off the GUI handlers (the newest choice only).
+        self._opener: LatestOnlyWorker | None = None
+        #: The recording being opened for the newest choice (``None``: none pending).
+        self.opening: str | None = None
+        self._choice = 0  # the newest choice's number: an older one's result is dropped
+        self._token: object | None = None  # the current player's (older players are muted)
 
     # ------------------------------------------------------------------ Driver
 
@@ -96,14 +103,14 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._active = True
         self.refresh()
         ready, self._ready = self._ready, None
-        if ready is not None and ready in self._paths and self.select(ready):
-            pass  # the upload checked while another mode was shown
+        if ready is not None and ready in self._paths:
+            self.choose(ready)  # the upload checked (or chosen) while another mode was shown
         elif self.source is None and self._awaits_live_file():
             self._wait_for_live_file()
         elif self.source is None:
             first = self._preselected()
             if first is not None:
-                self.select(first)
+                self.choose(first)
         elif self._resume_s is not None:
             self._start_player(self._resume_s, playing=False)
         self._show_status()
@@ -148,6 +155,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._waiting.set()
         with self._lock:
             player, self._player = self._player, None
+            self._token = None
         self._close_live()
         if player is not None:
             self._resume_s = player.position_s
@@ -159,6 +167,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def close(self) -> None:
         self.intake.close()
         self.stop()
+        if self._opener is not None:
+            self._opener.close()
         if self.spectrogram is not None:
             self.spectrogram.close()
 
@@ -198,7 +208,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
 
     def _on_choice(self, event: Any) -> None:
         if event.client is not None:  # a user's choice, not ours
-            self.select(str(self.gui["recording"].value))
+            self.choose(str(self.gui["recording"].value))
 
     def _on_speed(self, _event: Any) -> None:
         player = self._player
@@ -276,10 +286,22 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
         source = self.source
+        # An older player still stopping must not write into the feed or the status: its
+        # callbacks are dropped once a newer player (or none) is current.
+        token = self._token = object()
+
+        def on_chunk(chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+            if self._token is token:
+                self._on_chunk(chunk, events, pipeline)
+
+        def on_state(state: str, detail: str) -> None:
+            if self._token is token:
+                self._on_state(state, detail)
+
         player = StreamPlayer(
             self._open_stream,
-            self._on_chunk,
-            self._on_state,
+            on_chunk,
+            on_state,
             speed=speed,
             start_s=start_s,
             playing=playing,
@@ -374,6 +396,13 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         source, player = self.source, self._player
         if source is None and self._awaits_live_file():
             return  # the waiting note stays
+        opening = self.opening
+        if opening is not None:
+            self.gui["status"].content = (
+                f"*Still working: opening **{opening}** (the recording, its model and the "
+                "pipeline)…*"
+            )
+            return
         if source is None or player is None:
             listed = self._paths or list_recordings(self.context.recordings_dir)
             self.gui["status"].content = (
