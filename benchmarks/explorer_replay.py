@@ -131,9 +131,13 @@ def seek_to_decision(app: ExplorerApp, label: str, target_s: float) -> Seek:
         client.close()
 
 
-def slider_and_selection(app: ExplorerApp, n: int = 15) -> tuple[list[float], list[float]]:
-    """Wall seconds from a depth edit to the new readout (Explore), and from a recording's
-    choice to its status (Replay), ``n`` of each."""
+def slider_and_selection(
+    app: ExplorerApp, n: int = 15
+) -> tuple[list[float], list[float], list[float]]:
+    """Wall seconds from a depth edit to the new readout (Explore), from a recording's
+    choice to the first status that names it (the *Opening …* note, or the recording's
+    status if it is open by then), and from the choice to the recording's status (Replay),
+    ``n`` of each."""
     client = HeadlessClient(app.port)
     try:
         (session,) = app.wait_for_sessions(1, timeout=60.0)
@@ -147,7 +151,7 @@ def slider_and_selection(app: ExplorerApp, n: int = 15) -> tuple[list[float], li
         _until(lambda: type(session.driver).__name__ == "ReplayDriver", 60.0)
         replay = session.driver
         names = ("devon2006_jam.h5", "jpl2007_blind.h5")
-        selection = []
+        selection, named = [], []
         for k in range(n):
             name = names[k % 2]
             if replay.label == name:
@@ -156,12 +160,20 @@ def slider_and_selection(app: ExplorerApp, n: int = 15) -> tuple[list[float], li
             client.set_value(R["recording"], name)
             _until(
                 lambda nm=name: (
+                    f"**{nm}**" in str(replay.gui["status"].content)
+                    and nm in (replay.label, replay.opening)
+                ),
+                120.0,
+            )
+            named.append(time.perf_counter() - t0)
+            _until(
+                lambda nm=name: (
                     replay.label == nm and str(replay.gui["status"].content).startswith(f"**{nm}**")
                 ),
                 120.0,
             )
             selection.append(time.perf_counter() - t0)
-        return slider, selection
+        return slider, named, selection
     finally:
         client.close()
 
@@ -243,10 +255,16 @@ def run(rows: Report, *, live: bool = True) -> None:
     for busy, name in ((False, "quiet"), (True, "one core busy")):
         load = busy_core() if busy else contextlib.nullcontext()
         with load, ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
-            slider, selection = slider_and_selection(app)
+            slider, named, selection = slider_and_selection(app)
         report(
             f"depth slider → readout, {name}: median / max",
             f"{statistics.median(slider) * 1e3:.0f} / {max(slider) * 1e3:.0f} ms",
+            "(measured)",
+            True,
+        )
+        report(
+            f"recording selection → the page names it (Opening …), {name}: median / max",
+            f"{statistics.median(named) * 1e3:.0f} / {max(named) * 1e3:.0f} ms",
             "(measured)",
             True,
         )
