@@ -505,7 +505,8 @@ def test_an_upload_checked_in_another_mode_opens_on_return(tmp_path: Path) -> No
             assert thread is not None
             thread.join(60)
             assert replay.source is None and "uploaded: mine.h5" in replay.uploads.paths
-            replay.start(session)
+            replay.start(session)  # returns at once: the opener's thread opens it
+            assert replay.wait_opened()
             assert replay.label == "uploaded: mine.h5" and replay.source is not None
         finally:
             a.close()

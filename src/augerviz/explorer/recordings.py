@@ -68,6 +68,7 @@ class RecordingChooser:
     _opener: LatestOnlyWorker | None
     opening: str | None
     _choice: int
+    _loading: tuple[RecordingSource, str] | None
 
     if TYPE_CHECKING:  # the driver's, used here
 
@@ -176,28 +177,33 @@ class RecordingChooser:
             self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
             return False
         self.stop_player()
-        with self._lock:
-            self.source, self.label, self._resume_s = source, label, None
-        if self.gui:
-            self._set_quietly("recording", label)
-            start, end = source.info.start_time_s, source.info.end_time_s
-            slider = self.gui["time"]
-            slider.min, slider.max = round(start), max(round(end), round(start) + 1)
-            self._set_quietly("time", float(round(start)))
-        assert self.feed is not None
-        live = not source.info.complete
-        self.feed.truth = LiveTruth(path, source.truth) if live else self._truth_lookup(source)
-        self.feed.reset()
-        assert self._session is not None
-        self._session.plots.set_time_end(None if live else source.info.end_time_s)
-        self._apply_first_reading(source)
-        if live:  # a growing recording: Live, every decision from its start, then the newest
+        with self._lock:  # the status says it is opening until source, label and player are in
+            self._loading, self._resume_s = (source, label), None
+        try:
             if self.gui:
-                self._set_quietly("speed", LIVE_SPEED)
-            self._start_player(source.info.start_time_s, playing=True)
-        else:
-            self._close_live()
-            self._start_player(source.info.start_time_s, playing=False)
+                self._set_quietly("recording", label)
+                start, end = source.info.start_time_s, source.info.end_time_s
+                slider = self.gui["time"]
+                slider.min, slider.max = round(start), max(round(end), round(start) + 1)
+                self._set_quietly("time", float(round(start)))
+            assert self.feed is not None
+            live = not source.info.complete
+            self.feed.truth = LiveTruth(path, source.truth) if live else self._truth_lookup(source)
+            self.feed.reset()
+            assert self._session is not None
+            self._session.plots.set_time_end(None if live else source.info.end_time_s)
+            self._apply_first_reading(source)
+            if live:  # a growing recording: Live, every decision from its start, then the newest
+                if self.gui:
+                    self._set_quietly("speed", LIVE_SPEED)
+                self._start_player(source.info.start_time_s, playing=True)
+            else:
+                self._close_live()
+                self._start_player(source.info.start_time_s, playing=False)
+            with self._lock:
+                self.source, self.label = source, label
+        finally:
+            self._loading = None
         self._show_status()
         return True
 

@@ -85,6 +85,9 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.opening: str | None = None
         self._choice = 0  # the newest choice's number: an older one's result is dropped
         self._token: object | None = None  # the current player's (older players are muted)
+        #: The recording :meth:`open` is loading (published as ``source`` / ``label`` with
+        #: its player, at once), else ``None``.
+        self._loading: tuple[RecordingSource, str] | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -226,12 +229,17 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
 
     # ------------------------------------------------------------------ playing
 
+    def _current(self) -> tuple[RecordingSource | None, str | None]:
+        """The recording being loaded, else the one loaded (and its label)."""
+        loading = self._loading
+        return loading if loading is not None else (self.source, self.label)
+
     def _open_stream(self, start_s: float) -> Stream:
-        source = self.source
+        source, label = self._current()
         if source is None:
             raise InputError("no recording loaded")
         if self.spectrogram is not None:
-            self.spectrogram.show_source(source, self.label or source.path.name, start_s)
+            self.spectrogram.show_source(source, label or source.path.name, start_s)
         if not source.info.complete:
             self._close_live()
             live = LiveStream(source.path, start_s, self.context.networks())
@@ -285,7 +293,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def _start_player(self, start_s: float, *, playing: bool) -> None:
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
-        source = self.source
+        source, _label = self._current()
         # An older player still stopping must not write into the feed or the status: its
         # callbacks are dropped once a newer player (or none) is current.
         token = self._token = object()
@@ -396,7 +404,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         source, player = self.source, self._player
         if source is None and self._awaits_live_file():
             return  # the waiting note stays
-        opening = self.opening
+        loading = self._loading
+        opening = self.opening if loading is None else loading[1]
         if opening is not None:
             self.gui["status"].content = (
                 f"*Still working: opening **{opening}** (the recording, its model and the "
