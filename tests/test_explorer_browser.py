@@ -22,55 +22,12 @@ import numpy as np
 import pytest
 
 from augerviz.explorer.colours import FAULT_COLOURS
+from helpers.browser import CHROMIUM, CHROMIUM_ARGS, by_label, choose, need_browser, type_number
 from helpers.explorer_client import WAIT_CEILING_S
 
-CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
 JAM = "devon2006_jam.h5"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-
-
-def _need_browser() -> None:
-    if CHROMIUM.exists():
-        return
-    reason = f"{CHROMIUM} is missing (apt-get install -y chromium)"
-    if os.environ.get("AUGERVIZ_REQUIRE_BROWSER") == "1":
-        pytest.fail(reason + " and AUGERVIZ_REQUIRE_BROWSER=1")
-    pytest.skip(reason)
-
-
-def _by_label(page, label: str):
-    """The input a viser control's label points at (exact label text)."""
-    exact = re.compile(f"^{re.escape(label)}$")
-    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
-    return page.locator(f"[id='{uuid}']")
-
-
-def _slider_input(page, label: str):
-    """The number box next to a viser slider, found through the slider's label."""
-    return _by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
-
-
-def _set_number(page, label: str, value: float) -> None:
-    box = _slider_input(page, label)
-    box.fill(str(value), force=True)
-    box.press("Enter")
-
-
-def _choose(page, label: str, option: str) -> None:
-    """Pick ``option`` in a viser dropdown."""
-    _by_label(page, label).click(force=True)
-    page.get_by_role("option", name=option, exact=True).click(force=True)
 
 
 def _received(page) -> int:
@@ -147,7 +104,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     """Explore (depth slider → readout), then Replay a recording (timeline grows, the tube
     is coloured by the diagnosis), then a corrupt upload (error notification). Run from a
     directory other than the checkout: the bundled recordings are found all the same."""
-    _need_browser()
+    need_browser()
     from augerviz.explorer.app import LABELS, parse_readout
     from augerviz.explorer.replay import REPLAY_LABELS as R
     from augerviz.models.faults import DrillState, natural_frequencies_hz
@@ -168,7 +125,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
         assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
 
-        _set_number(page, LABELS["depth"], 0.55)
+        type_number(page, LABELS["depth"], 0.55)
         expected = natural_frequencies_hz(DrillState(1.0, 0.55))[0]
         end = time.monotonic() + WAIT_CEILING_S
         while time.monotonic() < end:
@@ -188,18 +145,18 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # Software WebGL redraws a moving tube at ~1 frame/s, which makes every
         # browser action slow: stand the drawing still for the rest.
-        _by_label(page, LABELS["animate"]).click(force=True)
+        by_label(page, LABELS["animate"]).click(force=True)
         end = time.monotonic() + WAIT_CEILING_S
         while session.controls.animate.value and time.monotonic() < end:
             time.sleep(0.05)
         assert not session.controls.animate.value
 
         # Replay: open the jam recording and play it fast; the timeline grows.
-        _choose(page, LABELS["mode"], "Replay")
+        choose(page, LABELS["mode"], "Replay")
         page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
-        _choose(page, R["recording"], JAM)
+        choose(page, R["recording"], JAM)
         page.get_by_text("Devon Island 2006").first.wait_for(timeout=120_000)
-        _set_number(page, R["speed"], 100)
+        type_number(page, R["speed"], 100)
         # Growth is counted from before Play: at 100x the 4-minute recording can end within
         # the seconds a software-WebGL page takes to show an update, so "more than the
         # count read a moment ago" could wait for an event that never comes.
@@ -215,8 +172,8 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         assert session.plots.timeline.count("telemetry") >= 20
 
         # Seek to just before the jam, play slowly, pause while the tube is red.
-        _set_number(page, R["speed"], 5)
-        _set_number(page, R["time"], 146)
+        type_number(page, R["speed"], 5)
+        type_number(page, R["time"], 146)
         end = time.monotonic() + WAIT_CEILING_S
         while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
             time.sleep(0.05)
@@ -313,18 +270,18 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
     """Issue #12.1: Replay fault_tour.h5 at 25×, open the Diagnostics tab at once; the
     plotted series (read from the page's uPlot instances) keep growing and stay in view,
     also after a tab switch and a seek."""
-    _need_browser()
+    need_browser()
     from augerviz.explorer.app import LABELS
     from augerviz.explorer.replay import REPLAY_LABELS as R
 
     with _served_page(tmp_path, monkeypatch) as (_app, page):
-        _choose(page, LABELS["mode"], "Replay")
+        choose(page, LABELS["mode"], "Replay")
         page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
-        _choose(page, R["recording"], "fault_tour.h5")
+        choose(page, R["recording"], "fault_tour.h5")
         page.get_by_text("All six faults").first.wait_for(timeout=120_000)
         # 25x: the 600 s recording lasts 24 s, twice what the checks below take on a loaded
         # machine (at 50x it ended before the tab switches while another job held a core).
-        _set_number(page, R["speed"], 25)
+        type_number(page, R["speed"], 25)
         page.get_by_role("button", name=R["play"]).click(force=True)
         tab = page.get_by_role("tab", name="Diagnostics")
         tab.wait_for(timeout=120_000)  # created with the first diagnosis
@@ -360,7 +317,7 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
 
         # A seek back: the timeline keeps what came before, then grows again.
         page.get_by_role("button", name=R["pause"]).click(force=True)
-        _set_number(page, R["time"], 100)
+        type_number(page, R["time"], 100)
         page.wait_for_function(
             "() => Object.values(window.__viserTestpoints.uplots).some(({chart}) =>"
             " chart.root.textContent.startsWith('Telemetry') &&"

@@ -458,3 +458,12 @@ def test_serve_recording_is_preselected_and_tabs_start_in_replay(tmp_path: Path)
             assert session.driver is replay and replay.label == str(given)
         finally:
             client.close()
+
+
+def test_prewarm_loads_what_a_first_tab_waits_for() -> None:
+    app = ExplorerApp(port=0, recording=RECORDINGS / JAM, recordings_dir=RECORDINGS)
+    assert app.context.networks_note == ""  # nothing loaded yet
+    app.prewarm()  # before the URL is printed (serve_forever)
+    assert app.context.networks_note in ("networks loaded", "networks off") or (
+        app.context.networks_note.startswith("networks unavailable")
+    )

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import os
-import re
 from pathlib import Path
 from typing import Any
 
@@ -21,52 +20,15 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from helpers.browser import CHROMIUM, CHROMIUM_ARGS, choose, need_browser, type_number
 from helpers.explorer_client import wait_for
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 JAM = "devon2006_jam.h5"
 _FETCH = """async (img) => {
     const r = await fetch(img.src);
     return Array.from(new Uint8Array(await r.arrayBuffer()));
 }"""
-
-
-def _need_browser() -> None:
-    if CHROMIUM.exists():
-        return
-    reason = f"{CHROMIUM} is missing (apt-get install -y chromium)"
-    if os.environ.get("AUGERVIZ_REQUIRE_BROWSER") == "1":
-        pytest.fail(reason + " and AUGERVIZ_REQUIRE_BROWSER=1")
-    pytest.skip(reason)
-
-
-def _by_label(page: Any, label: str) -> Any:
-    """The input a viser control's label points at (exact label text)."""
-    exact = re.compile(f"^{re.escape(label)}$")
-    uuid = page.locator("label").filter(has_text=exact).first.get_attribute("for")
-    return page.locator(f"[id='{uuid}']")
-
-
-def _choose(page: Any, label: str, option: str) -> None:
-    _by_label(page, label).click(force=True)
-    page.get_by_role("option", name=option, exact=True).click(force=True)
-
-
-def _set_number(page: Any, label: str, value: float) -> None:
-    box = _by_label(page, label).locator("xpath=..").locator("input:not([type=hidden])")
-    box.fill(str(value), force=True)
-    box.press("Enter")
 
 
 def _pictures(page: Any) -> list[np.ndarray]:
@@ -87,7 +49,7 @@ def _marker_column(picture: np.ndarray, box: tuple[int, int, int, int]) -> int:
 
 
 def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    _need_browser()
+    need_browser()
     sync_api = pytest.importorskip("playwright.sync_api")
     from augerviz.explorer.app import LABELS, ExplorerApp
     from augerviz.explorer.replay import REPLAY_LABELS as R
@@ -110,9 +72,9 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 page.get_by_text(LABELS["depth"]).first.wait_for()
                 (session,) = app.sessions.values()
                 session.controls.animate.value = False  # software WebGL: keep the page quick
-                _choose(page, LABELS["mode"], "Replay")
+                choose(page, LABELS["mode"], "Replay")
                 page.get_by_text("Diagnostics received:").first.wait_for()
-                _choose(page, R["recording"], JAM)
+                choose(page, R["recording"], JAM)
                 page.get_by_text("Devon Island 2006").first.wait_for()
 
                 tab = page.get_by_role("tab", name="Spectrogram")
@@ -137,7 +99,7 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 assert colours > 200, colours  # a map, not a blank or a flat placeholder
                 assert plot.std(axis=0).mean() > 20.0
 
-                _set_number(page, R["time"], 150)
+                type_number(page, R["time"], 150)
                 expected = picture.marker_column(150.0)
                 assert expected is not None
                 page.wait_for_function(
@@ -160,16 +122,16 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
                 assert abs(int(np.argmax(red)) - expected) <= 3, (np.argmax(red), expected)
 
                 # Play from the start: the pipeline's f1, f2 appear over the map.
-                _set_number(page, R["time"], 0)
+                type_number(page, R["time"], 0)
                 page.wait_for_function(
                     "() => document.body.innerText.includes('t = 0.0 s')", timeout=30_000
                 )
-                _set_number(page, R["speed"], 50)
+                type_number(page, R["speed"], 50)
                 page.get_by_role("button", name=R["play"]).click(force=True)
                 # (a ceiling against a hang: a loaded machine analyses a window in seconds)
                 wait_for(lambda: replay.feed.counts["signal"] >= 12, 300.0)
                 page.get_by_role("button", name=R["pause"]).click(force=True)
-                _set_number(page, R["time"], 150)  # the guide's picture: the jam's moment
+                type_number(page, R["time"], 150)  # the guide's picture: the jam's moment
                 page.wait_for_function(
                     "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
                 )

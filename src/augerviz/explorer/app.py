@@ -40,6 +40,7 @@ from the animation thread. A session creates each driver once, on first use, and
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 import warnings
@@ -71,11 +72,14 @@ from augerviz.explorer.session import (
 from augerviz.explorer.settings import READOUT_LINE, Settings, format_frequency_line, parse_readout
 from augerviz.explorer.stream import StreamContext
 from augerviz.explorer.synthetic import SyntheticDriver
+from augerviz.models.faults import natural_frequencies_hz
+from augerviz.models.modes import mode_set
 from augerviz.recording.library import (
     RECORDINGS_ENV,
     default_recordings_dir,
     default_sessions_dir,
 )
+from augerviz.recording.source import RecordingSource
 
 __all__ = [
     "LABELS",
@@ -234,6 +238,7 @@ class ExplorerApp:
         """Start, print the URL and serve until Ctrl-C (then stop cleanly and return)."""
         try:
             self.start()
+            self.prewarm()
             if self._port not in (0, self.port):
                 print(f"augerviz explorer: port {self._port} was taken, serving on {self.port}")
             for line in self.directories_note():
@@ -248,6 +253,21 @@ class ExplorerApp:
             print("augerviz explorer: stopping", flush=True)
         finally:
             self.stop()
+
+    def prewarm(self) -> None:
+        """Do once, before the URL is printed, what a first browser tab would otherwise wait
+        for: load the networks, solve the initial model (the model functions cache their
+        matrices) and read the preselected recording's header."""
+        self.context.networks()
+        s = self.initial or Settings()
+        with contextlib.suppress(InputError):  # a bad setting is reported in the tab
+            state = s.drill_state()
+            natural_frequencies_hz(state, s.condition(), 3)
+            mode_set(state, s.condition(), 3)
+        given = self.recording
+        if given is not None and given.is_file():
+            with contextlib.suppress(InputError):  # the tab says what is wrong with it
+                RecordingSource(given)
 
     def directories_note(self) -> list[str]:
         """What the terminal says about the files served: the recordings directory (with
