@@ -62,9 +62,13 @@ def test_the_choice_handler_returns_while_the_recording_opens() -> None:
             status = str(replay.gui["status"].content)
             assert "Still working" in status and target in status
             assert replay.opening == target
+            replay.play(speed=20.0)  # Play pressed while it opens: it plays once open
             gate.set()
             assert replay.wait_opened()
             assert replay.label == target and replay.opening is None
+            assert replay.player is not None and replay.player.playing
+            assert replay.player.speed == 20.0
+            assert not [n for n in client.notifications if n[0] == "Nothing to play"]
             wait_for(lambda: str(replay.gui["status"].content).startswith(f"**{target}**"))
         finally:
             client.close()

@@ -69,12 +69,15 @@ class RecordingChooser:
     opening: str | None
     _choice: int
     _loading: tuple[RecordingSource, str] | None
+    play_on_open: float | None
 
     if TYPE_CHECKING:  # the driver's, used here
 
         def stop_player(self) -> None: ...
 
         def _start_player(self, start_s: float, *, playing: bool) -> None: ...
+
+        def play(self, speed: float | None = None) -> None: ...
 
         def _close_live(self) -> None: ...
 
@@ -124,11 +127,8 @@ class RecordingChooser:
             self._choice += 1
             number, self.opening = self._choice, label
             if self._opener is None:
-                name = (
-                    "augerviz-open"
-                    if self._session is None
-                    else (f"augerviz-open-{self._session.client_id}")
-                )
+                client = "" if self._session is None else f"-{self._session.client_id}"
+                name = f"augerviz-open{client}"
                 self._opener = LatestOnlyWorker(name=name, delay_s=0.0)
             opener = self._opener
         self._show_status()
@@ -144,9 +144,13 @@ class RecordingChooser:
                 self._ready = label
         finally:
             with self._lock:
-                if number == self._choice:
+                newest = number == self._choice
+                if newest:
                     self.opening = None
+                play, self.play_on_open = self.play_on_open if newest else None, None
             self._show_status()
+            if play is not None and self._active:
+                self.play(play)  # Play was pressed while it opened
 
     def wait_opened(self, timeout: float = 60.0) -> bool:
         """Wait until no chosen recording is still being opened."""

@@ -88,6 +88,9 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         #: The recording :meth:`open` is loading (published as ``source`` / ``label`` with
         #: its player, at once), else ``None``.
         self._loading: tuple[RecordingSource, str] | None = None
+        #: The speed to play at once the recording being opened is open (Play pressed
+        #: meanwhile), else ``None``.
+        self.play_on_open: float | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -152,6 +155,11 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
 
         self._waiter = threading.Thread(target=wait, name="augerviz-await-live", daemon=True)
         self._waiter.start()
+
+    def stop_player(self) -> None:
+        with self._lock:
+            self._token = None  # the stopping player's last callbacks are dropped
+        super().stop_player()
 
     def stop(self) -> None:
         self._active = False
@@ -330,6 +338,10 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def play(self, speed: float | None = None) -> None:
         """Play (from the start again once finished); ``speed`` sets the slider."""
         player = self._player
+        if self.opening is not None or self._loading is not None:
+            with self._lock:  # still opening: it plays once open
+                self.play_on_open = float(self.gui["speed"].value if speed is None else speed)
+            return
         if player is None or self.source is None:
             self._notify_error("Nothing to play", "choose or upload a recording first")
             return
