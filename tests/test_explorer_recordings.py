@@ -99,3 +99,21 @@ def test_two_quick_choices_end_on_the_second() -> None:
             assert str(replay.gui["status"].content).startswith(f"**{second}**")
         finally:
             client.close()
+
+
+def test_the_preselected_default_never_overrides_a_users_choice() -> None:
+    with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
+        client = HeadlessClient(app.port)
+        try:
+            _session, replay = _replay(app, client)
+            target = OTHER if replay.label != OTHER else "fault_tour.h5"
+            gate, started = _gated(replay)
+            replay.choose(target)  # the user's choice, while the mode was starting
+            wait_for(lambda: started == [target])
+            replay.choose(JAM, unless_chosen=True)  # the mode's default, submitted later
+            assert replay.opening == target
+            gate.set()
+            assert replay.wait_opened()
+            assert replay.label == target and started == [target]
+        finally:
+            client.close()

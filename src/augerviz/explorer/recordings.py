@@ -119,11 +119,17 @@ class RecordingChooser:
                     return label
         return next(iter(self._paths), None)
 
-    def choose(self, label: str) -> None:
+    def choose(self, label: str, *, unless_chosen: bool = False) -> None:
         """Open ``label`` on the opener's thread and return at once (a GUI handler never
         waits for the old player to stop or for the model): the status says *Opening …*
-        until it is open; a newer choice supersedes this one."""
+        until it is open; a newer choice supersedes this one. ``unless_chosen``: a default
+        (the preselected recording), dropped if a recording is open or being opened (the
+        user chose while the mode was starting)."""
         with self._lock:
+            if unless_chosen and (
+                self.opening is not None or self._loading is not None or self.source is not None
+            ):
+                return
             self._choice += 1
             number, self.opening = self._choice, label
             if self._opener is None:

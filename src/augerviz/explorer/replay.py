@@ -116,7 +116,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         elif self.source is None:
             first = self._preselected()
             if first is not None:
-                self.choose(first)
+                self.choose(first, unless_chosen=True)
         elif self._resume_s is not None:
             self._start_player(self._resume_s, playing=False)
         self._show_status()
