@@ -28,6 +28,7 @@ from augerviz.explorer.live import LIVE_SPEED, LiveTruth
 from augerviz.explorer.stream import DiagnosisFeed, StreamContext
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
+from augerviz.explorer.worker import LatestOnlyWorker
 from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
@@ -64,12 +65,19 @@ class RecordingChooser:
     label: str | None
     feed: DiagnosisFeed | None
     gui: dict[str, Any]
+    _opener: LatestOnlyWorker | None
+    opening: str | None
+    _choice: int
+    _loading: tuple[RecordingSource, str] | None
+    play_on_open: float | None
 
     if TYPE_CHECKING:  # the driver's, used here
 
         def stop_player(self) -> None: ...
 
         def _start_player(self, start_s: float, *, playing: bool) -> None: ...
+
+        def play(self, speed: float | None = None) -> None: ...
 
         def _close_live(self) -> None: ...
 
@@ -111,6 +119,50 @@ class RecordingChooser:
                     return label
         return next(iter(self._paths), None)
 
+    def choose(self, label: str, *, unless_chosen: bool = False) -> None:
+        """Open ``label`` on the opener's thread and return at once (a GUI handler never
+        waits for the old player to stop or for the model): the status says *Opening …*
+        until it is open; a newer choice supersedes this one. ``unless_chosen``: a default
+        (the preselected recording), dropped if a recording is open or being opened (the
+        user chose while the mode was starting)."""
+        with self._lock:
+            if unless_chosen and (
+                self.opening is not None or self._loading is not None or self.source is not None
+            ):
+                return
+            self._choice += 1
+            number, self.opening = self._choice, label
+            if self._opener is None:
+                client = "" if self._session is None else f"-{self._session.client_id}"
+                name = f"augerviz-open{client}"
+                self._opener = LatestOnlyWorker(name=name, delay_s=0.0)
+            opener = self._opener
+        self._show_status()
+        opener.submit(lambda: self._open_chosen(number, label))
+
+    def _open_chosen(self, number: int, label: str) -> None:
+        if number != self._choice:
+            return  # superseded before it started
+        try:
+            if self._active:
+                self.select(label)
+            else:  # the user switched modes meanwhile: open it on return
+                self._ready = label
+        finally:
+            with self._lock:
+                newest = number == self._choice
+                if newest:
+                    self.opening = None
+                play, self.play_on_open = self.play_on_open if newest else None, None
+            self._show_status()
+            if play is not None and self._active:
+                self.play(play)  # Play was pressed while it opened
+
+    def wait_opened(self, timeout: float = 60.0) -> bool:
+        """Wait until no chosen recording is still being opened."""
+        opener = self._opener
+        return opener is None or opener.wait_idle(timeout)
+
     def select(self, label: str) -> bool:
         """Open the recording listed as ``label``; False (and a notification) if it is not
         a valid recording — the previous one stays loaded."""
@@ -135,28 +187,33 @@ class RecordingChooser:
             self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
             return False
         self.stop_player()
-        with self._lock:
-            self.source, self.label, self._resume_s = source, label, None
-        if self.gui:
-            self._set_quietly("recording", label)
-            start, end = source.info.start_time_s, source.info.end_time_s
-            slider = self.gui["time"]
-            slider.min, slider.max = round(start), max(round(end), round(start) + 1)
-            self._set_quietly("time", float(round(start)))
-        assert self.feed is not None
-        live = not source.info.complete
-        self.feed.truth = LiveTruth(path, source.truth) if live else self._truth_lookup(source)
-        self.feed.reset()
-        assert self._session is not None
-        self._session.plots.set_time_end(None if live else source.info.end_time_s)
-        self._apply_first_reading(source)
-        if live:  # a growing recording: Live, every decision from its start, then the newest
+        with self._lock:  # the status says it is opening until source, label and player are in
+            self._loading, self._resume_s = (source, label), None
+        try:
             if self.gui:
-                self._set_quietly("speed", LIVE_SPEED)
-            self._start_player(source.info.start_time_s, playing=True)
-        else:
-            self._close_live()
-            self._start_player(source.info.start_time_s, playing=False)
+                self._set_quietly("recording", label)
+                start, end = source.info.start_time_s, source.info.end_time_s
+                slider = self.gui["time"]
+                slider.min, slider.max = round(start), max(round(end), round(start) + 1)
+                self._set_quietly("time", float(round(start)))
+            assert self.feed is not None
+            live = not source.info.complete
+            self.feed.truth = LiveTruth(path, source.truth) if live else self._truth_lookup(source)
+            self.feed.reset()
+            assert self._session is not None
+            self._session.plots.set_time_end(None if live else source.info.end_time_s)
+            self._apply_first_reading(source)
+            if live:  # a growing recording: Live, every decision from its start, then the newest
+                if self.gui:
+                    self._set_quietly("speed", LIVE_SPEED)
+                self._start_player(source.info.start_time_s, playing=True)
+            else:
+                self._close_live()
+                self._start_player(source.info.start_time_s, playing=False)
+            with self._lock:
+                self.source, self.label = source, label
+        finally:
+            self._loading = None
         self._show_status()
         return True
 

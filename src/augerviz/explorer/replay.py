@@ -35,6 +35,7 @@ from augerviz.explorer.stream import (
     StreamPlayer,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
+from augerviz.explorer.worker import LatestOnlyWorker
 from augerviz.recording.source import RecordingSource
 
 if TYPE_CHECKING:
@@ -78,6 +79,18 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.spectrogram: SpectrogramPanel | None = None
         self._waiter: threading.Thread | None = None
         self._waiting = threading.Event()  # set: stop waiting for a live file
+        #: Opens a chosen recording off the GUI handlers (the newest choice only).
+        self._opener: LatestOnlyWorker | None = None
+        #: The recording being opened for the newest choice (``None``: none pending).
+        self.opening: str | None = None
+        self._choice = 0  # the newest choice's number: an older one's result is dropped
+        self._token: object | None = None  # the current player's (older players are muted)
+        #: The recording :meth:`open` is loading (published as ``source`` / ``label`` with
+        #: its player, at once), else ``None``.
+        self._loading: tuple[RecordingSource, str] | None = None
+        #: The speed to play at once the recording being opened is open (Play pressed
+        #: meanwhile), else ``None``.
+        self.play_on_open: float | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -96,14 +109,14 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._active = True
         self.refresh()
         ready, self._ready = self._ready, None
-        if ready is not None and ready in self._paths and self.select(ready):
-            pass  # the upload checked while another mode was shown
+        if ready is not None and ready in self._paths:
+            self.choose(ready)  # the upload checked (or chosen) while another mode was shown
         elif self.source is None and self._awaits_live_file():
             self._wait_for_live_file()
         elif self.source is None:
             first = self._preselected()
             if first is not None:
-                self.select(first)
+                self.choose(first, unless_chosen=True)
         elif self._resume_s is not None:
             self._start_player(self._resume_s, playing=False)
         self._show_status()
@@ -143,11 +156,17 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._waiter = threading.Thread(target=wait, name="augerviz-await-live", daemon=True)
         self._waiter.start()
 
+    def stop_player(self) -> None:
+        with self._lock:
+            self._token = None  # the stopping player's last callbacks are dropped
+        super().stop_player()
+
     def stop(self) -> None:
         self._active = False
         self._waiting.set()
         with self._lock:
             player, self._player = self._player, None
+            self._token = None
         self._close_live()
         if player is not None:
             self._resume_s = player.position_s
@@ -159,6 +178,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def close(self) -> None:
         self.intake.close()
         self.stop()
+        if self._opener is not None:
+            self._opener.close()
         if self.spectrogram is not None:
             self.spectrogram.close()
 
@@ -198,7 +219,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
 
     def _on_choice(self, event: Any) -> None:
         if event.client is not None:  # a user's choice, not ours
-            self.select(str(self.gui["recording"].value))
+            self.choose(str(self.gui["recording"].value))
 
     def _on_speed(self, _event: Any) -> None:
         player = self._player
@@ -216,12 +237,17 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
 
     # ------------------------------------------------------------------ playing
 
+    def _current(self) -> tuple[RecordingSource | None, str | None]:
+        """The recording being loaded, else the one loaded (and its label)."""
+        loading = self._loading
+        return loading if loading is not None else (self.source, self.label)
+
     def _open_stream(self, start_s: float) -> Stream:
-        source = self.source
+        source, label = self._current()
         if source is None:
             raise InputError("no recording loaded")
         if self.spectrogram is not None:
-            self.spectrogram.show_source(source, self.label or source.path.name, start_s)
+            self.spectrogram.show_source(source, label or source.path.name, start_s)
         if not source.info.complete:
             self._close_live()
             live = LiveStream(source.path, start_s, self.context.networks())
@@ -275,11 +301,23 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def _start_player(self, start_s: float, *, playing: bool) -> None:
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
-        source = self.source
+        source, _label = self._current()
+        # An older player still stopping must not write into the feed or the status: its
+        # callbacks are dropped once a newer player (or none) is current.
+        token = self._token = object()
+
+        def on_chunk(chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
+            if self._token is token:
+                self._on_chunk(chunk, events, pipeline)
+
+        def on_state(state: str, detail: str) -> None:
+            if self._token is token:
+                self._on_state(state, detail)
+
         player = StreamPlayer(
             self._open_stream,
-            self._on_chunk,
-            self._on_state,
+            on_chunk,
+            on_state,
             speed=speed,
             start_s=start_s,
             playing=playing,
@@ -300,6 +338,10 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     def play(self, speed: float | None = None) -> None:
         """Play (from the start again once finished); ``speed`` sets the slider."""
         player = self._player
+        if self.opening is not None or self._loading is not None:
+            with self._lock:  # still opening: it plays once open
+                self.play_on_open = float(self.gui["speed"].value if speed is None else speed)
+            return
         if player is None or self.source is None:
             self._notify_error("Nothing to play", "choose or upload a recording first")
             return
@@ -374,6 +416,14 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         source, player = self.source, self._player
         if source is None and self._awaits_live_file():
             return  # the waiting note stays
+        loading = self._loading
+        opening = self.opening if loading is None else loading[1]
+        if opening is not None:
+            self.gui["status"].content = (
+                f"*Still working: opening **{opening}** (the recording, its model and the "
+                "pipeline)…*"
+            )
+            return
         if source is None or player is None:
             listed = self._paths or list_recordings(self.context.recordings_dir)
             self.gui["status"].content = (
