@@ -77,3 +77,58 @@ def test_a_sustained_signature_clears_sooner_than_catches() -> None:
     jam, pebble = DecisionHold(), DecisionHold()
     assert feed(jam, "JJJJNNN")[-3:] == "*NN"  # * held through a nominal sample
     assert feed(pebble, "bbbbNNN", p=0.9)[-3:] == "***"
+
+
+def held_count(pattern: str, period_s: float, p: float = 0.9) -> int:
+    """How many held decisions name a fault."""
+    return sum(c != "N" for c in feed(DecisionHold(), pattern, period_s, p))
+
+
+@pytest.mark.parametrize("period_s", [1.0, 2.0, 5.0])
+def test_a_lone_sample_is_held_over_a_few_samples_whatever_the_period(period_s: float) -> None:
+    """A single strong sample (a stick-slip dip on a heavy-tailed drill) is no episode: it is
+    held over the same few samples at a 1 s period as at 5 s, not for seconds (8 decisions
+    at 1 s)."""
+    lone = "NNNNb" + "N" * 20
+    assert held_count(lone, period_s) == 1 + HoldSettings().lone_samples
+
+
+def test_one_nominal_sample_between_catches_at_a_five_second_period_does_not_clear() -> None:
+    catches = "NNbNbNbNbNbNbNb"
+    held = feed(DecisionHold(), catches, period_s=5.0, p=0.9)
+    assert "N" not in held[held.index("b") :]
+
+
+def test_sparse_catches_are_bridged_longer_than_dense_ones() -> None:
+    """The episode's own catch rate sets the bridge: after catches on every sample a few
+    nominal samples already say the fault has ended; after one catch in three the same
+    samples are still the gap between catches. Either way it clears within
+    ``clear_after_s``."""
+
+    def cleared_after_s(pattern: str) -> float:
+        hold = DecisionHold()
+        feed(hold, pattern, period_s=2.0, p=0.9)
+        last = 2.0 * pattern.rindex("b")
+        t = 2.0 * len(pattern)
+        while hold.update(t, "nominal", 0.0)[0] != "nominal":
+            t += 2.0
+        return t - last
+
+    dense, sparse = cleared_after_s("b" * 10), cleared_after_s("bNN" * 4 + "b")
+    assert dense < sparse <= HoldSettings().clear_after_s
+    assert feed(DecisionHold(), "bNNbNNbNNbNNb", p=0.9).count("N") == 0
+
+
+def test_a_second_catch_confirms_a_weak_first_one() -> None:
+    """Two weak samples within the episode's memory are an episode, even apart."""
+    assert feed(DecisionHold(), "NbNNNbNb", p=0.6)[-3:] == "b*b"
+    assert feed(DecisionHold(), "NbNNNNNNNNNNNNb", p=0.6)[-1] == "N"  # 26 s apart
+
+
+def test_new_settings_are_checked() -> None:
+    with pytest.raises(InputError):
+        HoldSettings(fault_lifetime_s=0.0)
+    with pytest.raises(InputError):
+        HoldSettings(prior_catch_share=1.0)
+    with pytest.raises(InputError):
+        HoldSettings(lone_samples=-1)

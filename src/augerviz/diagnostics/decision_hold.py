@@ -1,15 +1,34 @@
-"""A fused decision that holds: hysteresis over the per-sample decisions.
+"""A fused decision that holds: a two-state temporal model over the per-sample decisions.
 
 A fault persists, and so does nominal drilling. Binding and bit inclusion show their
 signature in catches, and a telemetry sample may fall between two catches: a per-sample
 decision then blinks between the fault and nominal. :class:`DecisionHold` keeps a decided
-fault through such gaps and clears it only when no sample has shown a fault for
-``clear_after_s`` (nominal evidence that has lasted long enough); it takes a fault up at once
-when the evidence is strong or the fault is immediate (jamming, corkscrewing), else once it
-is seen on ``confirm_samples`` of the last ``confirm_window`` samples, so a lone noisy sample
-is not held for seconds as an alarm. A fault with a sustained signature (:data:`SUSTAINED`: a
-stopped auger, a pull on it, a harder formation's specific energy) has no gaps to bridge and
-clears after ``sustained_clear_after_s``. It reports how long the present decision has held.
+fault through such gaps for as long as the evidence itself says:
+
+- An *episode* is a run of samples showing a fault (*catches*) at most
+  ``episode_memory_samples`` apart. A lone catch is no episode yet: it is shown on its own
+  sample and the next ``lone_samples`` samples, whatever the telemetry period (a lone noisy
+  sample at a 1 s period is not held for eight decisions); a second catch confirms it.
+- The share of the episode's samples that are catches (from its first to its last, with a
+  weak prior of ``prior_catch_share`` over ``prior_samples`` pseudo-samples) estimates ``d``,
+  how likely a sample is to land on a catch while the fault lasts.
+- After ``m`` nominal samples over ``τ`` seconds since the last catch, the fault lasting
+  explains them with probability ``exp(−τ / fault_lifetime_s) · (1 − d)^m``, its end with
+  ``1 − exp(−τ / fault_lifetime_s)`` (after the end every sample is nominal). The decision
+  clears once the end is the likelier: an episode of dense catches clears after a nominal
+  sample or two, sparse catches (a slow telemetry period, a narrow catch) are bridged for
+  longer — at most ``clear_after_s``.
+
+A fault is taken up at once when the evidence is strong, the fault is immediate (jamming,
+corkscrewing) or the episode confirmed (a second catch), else once it is seen on
+``confirm_samples`` of the last ``confirm_window`` samples. A fault with a sustained signature
+(:data:`SUSTAINED`: a stopped auger, a pull on it, a harder formation's specific energy) has
+no gaps to bridge and clears after ``sustained_clear_after_s``. The hold reports how long the
+present decision has held.
+
+The settings' defaults (the prior, the lifetime, the memory, the lone samples) were chosen
+on seed set ``tune`` of ``benchmarks/bench_telemetry.py``; the cap is the 10 s within which a
+decision should clear after a fault's end.
 """
 
 from __future__ import annotations
@@ -32,12 +51,23 @@ SUSTAINED = ("jamming", "corkscrewing", "hard_material")
 class HoldSettings:
     """How the held decision takes up and clears a fault."""
 
-    #: A held fault clears once no sample has shown a fault for this long (s). With samples
-    #: every 2 s, three nominal samples in a row keep it, a fourth clears it: within 10 s of
-    #: the fault's end at telemetry periods up to 5 s.
-    clear_after_s: float = 8.0
-    #: … and a fault with a sustained signature (:data:`SUSTAINED`) after this long.
+    #: The longest a held fault is bridged without a sample showing it (s): the temporal
+    #: model clears it sooner where the episode's catches are dense.
+    clear_after_s: float = 10.0
+    #: A fault with a sustained signature (:data:`SUSTAINED`) clears after this long (s).
     sustained_clear_after_s: float = 4.0
+    #: The mean lifetime of a fault (s): the prior rate at which a held fault ends.
+    fault_lifetime_s: float = 300.0
+    #: Catches at most this many samples apart belong to one episode: a second one confirms
+    #: a lone first. In samples, not seconds: a sample lands on a catch with a chance set by
+    #: the catch's share of a revolution, whatever the telemetry period.
+    episode_memory_samples: int = 6
+    #: A lone catch (no second one within ``episode_memory_samples``) is held over this many
+    #: further samples.
+    lone_samples: int = 2
+    #: The prior share of a fault's samples that land on a catch, and its weight in samples.
+    prior_catch_share: float = 0.15
+    prior_samples: float = 2.0
     #: A per-sample fault at least this probable is taken up at once.
     strong_probability: float = 0.75
     #: Otherwise it must be seen on this many of the last ``confirm_window`` samples.
@@ -45,12 +75,33 @@ class HoldSettings:
     confirm_window: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("clear_after_s", "sustained_clear_after_s"):
+        for name in (
+            "clear_after_s",
+            "sustained_clear_after_s",
+            "prior_samples",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise InputError(f"{name} = {value}: must be ≥ 0")
+        if not (math.isfinite(self.fault_lifetime_s) and self.fault_lifetime_s > 0):
+            raise InputError(f"fault_lifetime_s = {self.fault_lifetime_s}: must be > 0")
+        if not 0.0 < self.prior_catch_share < 1.0:
+            raise InputError(f"prior_catch_share = {self.prior_catch_share}: must be in (0, 1)")
+        for name in ("lone_samples", "episode_memory_samples"):
+            if getattr(self, name) < 0:
+                raise InputError(f"{name} = {getattr(self, name)}: must be ≥ 0")
         if not 1 <= self.confirm_samples <= self.confirm_window:
             raise InputError("confirm_samples must be between 1 and confirm_window")
+
+
+def _fault_still_likelier(
+    catch_share: float, misses: int, gap_s: float, fault_lifetime_s: float
+) -> bool:
+    """Whether ``misses`` nominal samples over ``gap_s`` since the last catch are still better
+    explained by the fault lasting (each sample missing a catch with ``1 − catch_share``) than
+    by its end (module doc)."""
+    lasting = math.exp(-gap_s / fault_lifetime_s)
+    return lasting * (1.0 - catch_share) ** misses > 1.0 - lasting
 
 
 class DecisionHold:
@@ -60,32 +111,59 @@ class DecisionHold:
         self.settings = settings or HoldSettings()
         self.condition = "nominal"
         self.since_s: float | None = None
-        self._last_fault_s = -math.inf
         self._raw: deque[str] = deque(maxlen=self.settings.confirm_window)
+        self._index = 0
+        # The present episode of catches (any fault): its first and last catch (sample index,
+        # time), and how many samples showed a fault.
+        self._first = 0
+        self._last = (-1, -math.inf)
+        self._catches = 0
 
     def reset(self) -> None:
         self.__init__(self.settings)  # type: ignore[misc]
 
     def _takes_up(self, raw: str, probability: float) -> bool:
         s = self.settings
-        if raw in IMMEDIATE or probability >= s.strong_probability:
+        if raw in IMMEDIATE or probability >= s.strong_probability or self._catches >= 2:
             return True
         return sum(r == raw for r in self._raw) >= s.confirm_samples
 
-    def _clear_after_s(self) -> float:
+    @property
+    def catch_share(self) -> float:
+        """The present episode's estimated share of samples on a catch (module doc)."""
         s = self.settings
-        return s.sustained_clear_after_s if self.condition in SUSTAINED else s.clear_after_s
+        span = self._last[0] - self._first + 1
+        return (self._catches + s.prior_catch_share * s.prior_samples) / (span + s.prior_samples)
+
+    def _clears(self, time_s: float) -> bool:
+        s = self.settings
+        gap_s = time_s - self._last[1]
+        if self.condition in SUSTAINED:
+            return gap_s >= s.sustained_clear_after_s
+        misses = self._index - self._last[0]
+        if self._catches < 2:
+            # A lone catch is no episode yet: it is shown on its own sample and the next
+            # ``lone_samples``, however short the telemetry period.
+            return misses > s.lone_samples
+        if gap_s >= s.clear_after_s:
+            return True
+        return not _fault_still_likelier(self.catch_share, misses, gap_s, s.fault_lifetime_s)
 
     def update(self, time_s: float, raw: str, probability: float) -> tuple[str, float]:
         """The held decision after the per-sample decision ``raw`` (its fault's
         ``probability``) at ``time_s``, and how long it has held (s)."""
+        s = self.settings
+        self._index += 1
         self._raw.append(raw)
         if self.since_s is None:
             self.since_s = time_s
         if raw != "nominal":
-            self._last_fault_s = time_s
+            if self._index - self._last[0] > s.episode_memory_samples:
+                self._first, self._catches = self._index, 0
+            self._catches += 1
+            self._last = (self._index, time_s)
             if raw != self.condition and self._takes_up(raw, probability):
                 self.condition, self.since_s = raw, time_s
-        elif self.condition != "nominal" and time_s - self._last_fault_s >= self._clear_after_s():
+        elif self.condition != "nominal" and self._clears(time_s):
             self.condition, self.since_s = "nominal", time_s
         return self.condition, time_s - self.since_s

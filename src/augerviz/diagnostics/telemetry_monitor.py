@@ -65,6 +65,9 @@ _NOISE_MULTIPLE = 4.5
 #: The smallest catch and dip (fractions) however quiet the drill.
 _CATCH_FLOOR = 0.1
 _DIP_FLOOR = 0.04
+#: The latest sample's specific energy is back in the nominal band under this share of the
+#: rise that signals hard material.
+_MSE_RETURN = 0.5
 #: The bit torque is steady while its recent spread is under this fraction of its mean.
 _STEADY_BIT = 0.2
 _KEYS = (
@@ -281,7 +284,11 @@ class TelemetryMonitor:
                     statistics.median(rops),
                     (bit_base, rpm_base, rop_base),
                 )
-                if steady:
+                # The medians lag a hard layer's end by half the recent samples: the latest
+                # sample's own ratio back inside the nominal band (under half the rise) ends it.
+                latest = mse_ratio(bit, rpm, rop, (bit_base, rpm_base, rop_base))
+                back = latest < 1.0 + _MSE_RETURN * (lim.mse_rise_factor - 1.0)
+                if steady and not back:
                     hard = max(
                         hard,
                         mark(ramp(ratio - 1.0, lim.mse_rise_factor - 1.0), "specific_energy_rise"),

@@ -1,0 +1,71 @@
+"""The telemetry monitor over time: a hard layer's end is seen on its first sample, and a
+drill whose rotation noise has heavy tails stays nominal in the held decision."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from augerviz.diagnostics.decision_hold import DecisionHold
+from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
+from augerviz.recording.reader import TelemetrySample
+
+
+def row(t: float, rng: np.random.Generator, **scale: float) -> TelemetrySample:
+    """A drill far from ours (12 rpm, 30 N·m, 450 N), 2 % noise; ``scale`` multiplies a
+    level."""
+    level = dict(
+        rotation_speed_rpm=12.0,
+        auger_torque_Nm=30.0,
+        bit_torque_Nm=11.0,
+        downhole_force_N=450.0,
+        rate_of_penetration_mm_s=0.6,
+    )
+    values = {
+        k: v * scale.get(k, 1.0) * (1.0 + 0.02 * float(rng.standard_normal()))
+        for k, v in level.items()
+    }
+    return TelemetrySample(t, depth_m=1.0, auger_length_m=2.0, **values)
+
+
+def test_a_hard_layer_clears_on_the_first_sample_after_its_end() -> None:
+    """The specific energy over the recent medians lags the layer's end by half the recent
+    samples; the latest sample back in the nominal band ends it at once."""
+    rng = np.random.default_rng(3)
+    monitor = TelemetryMonitor()
+    hard = dict(bit_torque_Nm=1.3, rate_of_penetration_mm_s=0.55, downhole_force_N=1.4)
+    period_s = 4.0
+    for i in range(20):
+        assert monitor.update(row(period_s * i, rng)).condition == "nominal"
+    inside = [monitor.update(row(period_s * (20 + i), rng, **hard)).condition for i in range(15)]
+    assert inside[-5:] == ["hard_material"] * 5
+    after = monitor.update(row(period_s * 35, rng))
+    assert after.condition == "nominal"
+
+
+def test_a_heavy_tailed_nominal_drill_stays_nominal() -> None:
+    """Rotation noise with heavy tails (Student's t, 3 degrees of freedom) at a 1 s period:
+    now and then one sample dips well under the recent median and reads as stick-slip. Each
+    is one sample, not an episode: the held decision names a fault on at most 5 % of the
+    samples."""
+    rng = np.random.default_rng(11)
+    monitor, hold = TelemetryMonitor(), DecisionHold()
+    faults = 0
+    n = 600
+    for i in range(n):
+        sample = row(float(i), rng)
+        dip = 1.0 + 0.02 * float(rng.standard_t(3))
+        sample = TelemetrySample(
+            sample.time_s,
+            sample.depth_m,
+            sample.auger_length_m,
+            12.0 * dip,
+            sample.auger_torque_Nm,
+            sample.bit_torque_Nm,
+            sample.downhole_force_N,
+            sample.rate_of_penetration_mm_s,
+        )
+        diagnosis = monitor.update(sample)
+        condition = diagnosis.condition
+        held, _ = hold.update(sample.time_s, condition, diagnosis.probabilities[condition])
+        faults += held != "nominal"
+    assert faults <= 0.05 * n
