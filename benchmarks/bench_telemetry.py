@@ -3,7 +3,8 @@
 
 Run: ``.venv/bin/python benchmarks/bench_telemetry.py`` (one core; ~30 drills, progress bar).
 Options: ``--drills N`` (default 30), ``--seeds tune|report`` (default ``report``: the drills
-the thresholds were never tuned on), ``--skip-library``, ``--skip-cost``, ``--jobs``.
+the thresholds were never tuned on), ``--skip-drills``, ``--skip-library``, ``--skip-cost``,
+``--beside COMMIT`` (the cost beside this commit's code; repeatable, default 1e59b88).
 
 Drills come from the independent telemetry model (:mod:`augerviz.simulation.telemetry_models`,
 other physics than the generator's), LDV from the independent spectral model. Per drill: a
@@ -426,21 +427,30 @@ print(best)
 """
 
 
-def cost_section(tmp: Path) -> None:
-    print(f"\n## diagnose cost beside the code of {OLD_COMMIT} (CPU s, best of 3, same file)")
-    old = tmp / "old"
+def extract(commit: str, folder: Path) -> Path:
+    """The ``src`` of ``commit`` in ``folder``, with the compiled root scan copied in."""
     archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", OLD_COMMIT, "src"], capture_output=True, check=True
+        ["git", "-C", str(ROOT), "archive", commit, "src"], capture_output=True, check=True
     ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(old, filter="data")
+        tar.extractall(folder, filter="data")
     for so in (ROOT / "src" / "augerviz" / "models").glob("_roots*.so"):
-        shutil.copy(so, old / "src" / "augerviz" / "models" / so.name)
+        shutil.copy(so, folder / "src" / "augerviz" / "models" / so.name)
+    return folder / "src"
+
+
+def cost_section(tmp: Path, beside: list[str]) -> None:
+    """``diagnose``'s CPU time for the code of each commit in ``beside`` and the present
+    code, in fresh processes, best of 3, on the same file, one after the other."""
+    names = ", ".join(beside)
+    print(f"\n## diagnose cost beside the code of {names} (CPU s, best of 3, same file)")
+    sources = {c: extract(c, tmp / f"old-{i}") for i, c in enumerate(beside)}
+    sources["present"] = ROOT / "src"
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     for name in ("devon2008_campaign", "fault_tour"):
         recording = ROOT / "recordings" / f"{name}.h5"
         figures = {}
-        for label, src in (("old", old / "src"), ("new", ROOT / "src")):
+        for label, src in sources.items():
             out = subprocess.run(
                 [sys.executable, "-c", COST, str(src), str(recording)],
                 capture_output=True,
@@ -449,10 +459,11 @@ def cost_section(tmp: Path) -> None:
                 check=True,
             ).stdout
             figures[label] = float(out.strip().splitlines()[-1])
-        print(
-            f"  {name}: {OLD_COMMIT} {figures['old']:.2f} s, now {figures['new']:.2f} s "
-            f"({100 * (figures['new'] / figures['old'] - 1):+.1f} %)"
+        now = figures["present"]
+        shown = ", ".join(
+            f"{c} {figures[c]:.2f} s ({100 * (now / figures[c] - 1):+.1f} %)" for c in beside
         )
+        print(f"  {name}: present code {now:.2f} s; beside {shown}")
 
 
 def main() -> None:
@@ -462,6 +473,12 @@ def main() -> None:
     parser.add_argument("--skip-library", action="store_true")
     parser.add_argument("--skip-cost", action="store_true")
     parser.add_argument("--skip-drills", action="store_true")
+    parser.add_argument(
+        "--beside",
+        action="append",
+        metavar="COMMIT",
+        help=f"measure the cost beside this commit's code (repeatable; default {OLD_COMMIT})",
+    )
     args = parser.parse_args()
     print(f"machine: {_pin.machine()}")
     t0 = time.perf_counter()
@@ -471,7 +488,7 @@ def main() -> None:
         if not args.skip_library:
             library_section()
         if not args.skip_cost:
-            cost_section(Path(tmp))
+            cost_section(Path(tmp), args.beside or [OLD_COMMIT])
     print(f"\n(benchmark ran {time.perf_counter() - t0:.0f} s)")
     sys.stdout.flush()
 
