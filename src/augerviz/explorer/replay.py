@@ -72,6 +72,8 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.source: RecordingSource | None = None
         self.label: str | None = None
         self._resume_s: float | None = None
+        #: The player position the *Time (s)* slider was last set to (``None``: not yet).
+        self._time_shown: float | None = None
         self.feed: DiagnosisFeed | None = None
         self.gui: dict[str, Any] = {}
         #: The follower of a growing recording (Live mode), else None.
@@ -435,8 +437,14 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             return
         info = source.info
         pos = player.position_s
-        if abs(float(self.gui["time"].value) - round(pos)) >= 1:
-            self._set_quietly("time", float(round(pos)))
+        # The slider follows the player only when the player has moved: a time the user has
+        # just typed (viser sets the slider, then calls the seek handler on another thread)
+        # is not put back to the old position by a status written meanwhile.
+        shown = float(round(pos))
+        if shown != self._time_shown:
+            self._time_shown = shown
+            if abs(float(self.gui["time"].value) - shown) >= 1:
+                self._set_quietly("time", shown)
         what = (
             "finished"
             if player.finished
