@@ -165,7 +165,8 @@ def test_fault_colours_reach_the_skinned_segments(app: ExplorerApp) -> None:
 
 def test_a_busy_session_animates_at_the_busy_rate() -> None:
     """While the session computes what the page waits for (``busy()``), frames come at
-    :data:`BUSY_FRAME_RATE_HZ` at most; at the full rate again once it is done."""
+    :data:`BUSY_FRAME_RATE_HZ` at most, a slow frame included (a late frame is not made up
+    by an early one); at the full rate again once it is done."""
     import threading
     import time
 
@@ -180,6 +181,8 @@ def test_a_busy_session_animates_at_the_busy_rate() -> None:
     class Scene:
         def render_frame(self, displacement_m: float, angle_rad: float) -> None:
             times.append(time.perf_counter())
+            if len(times) == 3:  # one slow frame (a loaded machine): no early one after it
+                time.sleep(1.5 / BUSY_FRAME_RATE_HZ)
             if len(times) >= 6:
                 drawn.set()
 

@@ -92,8 +92,11 @@ class Animator:
                 failures += 1
                 if failures > 10:
                     return
-            period = self._busy_period if self._busy() else self._period
+            busy = self._busy()
+            period = self._busy_period if busy else self._period
             next_t += period
+            if busy:  # a cap, not a pace: a late frame is not made up by an early one
+                next_t = max(next_t, now + period)
             delay = next_t - time.perf_counter()
             if delay < -period:  # fell behind: don't try to catch up
                 next_t = time.perf_counter()
