@@ -132,3 +132,13 @@ def test_new_settings_are_checked() -> None:
         HoldSettings(prior_catch_share=1.0)
     with pytest.raises(InputError):
         HoldSettings(lone_samples=-1)
+
+
+def test_a_held_fault_is_not_renamed_by_one_weak_sample_of_another() -> None:
+    """An episode's catches confirm taking a fault up from nominal; a held jam stays a jam
+    on one weak sample of another fault."""
+    hold = DecisionHold()
+    for i in range(4):
+        hold.update(2.0 * i, "jamming", 0.9)
+    assert hold.update(8.0, "bit_inclusion", 0.6)[0] == "jamming"
+    assert hold.update(10.0, "bit_inclusion", 0.6)[0] == "bit_inclusion"  # 2 of the last 3

@@ -124,8 +124,10 @@ class DecisionHold:
 
     def _takes_up(self, raw: str, probability: float) -> bool:
         s = self.settings
-        if raw in IMMEDIATE or probability >= s.strong_probability or self._catches >= 2:
+        if raw in IMMEDIATE or probability >= s.strong_probability:
             return True
+        if self.condition == "nominal" and self._catches >= 2:
+            return True  # a confirmed episode; a held fault is renamed only on the rules below
         return sum(r == raw for r in self._raw) >= s.confirm_samples
 
     @property
