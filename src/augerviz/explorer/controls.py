@@ -223,11 +223,15 @@ class Controls:
             self._sync_ranges()
             self._sync_enabled()
 
-    def show_mode_hint(self, mode: str) -> None:
-        """The first-step line of ``mode`` (:data:`MODE_HINTS`; none for other modes)."""
-        hint = MODE_HINTS.get(mode)
-        self.mode_hint.content = f"<small>{hint}</small>" if hint else ""
-        self.mode_hint.visible = hint is not None
+    def show_mode_hint(self, mode: str, *, starting: bool = False) -> None:
+        """The first-step line of ``mode`` (:data:`MODE_HINTS`; none for other modes);
+        ``starting``: preceded by *Still working: starting <mode>…* (the mode is chosen, its
+        start still under way)."""
+        hint = MODE_HINTS.get(mode, "")
+        note = f"*Still working: starting {mode}…* " if starting else ""
+        text = (note + hint).strip()
+        self.mode_hint.content = f"<small>{text}</small>" if text else ""
+        self.mode_hint.visible = bool(text)
 
     # ------------------------------------------------------------------ reading
 

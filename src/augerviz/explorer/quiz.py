@@ -108,6 +108,7 @@ class TrainingDriver:
         self._ready = threading.Event()
         self._lock = threading.Lock()
         self._cases = 0
+        self._active = False  # shown: a case prepared meanwhile draws only then
         self.gui: dict[str, Any] = {}
 
     # ------------------------------------------------------------------ Driver
@@ -119,12 +120,14 @@ class TrainingDriver:
         if not self.gui:
             self._build(session)
         self.gui["folder"].visible = True
+        self._active = True
         if self.run is None:
             self.new_case()
         else:
             self._show_case()
 
     def stop(self) -> None:
+        self._active = False
         if self.gui:
             self.gui["folder"].visible = False
         if self._session is not None:
@@ -168,12 +171,12 @@ class TrainingDriver:
             self.gui["question"].content = f"**Scenario {number}**: preparing…"
             self.gui["result"].content = self.gui["telemetry"].content = ""
         chosen = case or draw_case(self.rng, number)
-        worker = threading.Thread(target=self._prepare, args=(chosen,), daemon=True)
+        worker = threading.Thread(target=self._prepare, args=(chosen, number), daemon=True)
         worker.start()
         if wait:
             worker.join()
 
-    def _prepare(self, case: QuizCase) -> None:
+    def _prepare(self, case: QuizCase, number: int) -> None:
         try:
             run = run_case(case, self.context.networks())
         except Exception as exc:  # shown, never fatal
@@ -181,6 +184,8 @@ class TrainingDriver:
                 self._session.notify("Training scenario failed", str(exc), error=True)
             return
         with self._lock:
+            if number != self._cases:
+                return  # a newer case was asked for meanwhile
             self.run = run
         self._show_case()
         self._ready.set()
@@ -191,8 +196,8 @@ class TrainingDriver:
     def _show_case(self) -> None:
         """The operator's view: spectrum, telemetry, animation — not the answer."""
         run, session = self.run, self._session
-        if run is None or session is None or session.closed:
-            return
+        if run is None or session is None or session.closed or not self._active:
+            return  # not shown now: drawn when the mode starts again
         last = run.telemetry[-1]
         session.apply_reading(
             last.auger_length_m,

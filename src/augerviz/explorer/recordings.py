@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.errors import InputError
 from augerviz.explorer.live import LIVE_SPEED, LiveTruth
-from augerviz.explorer.stream import DiagnosisFeed, StreamContext
+from augerviz.explorer.stream import DiagnosisFeed, StreamContext, StreamPlayer
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
 from augerviz.explorer.worker import LatestOnlyWorker
@@ -73,7 +73,7 @@ class RecordingChooser:
 
     if TYPE_CHECKING:  # the driver's, used here
 
-        def stop_player(self) -> None: ...
+        def stop_player(self) -> StreamPlayer | None: ...
 
         def _start_player(self, start_s: float, *, playing: bool) -> None: ...
 

@@ -28,11 +28,11 @@ from augerviz.explorer.live import LiveStream, LiveTruth
 from augerviz.explorer.recordings import NO_RECORDINGS, RecordingChooser, list_recordings
 from augerviz.explorer.spectrogram import SpectrogramPanel
 from augerviz.explorer.stream import (
+    PLAYER_JOIN_S,
     DiagnosisFeed,
     PlayerDriver,
     Stream,
     StreamContext,
-    StreamPlayer,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadIntake
 from augerviz.explorer.worker import LatestOnlyWorker
@@ -61,6 +61,7 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
     """Replay mode of one session (see the module docstring)."""
 
     def __init__(self, context: StreamContext) -> None:
+        PlayerDriver.__init__(self)
         self.context = context
         self._session: ExplorerSession | None = None
         self._lock = threading.RLock()
@@ -68,7 +69,6 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self.intake = UploadIntake(self._accept_upload, self._notify_error)
         self._ready: str | None = None  # a checked upload, to open when Replay is back
         self._active = False
-        self._player: StreamPlayer | None = None
         self.source: RecordingSource | None = None
         self.label: str | None = None
         self._resume_s: float | None = None
@@ -84,7 +84,6 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         #: The recording being opened for the newest choice (``None``: none pending).
         self.opening: str | None = None
         self._choice = 0  # the newest choice's number: an older one's result is dropped
-        self._token: object | None = None  # the current player's (older players are muted)
         #: The recording :meth:`open` is loading (published as ``source`` / ``label`` with
         #: its player, at once), else ``None``.
         self._loading: tuple[RecordingSource, str] | None = None
@@ -156,21 +155,15 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
         self._waiter = threading.Thread(target=wait, name="augerviz-await-live", daemon=True)
         self._waiter.start()
 
-    def stop_player(self) -> None:
-        with self._lock:
-            self._token = None  # the stopping player's last callbacks are dropped
-        super().stop_player()
-
     def stop(self) -> None:
-        self._active = False
+        """Leave Replay at once: the player is told to stop and muted (nothing waits for
+        it), the recording stays loaded and resumes where it was on return."""
+        self._active = False  # first: an opening in progress starts no player now
         self._waiting.set()
-        with self._lock:
-            player, self._player = self._player, None
-            self._token = None
+        player = self.stop_player()
         self._close_live()
         if player is not None:
             self._resume_s = player.position_s
-            player.stop()
         self._hide_folder()
         if self._session is not None:
             self._session.set_readout_subject(None)
@@ -182,6 +175,10 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             self._opener.close()
         if self.spectrogram is not None:
             self.spectrogram.close()
+        self.join_players()  # their recordings are closed before the server goes
+        waiter = self._waiter
+        if waiter is not None:
+            waiter.join(PLAYER_JOIN_S)
 
     # ------------------------------------------------------------------ GUI
 
@@ -299,36 +296,24 @@ class ReplayDriver(RecordingChooser, PlayerDriver):
             live.close()
 
     def _start_player(self, start_s: float, *, playing: bool) -> None:
+        """A player from ``start_s`` (the previous one stopped and muted); while Replay is
+        not shown (the user left while the recording opened), none: it resumes there."""
         assert self._session is not None
         speed = float(self.gui["speed"].value) if self.gui else 10.0
         source, _label = self._current()
-        # An older player still stopping must not write into the feed or the status: its
-        # callbacks are dropped once a newer player (or none) is current.
-        token = self._token = object()
-
-        def on_chunk(chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
-            if self._token is token:
-                self._on_chunk(chunk, events, pipeline)
-
-        def on_state(state: str, detail: str) -> None:
-            if self._token is token:
-                self._on_state(state, detail)
-
-        player = StreamPlayer(
-            self._open_stream,
-            on_chunk,
-            on_state,
-            speed=speed,
-            start_s=start_s,
-            playing=playing,
-            origin_s=None if source is None else source.info.start_time_s,
-            unpaced=source is not None and not source.info.complete,
-            name=f"augerviz-replay-{self._session.client_id}",
-        )
-        with self._lock:
-            old, self._player = self._player, player
-        if old is not None:
-            old.stop()
+        if self._active:
+            self.new_player(
+                self._open_stream,
+                speed=speed,
+                start_s=start_s,
+                playing=playing,
+                origin_s=None if source is None else source.info.start_time_s,
+                unpaced=source is not None and not source.info.complete,
+                name=f"augerviz-replay-{self._session.client_id}",
+            )
+        if not self._active:  # left before, or while, the player started (stop() mutes it)
+            self.stop_player()
+            self._resume_s = start_s
 
     @property
     def position_s(self) -> float:

@@ -8,6 +8,7 @@ import contextlib
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Protocol
 
 import numpy as np
@@ -22,6 +23,7 @@ from augerviz.explorer.mesh import TubeResolution
 from augerviz.explorer.plots import PlotPanel
 from augerviz.explorer.scene import SceneLayout, SessionScene
 from augerviz.explorer.settings import Settings, readout_markdown
+from augerviz.explorer.worker import LatestOnlyWorker
 from augerviz.models.faults import Condition, DrillState, natural_frequencies_hz
 from augerviz.models.modes import ModeSet, mode_set
 
@@ -36,6 +38,9 @@ __all__ = [
 
 
 DEFAULT_FRAME_RATE_HZ = 40.0
+#: The longest :meth:`ExplorerSession.set_driver` waits for a mode to start when asked to
+#: wait (a ceiling against a hang, never reached in normal use).
+MODE_START_WAIT_S = 120.0
 
 
 @dataclass(frozen=True)
@@ -59,11 +64,13 @@ class ModelView:
 class Driver(Protocol):
     """What drives a session in one *Mode* (Explore, later Synthetic / Replay / Training).
 
-    ``start`` is called when the mode is chosen, ``stop`` when another is (or the browser
-    leaves), ``tick(dt)`` from the session's animation thread at the frame rate, and
-    ``on_model_changed(view)`` from the GUI thread after every model recompute. ``computing``
-    is true while the mode computes what the page waits for (a seek's catch-up): the
-    animation slows down meanwhile.
+    ``start`` is called when the mode is chosen (on the session's switcher thread, never on
+    a GUI handler: it may wait for what it resumes), ``stop`` when another is (or the browser
+    leaves; it returns at once: background work is told to stop and its later writes to the
+    page are dropped, nothing waits for it), ``tick(dt)`` from the session's animation
+    thread at the frame rate, and ``on_model_changed(view)`` from the GUI thread after every
+    model recompute. ``computing`` is true while the mode computes what the page waits for
+    (a seek's catch-up): the animation slows down meanwhile.
     """
 
     @property
@@ -147,13 +154,18 @@ class ExplorerSession:
         self._driver_lock = threading.Lock()
         self._switch_lock = threading.RLock()
         self._closed = threading.Event()
+        #: Starts the chosen mode off the GUI handlers (the newest choice only).
+        self._switcher = LatestOnlyWorker(name=f"augerviz-mode-{self.client_id}", delay_s=0.0)
+        self._switches = 0  # the newest mode choice's number: an older start is undone
+        #: The mode chosen whose start is still under way (``None``: none).
+        self.starting: str | None = None
         mode = initial_mode if initial_mode in self._drivers else next(iter(self._drivers))
 
         self.controls = Controls(
             client.gui,
             tuple(self._drivers),
             self.request_update,
-            self.set_driver,
+            partial(self.set_driver, wait=False),  # the dropdown's handler never waits
             initial,
             initial_mode=mode,
         )
@@ -313,32 +325,59 @@ class ExplorerSession:
         self.scene.set_segment_colours(colours)
         return colours
 
-    def set_driver(self, name: str) -> None:
+    def set_driver(self, name: str, *, wait: bool = True) -> None:
         """Switch the session's mode to the driver registered as ``name`` (created on first
-        use, then kept: switching back resumes it)."""
+        use, then kept: switching back resumes it).
+
+        The old mode stops at once (its player told to stop and muted, nothing waits for
+        it); the new one starts on the session's switcher thread while the line under *Mode*
+        says *Still working: starting …*; the newest choice wins (an older start still under
+        way is undone once it ends). ``wait``: return once the mode has started (the
+        programmatic use); the *Mode* dropdown's handler does not wait."""
         if name not in self._drivers:
             raise InputError(f"mode {name!r} is unknown; choose one of {', '.join(self._drivers)}")
         with self._switch_lock:
             if self._closed.is_set():
                 return
+            self._switches += 1
+            number, self.starting = self._switches, name
             with self._driver_lock:
                 old, self._driver = self._driver, None
             if old is not None:
                 old.stop()
-            new = self._instances.get(name)
-            if new is None:
-                new = self._instances[name] = self._drivers[name]()
             if self.controls.mode.value != name:
                 with self.controls.quiet():
                     self.controls.mode.value = name
-            self.controls.show_mode_hint(name)
-            try:
-                new.start(self)
-            except Exception as exc:  # a failing mode must not take the session down
-                self.notify(f"{name} mode failed", f"{type(exc).__name__}: {exc}", error=True)
-                return
-            with self._driver_lock:
-                self._driver = new
+            self.controls.show_mode_hint(name, starting=True)
+        self._switcher.submit(lambda: self._start_driver(number, name))
+        if wait:
+            self.wait_started()
+
+    def wait_started(self, timeout: float = MODE_START_WAIT_S) -> bool:
+        """Wait until no chosen mode is still starting."""
+        return self._switcher.wait_idle(timeout)
+
+    def _start_driver(self, number: int, name: str) -> None:
+        """The switcher's job: start mode ``name`` if it is still the newest choice."""
+        if number != self._switches or self._closed.is_set():
+            return  # superseded before it started
+        new = self._instances.get(name)
+        if new is None:
+            new = self._instances[name] = self._drivers[name]()
+        try:
+            new.start(self)
+        except Exception as exc:  # a failing mode must not take the session down
+            self.notify(f"{name} mode failed", f"{type(exc).__name__}: {exc}", error=True)
+            new = None
+        with self._switch_lock:
+            newest = number == self._switches and not self._closed.is_set()
+            if newest:
+                self.starting = None
+                with self._driver_lock:
+                    self._driver = new
+                self.controls.show_mode_hint(name)
+        if not newest and new is not None:
+            new.stop()  # another mode was chosen while this one started: it starts next
 
     @property
     def driver(self) -> Driver | None:
@@ -395,6 +434,7 @@ class ExplorerSession:
     def close(self) -> None:
         self._closed.set()
         self.animator.stop()
+        self._switcher.close()  # a start under way ends first (then undoes itself)
         with self._switch_lock:
             with self._driver_lock:
                 driver, self._driver = self._driver, None

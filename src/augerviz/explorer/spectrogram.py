@@ -67,6 +67,9 @@ JPEG_QUALITY = 70
 #: Harmonic orders closer than this on the picture are not drawn (a slow drill's orders
 #: would fill the map).
 MIN_TRACK_SPACING_PX = 10.0
+#: The longest :meth:`SpectrogramPanel.close` waits for its painter and a cancelled map's
+#: thread (one block of the file and one picture; a ceiling against a hang).
+CLOSE_WAIT_S = 10.0
 
 
 def _picks(events: Sequence[Any]) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -150,13 +153,15 @@ class SpectrogramPanel:
         self._ensure_tab()
         job = self._cache.request(Path(path))
         with self._cv:
-            if job is self._job:
-                return  # a seek: the marker moves, the map stays
-            self._job, self._live, self._label = job, None, label
-            self._pictures, self._sent, self._events = None, None, ()
-            self._strip_sent = -1
-            self._dirty = True
-            self._cv.notify_all()
+            old = self._job
+            if job is not old:
+                self._job, self._live, self._label = job, None, label
+                self._pictures, self._sent, self._events = None, None, ()
+                self._strip_sent = -1
+                self._dirty = True
+                self._cv.notify_all()
+        if old is not None:  # a seek (the same job: the marker moves, the map stays) or
+            self._cache.release(old)  # another recording (the old map, if computing, stops)
 
     def show_live(self, info: Any, telemetry: Any, label: str, start_s: float) -> None:
         """Show a growing recording's map, built from the chunks then fed (:meth:`feed`)."""
@@ -168,11 +173,14 @@ class SpectrogramPanel:
             start_s,
         )
         with self._cv:
+            old = self._job
             self._job, self._live, self._label = None, live, label
             self._pictures, self._sent, self._events = None, None, ()
             self._strip_sent = -1
             self._dirty = True
             self._cv.notify_all()
+        if old is not None:
+            self._cache.release(old)
 
     def show_source(self, source: Any, label: str, start_s: float) -> None:
         """:meth:`show_recording` or, for a growing file, :meth:`show_live` of a
@@ -227,12 +235,21 @@ class SpectrogramPanel:
         drawn = self._pictures
         return None if drawn is None else drawn[1]
 
-    def close(self) -> None:
+    def close(self, timeout: float = CLOSE_WAIT_S) -> bool:
+        """Stop painting and give the map back (a computation nobody else waits for stops
+        at its next block); True once both threads have ended within ``timeout``."""
         with self._cv:
             self._closed = True
+            job, self._job = self._job, None
             self._cv.notify_all()
+        end = time.monotonic() + timeout
         if threading.current_thread() is not self._thread:
-            self._thread.join(timeout=5.0)
+            self._thread.join(timeout)
+        if job is None:
+            return not self._thread.is_alive()
+        self._cache.release(job)
+        ended = job.users > 0 or job.wait_ended(max(end - time.monotonic(), 0.0))
+        return ended and not self._thread.is_alive()
 
     # ------------------------------------------------------------------ painting
 

@@ -120,8 +120,16 @@ class RecordingMap:
         return self.spectrogram.nbytes + int(self.tracks_hz.nbytes) + extra
 
 
-def _blocks(rec: Recording, start: int, stop: int) -> Iterator[FloatArray]:
+class _CancelledError(Exception):
+    """Nobody waits for the map any more (:meth:`MapCache.release`)."""
+
+
+def _blocks(
+    rec: Recording, start: int, stop: int, cancel: threading.Event | None = None
+) -> Iterator[FloatArray]:
     for lo in range(start, stop, BLOCK_SAMPLES):
+        if cancel is not None and cancel.is_set():
+            raise _CancelledError
         yield rec.read_samples(lo, min(lo + BLOCK_SAMPLES, stop))
 
 
@@ -159,15 +167,17 @@ def recording_map(
     *,
     max_columns: int = 720,
     progress: Callable[[float], None] | None = None,
+    cancel: threading.Event | None = None,
 ) -> RecordingMap:
     """The map of the recording at ``path`` over its whole span (the explorer's and the
-    benchmark's one way to it): the LDV streamed in :data:`BLOCK_SAMPLES` blocks."""
+    benchmark's one way to it): the LDV streamed in :data:`BLOCK_SAMPLES` blocks (``cancel``
+    set: it stops at the next block, the file closed)."""
     t0 = time.perf_counter()
     with Recording.open(path) as rec:
         info, tel = rec.info, rec.telemetry
         top = display_top_hz(tel, info.sample_rate_hz)
         spec = spectrogram_of_blocks(
-            _blocks(rec, 0, info.n_samples),
+            _blocks(rec, 0, info.n_samples, cancel),
             info.sample_rate_hz,
             info.n_samples,
             start_time_s=info.start_time_s,
@@ -202,19 +212,34 @@ def _content_key(path: Path) -> tuple[Any, ...]:
 
 class MapJob:
     """One recording's map: computing (``progress`` 0–1), or done with ``result`` or
-    ``error``."""
+    ``error``. ``users``: the panels showing it (:meth:`MapCache.request` /
+    :meth:`MapCache.release`); with none left, a computation under way is cancelled."""
 
     def __init__(self) -> None:
         self.done = threading.Event()
         self.progress = 0.0
         self.result: RecordingMap | None = None
         self.error: str | None = None
+        self.users = 0
+        self.cancel = threading.Event()
+        self.thread: threading.Thread | None = None
+
+    def wait_ended(self, timeout: float) -> bool:
+        """Wait until the computing thread has ended (the recording closed); True if it
+        has, or never ran."""
+        thread = self.thread
+        if thread is None or thread is threading.current_thread():
+            return True
+        thread.join(timeout)
+        return not thread.is_alive()
 
 
 class MapCache:
     """Recording maps by file content (path, device, inode, size, modification time): each
     computed once, in its own daemon thread (one at a time: the explorer shares two cores),
-    kept while the maps total at most ``max_bytes`` (least recently used dropped)."""
+    kept while the maps total at most ``max_bytes`` (least recently used dropped). A map
+    every requester has released before it is done is cancelled at its next block (a closing
+    server never leaves a thread inside the file)."""
 
     def __init__(self, max_bytes: int = CACHE_BYTES) -> None:
         self.max_bytes = int(max_bytes)
@@ -224,25 +249,47 @@ class MapCache:
         self.computed = 0
 
     def request(self, path: Path) -> MapJob:
-        """The job for ``path``'s map: running, done, or started now."""
+        """The job for ``path``'s map: running, done, or started now (one more user: give
+        it back with :meth:`release`)."""
         key = _content_key(path)
         with self._lock:
             job = self._jobs.get(key)
             if job is not None:
                 self._jobs.move_to_end(key)
+                job.users += 1
                 return job
             job = self._jobs[key] = MapJob()
-        threading.Thread(
-            target=self._run, args=(key, path, job), name="augerviz-spectrogram", daemon=True
-        ).start()
+            job.users = 1
+            job.thread = threading.Thread(
+                target=self._run, args=(key, path, job), name="augerviz-spectrogram", daemon=True
+            )
+        job.thread.start()
         return job
+
+    def release(self, job: MapJob) -> None:
+        """One user of ``job`` is done with it; the last one cancels it if it is still being
+        computed (a later request computes it again)."""
+        with self._lock:
+            job.users -= 1
+            if job.users > 0 or job.done.is_set():
+                return
+            job.cancel.set()
+            for key, held in list(self._jobs.items()):
+                if held is job:
+                    del self._jobs[key]
 
     def _run(self, key: tuple[Any, ...], path: Path, job: MapJob) -> None:
         _lower_priority()
         with self._compute:
             try:
-                job.result = recording_map(path, progress=lambda f: setattr(job, "progress", f))
+                if job.cancel.is_set():
+                    raise _CancelledError
+                job.result = recording_map(
+                    path, progress=lambda f: setattr(job, "progress", f), cancel=job.cancel
+                )
                 self.computed += 1
+            except _CancelledError:
+                job.error = "cancelled"
             except InputError as exc:
                 job.error = str(exc)
             except Exception as exc:  # a bug must not hang the tab on "computing"
@@ -250,8 +297,8 @@ class MapCache:
             finally:
                 job.done.set()
         with self._lock:
-            if job.error is not None:
-                self._jobs.pop(key, None)  # a later request tries again
+            if job.error is not None and self._jobs.get(key) is job:
+                del self._jobs[key]  # a later request tries again
             self._evict()
 
     def _evict(self) -> None:

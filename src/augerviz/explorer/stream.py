@@ -185,12 +185,25 @@ class StreamPlayer:
             self._seek = float(time_s)
             self._cv.notify_all()
 
-    def stop(self, timeout: float = 5.0) -> None:
+    def stop(self) -> None:
+        """Tell the thread to stop and return at once: it ends after the chunk it is feeding
+        (a window's analysis may take a while; nothing waits for it but :meth:`join`)."""
         with self._cv:
             self._stop = True
             self._cv.notify_all()
-        if threading.current_thread() is not self._thread:
-            self._thread.join(timeout)
+
+    @property
+    def alive(self) -> bool:
+        """The thread has not ended yet."""
+        return self._thread.is_alive()
+
+    def join(self, timeout: float | None = None) -> bool:
+        """Wait for the thread to end (after :meth:`stop`); True once it has (its stream and
+        files are released). From the player's own thread: False, at once."""
+        if threading.current_thread() is self._thread:
+            return False
+        self._thread.join(timeout)
+        return not self._thread.is_alive()
 
     def _on_state(self, state: str, detail: str) -> None:
         self._on_state_callback(state, detail)
@@ -556,20 +569,95 @@ class DiagnosisFeed:
         )
 
 
+#: The longest :meth:`PlayerDriver.join_players` waits for stopped players when a session
+#: closes (their files are released then); a ceiling against a pipeline step that never ends.
+PLAYER_JOIN_S = 10.0
+
+
 class PlayerDriver:
     """What the Replay and Synthetic drivers share: a :class:`StreamPlayer` feeding one
-    session through a :class:`DiagnosisFeed`, and a GUI folder shown while active."""
+    session through a :class:`DiagnosisFeed`, and a GUI folder shown while active.
 
-    _player: StreamPlayer | None
+    Only the current player reaches the page: each player's callbacks are dropped once a
+    newer player (or none) is current (:meth:`new_player`, :meth:`stop_player`), so a
+    player told to stop while a window's analysis still runs writes nothing afterwards, and
+    nobody waits for it on a GUI handler. :meth:`join_players` waits for the stopped ones
+    (a closing session, or a stream they must hand over)."""
+
     _lock: Any
     feed: DiagnosisFeed | None
     gui: dict[str, Any]
 
-    def stop_player(self) -> None:
+    def __init__(self) -> None:
+        self._player: StreamPlayer | None = None
+        self._token: object | None = None  # the current player's: the others are muted
+        # Held while a player's callback writes to the page, and while muting: once muted,
+        # no callback of the player is still writing.
+        self._callbacks = threading.RLock()
+        self._stopped: list[StreamPlayer] = []  # told to stop, maybe still running
+
+    def _on_chunk(self, chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> None:
+        raise NotImplementedError
+
+    def _on_state(self, state: str, detail: str) -> None:
+        raise NotImplementedError
+
+    def new_player(self, open_stream: Callable[[float], Stream], **options: Any) -> StreamPlayer:
+        """Start a :class:`StreamPlayer` on ``open_stream`` (``options``: its keyword
+        arguments) calling this driver's ``_on_chunk`` / ``_on_state`` while it is the current
+        one; the previous player is stopped and muted."""
+        token = object()
+
+        def on_chunk(chunk: Chunk, events: list[Diagnostic], pipeline: Pipeline) -> None:
+            with self._callbacks:
+                if self._token is token:
+                    self._on_chunk(chunk, events, pipeline)
+
+        def on_state(state: str, detail: str) -> None:
+            with self._callbacks:
+                if self._token is token:
+                    self._on_state(state, detail)
+
+        with self._callbacks:
+            self._token = token
+        player = StreamPlayer(open_stream, on_chunk, on_state, **options)
+        with self._lock:
+            old, self._player = self._player, player
+        if old is not None:
+            self._retire(old)
+        return player
+
+    def stop_player(self) -> StreamPlayer | None:
+        """Stop and mute the current player (returns at once; the player, if there was one,
+        is returned: it may still be finishing a chunk, writing nothing)."""
+        self.mute()
         with self._lock:
             player, self._player = self._player, None
         if player is not None:
-            player.stop()
+            self._retire(player)
+        return player
+
+    def mute(self) -> None:
+        """Drop every later callback of the players started so far (returns once none is
+        writing to the page)."""
+        with self._callbacks:
+            self._token = None
+
+    def _retire(self, player: StreamPlayer) -> None:
+        player.stop()
+        with self._lock:
+            self._stopped = [p for p in self._stopped if p.alive] + [player]
+
+    def join_players(self, timeout: float = PLAYER_JOIN_S) -> bool:
+        """Wait (at most ``timeout`` in all) until every stopped player has ended; True if
+        they have."""
+        end = time.monotonic() + timeout
+        with self._lock:
+            stopped = list(self._stopped)
+        ended = all([p.join(max(end - time.monotonic(), 0.0)) for p in stopped])
+        with self._lock:
+            self._stopped = [p for p in self._stopped if p.alive]
+        return ended
 
     @property
     def player(self) -> StreamPlayer | None:

@@ -23,6 +23,7 @@ telemetry follows the sliders too) and the session is kept by
 from __future__ import annotations
 
 import threading
+from functools import partial
 from itertools import chain
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -38,6 +39,7 @@ from augerviz.explorer.steering import (
     session_scenario,
 )
 from augerviz.explorer.stream import (
+    PLAYER_JOIN_S,
     DiagnosisFeed,
     PlayerDriver,
     Stream,
@@ -71,10 +73,10 @@ class SyntheticDriver(PlayerDriver):
     """Synthetic mode of one session (see the module docstring)."""
 
     def __init__(self, context: StreamContext) -> None:
+        PlayerDriver.__init__(self)
         self.context = context
         self._session: ExplorerSession | None = None
         self._lock = threading.Lock()
-        self._player: StreamPlayer | None = None
         self.recorder: SessionRecorder | None = None
         self.source: SyntheticSource | None = None
         self.feed: DiagnosisFeed | None = None
@@ -82,6 +84,9 @@ class SyntheticDriver(PlayerDriver):
         self.last_saved: Path | None = None
         self._stream: Stream | None = None
         self._resume_s = 0.0
+        #: The player stopped when the user left the mode: its position and the chunk it
+        #: had taken are where the stream resumes.
+        self._left: StreamPlayer | None = None
 
     # ------------------------------------------------------------------ Driver
 
@@ -95,7 +100,7 @@ class SyntheticDriver(PlayerDriver):
             )
             self._build(session)
         self.gui["folder"].visible = True
-        if self._stream is None:
+        if self._stream is None or not self._take_over():
             self.restart()
         else:  # back from another mode: the same stream goes on
             assert self.feed is not None
@@ -103,14 +108,31 @@ class SyntheticDriver(PlayerDriver):
             self._start_player(self._resume_s)
 
     def stop(self) -> None:
-        with self._lock:
-            player, self._player = self._player, None
-        if player is not None:
-            player.stop()
-            self._resume_s = player.position_s
-            if self._stream is not None and player.pending is not None:
-                self._stream = (chain([player.pending], self._stream[0]), self._stream[1])
+        """Leave the mode at once: the player is told to stop and muted (its last chunk is
+        taken back when the mode starts again, :meth:`_take_over`)."""
+        left = self.stop_player()
+        if left is not None:
+            self._left = left
         self._hide_folder()
+
+    def close(self) -> None:
+        self.stop()
+        self.join_players()
+
+    def _take_over(self) -> bool:
+        """Wait (off the GUI handlers: the mode starts on the session's switcher) until the
+        player stopped on leaving has ended, and resume the stream where it stopped; False
+        if it is still inside a step after :data:`PLAYER_JOIN_S` (a fresh stream then: one
+        pipeline is never fed by two threads)."""
+        left, self._left = self._left, None
+        if left is None:
+            return True
+        if not left.join(PLAYER_JOIN_S):
+            return False
+        self._resume_s = left.position_s
+        if self._stream is not None and left.pending is not None:
+            self._stream = (chain([left.pending], self._stream[0]), self._stream[1])
+        return True
 
     # ------------------------------------------------------------------ GUI
 
@@ -160,40 +182,48 @@ class SyntheticDriver(PlayerDriver):
         session = self._session
         assert session is not None and self.feed is not None
         self.stop_player()
+        self._left = None  # its stream is dropped: nothing to take over
         base = session_scenario(session.controls.settings())
-        self.recorder = SessionRecorder(base)
+        with self._lock:
+            self.recorder = SessionRecorder(base)
+            self._stream = None
         self.feed.truth = self.recorder.truth_at
         self.feed.reset()
-        self._stream = None
         self._start_player(0.0)
 
     def _start_player(self, start_s: float) -> None:
-        session = self._session
-        assert session is not None
-        player = StreamPlayer(
-            self._open_stream,
-            self._on_chunk,
-            self._on_state,
+        session, recorder = self._session, self.recorder
+        assert session is not None and recorder is not None
+        self.new_player(
+            partial(self._open_stream, recorder),
             speed=float(self.gui["speed"].value),
             start_s=start_s,
             playing=True,
             name=f"augerviz-synthetic-{session.client_id}",
         )
-        with self._lock:
-            self._player = player
         self.gui["run"].disabled, self.gui["hold"].disabled = True, False
 
-    def _open_stream(self, _start_s: float) -> Stream:
-        """The session's stream, created on first use (the generator and pipeline keep
-        their state across mode switches)."""
-        session, recorder = self._session, self.recorder
-        assert session is not None and recorder is not None
-        if self._stream is None:
+    def _open_stream(self, recorder: SessionRecorder, _start_s: float) -> Stream:
+        """The stream of ``recorder``'s session, created on first use (the generator and
+        pipeline keep their state across mode switches); a player of an older session
+        (restarted since) gets none."""
+        session = self._session
+        assert session is not None
+        with self._lock:
+            current, stream = recorder is self.recorder, self._stream
+        if current and stream is None:  # one player opens a session's stream (not locked:
+            # a restart on a GUI handler never waits for the networks or the pipeline)
             synth = SteeredSynthesizer(recorder.scenario, session.controls.settings, recorder.add)
-            self.source = source = SyntheticSource(synth, steer=synth.steer)
+            source = SyntheticSource(synth, steer=synth.steer)
             pipeline = Pipeline.for_source(source, networks=self.context.networks())
-            self._stream = (source.chunks(), pipeline)
-        return self._stream
+            with self._lock:
+                current = recorder is self.recorder
+                if current:
+                    self.source, self._stream = source, (source.chunks(), pipeline)
+                    stream = self._stream
+        if not current or stream is None:
+            raise InputError("the stream was restarted")
+        return stream
 
     def _on_chunk(self, chunk: Any, events: list[Any], pipeline: Pipeline) -> None:
         if self.source is not None:
