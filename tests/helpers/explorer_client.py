@@ -55,13 +55,15 @@ class HeadlessClient:
     sent (label → uuid), the notifications it is shown (title, body), and counts per scene
     node the animation updates (vertex arrays or bone poses: ``frame_updates``) and the
     geometry sent (mesh creations and geometry property updates: ``geometry``, with the
-    bytes of the windows that carried it in ``geometry_bytes``). It can move sliders, click
-    buttons and upload files."""
+    bytes of the windows that carried it in ``geometry_bytes``), and the markdown texts as
+    the page shows them (``markdown``, by uuid). It can move sliders, click buttons and
+    upload files."""
 
     def __init__(self, port: int) -> None:
         self.port = port
         self.gui: dict[str, str] = {}
         self.notifications: list[tuple[str, str]] = []
+        self.markdown: dict[str, str] = {}
         self.vertex_updates: Counter[str] = Counter()
         self.bone_updates: Counter[str] = Counter()
         self.frame_updates: Counter[str] = Counter()
@@ -124,6 +126,11 @@ class HeadlessClient:
                 elif kind == "SetBonePositionMessage":
                     self.bone_updates[msg["name"]] += 1
                     frame = True
+                elif kind == "GuiMarkdownMessage":
+                    self.markdown[msg["uuid"]] = str(msg["props"].get("_markdown", ""))
+                elif kind == "GuiUpdateMessage" and "_markdown" in msg["updates"]:
+                    if msg["uuid"] in self.markdown:
+                        self.markdown[msg["uuid"]] = str(msg["updates"]["_markdown"])
                 elif kind.startswith("Gui") and "label" in msg.get("props", {}):
                     self.gui[msg["props"]["label"]] = msg["uuid"]
                 elif kind == "NotificationShowMessage":
@@ -142,6 +149,16 @@ class HeadlessClient:
                 return self.gui[label]
             time.sleep(0.02)
         raise TimeoutError(f"no GUI element {label!r}")
+
+    def wait_for_text(self, text: str, timeout: float = WAIT_CEILING_S) -> str:
+        """Wait until a markdown element of the page shows ``text``; returns its content."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            for content in list(self.markdown.values()):
+                if text in content:
+                    return content
+            time.sleep(0.02)
+        raise TimeoutError(f"no markdown shows {text!r}")
 
     def _send(self, message: dict[str, Any]) -> None:
         asyncio.run_coroutine_threadsafe(

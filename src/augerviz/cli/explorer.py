@@ -6,6 +6,8 @@ viser is imported inside the handler only, so the other commands start without i
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from pathlib import Path
 
 from augerviz.errors import InputError
@@ -117,6 +119,11 @@ def _serve(args: argparse.Namespace) -> int:
         follow=follow,
     )
     app.serve_forever()  # prints the URL; returns after Ctrl-C (raises InputError: bad host)
+    left = app.wait_threads()
+    if left:  # stuck past every bounded wait: exiting now beats hanging in h5py's finaliser
+        print(f"augerviz explorer: not waiting for {', '.join(left)}", flush=True)
+        sys.stderr.flush()
+        os._exit(0)
     return 0
 
 

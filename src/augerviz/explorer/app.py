@@ -99,6 +99,10 @@ __all__ = [
     "parse_readout",
 ]
 
+#: The longest :meth:`ExplorerApp.wait_threads` waits by default (after :meth:`stop`, the
+#: threads have ended or are ending).
+THREADS_WAIT_S = 5.0
+
 
 def default_drivers(
     context: StreamContext | None = None, scores: ScoreLog | None = None
@@ -227,6 +231,21 @@ class ExplorerApp:
         if self.server is not None:
             self.server.stop()
             self.server = None
+
+    def wait_threads(self, timeout: float = THREADS_WAIT_S) -> list[str]:
+        """Wait (at most ``timeout`` in all) for the explorer's background threads
+        (``augerviz-…``) to end; the names of those still running. None after :meth:`stop`
+        unless one is stuck inside a step past every bounded wait: then the process should
+        not wait for it at exit (a daemon thread left inside HDF5 holds h5py's lock, and the
+        interpreter's finalisers would wait for it forever)."""
+        end = time.monotonic() + timeout
+        mine = threading.current_thread()
+        for thread in threading.enumerate():
+            if thread.name.startswith("augerviz-") and thread is not mine:
+                thread.join(max(end - time.monotonic(), 0.0))
+        return sorted(
+            t.name for t in threading.enumerate() if t.name.startswith("augerviz-") and t.is_alive()
+        )
 
     def __enter__(self) -> ExplorerApp:
         return self.start()
