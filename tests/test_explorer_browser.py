@@ -22,7 +22,16 @@ import numpy as np
 import pytest
 
 from augerviz.explorer.colours import FAULT_COLOURS
-from helpers.browser import CHROMIUM, CHROMIUM_ARGS, by_label, choose, need_browser, type_number
+from helpers.browser import (
+    by_label,
+    charts,
+    choose,
+    need_browser,
+    page_text,
+    served_page,
+    type_number,
+    wait_for_text,
+)
 from helpers.explorer_client import WAIT_CEILING_S
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,8 +39,8 @@ RECORDINGS = ROOT / "recordings"
 JAM = "devon2006_jam.h5"
 
 
-def _received(page) -> int:
-    m = re.search(r"Diagnostics received: (\d+)", page.inner_text("body"))
+def _received(page: Any) -> int:
+    m = re.search(r"Diagnostics received: (\d+)", page_text(page))
     return int(m[1]) if m else -1
 
 
@@ -70,34 +79,13 @@ def _sees_the_tube_move(page, session) -> None:
 
 @contextmanager
 def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Any, Any]]:
-    """An explorer started from ``tmp_path`` (not the checkout: it must find the bundled
-    recordings by itself) and a headless Chromium page on it, past the first readout."""
-    sync_api = pytest.importorskip("playwright.sync_api")
-    from augerviz.explorer.app import LABELS, ExplorerApp
-
+    """:func:`~helpers.browser.served_page` of an explorer started from ``tmp_path`` (not the
+    checkout: it must find the bundled recordings by itself): ``(app, page)``."""
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
     monkeypatch.delenv("AUGERVIZ_RECORDINGS", raising=False)
-    app = ExplorerApp(port=0).start()
-    try:
-        with sync_api.sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1280, "height": 800})
-                # Every action waits up to the ceiling (software WebGL on a loaded machine).
-                page.set_default_timeout(WAIT_CEILING_S * 1000)
-                page.goto(app.url)
-                page.wait_for_selector("canvas", timeout=120_000)
-                page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
-                # Software WebGL redraws a moving tube at ~1 frame/s and starves every browser
-                # action on a loaded machine: the drawing stands still unless a test moves it.
-                for session in app.wait_for_sessions(1):
-                    session.controls.animate.value = False
-                yield app, page
-            finally:
-                browser.close()
-    finally:
-        app.stop()
+    with served_page() as (app, page, _session):
+        yield app, page
 
 
 def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -116,12 +104,9 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
             assert page.get_by_text(label).count() >= 1
 
         def readout() -> dict[int, tuple[float, float, float]]:
-            return parse_readout(page.inner_text("body"))
+            return parse_readout(page_text(page))
 
-        page.wait_for_function(
-            "() => /f1 = \\d+\\.\\d\\d Hz/.test(document.body.innerText)",
-            timeout=120_000,
-        )
+        wait_for_text(page, r"f1 = \d+\.\d\d Hz")
         nominal = natural_frequencies_hz(DrillState(1.0, 0.3))[0]
         assert readout()[1][0] == pytest.approx(nominal, abs=0.01)
 
@@ -136,7 +121,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         assert f1 == pytest.approx(expected, abs=0.01)
         (session,) = app.sessions.values()
         assert session.controls.depth.value == pytest.approx(0.55)
-        assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page.inner_text("body"))
+        assert re.search(r"f2 = \d+\.\d\d Hz \([+-]", page_text(page))
 
         # The tube animates from bone poses alone (the geometry was sent once):
         # two pictures a quarter period apart differ where the tube is.
@@ -153,9 +138,9 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # Replay: open the jam recording and play it fast; the timeline grows.
         choose(page, LABELS["mode"], "Replay")
-        page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
+        page.get_by_text("Diagnostics received:").first.wait_for()
         choose(page, R["recording"], JAM)
-        page.get_by_text("Devon Island 2006").first.wait_for(timeout=120_000)
+        page.get_by_text("Devon Island 2006").first.wait_for()
         type_number(page, R["speed"], 100)
         # Growth is counted from before Play: at 100x the 4-minute recording can end within
         # the seconds a software-WebGL page takes to show an update, so "more than the
@@ -195,9 +180,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
             if condition == "jamming" and at_s >= 146.0:
                 break
             time.sleep(0.05)
-        page.wait_for_function(
-            "() => document.body.innerText.includes('fused: jamming')", timeout=120_000
-        )
+        wait_for_text(page, "fused: jamming")
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]
         end = time.monotonic() + WAIT_CEILING_S  # pausing flushes what the stream holds
@@ -220,43 +203,33 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         page.locator("input[type=file]").set_input_files(
             files=[{"name": "bad.h5", "mimeType": "application/x-hdf5", "buffer": b"no"}]
         )
-        page.get_by_text("bad.h5: not an HDF5 file").first.wait_for(timeout=120_000)
+        page.get_by_text("bad.h5: not an HDF5 file").first.wait_for()
         page.wait_for_timeout(1000)  # viser's own toast would stay 4 s: it is removed
         assert page.get_by_text("File uploaded successfully.").count() == 0
         assert replay.label == JAM  # the loaded recording stays
     assert screenshot.stat().st_size > 10_000
 
 
-#: The timeline charts as drawn in the page: viser registers every inline uPlot instance
-#: under ``window.__viserTestpoints.uplots``; its ``data`` is what the chart plots and its x
-#: scale is the window it shows.
-_TIMELINE_JS = """() => {
-  const reg = (window.__viserTestpoints || {}).uplots || {};
-  const out = {};
-  for (const {chart} of Object.values(reg)) {
-    const title = chart.root.querySelector('.u-title');
-    const x = chart.data[0];
-    const finite = Array.from(chart.data[1]).filter(Number.isFinite).length;
-    out[title ? title.textContent : '?'] = {
-      n: x.length, finite: finite, first: x[0], last: x[x.length - 1],
-      min: chart.scales.x.min, max: chart.scales.x.max, width: chart.width,
-      auto: chart.scales.x.auto(chart, false),
-    };
-  }
-  return out;
-}"""
 _SOURCES = {"signal": "Signal-based", "telemetry": "Telemetry-based", "fused": "Fused decision"}
 
 
-def _timelines(page) -> dict[str, dict]:
-    charts = page.evaluate(_TIMELINE_JS)
-    return {
-        source: next((v for k, v in charts.items() if k.startswith(prefix)), None)
-        for source, prefix in _SOURCES.items()
-    }
+def _timelines(page: Any) -> dict[str, dict[str, Any] | None]:
+    """The three timelines as drawn (:func:`~helpers.browser.charts`): points ``n`` (and
+    ``finite`` of them), the first and last times, the x window, width and auto flag."""
+    drawn = charts(page)
+    out: dict[str, dict[str, Any] | None] = {}
+    for source, prefix in _SOURCES.items():
+        c = next((v for k, v in drawn.items() if k.startswith(prefix)), None)
+        if c is not None:
+            x, y = c["data"][0], c["data"][1]
+            finite = sum(1 for v in y if v is not None and np.isfinite(v))
+            first, last = (x[0], x[-1]) if x else (None, None)
+            c = {**c, "n": len(x), "finite": finite, "first": first, "last": last}
+        out[source] = c
+    return out
 
 
-def _shows_its_data(chart: dict) -> bool:
+def _shows_its_data(chart: dict[str, Any]) -> bool:
     """The chart's x window holds every point it has (the freeze: 0–4 s of 0–598 s), and
     it is the window sent with the data, not viser's auto scale carried over from the last
     update (``auto`` false: how it stays right whichever tab was open; the freeze itself
@@ -276,29 +249,29 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
 
     with _served_page(tmp_path, monkeypatch) as (_app, page):
         choose(page, LABELS["mode"], "Replay")
-        page.get_by_text("Diagnostics received:").first.wait_for(timeout=120_000)
+        page.get_by_text("Diagnostics received:").first.wait_for()
         choose(page, R["recording"], "fault_tour.h5")
-        page.get_by_text("All six faults").first.wait_for(timeout=120_000)
+        page.get_by_text("All six faults").first.wait_for()
         # 25x: the 600 s recording lasts 24 s, twice what the checks below take on a loaded
         # machine (at 50x it ended before the tab switches while another job held a core).
         type_number(page, R["speed"], 25)
         page.get_by_role("button", name=R["play"]).click(force=True)
         tab = page.get_by_role("tab", name="Diagnostics")
-        tab.wait_for(timeout=120_000)  # created with the first diagnosis
+        tab.wait_for()  # created with the first diagnosis
         tab.click(force=True)
 
         seen: list[dict[str, dict]] = []
         for _ in range(3):
             page.wait_for_timeout(1500)
-            charts = _timelines(page)
-            assert all(c is not None for c in charts.values()), charts
-            seen.append(charts)
+            drawn = _timelines(page)
+            assert all(c is not None for c in drawn.values()), drawn
+            seen.append(drawn)
         for source in ("telemetry", "fused"):
             counts = [s[source]["n"] for s in seen]
             assert counts == sorted(counts) and counts[-1] > counts[0] + 20, counts
             assert seen[-1][source]["last"] > 60.0
-        for charts in seen:
-            for source, chart in charts.items():
+        for drawn in seen:
+            for source, chart in drawn.items():
                 assert chart["width"] > 100 and _shows_its_data(chart), (source, chart)
 
         # Other tabs while the data keeps coming, then back: nothing blank.

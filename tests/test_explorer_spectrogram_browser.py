@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from helpers.browser import CHROMIUM, CHROMIUM_ARGS, choose, need_browser, type_number
+from helpers.browser import choose, need_browser, served_page, type_number, wait_for_text
 from helpers.explorer_client import wait_for
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
@@ -50,8 +50,7 @@ def _marker_column(picture: np.ndarray, box: tuple[int, int, int, int]) -> int:
 
 def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     need_browser()
-    sync_api = pytest.importorskip("playwright.sync_api")
-    from augerviz.explorer.app import LABELS, ExplorerApp
+    from augerviz.explorer.app import LABELS
     from augerviz.explorer.replay import REPLAY_LABELS as R
 
     screenshot = Path(
@@ -60,89 +59,68 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
     monkeypatch.setenv("AUGERVIZ_RECORDINGS", str(RECORDINGS))
-    app = ExplorerApp(port=0).start()
-    try:
-        with sync_api.sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1280, "height": 800})
-                page.set_default_timeout(90_000)  # a contended machine draws slowly
-                page.goto(app.url)
-                page.wait_for_selector("canvas")
-                page.get_by_text(LABELS["depth"]).first.wait_for()
-                (session,) = app.sessions.values()
-                session.controls.animate.value = False  # software WebGL: keep the page quick
-                choose(page, LABELS["mode"], "Replay")
-                page.get_by_text("Diagnostics received:").first.wait_for()
-                choose(page, R["recording"], JAM)
-                page.get_by_text("Devon Island 2006").first.wait_for()
+    with served_page() as (_app, page, session):
+        choose(page, LABELS["mode"], "Replay")
+        page.get_by_text("Diagnostics received:").first.wait_for()
+        choose(page, R["recording"], JAM)
+        page.get_by_text("Devon Island 2006").first.wait_for()
 
-                tab = page.get_by_role("tab", name="Spectrogram")
-                tab.wait_for()
-                tab.click(force=True)
-                page.get_by_text("computed in").first.wait_for(timeout=120_000)
-                replay = session.driver
-                panel = replay.spectrogram
-                assert panel is not None and panel.wait_idle(120.0)
-                picture = panel.picture
-                assert picture is not None
+        tab = page.get_by_role("tab", name="Spectrogram")
+        tab.wait_for()
+        tab.click(force=True)
+        page.get_by_text("computed in").first.wait_for()
+        replay = session.driver
+        panel = replay.spectrogram
+        assert panel is not None and panel.wait_idle(120.0)
+        picture = panel.picture
+        assert picture is not None
 
-                def shown() -> np.ndarray:
-                    pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
-                    assert pics, "no spectrogram picture on the page"
-                    return pics[0]
+        def shown() -> np.ndarray:
+            pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
+            assert pics, "no spectrogram picture on the page"
+            return pics[0]
 
-                first = shown()
-                left, top, right, bottom = picture.box
-                plot = first[top:bottom, left:right].reshape(-1, 3)
-                colours = np.unique(plot // 8, axis=0).shape[0]
-                assert colours > 200, colours  # a map, not a blank or a flat placeholder
-                assert plot.std(axis=0).mean() > 20.0
+        first = shown()
+        left, top, right, bottom = picture.box
+        plot = first[top:bottom, left:right].reshape(-1, 3)
+        colours = np.unique(plot // 8, axis=0).shape[0]
+        assert colours > 200, colours  # a map, not a blank or a flat placeholder
+        assert plot.std(axis=0).mean() > 20.0
 
-                type_number(page, R["time"], 150)
-                expected = picture.marker_column(150.0)
-                assert expected is not None
-                page.wait_for_function(
-                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
-                )
-                assert panel.wait_idle(120.0)
-                deadline = 60
-                column = _marker_column(shown(), picture.box)
-                while abs(column - expected) > 2 and deadline:
-                    page.wait_for_timeout(500)
-                    deadline -= 1
-                    column = _marker_column(shown(), picture.box)
-                assert abs(column - expected) <= 2, (column, expected)
-                assert abs(_marker_column(first, picture.box) - expected) > 50
+        type_number(page, R["time"], 150)
+        expected = picture.marker_column(150.0)
+        assert expected is not None
+        wait_for_text(page, r"t = 150\.0 s")
+        assert panel.wait_idle(120.0)
+        deadline = 60
+        column = _marker_column(shown(), picture.box)
+        while abs(column - expected) > 2 and deadline:
+            page.wait_for_timeout(500)
+            deadline -= 1
+            column = _marker_column(shown(), picture.box)
+        assert abs(column - expected) <= 2, (column, expected)
+        assert abs(_marker_column(first, picture.box) - expected) > 50
 
-                strips = [p for p in _pictures(page) if p.shape[0] < 60]
-                assert strips, "no playhead strip under the map"
-                strip = strips[0].astype(int)
-                red = ((strip[..., 0] > 150) & (strip[..., 1] < 90)).sum(axis=0)
-                assert abs(int(np.argmax(red)) - expected) <= 3, (np.argmax(red), expected)
+        strips = [p for p in _pictures(page) if p.shape[0] < 60]
+        assert strips, "no playhead strip under the map"
+        strip = strips[0].astype(int)
+        red = ((strip[..., 0] > 150) & (strip[..., 1] < 90)).sum(axis=0)
+        assert abs(int(np.argmax(red)) - expected) <= 3, (np.argmax(red), expected)
 
-                # Play from the start: the pipeline's f1, f2 appear over the map.
-                type_number(page, R["time"], 0)
-                page.wait_for_function(
-                    "() => document.body.innerText.includes('t = 0.0 s')", timeout=30_000
-                )
-                type_number(page, R["speed"], 50)
-                page.get_by_role("button", name=R["play"]).click(force=True)
-                # (a ceiling against a hang: a loaded machine analyses a window in seconds)
-                wait_for(lambda: replay.feed.counts["signal"] >= 12, 300.0)
-                page.get_by_role("button", name=R["pause"]).click(force=True)
-                type_number(page, R["time"], 150)  # the guide's picture: the jam's moment
-                page.wait_for_function(
-                    "() => document.body.innerText.includes('t = 150.0 s')", timeout=30_000
-                )
-                for close in page.locator(".mantine-Notification-closeButton").all():
-                    close.click(force=True)  # the software-WebGL warning
-                assert panel.wait_idle(120.0)
-                session.plots.panel.set_width(880)  # the guide's picture: the tab widened
-                page.wait_for_timeout(1500)
-                screenshot.parent.mkdir(parents=True, exist_ok=True)
-                page.screenshot(path=str(screenshot))
-            finally:
-                browser.close()
-    finally:
-        app.stop()
+        # Play from the start: the pipeline's f1, f2 appear over the map.
+        type_number(page, R["time"], 0)
+        wait_for_text(page, r"t = 0\.0 s")
+        type_number(page, R["speed"], 50)
+        page.get_by_role("button", name=R["play"]).click(force=True)
+        # (a ceiling against a hang: a loaded machine analyses a window in seconds)
+        wait_for(lambda: replay.feed.counts["signal"] >= 12, 300.0)
+        page.get_by_role("button", name=R["pause"]).click(force=True)
+        type_number(page, R["time"], 150)  # the guide's picture: the jam's moment
+        wait_for_text(page, r"t = 150\.0 s")
+        for close in page.locator(".mantine-Notification-closeButton").all():
+            close.click(force=True)  # the software-WebGL warning
+        assert panel.wait_idle(120.0)
+        session.plots.panel.set_width(880)  # the guide's picture: the tab widened
+        page.wait_for_timeout(1500)
+        screenshot.parent.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(screenshot))

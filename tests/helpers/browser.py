@@ -76,7 +76,9 @@ def page_text(page: Any) -> str:
 
 
 #: The timeline charts as drawn: viser registers every uPlot under
-#: ``window.__viserTestpoints.uplots``; ``data`` is what the chart plots.
+#: ``window.__viserTestpoints.uplots``; ``data`` is what the chart plots, ``min`` / ``max``
+#: the x window it shows, ``auto`` whether that window is uPlot's auto scale (not the one
+#: sent with the data).
 CHARTS_JS = """() => {
   const reg = (window.__viserTestpoints || {}).uplots || {};
   const out = {};
@@ -86,7 +88,8 @@ CHARTS_JS = """() => {
       .map(e => e.textContent);
     out[title ? title.textContent : '?'] = {
       data: chart.data.map(c => Array.from(c)), legend: legend,
-      min: chart.scales.x.min, max: chart.scales.x.max,
+      min: chart.scales.x.min, max: chart.scales.x.max, width: chart.width,
+      auto: chart.scales.x.auto(chart, false),
     };
   }
   return out;
@@ -94,7 +97,8 @@ CHARTS_JS = """() => {
 
 
 def charts(page: Any) -> dict[str, dict[str, Any]]:
-    """Every uPlot chart of the page by title: its data columns, legend labels, x range."""
+    """Every uPlot chart of the page by title: its data columns, legend labels, x window,
+    width (px) and whether the window is uPlot's auto scale."""
     return dict(page.evaluate(CHARTS_JS))
 
 
