@@ -159,4 +159,5 @@ def test_quick_mode_choices_end_on_the_last() -> None:
         for name, driver in session._instances.items():
             if name != "Explore":  # started on the way, or never: either way not shown
                 assert not driver.gui or not driver.gui["folder"].visible
-                assert getattr(driver, "player", None) is None
+                # (a recording Replay was opening when it was left stops its player itself)
+                wait_for(lambda d=driver: getattr(d, "player", None) is None)

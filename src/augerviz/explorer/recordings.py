@@ -186,6 +186,9 @@ class RecordingChooser:
         except Exception as exc:  # the reader should raise InputError; stay up regardless
             self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
             return False
+        if not self._active:  # the user left Replay while it was read: opened on return
+            self._ready = label
+            return True
         self.stop_player()
         with self._lock:  # the status says it is opening until source, label and player are in
             self._loading, self._resume_s = (source, label), None

@@ -371,11 +371,11 @@ class ExplorerSession:
             new = None
         with self._switch_lock:
             newest = number == self._switches and not self._closed.is_set()
-            if newest:
+            if newest:  # the line first: whoever sees the mode started sees it too
+                self.controls.show_mode_hint(name)
                 self.starting = None
                 with self._driver_lock:
                     self._driver = new
-                self.controls.show_mode_hint(name)
         if not newest and new is not None:
             new.stop()  # another mode was chosen while this one started: it starts next
 
