@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from augerviz.errors import InputError
 from augerviz.explorer.live import LIVE_SPEED, LiveTruth
-from augerviz.explorer.stream import DiagnosisFeed, StreamContext
+from augerviz.explorer.stream import DiagnosisFeed, StreamContext, StreamPlayer
 from augerviz.explorer.upload_check import UploadChecker
 from augerviz.explorer.uploads import UploadGuard, UploadIntake, UploadStore
 from augerviz.explorer.worker import LatestOnlyWorker
@@ -73,7 +73,7 @@ class RecordingChooser:
 
     if TYPE_CHECKING:  # the driver's, used here
 
-        def stop_player(self) -> None: ...
+        def stop_player(self) -> StreamPlayer | None: ...
 
         def _start_player(self, start_s: float, *, playing: bool) -> None: ...
 
@@ -186,6 +186,9 @@ class RecordingChooser:
         except Exception as exc:  # the reader should raise InputError; stay up regardless
             self._notify_error("Not a valid recording", f"{shown}: cannot read ({exc})")
             return False
+        if not self._active:  # the user left Replay while it was read: opened on return
+            self._ready = label
+            return True
         self.stop_player()
         with self._lock:  # the status says it is opening until source, label and player are in
             self._loading, self._resume_s = (source, label), None
