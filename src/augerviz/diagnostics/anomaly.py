@@ -143,6 +143,17 @@ class SignalAssessment:
     nominal_likelihoods: FloatArray = field(default_factory=lambda: np.empty(0), compare=False)
     #: ``L_A``.
     anomalous_likelihood: float = math.nan
+    #: What a judge of the picks against a learnt baseline needs
+    #: (:mod:`augerviz.diagnostics.pick_baseline`): the picks ``x = log f``, the nominal curve
+    #: ``log f_i,nominal(κD_k)`` ``(K, 2)`` (NaN where the LDV sees no such pair), the scale
+    #: that turns a pick density into ``e_k`` (``K ·`` the point's weight), the wrong-pick band
+    #: and which picks are the picker's fallback / on a gear-mesh order.
+    log_picks: FloatArray = field(default_factory=lambda: np.empty(0), compare=False)
+    nominal_log_hz: FloatArray = field(default_factory=lambda: np.empty((0, 2)), compare=False)
+    nominal_scale: FloatArray = field(default_factory=lambda: np.empty(0), compare=False)
+    band_log_hz: tuple[float, float] = (math.nan, math.nan)
+    fallback: tuple[bool, bool] = (False, False)
+    mesh: tuple[bool, bool] = (False, False)
 
     def confidence_of(self, condition: str) -> tuple[float, tuple[str, ...]]:
         """``(P(condition | x)`` with equal priors and severe faults only, the alternatives)."""
@@ -207,11 +218,13 @@ def pick_likelihood(
     fallback: tuple[bool, bool] = (False, False),
     *,
     mesh: tuple[bool, bool] = (False, False),
+    sigma: FloatArray | None = None,
 ) -> FloatArray:
     """``p(x | c)`` of the picks ``x = log f`` (2,) for every centre ``c`` (P, 2);
-    ``fallback`` / ``mesh``: which picks are the picker's fallback / on a gear-mesh order."""
+    ``fallback`` / ``mesh``: which picks are the picker's fallback / on a gear-mesh order;
+    ``sigma`` (broadcast to ``c``) replaces the noise model's ``σ`` (a learnt scatter)."""
     width = band_log_hz[1] - band_log_hz[0]
-    sigma = noise.sigma(centres)
+    sigma = noise.sigma(centres) if sigma is None else np.broadcast_to(sigma, centres.shape)
     z = (log_picks[None, :] - centres) / sigma
     gauss = np.exp(-0.5 * z * z) / (math.sqrt(2.0 * math.pi) * sigma)
     eps = np.array(
@@ -292,6 +305,14 @@ def assess_picks(
         confident_likelihoods={c: float(like_severe[k]) for k, c in enumerate(CONDITIONS)},
         nominal_likelihoods=per_kd,
         anomalous_likelihood=l_anomalous,
+        log_picks=log_picks,
+        nominal_log_hz=np.where(
+            (cloud.weight[nominal_rows] > 0)[:, None], cloud.log_f_hz[nominal_rows], np.nan
+        ),
+        nominal_scale=nominal_rows.size * cloud.weight[nominal_rows],
+        band_log_hz=band,
+        fallback=_fallbacks(rules),
+        mesh=_mesh_orders(rules),
     )
 
 

@@ -47,6 +47,7 @@ import numpy as np
 from augerviz._types import FloatArray
 from augerviz.diagnostics.anomaly import SignalAssessment
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, NOMINAL_KD_POINTS
+from augerviz.diagnostics.pick_baseline import PickBaseline
 
 __all__ = ["PersistenceFilter"]
 
@@ -85,6 +86,10 @@ class _Chain:
         self.probability = float(min(max(q_a.sum(), 0.0), 1.0))
         return self.probability
 
+    def copy_state(self, other: _Chain) -> None:
+        self.probability = other.probability
+        self.nominal, self.anomalous = other.nominal.copy(), other.anomalous.copy()
+
     def _drift(self, alpha: FloatArray) -> FloatArray:
         """(P0): the walk, then the jump."""
         walked = _walk_kernel(self.kd_walk) @ alpha
@@ -94,21 +99,26 @@ class _Chain:
 
 @dataclass
 class PersistenceFilter:
-    """Two forward filters over windows; ``probability`` is the larger of their
+    """Forward filters over windows; ``probability`` is the largest of their
     ``P(anomalous | windows so far)``: the *band* filter judges each window against nominal
     drilling anywhere in the κD range (the ``e_k`` averaged), the *jump* filter against the
     κD the previous windows have shown (P0)–(P2). The band filter keeps a fault that stays
     outside the nominal band flagged; the jump filter sees an onset inside the band sooner,
     then takes a lasting shift for a new soil (hard material *is* stiffer ground to two
-    frequencies) and lets it go."""
+    frequencies) and lets it go. Once this drill's nominal picks are learnt
+    (:mod:`augerviz.diagnostics.pick_baseline`), a third, the *baseline* filter, runs
+    (P0)–(P2) with the picks judged against them: a change of a few per cent that the model's
+    own error hides (:meth:`observe` only)."""
 
     onset_probability: float = 0.15
     clear_probability: float = 0.52
     probability: float = 0.0
     kd_walk: float = 0.03
     kd_jump_probability: float = 0.05
+    baseline: PickBaseline = field(default_factory=PickBaseline)
     _band: _Chain = field(init=False, repr=False)
     _jump: _Chain = field(init=False, repr=False)
+    _tight: _Chain | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in (
@@ -133,6 +143,11 @@ class PersistenceFilter:
     @property
     def jump_probability(self) -> float:
         return self._jump.probability
+
+    @property
+    def baseline_probability(self) -> float:
+        """The baseline filter's probability (NaN while no baseline is established)."""
+        return self._tight.probability if self._tight is not None else math.nan
 
     @property
     def kd_belief(self) -> FloatArray:
@@ -161,6 +176,8 @@ class PersistenceFilter:
         if nominal_likelihoods is None:
             self._band.update(None, 0.0)
             self._jump.update(None, 0.0)
+            if self._tight is not None:
+                self._tight.update(None, 0.0)
         else:
             e = np.asarray(nominal_likelihoods, dtype=np.float64)
             if e.shape != (NOMINAL_KD_POINTS,):
@@ -170,19 +187,45 @@ class PersistenceFilter:
             self._band.update(np.full(e.size, e.mean()), anomalous_likelihood)
             self._jump.update(e, anomalous_likelihood)
         self.probability = max(self._band.probability, self._jump.probability)
+        if self._tight is not None:
+            self.probability = max(self.probability, self._tight.probability)
         return self.probability
 
     def observe(self, assessment: SignalAssessment | None) -> float:
-        """One window as the anomaly test judged it (``None``: no picks, predict only)."""
+        """One window as the anomaly test judged it (``None``: no picks, predict only), the
+        baseline followed, used and learnt (:mod:`augerviz.diagnostics.pick_baseline`)."""
         if assessment is None:
             return self.update_window(None, 0.0)
-        return self.update_window(assessment.nominal_likelihoods, assessment.anomalous_likelihood)
+        self.baseline.follow(assessment)
+        if not self.baseline.established:
+            self._tight = None
+        tight = self.baseline.likelihoods(assessment)
+        self.update_window(assessment.nominal_likelihoods, assessment.anomalous_likelihood)
+        model = max(self._band.probability, self._jump.probability)
+        if self._tight is not None and tight is not None:
+            self._tight.update(tight, assessment.anomalous_likelihood)
+        was = self.baseline.established
+        self.baseline.learn(assessment, self.kd_belief, model, self.baseline_probability)
+        if not self.baseline.established:
+            self._tight = None
+        elif not was:
+            self._tight = _Chain(
+                self.onset_probability, self.clear_probability, self.kd_walk,
+                self.kd_jump_probability,
+            )
+            self._tight.copy_state(self._jump)
+        self.probability = model
+        if self._tight is not None:
+            self.probability = max(model, self._tight.probability)
+        return self.probability
 
     def reset(self) -> None:
         """Forget the windows: nominal, κD anywhere in its range."""
         self.probability = 0.0
         self._band.reset(0.0)
         self._jump.reset(0.0)
+        self._tight = None
+        self.baseline.forget()
 
 
 @functools.lru_cache(maxsize=8)
