@@ -200,12 +200,15 @@ class PersistenceFilter:
         if not self.baseline.established:
             self._tight = None
         tight = self.baseline.likelihoods(assessment)
+        # The residual is learnt about the κD the previous windows showed, as the baseline
+        # filter judges the next window (its own update then follows a slow κD walk).
+        belief = self.kd_belief
         self.update_window(assessment.nominal_likelihoods, assessment.anomalous_likelihood)
         model = max(self._band.probability, self._jump.probability)
         if self._tight is not None and tight is not None:
             self._tight.update(tight, assessment.anomalous_likelihood)
         was = self.baseline.established
-        self.baseline.learn(assessment, self.kd_belief, model, self.baseline_probability)
+        self.baseline.learn(assessment, belief, model, self.baseline_probability)
         if not self.baseline.established:
             self._tight = None
         elif not was:

@@ -61,7 +61,7 @@ class PickBaseline:
     switch_shift: float = 0.03
     #: The learnt mean forgets: at most this many windows weigh in (the residual drifts with
     #: depth as the model's error does).
-    memory_windows: int = 10
+    memory_windows: int = 20
     noise: PickNoise = field(default_factory=PickNoise)
     count: float = 0.0
     _mean: FloatArray = field(default_factory=lambda: np.zeros(2), repr=False)
@@ -134,8 +134,6 @@ class PickBaseline:
                 self.forget()
             return
         if probability >= self.learn_below or any(assessment.fallback):
-            return
-        if self.established and baseline_probability >= self.learn_below:
             return
         curve = assessment.nominal_log_hz
         finite = np.isfinite(curve).all(axis=1)
