@@ -26,7 +26,10 @@ def _window(f1_hz: float, f2_hz: float, **state: float) -> SignalAssessment:
 
 def _nominal(rng: np.random.Generator, n: int, scatter: float) -> list[SignalAssessment]:
     return [
-        _window(31.8 * (1 + scatter * rng.standard_normal()), 83.0 * (1 + scatter * rng.standard_normal()))
+        _window(
+            31.8 * (1 + scatter * rng.standard_normal()),
+            83.0 * (1 + scatter * rng.standard_normal()),
+        )
         for _ in range(n)
     ]
 
@@ -45,14 +48,17 @@ def test_a_binding_inside_the_band_is_flagged_against_the_learnt_picks() -> None
     assert f.baseline_probability >= 0.5
 
 
-def test_the_same_binding_with_a_widely_scattering_drill_is_not_sharper_than_the_model() -> None:
-    """Nominal picks that scatter 3.5 % from window to window: the learnt spread is as wide
-    and the baseline no sharper than the model's pick noise."""
-    rng = np.random.default_rng(5)
-    f = PersistenceFilter()
-    for a in _nominal(rng, 12, 0.035):
-        f.observe(a)
-    assert np.all(f.baseline.sigma() > 0.02)
+def test_a_widely_scattering_drill_learns_a_wide_spread() -> None:
+    """Nominal picks that scatter 3.5 % from window to window: the learnt spread is as wide,
+    and the baseline adds no false alarm to the model's own."""
+    for seed in range(3):
+        windows = _nominal(np.random.default_rng(seed), 100, 0.035)
+        f = PersistenceFilter()
+        g = PersistenceFilter(baseline=PickBaseline(established_windows=10**9))
+        alarms = sum(f.observe(a) >= 0.5 for a in windows)
+        alone = sum(g.observe(a) >= 0.5 for a in windows)
+        assert alarms <= alone
+        assert np.all(f.baseline.sigma() > 0.025)
 
 
 def test_nominal_windows_stay_nominal() -> None:

@@ -115,6 +115,9 @@ class PersistenceFilter:
     probability: float = 0.0
     kd_walk: float = 0.03
     kd_jump_probability: float = 0.05
+    #: The baseline filter's κD jump probability: a new layer moves both picks along the
+    #: nominal curve, which the learnt spread is too narrow to follow by the walk.
+    baseline_jump_probability: float = 0.25
     baseline: PickBaseline = field(default_factory=PickBaseline)
     _band: _Chain = field(init=False, repr=False)
     _jump: _Chain = field(init=False, repr=False)
@@ -126,6 +129,7 @@ class PersistenceFilter:
             "clear_probability",
             "probability",
             "kd_jump_probability",
+            "baseline_jump_probability",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= 1.0):
@@ -201,20 +205,25 @@ class PersistenceFilter:
             self._tight = None
         tight = self.baseline.likelihoods(assessment)
         # The residual is learnt about the κD the previous windows showed, as the baseline
-        # filter judges the next window (its own update then follows a slow κD walk).
+        # filter judges the next window (its own update then follows a slow κD walk); the
+        # first one, with no previous window to say, about the κD it shows itself.
         belief = self.kd_belief
         self.update_window(assessment.nominal_likelihoods, assessment.anomalous_likelihood)
         model = max(self._band.probability, self._jump.probability)
         if self._tight is not None and tight is not None:
             self._tight.update(tight, assessment.anomalous_likelihood)
         was = self.baseline.established
+        if self.baseline.count == 0:
+            belief = self.kd_belief
         self.baseline.learn(assessment, belief, model, self.baseline_probability)
         if not self.baseline.established:
             self._tight = None
         elif not was:
             self._tight = _Chain(
-                self.onset_probability, self.clear_probability, self.kd_walk,
-                self.kd_jump_probability,
+                self.onset_probability,
+                self.clear_probability,
+                self.kd_walk,
+                self.baseline_jump_probability,
             )
             self._tight.copy_state(self._jump)
         self.probability = model
