@@ -34,6 +34,15 @@ that moves the modes ≥ 3 % off the nominal band flagged within two windows (``
 The soil's walk (3 % per window) follows a κD that crosses its whole range in 30 windows
 (``tests/test_anomaly.py``); the jump probability bounds what a sudden layer change costs: at
 most a factor ``1/ρ`` on ``Λ`` for one window.
+
+Once this drill's nominal picks are learnt (:mod:`augerviz.diagnostics.pick_baseline`), a
+third chain, the *baseline* filter, runs (P0)–(P2) with ``e'_k``: the picks judged about the
+learnt residual from the model with the learnt window-to-window spread instead of the model's
+pick noise. The model's own error is most of that noise and the same in every window of one
+drill, so a fault that moves a mode a few per cent inside the band, which the band and κD
+filters take for another soil, stands out. Its κD jump probability ``ρ_b``
+(``baseline_jump_probability``, 0.25) is larger: a new layer moves both picks along the
+nominal curve, and the learnt spread is too narrow for the walk to follow it.
 """
 
 from __future__ import annotations
