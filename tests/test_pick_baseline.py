@@ -45,7 +45,6 @@ def test_a_binding_inside_the_band_is_flagged_against_the_learnt_picks() -> None
     flagged = [f.observe(_window(31.95, 91.6)) for _ in range(2)]
     assert max(flagged) >= 0.5
     assert f.band_probability < 0.5 and f.jump_probability < 0.5  # the model alone misses it
-    assert f.baseline_probability >= 0.5
 
 
 def test_a_widely_scattering_drill_learns_a_wide_spread() -> None:

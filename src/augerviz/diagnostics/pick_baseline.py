@@ -22,9 +22,14 @@ windows,
 scatter is learnt, not assumed: picks that scatter by several per cent from window to window
 (a weak mode, a noisy drill) learn a spread as wide, and the baseline is no sharper than the
 model. After ``established_windows`` such windows the baseline judges each window by the
-nominal likelihood of its picks about the learnt curve, ``e'_k = K w_k p(x | c_k + δ, σ)`` (the
-pick model of :func:`~augerviz.diagnostics.anomaly.pick_likelihood` with ``σ`` of (B1)), in a
-third forward filter beside the band and κD ones (:mod:`augerviz.diagnostics.persistence`).
+nominal likelihood of its picks about the learnt curve,
+
+    e'_k = (1 − ε_b) K w_k p(x | c_k + δ, σ) + ε_b e_k                                 (B2)
+
+(the pick model of :func:`~augerviz.diagnostics.anomaly.pick_likelihood` with ``σ`` of (B1);
+with probability ``ε_b`` the window scatters more than the learnt ones did and the model's
+``e_k`` stands), in a third forward filter beside the band and κD ones
+(:mod:`augerviz.diagnostics.persistence`).
 
 **What it forgets.** The residual belongs to the mode the LDV sees at this depth: when the
 nominal curve moves by more than ``switch_shift`` between windows (another mode becomes the
@@ -62,6 +67,10 @@ class PickBaseline:
     #: The learnt mean forgets: at most this many windows weigh in (the residual drifts with
     #: depth as the model's error does).
     memory_windows: int = 20
+    #: ``ε_b``: the chance that a window's picks scatter more than the learnt windows showed
+    #: (then the model's pick noise stands): one odd window raises the odds of an anomaly at
+    #: most ``1/ε_b`` times over what the model alone says.
+    slip_probability: float = 0.05
     noise: PickNoise = field(default_factory=PickNoise)
     count: float = 0.0
     _mean: FloatArray = field(default_factory=lambda: np.zeros(2), repr=False)
@@ -117,7 +126,11 @@ class PickBaseline:
             mesh=assessment.mesh,
             sigma=self.sigma()[None, :],
         )
-        e: FloatArray = np.where(finite, p * assessment.nominal_scale, 0.0)
+        tight = np.where(finite, p * assessment.nominal_scale, 0.0)
+        broad = assessment.nominal_likelihoods
+        if broad.shape != tight.shape:
+            broad = np.zeros_like(tight)
+        e: FloatArray = (1.0 - self.slip_probability) * tight + self.slip_probability * broad
         return e
 
     def learn(
