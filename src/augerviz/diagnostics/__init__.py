@@ -25,6 +25,7 @@ _EXPORTS = {
     "install_cloud_nodes": "model_cloud",
     "solve_cloud_nodes": "model_cloud",
     "PersistenceFilter": "persistence",
+    "PickBaseline": "pick_baseline",
     "evaluate": "evaluation",
     "expected_calibration_error": "evaluation",
     "COLUMNS": "database",

@@ -115,7 +115,7 @@ class PickBaseline:
         if not self.established or assessment.log_picks.size != 2:
             return None
         centres = assessment.nominal_log_hz + self._mean[None, :]
-        finite = np.isfinite(centres).all(axis=1)
+        finite = np.asarray(np.isfinite(centres).all(axis=1), dtype=bool)
         safe = np.where(finite[:, None], centres, 0.0)
         p = pick_likelihood(
             assessment.log_picks,
@@ -149,7 +149,7 @@ class PickBaseline:
         if probability >= self.learn_below or any(assessment.fallback):
             return
         curve = assessment.nominal_log_hz
-        finite = np.isfinite(curve).all(axis=1)
+        finite = np.asarray(np.isfinite(curve).all(axis=1), dtype=bool)
         weight = np.where(finite, kd_belief, 0.0)
         if assessment.log_picks.size != 2 or not weight.sum() > 0:
             return
