@@ -18,7 +18,9 @@ windows,
 
     s_i² = (ν₀ σ₀,i² + Σ_j (r_ij − δ_i)²) / (ν₀ + n − 1),   σ_i² = s_i² (1 + 1/n)     (B1)
 
-(the predictive spread of the next window's residual, the mean's own error included). The
+(the predictive spread of the next window's residual, the mean's own error included), the
+larger of the two for both modes: the scatter is the drill's (the Welch estimate, the wander of
+the speed), and the κD belief the residual is taken about follows part of one mode's. The
 scatter is learnt, not assumed: picks that scatter by several per cent from window to window
 (a weak mode, a noisy drill) learn a spread as wide, and the baseline is no sharper than the
 model. After ``established_windows`` such windows the baseline judges each window by the
@@ -90,10 +92,11 @@ class PickBaseline:
         self._disagreeing = 0
 
     def sigma(self) -> FloatArray:
-        """``σ_i`` of (B1), in ``log f``."""
+        """``σ_i`` of (B1), in ``log f``: the larger of the two modes' for both (module
+        docstring)."""
         n = max(self.count, 1.0)
         s2 = (self.prior_windows * self._prior_var + self._m2) / (self.prior_windows + n - 1.0)
-        spread: FloatArray = np.sqrt(s2 * (1.0 + 1.0 / n))
+        spread: FloatArray = np.full(2, math.sqrt(float(s2.max()) * (1.0 + 1.0 / n)))
         return spread
 
     def follow(self, assessment: SignalAssessment) -> None:
