@@ -26,7 +26,8 @@ few per cent and droops at one torque catch per revolution, recovering on a 1–
 Goal: ≥ 90 % of the qualifying episodes flagged within two windows, ≤ 5 % false
 alarms on the nominal windows around them.
 
-The method was set on windows of seeds 600–603; the default seed 31 was never used to set it.
+The method was set on windows of seeds 600–603; seeds 32–34 were not looked at while setting it
+and check it beside the default seed 31.
 """
 
 from __future__ import annotations
