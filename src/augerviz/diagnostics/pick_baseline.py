@@ -9,12 +9,12 @@ band (a stiffer soil would explain it, were it not that the previous windows sho
 is then a change the model's ``σ`` cannot see and the drill's own scatter can.
 
 **The baseline.** While the windows look nominal (the anomaly probability of the band and κD
-filters under ``learn_below``, no pick the picker's fallback, the residual within three
-``σ`` of (B1) of those learnt so far), each
-window's residual from the model, ``r = x − Σ_k b_k c_k`` (``x = log f`` of the picks, ``c_k``
-the nominal curve at κD point ``k``, ``b`` the κD filter's belief), is learnt per mode: its
-mean ``δ`` and its scatter, with the model's ``σ₀`` as a prior worth ``prior_windows``
-windows,
+filters under ``learn_below``, no pick the picker's fallback; until the baseline is
+established, the residual within three ``σ`` of (B1) of those learnt so far), each window's
+residual from the model, ``r = x − Σ_k b_k c_k`` (``x = log f`` of the picks, ``c_k`` the
+nominal curve at κD point ``k``, ``b`` the κD filter's belief from the previous windows), is
+learnt per mode over the last ``memory_windows``: its mean ``δ`` and its scatter, with the
+model's ``σ₀`` as a prior worth ``prior_windows`` windows,
 
     s_i² = (ν₀ σ₀,i² + Σ_j (r_ij − δ_i)²) / (ν₀ + n − 1),   σ_i² = s_i² (1 + 1/n)     (B1)
 
