@@ -9,7 +9,7 @@ with the server's core busy — and ``--no-live`` skips its 3-minute Live row).
 
 Clients are headless viser websocket clients that receive and decode
 every message (zstd + msgpack), as a browser would, without rendering: in this process
-(``tests/test_explorer_server.py``) for the single-client rows, in a child process on the
+(``tests/helpers/explorer_client.py``) for the single-client rows, in a child process on the
 other core for the classroom, so that the server's process CPU time is the server's alone.
 Server sends are counted at the socket (``SocketMeter``: bytes written to each websocket's
 TCP transport, frames included).
