@@ -261,15 +261,24 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
         tab.click(force=True)
 
         seen: list[dict[str, dict]] = []
-        for _ in range(3):
+        sources = ("telemetry", "fused")
+
+        def grown() -> bool:  # a state the replay reaches however loaded the machine is
+            return len(seen) >= 3 and all(
+                seen[-1][s]["n"] > seen[0][s]["n"] + 20 and seen[-1][s]["last"] > 60.0
+                for s in sources
+            )
+
+        end = time.monotonic() + WAIT_CEILING_S
+        while not grown():
+            assert time.monotonic() < end, seen[-1:]
             page.wait_for_timeout(1500)
             drawn = _timelines(page)
             assert all(c is not None for c in drawn.values()), drawn
             seen.append(drawn)
-        for source in ("telemetry", "fused"):
+        for source in sources:
             counts = [s[source]["n"] for s in seen]
-            assert counts == sorted(counts) and counts[-1] > counts[0] + 20, counts
-            assert seen[-1][source]["last"] > 60.0
+            assert counts == sorted(counts), counts
         for drawn in seen:
             for source, chart in drawn.items():
                 assert chart["width"] > 100 and _shows_its_data(chart), (source, chart)
