@@ -11,10 +11,16 @@ import pytest
 
 viser = pytest.importorskip("viser")
 
-from augerviz.explorer.app import LABELS, ExplorerApp  # noqa: E402
+from augerviz.explorer.app import ExplorerApp  # noqa: E402
 from augerviz.explorer.replay import REPLAY_LABELS as R  # noqa: E402
 from augerviz.explorer.replay import ReplayDriver  # noqa: E402
-from helpers.explorer_client import JAM, RECORDINGS, HeadlessClient, wait_for  # noqa: E402
+from helpers.explorer_client import (  # noqa: E402
+    JAM,
+    RECORDINGS,
+    HeadlessClient,
+    replay_tab,
+    wait_for,
+)
 
 OTHER = "jpl2007_blind.h5"
 
@@ -35,12 +41,7 @@ def _gated(replay: ReplayDriver) -> tuple[threading.Event, list[str]]:
 
 
 def _replay(app: ExplorerApp, client: HeadlessClient) -> tuple[Any, ReplayDriver]:
-    (session,) = app.wait_for_sessions(1)
-    client.set_value(LABELS["mode"], "Replay")
-    wait_for(lambda: isinstance(session.driver, ReplayDriver))
-    replay = session.driver
-    assert isinstance(replay, ReplayDriver)
-    assert replay.wait_opened()
+    session, replay = replay_tab(app, client)
     return session, replay
 
 

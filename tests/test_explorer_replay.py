@@ -9,21 +9,22 @@ import pytest
 
 viser = pytest.importorskip("viser")
 
-from augerviz.explorer.app import LABELS, ExplorerApp  # noqa: E402
+from augerviz.explorer.app import ExplorerApp  # noqa: E402
 from augerviz.explorer.replay import REPLAY_LABELS as R  # noqa: E402
-from augerviz.explorer.replay import ReplayDriver  # noqa: E402
-from helpers.explorer_client import JAM, RECORDINGS, HeadlessClient, wait_for  # noqa: E402
+from helpers.explorer_client import (  # noqa: E402
+    JAM,
+    RECORDINGS,
+    HeadlessClient,
+    replay_tab,
+    wait_for,
+)
 
 
 def test_a_status_written_between_the_typed_time_and_its_handler_keeps_the_time() -> None:
     with ExplorerApp(port=0, recordings_dir=RECORDINGS) as app:
         client = HeadlessClient(app.port)
         try:
-            (session,) = app.wait_for_sessions(1)
-            client.set_value(LABELS["mode"], "Replay")
-            wait_for(lambda: isinstance(session.driver, ReplayDriver))
-            replay = session.driver
-            assert isinstance(replay, ReplayDriver)
+            _session, replay = replay_tab(app, client)
             client.set_value(R["recording"], JAM)
             wait_for(lambda: replay.label == JAM and replay.player is not None)
             player = replay.player

@@ -291,3 +291,18 @@ JAM = "devon2006_jam.h5"
 
 def grey_or_not(session: Any) -> bool:
     return bool((session.scene.segment_colours != np.asarray(NEUTRAL_GREY)).any())
+
+
+def replay_tab(app: Any, client: HeadlessClient) -> tuple[Any, Any]:
+    """Switch ``client``'s tab to Replay, as a user does; its session and Replay driver once
+    no chosen recording is still being opened."""
+    from augerviz.explorer.app import LABELS
+    from augerviz.explorer.replay import ReplayDriver
+
+    (session,) = app.wait_for_sessions(1)
+    client.set_value(LABELS["mode"], "Replay")
+    wait_for(lambda: isinstance(session.driver, ReplayDriver))
+    replay = session.driver
+    assert isinstance(replay, ReplayDriver)
+    assert replay.wait_opened()
+    return session, replay
