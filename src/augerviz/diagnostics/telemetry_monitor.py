@@ -133,15 +133,14 @@ class TelemetryMonitor:
     def _threshold(self, nm: float | None, fraction: float, base: float) -> float:
         return nm if nm is not None else fraction * base
 
-    def _variability_bar(self, key: str, fraction: float, floor: float) -> float:
+    def _variability_bar(self, key: str, mid: float, fraction: float, floor: float) -> float:
         """A catch or dip threshold: ``fraction`` until the baseline is established, then
         :data:`_NOISE_MULTIPLE` times the baseline's own relative noise (robust: 1.4826 × its
-        median absolute deviation), between ``floor`` and ``fraction``: a quiet drill's catches
-        are seen smaller than a noisy one's."""
+        median absolute deviation about ``mid``, the baseline's median), between ``floor`` and
+        ``fraction``: a quiet drill's catches are seen smaller than a noisy one's."""
         if not self.established:
             return fraction
         values = self._base[key]
-        mid = statistics.median(values)
         if not mid > 0:
             return fraction
         mad = statistics.median(abs(v - mid) for v in values)
@@ -234,8 +233,12 @@ class TelemetryMonitor:
         if probs["choking"] == 0 and not relative and len(self._recent_rop) >= 3:
             probs["choking"] = mark(ramp(spread, 2.0 * bar), "rop_fluctuating")
         catch = catch_ratio(torque, recent["auger_torque_Nm"])
-        torque_bar = self._variability_bar("auger_torque_Nm", lim.catch_fraction, _CATCH_FLOOR)
-        rpm_bar = self._variability_bar("rotation_speed_rpm", lim.stick_slip_fraction, _DIP_FLOOR)
+        torque_bar = self._variability_bar(
+            "auger_torque_Nm", torque_base, lim.catch_fraction, _CATCH_FLOOR
+        )
+        rpm_bar = self._variability_bar(
+            "rotation_speed_rpm", rpm_base, lim.stick_slip_fraction, _DIP_FLOOR
+        )
         dip = dip_ratio(rpm, recent["rotation_speed_rpm"])
         if probs["choking"] == 0:
             probs["binding"] = signature(
@@ -273,26 +276,32 @@ class TelemetryMonitor:
             )
             bits = [v for v in (*recent["bit_torque_Nm"], bit) if math.isfinite(v)]
             rops = [v for v in (*recent["rate_of_penetration_mm_s"], rop) if math.isfinite(v)]
-            if relative and len(bits) >= 3 and rops and statistics.fmean(bits) > 0:
-                # The energy per volume cut, while the bit torque is steady (a harder rock
-                # loads the bit evenly; a pebble's catches make it jump, and a hard layer's
-                # end makes it fall): from the recent median bit torque and rop.
-                steady = statistics.pstdev(bits) / statistics.fmean(bits) <= _STEADY_BIT
+            mean_bit = statistics.fmean(bits) if relative and len(bits) >= 3 and rops else 0.0
+            # The energy per volume cut, while the bit torque is steady (a harder rock loads
+            # the bit evenly; a pebble's catches make it jump, and a hard layer's end makes it
+            # fall): from the recent median bit torque and rop. The medians lag a hard layer's
+            # end by half the recent samples: the latest sample's own ratio back inside the
+            # nominal band (under half the rise) ends it. That is tested first: nominal
+            # drilling is back, and needs neither the spread (an exact sum, the costliest of
+            # a telemetry row) nor the medians.
+            if (
+                mean_bit > 0
+                and not (
+                    mse_ratio(bit, rpm, rop, (bit_base, rpm_base, rop_base))
+                    < 1.0 + _MSE_RETURN * (lim.mse_rise_factor - 1.0)
+                )
+                and statistics.pstdev(bits) / mean_bit <= _STEADY_BIT
+            ):
                 ratio = mse_ratio(
                     statistics.median(bits),
                     rpm,
                     statistics.median(rops),
                     (bit_base, rpm_base, rop_base),
                 )
-                # The medians lag a hard layer's end by half the recent samples: the latest
-                # sample's own ratio back inside the nominal band (under half the rise) ends it.
-                latest = mse_ratio(bit, rpm, rop, (bit_base, rpm_base, rop_base))
-                back = latest < 1.0 + _MSE_RETURN * (lim.mse_rise_factor - 1.0)
-                if steady and not back:
-                    hard = max(
-                        hard,
-                        mark(ramp(ratio - 1.0, lim.mse_rise_factor - 1.0), "specific_energy_rise"),
-                    )
+                hard = max(
+                    hard,
+                    mark(ramp(ratio - 1.0, lim.mse_rise_factor - 1.0), "specific_energy_rise"),
+                )
         if hard > 0:
             probs["hard_material"] = hard
             # A harder formation loads the whole auger: its torque rise is no catch.
