@@ -3,9 +3,14 @@ mode's beat makes in a demodulated harmonic."""
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from augerviz.signals.demodulation import _bridged_phase
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from augerviz.signals.demodulation import _bridged_phase, _median, demodulation_pass
+from augerviz.signals.mesh_harmonics import mesh_carriers
 from augerviz.simulation.spectral_models import random_window
 from helpers.windows import analyse_independent, picks_hit
 
@@ -45,3 +50,32 @@ def test_a_mode_beside_a_harmonic_leaves_no_residues() -> None:
         on_harmonic = order >= 1 and abs(r.frequency_hz - order * mesh_hz) < 1.0
         assert not (on_harmonic and r.snr > 100.0), (r.frequency_hz, r.snr)
     assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+
+
+@given(
+    st.lists(
+        st.floats(min_value=0.0, max_value=1e6) | st.just(math.nan), min_size=1, max_size=40
+    )
+)
+def test_the_median_is_numpys(values: list[float]) -> None:
+    """The pass's median of the hop amplitudes is ``np.median``'s value, bit for bit, odd and
+    even counts, NaN included."""
+    a = np.asarray(values)
+    expected = float(np.median(a))
+    got = _median(a)
+    assert got == expected or (math.isnan(got) and math.isnan(expected))
+
+
+def test_a_pass_given_the_phasor_is_the_pass_that_builds_it() -> None:
+    """A phase whose carriers are built hands the pass its first row, ``e^{−iφ}``: the pass
+    is the same, bit for bit, as one that builds it (the refinement relies on that)."""
+    rng = np.random.default_rng(5)
+    rate, n = 1000.0, 20000
+    phase = np.cumsum(np.full(n, 2 * np.pi * 37.5 / rate)) + 0.3 * np.sin(np.arange(n) / 900.0)
+    x = (np.cos(phase) + 0.3 * np.cos(3 * phase) + 0.1 * rng.standard_normal(n))[:, None]
+    base = mesh_carriers(phase, 12)[0]
+    for orders, width in ((np.arange(1, 9), 1000), (np.array([3]), 133)):
+        assert np.array_equal(
+            demodulation_pass(x, phase, orders, width, base),
+            demodulation_pass(x, phase, orders, width),
+        )

@@ -3,7 +3,10 @@ drill whose rotation noise has heavy tails stays nominal in the held decision.""
 
 from __future__ import annotations
 
+import statistics
+
 import numpy as np
+import pytest
 
 from augerviz.diagnostics.decision_hold import DecisionHold
 from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
@@ -69,3 +72,28 @@ def test_a_heavy_tailed_nominal_drill_stays_nominal() -> None:
         held, _ = hold.update(sample.time_s, condition, diagnosis.probabilities[condition])
         faults += held != "nominal"
     assert faults <= 0.05 * n
+
+
+def test_nominal_rows_skip_the_bit_torques_spread(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The specific energy's steadiness test (an exact spread of the recent bit torques, the
+    costliest sum of a row) runs only where the latest sample's specific energy is out of the
+    nominal band: on 100 nominal rows, at most a tenth of them (none is expected); inside a
+    hard layer it runs and names it."""
+    calls = 0
+    pstdev = statistics.pstdev
+
+    def counted(data: list[float]) -> float:
+        nonlocal calls
+        calls += 1
+        return pstdev(data)
+
+    monkeypatch.setattr(statistics, "pstdev", counted)
+    rng = np.random.default_rng(3)
+    monitor = TelemetryMonitor()
+    for i in range(100):
+        assert monitor.update(row(4.0 * i, rng)).condition == "nominal"
+    assert calls <= 10
+    hard = dict(bit_torque_Nm=1.3, rate_of_penetration_mm_s=0.55, downhole_force_N=1.4)
+    inside = [monitor.update(row(4.0 * (100 + i), rng, **hard)).condition for i in range(15)]
+    assert inside[-1] == "hard_material"
+    assert calls > 10

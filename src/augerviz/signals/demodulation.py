@@ -13,6 +13,8 @@ numpy only.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,6 +39,18 @@ def _moving_means(z: ComplexArray, hops: int, hop: int) -> ComplexArray:
     return means
 
 
+def _median(values: FloatArray) -> float:
+    """``np.median`` of a 1-D array, the same value (a partition and the mean of the middle
+    one or two; NaN if any is) without its generic axis machinery: a pass takes several
+    medians of a few hundred hops, where that machinery costs more than the partition."""
+    half = values.size // 2
+    kth = (half,) if values.size % 2 else (half - 1, half)
+    part = np.partition(values, (*kth, -1))
+    if np.isnan(part[-1]):
+        return math.nan
+    return float(part[half]) if len(kth) == 1 else float((part[half - 1] + part[half]) / 2.0)
+
+
 def _bridged_phase(z: ComplexArray) -> FloatArray:
     """The unwrapped angle of ``z`` (hops, channels), bridged linearly across the hops whose
     amplitude dips under ``_DIP_LEVEL`` of the channel's median (module doc): there a
@@ -46,7 +60,7 @@ def _bridged_phase(z: ComplexArray) -> FloatArray:
     hops = np.arange(z.shape[0])
     amplitude = np.abs(z)
     for c in range(z.shape[1]):
-        kept = amplitude[:, c] >= _DIP_LEVEL * np.median(amplitude[:, c])
+        kept = amplitude[:, c] >= _DIP_LEVEL * _median(amplitude[:, c])
         if 2 <= int(kept.sum()) < kept.size:
             theta[:, c] = np.interp(hops, hops[kept], np.unwrap(np.angle(z[kept, c])))
         else:
@@ -55,9 +69,17 @@ def _bridged_phase(z: ComplexArray) -> FloatArray:
 
 
 def demodulation_pass(
-    x: FloatArray, phase: FloatArray, orders: NDArray[np.int64], width: int
+    x: FloatArray,
+    phase: FloatArray,
+    orders: NDArray[np.int64],
+    width: int,
+    base: ComplexArray | None = None,
 ) -> FloatArray:
-    """One pass: ``phase`` plus the pooled phase drift of ``orders`` (module doc)."""
+    """One pass: ``phase`` plus the pooled phase drift of ``orders`` (module doc).
+
+    ``base``: ``e^{−iφ}`` of ``phase`` (:func:`~augerviz.signals.mesh_harmonics.phasor` of
+    ``−phase``, the first row of its :func:`~augerviz.signals.mesh_harmonics.mesh_carriers`)
+    when the caller has it already; computed otherwise."""
     n = x.shape[0]
     hop = max(1, width // _HOPS_PER_BOXCAR)
     width = hop * _HOPS_PER_BOXCAR
@@ -65,7 +87,8 @@ def demodulation_pass(
         return phase
     drift_sum: FloatArray | None = None
     total = 0.0
-    base = phasor(-phase)
+    if base is None:
+        base = phasor(-phase)
     power = np.ones(n, np.complex64)
     wanted = set(int(k) for k in orders)
     for k in range(1, int(orders.max()) + 1):
@@ -92,10 +115,11 @@ def demodulation_pass(
     out: FloatArray = phase + np.interp(np.arange(n), centres, drift)
     # Beyond the first and last boxcar centre the drift continues at its end slopes.
     edge = min(drift.size - 1, _HOPS_PER_BOXCAR)
-    head = np.arange(0, int(centres[0]) + 1)
-    tail = np.arange(int(centres[-1]) + 1, n)
-    out[head] += (head - centres[0]) * (drift[edge] - drift[0]) / (centres[edge] - centres[0])
-    out[tail] += (
+    first, last = int(centres[0]) + 1, int(centres[-1]) + 1
+    head = np.arange(0, first)
+    tail = np.arange(last, n)
+    out[:first] += (head - centres[0]) * (drift[edge] - drift[0]) / (centres[edge] - centres[0])
+    out[last:] += (
         (tail - centres[-1]) * (drift[-1] - drift[-1 - edge]) / (centres[-1] - centres[-1 - edge])
     )
     return out

@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.signal
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from augerviz._types import ComplexArray, FloatArray
 from augerviz.errors import InputError
@@ -244,6 +244,11 @@ def _refined_phase(
     def captured(p: FloatArray) -> float:
         return captured_power(ref, carriers_of(p, check))
 
+    def demodulated(p: FloatArray, use: NDArray[np.int64], boxcar: int) -> FloatArray:
+        # A phase judged already has e^{−iφ} as its first carrier: the pass need not rebuild it.
+        base = next((e[0] for q, e in built if q is p), None)
+        return demodulation_pass(ref, p, use, boxcar, base)
+
     powers = [captured(p) for p in starts]
     start = int(np.argmax(powers))
     best, best_power = starts[start], powers[start]
@@ -252,18 +257,18 @@ def _refined_phase(
     width = max(1, round(periods / mesh_hz * rate))
     phase = best
     for limit in _REFINE_ORDERS:
-        phase = demodulation_pass(ref, phase, orders[orders <= limit], width)
+        phase = demodulated(phase, orders[orders <= limit], width)
     if (power := captured(phase)) > best_power:
         best, best_power = phase, power
     # Stick-slip bends the phase within a tenth of a second (module doc): order 1 over a few
     # mesh periods, then single orders, each kept only if it captures more.
     fast_width = max(1, round(_FAST_PERIODS / mesh_hz * rate))
-    fast = demodulation_pass(ref, starts[start], orders[:1], fast_width)
+    fast = demodulated(starts[start], orders[:1], fast_width)
     fast_power = captured(fast)
     for k in _FAST_ORDERS[1:]:
         if k > count:
             break
-        trial = demodulation_pass(ref, fast, orders[k - 1 : k], fast_width)
+        trial = demodulated(fast, orders[k - 1 : k], fast_width)
         if (power := captured(trial)) > fast_power:
             fast, fast_power = trial, power
     # By a margin: on a phase already right, the short boxcar's noise must not win by rounding.
