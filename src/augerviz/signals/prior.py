@@ -153,9 +153,13 @@ class ModePrior:
             mix = np.einsum("r,ri,rj->ij", self.weights, gs[0], gs[1])
             log_density: FloatArray = np.log(mix + uniform)
             return log_density
-        mu = self.modes_hz[:, :, None]  # (R, K, 1)
-        near = np.exp(-0.5 * ((c[None, None, :] - mu) / model_sd_hz(mu)) ** 2)
-        explained = np.nan_to_num(near, nan=0.0).max(axis=1)  # (R, n)
+        # Modes first, rows last: each elementwise step and the maximum over the modes then
+        # run along the hundreds of rows, not along a handful of peaks or modes hundreds of
+        # times (the same values, half the time). ``explained`` in row order, (R, n), as the
+        # sums over it expect.
+        mu = np.ascontiguousarray(self.modes_hz.T)[:, None, :]  # (K, 1, R)
+        near = np.exp(-0.5 * ((c[None, :, None] - mu) / model_sd_hz(mu)) ** 2)  # (K, n, R)
+        explained = np.ascontiguousarray(np.nan_to_num(near, nan=0.0).max(axis=0).T)
         cost = explain_weight * (1.0 - explained) * e[None, :]  # (R, n)
         total = cost.sum(axis=1)  # (R,)
         everything = explain_weight * float(e.sum())  # the uniform floor explains nothing
