@@ -60,6 +60,8 @@ _EXPORTS = {
     "limits_for": "limits",
     "DecisionHold": "decision_hold",
     "HoldSettings": "decision_hold",
+    "ProgressReference": "progress",
+    "ProgressSettings": "progress",
     "load_limits": "limits",
     "FEATURES": "networks",
     "FeatureMap": "networks",

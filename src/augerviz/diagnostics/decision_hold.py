@@ -7,17 +7,24 @@ fault through such gaps for as long as the evidence itself says:
 
 - An *episode* is a run of samples showing a fault (*catches*) at most
   ``episode_memory_samples`` apart. A lone catch is no episode yet: it is shown on its own
-  sample and the next ``lone_samples`` samples, whatever the telemetry period (a lone noisy
-  sample at a 1 s period is not held for eight decisions); a second catch confirms it.
-- The share of the episode's samples that are catches (from its first to its last, with a
-  weak prior of ``prior_catch_share`` over ``prior_samples`` pseudo-samples) estimates ``d``,
-  how likely a sample is to land on a catch while the fault lasts.
+  sample and the next ``lone_samples`` samples within ``lone_hold_s`` of it, so a lone noisy
+  sample is a decision or three, not seconds of them at a slow telemetry period; a second
+  catch confirms it.
+- A catch is felt once a revolution, but a rock on the wall or a pebble under the bit hinders
+  the drilling on every sample (:mod:`augerviz.diagnostics.progress`). A sample whose rate of
+  penetration is hindered (``lasting``) counts, while a catch fault is held, as a sample
+  showing it — up to ``lasting_bridge_s`` after the last catch. It keeps the fault through the
+  gaps between catches, and when the fault ends the rate returns on the first sample.
+- The share of the episode's samples that are catches (or hindered; from its first to its
+  last, with a weak prior of ``prior_catch_share`` over ``prior_samples`` pseudo-samples)
+  estimates ``d``, how likely a sample is to show the fault while it lasts.
 - After ``m`` nominal samples over ``τ`` seconds since the last catch, the fault lasting
   explains them with probability ``exp(−τ / fault_lifetime_s) · (1 − d)^m``, its end with
   ``1 − exp(−τ / fault_lifetime_s)`` (after the end every sample is nominal). The decision
   clears once the end is the likelier: an episode of dense catches clears after a nominal
   sample or two, sparse catches (a slow telemetry period, a narrow catch) are bridged for
-  longer — at most ``clear_after_s``.
+  longer — never past ``clear_after_s``: the last sample before that deadline (the next
+  would come after it, one telemetry period on) clears.
 
 A fault is taken up at once when the evidence is strong, the fault is immediate (jamming,
 corkscrewing) or the episode confirmed (a second catch), else once it is seen on
@@ -26,9 +33,10 @@ corkscrewing) or the episode confirmed (a second catch), else once it is seen on
 no gaps to bridge and clears after ``sustained_clear_after_s``. The hold reports how long the
 present decision has held.
 
-The settings' defaults (the prior, the lifetime, the memory, the lone samples) were chosen
-on seed set ``tune`` of ``benchmarks/bench_telemetry.py``; the cap is the 10 s within which a
-decision should clear after a fault's end.
+The settings' defaults (the prior, the lifetime, the memory, the lone samples and their
+3 s, the 60 s bridge of hindered progress) were chosen on seed set ``tune`` of
+``benchmarks/bench_telemetry.py``; the deadline is the 10 s within which a decision should
+clear after a fault's end.
 """
 
 from __future__ import annotations
@@ -63,8 +71,16 @@ class HoldSettings:
     #: the catch's share of a revolution, whatever the telemetry period.
     episode_memory_samples: int = 6
     #: A lone catch (no second one within ``episode_memory_samples``) is held over this many
-    #: further samples.
+    #: further samples …
     lone_samples: int = 2
+    #: … that come less than this long after it (s): at a slow telemetry period a lone
+    #: sample is not held for longer than at a fast one.
+    lone_hold_s: float = 3.0
+    #: A sample of hindered progress (:mod:`augerviz.diagnostics.progress`) keeps a held
+    #: catch fault alive, as a catch would, up to this long after the last catch (s): a rock
+    #: on the wall or a pebble under the bit is felt once a revolution, a formation that
+    #: drills slower for good is no catch.
+    lasting_bridge_s: float = 60.0
     #: The prior share of a fault's samples that land on a catch, and its weight in samples.
     prior_catch_share: float = 0.15
     prior_samples: float = 2.0
@@ -79,6 +95,8 @@ class HoldSettings:
             "clear_after_s",
             "sustained_clear_after_s",
             "prior_samples",
+            "lone_hold_s",
+            "lasting_bridge_s",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
@@ -118,6 +136,9 @@ class DecisionHold:
         self._first = 0
         self._last = (-1, -math.inf)
         self._catches = 0
+        self._last_catch_s = -math.inf
+        self._previous_s = -math.inf
+        self._step_s = math.inf
 
     def reset(self) -> None:
         self.__init__(self.settings)  # type: ignore[misc]
@@ -146,16 +167,24 @@ class DecisionHold:
         if self._catches < 2:
             # A lone catch is no episode yet: it is shown on its own sample and the next
             # ``lone_samples``, however short the telemetry period.
-            return misses > s.lone_samples
-        if gap_s >= s.clear_after_s:
+            return misses > s.lone_samples or gap_s >= s.lone_hold_s
+        if gap_s + self._step_s > s.clear_after_s:
+            # The next sample would come past the deadline: this one is the last that can
+            # clear within ``clear_after_s`` of the fault's end.
             return True
         return not _fault_still_likelier(self.catch_share, misses, gap_s, s.fault_lifetime_s)
 
-    def update(self, time_s: float, raw: str, probability: float) -> tuple[str, float]:
+    def update(
+        self, time_s: float, raw: str, probability: float, lasting: bool = False
+    ) -> tuple[str, float]:
         """The held decision after the per-sample decision ``raw`` (its fault's
-        ``probability``) at ``time_s``, and how long it has held (s)."""
+        ``probability``) at ``time_s``, and how long it has held (s). ``lasting``: the
+        sample shows, otherwise than by the fault's signature, that a held catch fault
+        lasts (hindered progress, :mod:`augerviz.diagnostics.progress`)."""
         s = self.settings
         self._index += 1
+        self._step_s = time_s - self._previous_s
+        self._previous_s = time_s
         self._raw.append(raw)
         if self.since_s is None:
             self.since_s = time_s
@@ -164,8 +193,18 @@ class DecisionHold:
                 self._first, self._catches = self._index, 0
             self._catches += 1
             self._last = (self._index, time_s)
+            self._last_catch_s = time_s
             if raw != self.condition and self._takes_up(raw, probability):
                 self.condition, self.since_s = raw, time_s
+        elif (
+            lasting
+            and self.condition not in SUSTAINED
+            and self.condition != "nominal"
+            and time_s - self._last_catch_s <= s.lasting_bridge_s
+        ):
+            # Evidence that the held fault lasts: the sample counts as one showing it.
+            self._catches += 1
+            self._last = (self._index, time_s)
         elif self.condition != "nominal" and self._clears(time_s):
             self.condition, self.since_s = "nominal", time_s
         return self.condition, time_s - self.since_s

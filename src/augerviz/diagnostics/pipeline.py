@@ -44,6 +44,7 @@ from augerviz.diagnostics.limits import (
     limits_for,
 )
 from augerviz.diagnostics.persistence import PersistenceFilter
+from augerviz.diagnostics.progress import ProgressReference, ProgressSettings
 from augerviz.diagnostics.telemetry_monitor import TelemetryMonitor
 from augerviz.models.faults import CONDITIONS, condition_name
 from augerviz.models.tube import PAPER_KD_N_PER_M2
@@ -94,6 +95,7 @@ class Pipeline:
         persistence: PersistenceFilter | None = None,
         drill_profile: DrillProfile | None = None,
         hold: HoldSettings | None = None,
+        progress: ProgressSettings | None = None,
     ) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             raise ValueError(f"window_s = {window_s}: must be > 0")
@@ -115,6 +117,7 @@ class Pipeline:
             None if drill_profile is None else drill_profile.name,
         )
         self.hold = DecisionHold(hold)
+        self.progress = ProgressReference(progress)
         self._first_row_s: float | None = None
         self._telemetry_fault_s = -math.inf
         self.heuristics = heuristics
@@ -252,7 +255,12 @@ class Pipeline:
             rules += ("signal:none",)
         degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
         raw = decide(fused)
-        held, held_s = self.hold.update(row.time_s, raw, fused.get(raw, 0.0))
+        rop = row.rate_of_penetration_mm_s
+        hindered = self.progress.hindered(rop)
+        held, held_s = self.hold.update(row.time_s, raw, fused.get(raw, 0.0), hindered)
+        self.progress.observe(row.time_s, rop, held == "nominal")
+        if hindered:
+            rules += ("progress:hindered",)
         if held != raw:
             rules += (f"held:{held}",)
         self._emit(
