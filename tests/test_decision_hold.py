@@ -84,19 +84,71 @@ def held_count(pattern: str, period_s: float, p: float = 0.9) -> int:
     return sum(c != "N" for c in feed(DecisionHold(), pattern, period_s, p))
 
 
-@pytest.mark.parametrize("period_s", [1.0, 2.0, 5.0])
-def test_a_lone_sample_is_held_over_a_few_samples_whatever_the_period(period_s: float) -> None:
+@pytest.mark.parametrize(("period_s", "held"), [(1.0, 3), (2.0, 2), (4.0, 1), (5.0, 1)])
+def test_a_lone_sample_is_held_over_a_few_samples_and_seconds(period_s: float, held: int) -> None:
     """A single strong sample (a stick-slip dip on a heavy-tailed drill) is no episode: it is
-    held over the same few samples at a 1 s period as at 5 s, not for seconds (8 decisions
-    at 1 s)."""
+    held over at most ``lone_samples`` further samples that come under ``lone_hold_s`` after
+    it — three decisions at a 1 s period, one at 4–5 s (not three of a 300 s run's 60)."""
     lone = "NNNNb" + "N" * 20
-    assert held_count(lone, period_s) == 1 + HoldSettings().lone_samples
+    assert held_count(lone, period_s) == held
+
+
+def test_hindered_progress_bridges_the_long_gaps_between_sparse_catches() -> None:
+    """A pebble felt on one sample in ten: between its catches every sample drills slower
+    (``lasting``), so the held fault stays through a 20 s gap; without that evidence the gap
+    clears it. When the fault ends the rate returns and it clears within 10 s."""
+    pattern = ("b" + "N" * 9) * 5
+    for lasting in (True, False):
+        hold = DecisionHold()
+        out = []
+        for i, letter in enumerate(pattern):
+            raw = "bit_inclusion" if letter == "b" else "nominal"
+            out.append(hold.update(2.0 * i, raw, 0.9, lasting=lasting and letter == "N")[0])
+        assert ("nominal" in out) != lasting
+    t = 2.0 * len(pattern)
+    while hold.condition != "nominal":
+        hold.update(t, "nominal", 0.0)  # the rate is back: nothing lasts
+        t += 2.0
+    assert t - 2.0 - 2.0 * (len(pattern) - 1) <= 10.0
+    # Hindered samples keep only a held fault: from nominal they decide nothing.
+    quiet = DecisionHold()
+    assert all(
+        quiet.update(2.0 * i, "nominal", 0.0, lasting=True)[0] == "nominal" for i in range(9)
+    )
+
+
+def test_hindered_progress_alone_stops_bridging_after_its_limit() -> None:
+    """A formation that drills slower for good is no catch: hindered samples keep a held
+    catch fault at most ``lasting_bridge_s`` after its last catch."""
+    hold = DecisionHold()
+    for i in range(3):
+        hold.update(2.0 * i, "binding", 0.9)
+    t = 6.0
+    while hold.condition != "nominal" and t < 600.0:
+        hold.update(t, "nominal", 0.0, lasting=True)
+        t += 2.0
+    limit = HoldSettings().lasting_bridge_s
+    assert limit < t - 4.0 <= limit + HoldSettings().clear_after_s + 2.0
+
+
+def test_the_last_sample_before_the_deadline_clears_at_a_slow_period() -> None:
+    """At a 4 s period the sample 12 s after the last catch comes past the 10 s deadline: the
+    one at 8 s clears, whatever the temporal model would still bridge."""
+    hold = DecisionHold()
+    for i in range(12):
+        hold.update(4.0 * i, "binding", 0.9, lasting=False)
+    last = 4.0 * 11
+    t = last + 4.0
+    while hold.update(t, "nominal", 0.0)[0] != "nominal":
+        t += 4.0
+    assert t - last == 8.0  # the next sample, at 12 s, would be past the deadline
 
 
 def test_one_nominal_sample_between_catches_at_a_five_second_period_does_not_clear() -> None:
+    """Once the second catch confirms the episode (a lone first one is held under 3 s)."""
     catches = "NNbNbNbNbNbNbNb"
     held = feed(DecisionHold(), catches, period_s=5.0, p=0.9)
-    assert "N" not in held[held.index("b") :]
+    assert "N" not in held[catches.index("b", catches.index("b") + 1) :]
 
 
 def test_sparse_catches_are_bridged_longer_than_dense_ones() -> None:
@@ -116,7 +168,8 @@ def test_sparse_catches_are_bridged_longer_than_dense_ones() -> None:
 
     dense, sparse = cleared_after_s("b" * 10), cleared_after_s("bNN" * 4 + "b")
     assert dense < sparse <= HoldSettings().clear_after_s
-    assert feed(DecisionHold(), "bNNbNNbNNbNNb", p=0.9).count("N") == 0
+    held = feed(DecisionHold(), "bNNbNNbNNbNNb", p=0.9)
+    assert "N" not in held[3:]  # from the second catch on
 
 
 def test_a_second_catch_confirms_a_weak_first_one() -> None:

@@ -221,3 +221,49 @@ def test_a_learning_baseline_does_not_say_a_fault_ended() -> None:
     assert any("telemetry:warming_up" in e.rules for e in events)
     assert "signal:hard_material" in events[0].rules
     assert events[0].probabilities["hard_material"] >= 0.5
+
+
+def _pebble_fused(hindered: bool) -> list[Diagnostic]:
+    """A pipeline fed 2 s telemetry: 100 s of nominal drilling, then a pebble under the bit
+    from 100 s to 180 s whose catches land on one sample in ten (a bit-torque spike) and
+    that slows the drilling by a quarter on every sample (``hindered``), then nominal."""
+    pipeline = Pipeline(sample_rate_hz=1000.0, channel_names=("ldv",), sensor_position_m=0.25)
+    rng = np.random.default_rng(5)
+    out: list[Diagnostic] = []
+    for t in np.arange(0.0, 240.0, 2.0):
+        inside = 100.0 <= t < 180.0
+        catch = inside and round(t - 100.0) % 20 == 0
+        noise = 1.0 + 0.01 * rng.standard_normal(3)
+        rop = (0.75 if inside and hindered else 1.0) * noise[0]
+        row = TelemetrySample(
+            float(t),
+            1.0,
+            2.0,
+            30.0 * noise[1],
+            10.0,
+            (12.0 if catch else 4.0) * noise[2],
+            200.0,
+            rop,
+        )
+        out += [
+            e
+            for e in pipeline.feed(Chunk(float(t), np.empty((0, 1)), (row,)))
+            if e.source == "fused"
+        ]
+    return out
+
+
+def test_hindered_progress_holds_a_sparse_bit_inclusion_and_clears_after_its_end() -> None:
+    """The fused decision keeps the pebble through the 18 s between its catches, because every
+    sample between them drills slower than before the fault (rule ``progress:hindered``), and
+    clears within 10 s of the end, when the rate is back. Without the slower drilling the gaps
+    read nominal."""
+    fused = _pebble_fused(hindered=True)
+    inside = [e for e in fused if 100.0 <= e.time_s < 180.0]
+    assert all(e.condition == "bit_inclusion" for e in inside), [e.condition for e in inside]
+    assert any("progress:hindered" in e.rules for e in inside)
+    cleared = next(e.time_s for e in fused if e.time_s >= 180.0 and e.condition == "nominal")
+    assert cleared - 180.0 <= 10.0
+    assert all(e.condition == "nominal" for e in fused if e.time_s < 100.0)
+    unhindered = [e for e in _pebble_fused(hindered=False) if 100.0 <= e.time_s < 180.0]
+    assert any(e.condition == "nominal" for e in unhindered)
