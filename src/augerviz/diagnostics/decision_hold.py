@@ -26,8 +26,11 @@ fault through such gaps for as long as the evidence itself says:
   longer — never past ``clear_after_s``: the last sample before that deadline (the next
   would come after it, one telemetry period on) clears.
 
-A fault is taken up at once when the evidence is strong, the fault is immediate (jamming,
-corkscrewing) or the episode confirmed (a second catch), else once it is seen on
+A fault is taken up at once when the evidence is strong or decisive (the pipeline: a
+telemetry signature while its baseline is still learning — with no noise estimate yet, the
+signatures use wide fixed bars, 30 % over the recent floor for a catch, that nominal
+drilling does not reach), the fault is immediate (jamming, corkscrewing) or the episode
+confirmed (a second catch), else once it is seen on
 ``confirm_samples`` of the last ``confirm_window`` samples. A fault with a sustained signature
 (:data:`SUSTAINED`: a stopped auger, a pull on it, a harder formation's specific energy) has
 no gaps to bridge and clears after ``sustained_clear_after_s``. The hold reports how long the
@@ -143,9 +146,9 @@ class DecisionHold:
     def reset(self) -> None:
         self.__init__(self.settings)  # type: ignore[misc]
 
-    def _takes_up(self, raw: str, probability: float) -> bool:
+    def _takes_up(self, raw: str, probability: float, decisive: bool) -> bool:
         s = self.settings
-        if raw in IMMEDIATE or probability >= s.strong_probability:
+        if decisive or raw in IMMEDIATE or probability >= s.strong_probability:
             return True
         if self.condition == "nominal" and self._catches >= 2:
             return True  # a confirmed episode; a held fault is renamed only on the rules below
@@ -175,12 +178,19 @@ class DecisionHold:
         return not _fault_still_likelier(self.catch_share, misses, gap_s, s.fault_lifetime_s)
 
     def update(
-        self, time_s: float, raw: str, probability: float, lasting: bool = False
+        self,
+        time_s: float,
+        raw: str,
+        probability: float,
+        lasting: bool = False,
+        decisive: bool = False,
     ) -> tuple[str, float]:
         """The held decision after the per-sample decision ``raw`` (its fault's
         ``probability``) at ``time_s``, and how long it has held (s). ``lasting``: the
         sample shows, otherwise than by the fault's signature, that a held catch fault
-        lasts (hindered progress, :mod:`augerviz.diagnostics.progress`)."""
+        lasts (hindered progress, :mod:`augerviz.diagnostics.progress`). ``decisive``: the
+        sample's fault is taken up on its own, whatever its probability (a signature over
+        the wide bar the telemetry uses while its baseline is still learning)."""
         s = self.settings
         self._index += 1
         self._step_s = time_s - self._previous_s
@@ -194,7 +204,7 @@ class DecisionHold:
             self._catches += 1
             self._last = (self._index, time_s)
             self._last_catch_s = time_s
-            if raw != self.condition and self._takes_up(raw, probability):
+            if raw != self.condition and self._takes_up(raw, probability, decisive):
                 self.condition, self.since_s = raw, time_s
         elif (
             lasting

@@ -257,7 +257,13 @@ class Pipeline:
         raw = decide(fused)
         rop = row.rate_of_penetration_mm_s
         hindered = self.progress.hindered(rop)
-        held, held_s = self.hold.update(row.time_s, raw, fused.get(raw, 0.0), hindered)
+        # While the baseline learns, a telemetry signature is judged on wide fixed bars: it
+        # decides alone (a recording that starts inside a fault has no second sample to wait
+        # for when its catches are sparse).
+        decisive = raw != "nominal" and diag.condition == raw and "warming_up" in diag.rules
+        held, held_s = self.hold.update(
+            row.time_s, raw, fused.get(raw, 0.0), lasting=hindered, decisive=decisive
+        )
         self.progress.observe(row.time_s, rop, held == "nominal")
         if hindered:
             rules += ("progress:hindered",)
