@@ -195,3 +195,13 @@ def test_a_held_fault_is_not_renamed_by_one_weak_sample_of_another() -> None:
         hold.update(2.0 * i, "jamming", 0.9)
     assert hold.update(8.0, "bit_inclusion", 0.6)[0] == "jamming"
     assert hold.update(10.0, "bit_inclusion", 0.6)[0] == "bit_inclusion"  # 2 of the last 3
+
+
+def test_a_decisive_sample_is_taken_up_on_its_own() -> None:
+    """A weak lone sample waits for a second; a decisive one (a signature over the learning
+    baseline's wide bars) is the decision at once."""
+    weak, decisive = DecisionHold(), DecisionHold()
+    for hold in (weak, decisive):
+        hold.update(0.0, "nominal", 0.0)
+    assert weak.update(3.0, "bit_inclusion", 0.6)[0] == "nominal"
+    assert decisive.update(3.0, "bit_inclusion", 0.6, decisive=True)[0] == "bit_inclusion"

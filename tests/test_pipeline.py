@@ -267,3 +267,22 @@ def test_hindered_progress_holds_a_sparse_bit_inclusion_and_clears_after_its_end
     assert all(e.condition == "nominal" for e in fused if e.time_s < 100.0)
     unhindered = [e for e in _pebble_fused(hindered=False) if 100.0 <= e.time_s < 180.0]
     assert any(e.condition == "nominal" for e in unhindered)
+
+
+def test_a_recording_that_starts_inside_a_sparse_pebble_is_called_on_its_first_catch() -> None:
+    """No baseline yet and the pebble's catches one sample in ten: the first catch over the
+    learning bar (30 % over the recent floor, here 40 %) decides the fused decision alone."""
+    pipeline = Pipeline(sample_rate_hz=1000.0, channel_names=("ldv",), sensor_position_m=0.25)
+    rng = np.random.default_rng(2)
+    fused = []
+    for t in np.arange(0.0, 40.0, 3.0):
+        noise = 1.0 + 0.01 * rng.standard_normal(2)
+        bit = (5.6 if t == 12.0 else 4.0) * noise[0]
+        row = TelemetrySample(float(t), 1.0, 2.0, 30.0 * noise[1], 10.0, bit, 200.0, 0.8)
+        events = pipeline.feed(Chunk(float(t), np.empty((0, 1)), (row,)))
+        fused += [e for e in events if e.source == "fused"]
+    at = {e.time_s: e for e in fused}
+    assert "telemetry:warming_up" in at[12.0].rules
+    assert at[12.0].probabilities["bit_inclusion"] < 0.75  # no strong sample
+    assert at[12.0].condition == "bit_inclusion"
+    assert all(e.condition == "nominal" for e in fused if e.time_s < 12.0)
