@@ -8,6 +8,7 @@ the explorer (and the command that starts it), torch only in ``diagnostics.train
 from __future__ import annotations
 
 import ast
+import json
 import subprocess
 import sys
 from collections.abc import Callable
@@ -97,19 +98,41 @@ def test_the_layer_rule_catches_an_upward_import() -> None:
     assert not LAYER["simulation"] < LAYER["diagnostics"]
 
 
-@pytest.mark.parametrize("module", CORE)
-def test_core_module_imports_neither_viser_nor_torch(module: str) -> None:
-    """Run for real: what a module pulls in transitively, not just what it names."""
-    allowed_torch = module in TORCH_MODULES
+def _first_importer_of(modules: list[str], forbidden: tuple[str, ...]) -> tuple[str, list[str]]:
+    """In one fresh interpreter, import ``modules`` one after another; the first whose import
+    brought in a forbidden package, and which ones (``("", [])`` when none did).
+
+    What an import pulls in only grows, so a module that pulls in a package on its own is the
+    first after which that package shows in ``sys.modules`` (one process for all of them, not
+    one per module: the same verdict, a second instead of a minute and a half)."""
     code = (
-        "import importlib, sys\n"
-        f"importlib.import_module({module!r})\n"
-        f"bad = [m for m in {GUI!r} + (() if {allowed_torch} else ('torch',)) "
-        "if m in sys.modules]\n"
-        "print(bad); sys.exit(1 if bad else 0)\n"
+        "import importlib, json, sys\n"
+        f"forbidden = {forbidden!r}\n"
+        f"for name in {modules!r}:\n"
+        "    importlib.import_module(name)\n"
+        "    bad = [m for m in forbidden if m in sys.modules]\n"
+        "    if bad:\n"
+        "        print(json.dumps([name, bad])); break\n"
+        "else:\n"
+        "    print(json.dumps(['', []]))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    name, bad = json.loads(proc.stdout.strip().splitlines()[-1])
+    return name, bad
+
+
+def test_core_modules_import_neither_viser_nor_torch() -> None:
+    """Run for real: what a module pulls in transitively, not just what it names."""
+    plain = [m for m in CORE if m not in TORCH_MODULES]
+    assert _first_importer_of(plain, (*GUI, "torch")) == ("", [])
+    assert _first_importer_of(sorted(TORCH_MODULES), GUI) == ("", [])
+
+
+def test_the_import_check_names_the_module_that_pulls_a_package_in() -> None:
+    """The check above can fail: the models pull in numpy, and the first importer is named."""
+    modules = ["augerviz.errors", "augerviz.models.beam", "augerviz.signals.peaks"]
+    assert _first_importer_of(modules, ("numpy", "viser")) == ("augerviz.models.beam", ["numpy"])
 
 
 def test_the_explorer_colours_import_no_gui() -> None:
