@@ -1,7 +1,7 @@
 """Drilling progress: whether the rate of penetration is hindered, sample by sample.
 
 A drilling fault is "any condition that hinders progress with the normal drilling procedure"
-(paper, Sec. II). Binding and bit inclusion show their *signature* in catches, once per
+(paper, Sec. III.A). Binding and bit inclusion show their *signature* in catches, once per
 revolution, which an instantaneous telemetry sample sees only when it lands on one; but the
 rock on the wall and the pebble under the bit hinder the cutting on every sample, between the
 catches too. The rate of penetration read on each sample is therefore evidence, on every
