@@ -53,9 +53,7 @@ def test_a_mode_beside_a_harmonic_leaves_no_residues() -> None:
 
 
 @given(
-    st.lists(
-        st.floats(min_value=0.0, max_value=1e6) | st.just(math.nan), min_size=1, max_size=40
-    )
+    st.lists(st.floats(min_value=0.0, max_value=1e6) | st.just(math.nan), min_size=1, max_size=40)
 )
 def test_the_median_is_numpys(values: list[float]) -> None:
     """The pass's median of the hop amplitudes is ``np.median``'s value, bit for bit, odd and
