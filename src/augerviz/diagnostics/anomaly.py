@@ -67,6 +67,7 @@ import numpy as np
 from augerviz._types import FloatArray
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, ConditionCloud, condition_cloud
 from augerviz.models.faults import CONDITIONS
+from augerviz.signals.carrier_lock import RESIDUE_LOCK
 
 __all__ = [
     "AnomalyModel",
@@ -183,22 +184,32 @@ def mesh_order_rules(
     rotation_speed_rpm: float,
     gear_teeth: int,
     noise: PickNoise | None = None,
+    *,
+    carrier_lock: tuple[float, float] = (math.nan, math.nan),
 ) -> tuple[str, ...]:
     """``mesh_order_f1`` / ``mesh_order_f2`` for a pick within one pick σ of a gear-mesh order
     ``k · N_teeth · rpm / 60`` (k = 1 … :data:`MAX_MESH_ORDER`; the rpm and the tooth count are
-    known, so where the mesh lines fall is known): such a pick may be the line's residue."""
+    known, so where the mesh lines fall is known): such a pick may be the line's residue.
+
+    ``carrier_lock``: each pick's :func:`~augerviz.signals.carrier_lock.carrier_lock` (NaN:
+    not measured). A pick on an order whose lock is under
+    :data:`~augerviz.signals.carrier_lock.RESIDUE_LOCK` keeps no phase of the carrier: it is
+    a mode sitting on the order, not the order's residue, and gets ``mode_on_order_f1`` /
+    ``_f2`` instead (the pick counts as any other)."""
     n = noise or PickNoise()
     mesh_hz = gear_teeth * rotation_speed_rpm / 60.0
     if not (math.isfinite(mesh_hz) and mesh_hz > 0):
         return ()
     orders = mesh_hz * np.arange(1, MAX_MESH_ORDER + 1)
     out = []
-    for name, f in (("mesh_order_f1", f1_hz), ("mesh_order_f2", f2_hz)):
+    for slot, f in enumerate((f1_hz, f2_hz)):
         if not (math.isfinite(f) and f > 0):
             continue
         sigma = float(n.sigma(np.array([math.log(f)]))[0])
         if float(np.min(np.abs(np.log(f / orders)))) <= sigma:
-            out.append(name)
+            lock = carrier_lock[slot]
+            free = math.isfinite(lock) and lock < RESIDUE_LOCK
+            out.append(f"{'mode_on_order' if free else 'mesh_order'}_f{slot + 1}")
     return tuple(out)
 
 

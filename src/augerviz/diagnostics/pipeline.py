@@ -294,8 +294,16 @@ class Pipeline:
         assessment = None
         mesh_rules: tuple[str, ...] = ()
         if usable:
+            locks = (math.nan, math.nan)
+            if analysis.modal is not None:
+                locks = (analysis.modal.modes[0].carrier_lock, analysis.modal.modes[1].carrier_lock)
             mesh_rules = mesh_order_rules(
-                float(f1), float(f2), r.rotation_speed_rpm, self.gear_teeth, self.anomaly.noise
+                float(f1),
+                float(f2),
+                r.rotation_speed_rpm,
+                self.gear_teeth,
+                self.anomaly.noise,
+                carrier_lock=locks,
             )
             assessment = assess_window(
                 f1,

@@ -60,6 +60,12 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from augerviz._types import FloatArray, MethodName
+from augerviz.signals.carrier_lock import (
+    RESIDUE_LOCK,
+    carrier_lock,
+    nearest_order,
+    swept_band_hz,
+)
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
@@ -110,6 +116,7 @@ _EXPLAIN_WEIGHT = 1.0
 #: Below this SNR (7.8 dB) a chosen peak pays ``_WEAK_PENALTY`` per unit of ``ln SNR`` short.
 _WEAK_LOG_SNR = math.log(6.0)
 _WEAK_PENALTY = 2.0
+DROP_RESIDUES = True
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,10 @@ class ModeEstimate:
     frequency_sd_hz: float
     snr: float
     chosen_by: str
+    #: The carrier lock of a resonance at the nearest mesh order
+    #: (:func:`~augerviz.signals.carrier_lock.carrier_lock`: ≈ 1 for a harmonic's residue,
+    #: ≈ 0 for a mode or noise); NaN without harmonics or for an unseen mode.
+    carrier_lock: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -319,35 +330,65 @@ def _choose(
 def _select(
     cs: CrossSpectrum,
     band: tuple[float, float],
-    harmonics_hz: FloatArray,
+    track: OrderTrack,
+    rate_hz: float,
+    *,
     prior: ModePrior,
     previous_hz: tuple[float, float] | None,
-    *,
     rules: list[str],
-) -> tuple[list[Resonance], tuple[int, int]]:
-    """Peaks, then the pair, fitting only what is chosen; a chosen line is dropped and the
-    pair chosen again (at most ``_MAX_CANDIDATES`` rounds)."""
+) -> tuple[list[Resonance], tuple[int, int], dict[int, float]]:
+    """Peaks, then the pair, fitting only what is chosen; a chosen line or a chosen order's
+    residue is dropped and the pair chosen again (at most ``_MAX_CANDIDATES`` rounds). Also
+    the carrier lock of each chosen peak (by index; NaN where not measured)."""
     peaks = _peaks(cs, band, rules)
     fitted: set[int] = set()
+    locks: dict[int, float] = {}
     for _ in range(_MAX_CANDIDATES):
         pair = _choose(peaks, prior, previous_hz)
-        line = -1
+        drop, why = -1, ""
         for idx in pair:
             if idx < 0 or idx in fitted:
                 continue
-            fit = _fit(cs, band, peaks[idx], harmonics_hz)
+            fit = _fit(cs, band, peaks[idx], track.harmonics_hz)
             if fit is None:
-                line = idx
+                drop, why = idx, "spectral_line"
                 break
             peaks[idx] = fit
             fitted.add(idx)
-        if line < 0:
-            return peaks, pair
-        if "spectral_line" not in rules:
-            rules.append("spectral_line")
-        del peaks[line]
-        fitted = {k - (k > line) for k in fitted}
-    return peaks, (-1, -1)
+            locks[idx] = lock = _lock(track, rate_hz, fit.frequency_hz, cs.channels)
+            if (
+                DROP_RESIDUES
+                and lock >= RESIDUE_LOCK
+                and _in_sweep(track, rate_hz, fit.frequency_hz, cs)
+            ):
+                drop, why = idx, "carrier_residue"
+                break
+        if drop < 0:
+            return peaks, pair, locks
+        if why not in rules:
+            rules.append(why)
+        del peaks[drop]
+        fitted = {k - (k > drop) for k in fitted if k != drop}
+        locks = {k - (k > drop): v for k, v in locks.items() if k != drop}
+    return peaks, (-1, -1), {}
+
+
+def _lock(
+    track: OrderTrack, rate_hz: float, frequency_hz: float, channels: tuple[int, ...]
+) -> float:
+    """The carrier lock of a peak at its nearest order (NaN without harmonics)."""
+    order = nearest_order(track, frequency_hz)
+    return carrier_lock(track, rate_hz, frequency_hz, order, channels) if order else math.nan
+
+
+def _in_sweep(track: OrderTrack, rate_hz: float, frequency_hz: float, cs: CrossSpectrum) -> bool:
+    """Whether the peak lies in the band its nearest order swept in the window, widened by
+    the Welch resolution (module doc, step 6)."""
+    order = nearest_order(track, frequency_hz)
+    if not order:
+        return False
+    lo, hi = swept_band_hz(track, order, rate_hz)
+    return lo - cs.resolution_hz <= frequency_hz <= hi + cs.resolution_hz
 
 
 def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
@@ -415,13 +456,18 @@ def identify_modes(
     if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
         prev = previous_hz
         rules.append("previous_window_prior")
-    fits, (i1, i2) = _select(cs, band, track.harmonics_hz, prior, prev, rules=rules)
+    fits, (i1, i2), locks = _select(
+        cs, band, track, rate, prior=prior, previous_hz=prev, rules=rules
+    )
     modes: list[ModeEstimate] = []
     for slot, idx in enumerate((i1, i2)):
         if idx >= 0:
             r = fits[idx]
+            lock = locks.get(idx, math.nan)
             modes.append(
-                ModeEstimate(r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance")
+                ModeEstimate(
+                    r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance", lock
+                )
             )
             rules.append(f"resonance_f{slot + 1}")
         else:
