@@ -243,6 +243,20 @@ def test_a_pick_on_a_gear_mesh_order_is_named() -> None:
     assert mesh_order_rules(40.0, 171.0, 0.0, 90) == ()
 
 
+def test_a_mode_on_a_gear_mesh_order_is_told_from_the_order_residue() -> None:
+    """The same picks with their carrier locks measured: a pick on an order whose band keeps
+    no phase of the carrier is a mode on the order (``mode_on_order``), and counts; a locked
+    one, or one not measured, stays the possible residue."""
+    assert mesh_order_rules(40.0, 171.8, 57.0, 90, carrier_lock=(math.nan, 0.1)) == (
+        "mode_on_order_f2",
+    )
+    assert mesh_order_rules(40.0, 171.8, 57.0, 90, carrier_lock=(0.1, 0.9)) == ("mesh_order_f2",)
+    assert mesh_order_rules(86.0, 171.8, 57.0, 90, carrier_lock=(0.7, 0.2)) == (
+        "mesh_order_f1",
+        "mode_on_order_f2",
+    )
+
+
 def test_an_anomaly_explained_only_by_a_pick_on_a_mesh_order_is_not_evidence() -> None:
     """The true f1 and, for f2, a residue of the gear mesh 30 % above the nominal mode: taken at
     face value the window is anomalous (a fault mode explains it); the rpm says the pick sits on

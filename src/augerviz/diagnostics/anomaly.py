@@ -21,7 +21,10 @@ A pick that falls on a gear-mesh order, within one σ of ``k · N_teeth · rpm /
 (:func:`mesh_order_rules`), is wrong with probability ``ε_mesh`` (``mesh_error_probability``,
 1 by default: the pick says nothing, and the window is judged by the other one). Where the
 mesh line sits among the modes its residue after the harmonic removal is as likely as the
-mode, so an anomaly explained only by such a pick is not evidence of a fault.
+mode, so an anomaly explained only by such a pick is not evidence of a fault — unless the
+signal itself tells them apart: a residue keeps the phase of the order's carrier, a mode does
+not (:mod:`augerviz.signals.carrier_lock`), and a pick whose carrier lock is under
+``RESIDUE_LOCK`` is a mode on the order (``mode_on_order_f1``/``_f2``) and counts as any pick.
 
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with
 ``W = log(f_hi / f_lo)``.
