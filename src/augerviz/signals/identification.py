@@ -36,13 +36,18 @@ window:
    alone at that SNR; above it the fit alone is best. A chosen peak narrower than the
    resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless the
    fit could not see it: on a harmonic of a comb under 5 bins apart, or at a bin the fit left
-   out beside a harmonic, the detected peak stands.
+   out beside a harmonic, the detected peak stands. A chosen peak inside the band its
+   nearest mesh order swept in the window whose carrier lock is ≥ 0.5
+   (:mod:`augerviz.signals.carrier_lock`: the peak keeps the phase of the order's carrier) is
+   that order's residue, smeared by a speed that sticks and slips: dropped too, and the pair
+   chosen again. Each chosen peak's lock is reported (``ModeEstimate.carrier_lock``).
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
 
 Rule names: ``resonance_f1``/``_f2``, ``merged_flanks`` (a candidate was a flank of a stronger
 resonance), ``spectral_line`` (a candidate narrower than the resolution: a line, not a mode),
+``carrier_residue`` (a candidate locked to a mesh order's carrier: its residue, not a mode),
 ``nearest_harmonic_f1``/``_f2``, ``no_candidate_f1``/``_f2``, ``no_harmonics``
 (rotation stopped or unknown), ``previous_window_prior``, ``no_data`` (no finite sample).
 """
@@ -116,7 +121,6 @@ _EXPLAIN_WEIGHT = 1.0
 #: Below this SNR (7.8 dB) a chosen peak pays ``_WEAK_PENALTY`` per unit of ``ln SNR`` short.
 _WEAK_LOG_SNR = math.log(6.0)
 _WEAK_PENALTY = 2.0
-DROP_RESIDUES = True
 
 
 @dataclass(frozen=True)
@@ -356,11 +360,7 @@ def _select(
             peaks[idx] = fit
             fitted.add(idx)
             locks[idx] = lock = _lock(track, rate_hz, fit.frequency_hz, cs.channels)
-            if (
-                DROP_RESIDUES
-                and lock >= RESIDUE_LOCK
-                and _in_sweep(track, rate_hz, fit.frequency_hz, cs)
-            ):
+            if lock >= RESIDUE_LOCK and _in_sweep(track, rate_hz, fit.frequency_hz, cs):
                 drop, why = idx, "carrier_residue"
                 break
         if drop < 0:
