@@ -23,7 +23,7 @@ A pick that falls on a gear-mesh order, within one σ of ``k · N_teeth · rpm /
 mesh line sits among the modes its residue after the harmonic removal is as likely as the
 mode, so an anomaly explained only by such a pick is not evidence of a fault — unless the
 signal itself tells them apart: a residue keeps the phase of the order's carrier, a mode does
-not (:mod:`augerviz.signals.carrier_lock`), and a pick whose carrier lock is under
+not (:mod:`augerviz.signals.mesh_residue`), and a pick whose carrier lock is under
 ``RESIDUE_LOCK`` is a mode on the order (``mode_on_order_f1``/``_f2``) and counts as any pick.
 
 So ``p(x | c) = (1 − s) Π_i [(1 − ε_i) N(x_i; c_i, σ_i) + ε_i / W] + s · S(x; c1)``, with
@@ -70,7 +70,7 @@ import numpy as np
 from augerviz._types import FloatArray
 from augerviz.diagnostics.model_cloud import KD_FACTOR_RANGE, ConditionCloud, condition_cloud
 from augerviz.models.faults import CONDITIONS
-from augerviz.signals.carrier_lock import RESIDUE_LOCK
+from augerviz.signals.mesh_residue import RESIDUE_LOCK
 
 __all__ = [
     "AnomalyModel",
@@ -194,9 +194,9 @@ def mesh_order_rules(
     ``k · N_teeth · rpm / 60`` (k = 1 … :data:`MAX_MESH_ORDER`; the rpm and the tooth count are
     known, so where the mesh lines fall is known): such a pick may be the line's residue.
 
-    ``carrier_lock``: each pick's :func:`~augerviz.signals.carrier_lock.carrier_lock` (NaN:
+    ``carrier_lock``: each pick's :func:`~augerviz.signals.mesh_residue.carrier_lock` (NaN:
     not measured). A pick on an order whose lock is under
-    :data:`~augerviz.signals.carrier_lock.RESIDUE_LOCK` keeps no phase of the carrier: it is
+    :data:`~augerviz.signals.mesh_residue.RESIDUE_LOCK` keeps no phase of the carrier: it is
     a mode sitting on the order, not the order's residue, and gets ``mode_on_order_f1`` /
     ``_f2`` instead (the pick counts as any other)."""
     n = noise or PickNoise()

@@ -38,7 +38,7 @@ window:
    fit could not see it: on a harmonic of a comb under 5 bins apart, or at a bin the fit left
    out beside a harmonic, the detected peak stands. A chosen peak inside the band its
    nearest mesh order swept in the window whose carrier lock is ≥ 0.5
-   (:mod:`augerviz.signals.carrier_lock`: the peak keeps the phase of the order's carrier) is
+   (:mod:`augerviz.signals.mesh_residue`: the peak keeps the phase of the order's carrier) is
    that order's residue, smeared by a speed that sticks and slips: dropped too, and the pair
    chosen again. Each chosen peak's lock is reported (``ModeEstimate.carrier_lock``).
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
@@ -65,7 +65,7 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from augerviz._types import FloatArray, MethodName
-from augerviz.signals.carrier_lock import (
+from augerviz.signals.mesh_residue import (
     RESIDUE_LOCK,
     carrier_lock,
     nearest_order,
@@ -135,7 +135,7 @@ class ModeEstimate:
     snr: float
     chosen_by: str
     #: The carrier lock of a resonance at the nearest mesh order
-    #: (:func:`~augerviz.signals.carrier_lock.carrier_lock`: ≈ 1 for a harmonic's residue,
+    #: (:func:`~augerviz.signals.mesh_residue.carrier_lock`: ≈ 1 for a harmonic's residue,
     #: ≈ 0 for a mode or noise); NaN without harmonics or for an unseen mode.
     carrier_lock: float = math.nan
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from augerviz.signals.carrier_lock import (
+from augerviz.signals.mesh_residue import (
     RESIDUE_LOCK,
     carrier_lock,
     nearest_order,
