@@ -65,14 +65,14 @@ import scipy.signal
 from numpy.typing import ArrayLike
 
 from augerviz._types import FloatArray, MethodName
+from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
+from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.mesh_residue import (
     RESIDUE_LOCK,
     carrier_lock,
     nearest_order,
     swept_band_hz,
 )
-from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
-from augerviz.signals.local_maxima import parabola_vertex
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.prior import ModePrior, model_sd_hz
 from augerviz.signals.resonance import Resonance, excluded_bins, fit_resonance
