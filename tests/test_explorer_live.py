@@ -65,9 +65,8 @@ def test_two_browsers_watch_a_growing_recording(tmp_path: Path) -> None:
                     wait_for(lambda r=replay: r.player.finished)
                     # The status of the finished file is written after the player's last chunk.
                     wait_for(
-                        lambda r=replay: (
-                            "live recording finished at 64.0 s" in r.gui["status"].content
-                        )
+                        lambda r=replay: "live recording finished at 64.0 s"
+                        in r.gui["status"].content
                     )
                     assert replay.feed.counts["signal"] == 3
                     assert replay.gui["time"].max == 64

@@ -36,18 +36,18 @@ window:
    alone at that SNR; above it the fit alone is best. A chosen peak narrower than the
    resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless the
    fit could not see it: on a harmonic of a comb under 5 bins apart, or at a bin the fit left
-   out beside a harmonic, the detected peak stands. A chosen peak inside the band its
-   nearest mesh order swept in the window whose carrier lock is ≥ 0.5
-   (:mod:`augerviz.signals.mesh_residue`: the peak keeps the phase of the order's carrier) is
-   that order's residue, smeared by a speed that sticks and slips: dropped too, and the pair
-   chosen again. Each chosen peak's lock is reported (``ModeEstimate.carrier_lock``).
+   out beside a harmonic, the detected peak stands. Each chosen peak's carrier lock at its
+   nearest mesh order is reported (``ModeEstimate.carrier_lock``,
+   :mod:`augerviz.signals.mesh_residue`): whether it keeps the phase of the order's carrier
+   (the order's residue) or not (a mode). It is not used to drop a peak: a mode *on* a
+   harmonic shares its band with the harmonic's residue, and dropping locked peaks lost
+   those modes; the anomaly test uses it to trust a pick on a mesh order.
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
 
 Rule names: ``resonance_f1``/``_f2``, ``merged_flanks`` (a candidate was a flank of a stronger
 resonance), ``spectral_line`` (a candidate narrower than the resolution: a line, not a mode),
-``carrier_residue`` (a candidate locked to a mesh order's carrier: its residue, not a mode),
 ``nearest_harmonic_f1``/``_f2``, ``no_candidate_f1``/``_f2``, ``no_harmonics``
 (rotation stopped or unknown), ``previous_window_prior``, ``no_data`` (no finite sample).
 """
@@ -67,12 +67,7 @@ from numpy.typing import ArrayLike
 from augerviz._types import FloatArray, MethodName
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
-from augerviz.signals.mesh_residue import (
-    RESIDUE_LOCK,
-    carrier_lock,
-    nearest_order,
-    swept_band_hz,
-)
+from augerviz.signals.mesh_residue import carrier_lock, nearest_order
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.prior import ModePrior, model_sd_hz
 from augerviz.signals.resonance import Resonance, excluded_bins, fit_resonance
@@ -334,61 +329,35 @@ def _choose(
 def _select(
     cs: CrossSpectrum,
     band: tuple[float, float],
-    track: OrderTrack,
-    rate_hz: float,
-    *,
+    harmonics_hz: FloatArray,
     prior: ModePrior,
     previous_hz: tuple[float, float] | None,
+    *,
     rules: list[str],
-) -> tuple[list[Resonance], tuple[int, int], dict[int, float]]:
-    """Peaks, then the pair, fitting only what is chosen; a chosen line or a chosen order's
-    residue is dropped and the pair chosen again (at most ``_MAX_CANDIDATES`` rounds). Also
-    the carrier lock of each chosen peak (by index; NaN where not measured)."""
+) -> tuple[list[Resonance], tuple[int, int]]:
+    """Peaks, then the pair, fitting only what is chosen; a chosen line is dropped and the
+    pair chosen again (at most ``_MAX_CANDIDATES`` rounds)."""
     peaks = _peaks(cs, band, rules)
     fitted: set[int] = set()
-    locks: dict[int, float] = {}
     for _ in range(_MAX_CANDIDATES):
         pair = _choose(peaks, prior, previous_hz)
-        drop, why = -1, ""
+        line = -1
         for idx in pair:
             if idx < 0 or idx in fitted:
                 continue
-            fit = _fit(cs, band, peaks[idx], track.harmonics_hz)
+            fit = _fit(cs, band, peaks[idx], harmonics_hz)
             if fit is None:
-                drop, why = idx, "spectral_line"
+                line = idx
                 break
             peaks[idx] = fit
             fitted.add(idx)
-            locks[idx] = lock = _lock(track, rate_hz, fit.frequency_hz, cs.channels)
-            if lock >= RESIDUE_LOCK and _in_sweep(track, rate_hz, fit.frequency_hz, cs):
-                drop, why = idx, "carrier_residue"
-                break
-        if drop < 0:
-            return peaks, pair, locks
-        if why not in rules:
-            rules.append(why)
-        del peaks[drop]
-        fitted = {k - (k > drop) for k in fitted if k != drop}
-        locks = {k - (k > drop): v for k, v in locks.items() if k != drop}
-    return peaks, (-1, -1), {}
-
-
-def _lock(
-    track: OrderTrack, rate_hz: float, frequency_hz: float, channels: tuple[int, ...]
-) -> float:
-    """The carrier lock of a peak at its nearest order (NaN without harmonics)."""
-    order = nearest_order(track, frequency_hz)
-    return carrier_lock(track, rate_hz, frequency_hz, order, channels) if order else math.nan
-
-
-def _in_sweep(track: OrderTrack, rate_hz: float, frequency_hz: float, cs: CrossSpectrum) -> bool:
-    """Whether the peak lies in the band its nearest order swept in the window, widened by
-    the Welch resolution (module doc, step 6)."""
-    order = nearest_order(track, frequency_hz)
-    if not order:
-        return False
-    lo, hi = swept_band_hz(track, order, rate_hz)
-    return lo - cs.resolution_hz <= frequency_hz <= hi + cs.resolution_hz
+        if line < 0:
+            return peaks, pair
+        if "spectral_line" not in rules:
+            rules.append("spectral_line")
+        del peaks[line]
+        fitted = {k - (k > line) for k in fitted}
+    return peaks, (-1, -1)
 
 
 def _expected_hz(prior: ModePrior, slot: int, other_hz: float) -> float:
@@ -456,14 +425,13 @@ def identify_modes(
     if previous_hz is not None and any(math.isfinite(v) for v in previous_hz):
         prev = previous_hz
         rules.append("previous_window_prior")
-    fits, (i1, i2), locks = _select(
-        cs, band, track, rate, prior=prior, previous_hz=prev, rules=rules
-    )
+    fits, (i1, i2) = _select(cs, band, track.harmonics_hz, prior, prev, rules=rules)
     modes: list[ModeEstimate] = []
     for slot, idx in enumerate((i1, i2)):
         if idx >= 0:
             r = fits[idx]
-            lock = locks.get(idx, math.nan)
+            order = nearest_order(track, r.frequency_hz)
+            lock = carrier_lock(track, rate, r.frequency_hz, order, chosen) if order else math.nan
             modes.append(
                 ModeEstimate(
                     r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance", lock
