@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from augerviz.diagnostics.anomaly import mesh_order_rules
 from augerviz.errors import InputError
 from augerviz.models.faults import Condition, DrillState
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.analysis import WindowAnalysis, analyse_window
 from augerviz.signals.harmonics import gear_mesh_signal
 from augerviz.signals.identification import identify_modes
+from augerviz.signals.mesh_residue import RESIDUE_LOCK
 from augerviz.signals.prior import ModePrior
 from augerviz.simulation.spectral_models import IndependentWindow, random_window, window_of
 from helpers.windows import analyse_independent, picks_hit
@@ -438,3 +440,28 @@ def test_a_stick_slip_binding_gets_its_f2() -> None:
     w = _stick_slip_binding(fault_rotation=True)
     a = analyse_independent(w)
     assert abs(a.f2_hz - w.f_true_hz[1]) <= 2.4 and picks_hit(a, w.f_true_hz, tol_hz=2.4)
+
+
+def test_a_stick_slip_mode_on_a_mesh_order_is_told_from_the_residue() -> None:
+    """A choking at 10.5 rpm of a 2.5 m auger 0.94 m deep (the independent model, sticking and
+    slipping): the true f2 (89.1 Hz) sits on the sixth mesh order (94.7 Hz at the mean speed,
+    within one pick σ), where a smeared harmonic's residue could stand as well. Its carrier
+    lock says it keeps no phase of the order's carrier: a mode, which the anomaly test then
+    counts (``mode_on_order_f2``) instead of discarding as a possible residue."""
+    w = window_of(
+        np.random.default_rng([711, 7]),
+        DrillState(2.5, 0.9376, 1.1715e6),
+        Condition("choking", 0.696),
+        0.3205,
+        rotation_speed_rpm=10.5224,
+    )
+    a = analyse_independent(w)
+    assert picks_hit(a, w.f_true_hz), (a.f1_hz, a.f2_hz, w.f_true_hz)
+    assert a.modal is not None
+    lock = a.modal.modes[1].carrier_lock
+    assert lock < RESIDUE_LOCK, lock
+    rpm = a.reading.rotation_speed_rpm
+    assert mesh_order_rules(a.f1_hz, a.f2_hz, rpm, w.gear_teeth) == ("mesh_order_f2",)
+    locks = (a.modal.modes[0].carrier_lock, lock)
+    rules = mesh_order_rules(a.f1_hz, a.f2_hz, rpm, w.gear_teeth, carrier_lock=locks)
+    assert rules == ("mode_on_order_f2",)
