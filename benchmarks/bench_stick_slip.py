@@ -26,8 +26,8 @@ few per cent and droops at one torque catch per revolution, recovering on a 1–
 Goal: ≥ 90 % of the qualifying episodes flagged within two windows, ≤ 5 % false
 alarms on the nominal windows around them.
 
-The method was set on windows of seeds 600–603; seeds 32–34 were not looked at while setting it
-and check it beside the default seed 31.
+The method was set on windows of seeds 600–603 and 700–711; seeds 31–36 were not looked at while
+setting it and check it.
 """
 
 from __future__ import annotations
