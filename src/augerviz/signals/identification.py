@@ -36,7 +36,12 @@ window:
    alone at that SNR; above it the fit alone is best. A chosen peak narrower than the
    resolution is a line (a sideband, pickup), dropped, and the pair chosen again — unless the
    fit could not see it: on a harmonic of a comb under 5 bins apart, or at a bin the fit left
-   out beside a harmonic, the detected peak stands.
+   out beside a harmonic, the detected peak stands. Each chosen peak's carrier lock at its
+   nearest mesh order is reported (``ModeEstimate.carrier_lock``,
+   :mod:`augerviz.signals.mesh_residue`): whether it keeps the phase of the order's carrier
+   (the order's residue) or not (a mode). It is not used to drop a peak: a mode *on* a
+   harmonic shares its band with the harmonic's residue, and dropping locked peaks lost
+   those modes; the anomaly test uses it to trust a pick on a mesh order.
 7. An unseen mode takes the nearest harmonic only when the prior puts it within 1.5 Hz of a
    subtracted harmonic (the evidence that it sits "inside the notch"); otherwise it is NaN
    (``no_candidate_f1``/``_f2``).
@@ -62,6 +67,7 @@ from numpy.typing import ArrayLike
 from augerviz._types import FloatArray, MethodName
 from augerviz.signals.crossspectrum import CrossSpectrum, cross_spectrum
 from augerviz.signals.local_maxima import parabola_vertex
+from augerviz.signals.mesh_residue import carrier_lock, nearest_order
 from augerviz.signals.order_tracking import OrderTrack, subtract_orders
 from augerviz.signals.prior import ModePrior, model_sd_hz
 from augerviz.signals.resonance import Resonance, excluded_bins, fit_resonance
@@ -123,6 +129,10 @@ class ModeEstimate:
     frequency_sd_hz: float
     snr: float
     chosen_by: str
+    #: The carrier lock of a resonance at the nearest mesh order
+    #: (:func:`~augerviz.signals.mesh_residue.carrier_lock`: ≈ 1 for a harmonic's residue,
+    #: ≈ 0 for a mode or noise); NaN without harmonics or for an unseen mode.
+    carrier_lock: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -420,8 +430,12 @@ def identify_modes(
     for slot, idx in enumerate((i1, i2)):
         if idx >= 0:
             r = fits[idx]
+            order = nearest_order(track, r.frequency_hz)
+            lock = carrier_lock(track, rate, r.frequency_hz, order, chosen) if order else math.nan
             modes.append(
-                ModeEstimate(r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance")
+                ModeEstimate(
+                    r.frequency_hz, r.damping_ratio, r.frequency_sd_hz, r.snr, "resonance", lock
+                )
             )
             rules.append(f"resonance_f{slot + 1}")
         else:
