@@ -4,6 +4,7 @@
 Run: ``.venv/bin/python benchmarks/bench_telemetry.py`` (one core; ~30 drills, progress bar).
 Options: ``--drills N`` (default 30), ``--seeds tune|report`` (default ``report``: the drills
 the thresholds were never tuned on), ``--skip-drills``, ``--skip-library``, ``--skip-cost``,
+``--instructions`` (diagnose's instruction count under callgrind, beside the same commits),
 ``--beside COMMIT`` (the cost beside this commit's code; repeatable, default 1e59b88).
 
 Drills come from the independent telemetry model (:mod:`augerviz.simulation.telemetry_models`,
@@ -427,6 +428,71 @@ print(best)
 """
 
 
+#: One ``Pipeline.run`` under callgrind: the process is counted with and without the run
+#: (``setup``), and the difference is the run's own instructions.
+INSTRUCTIONS = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from augerviz.diagnostics.pipeline import Pipeline
+try:
+    from augerviz.recording.source import RecordingSource
+except ImportError:  # the older code: the source lived beside the pipeline
+    from augerviz.diagnostics.pipeline import RecordingSource
+source = RecordingSource(sys.argv[2])
+pipeline = Pipeline.for_source(source)
+if sys.argv[3] == "run":
+    pipeline.run(source)
+"""
+
+
+def _instructions(src: Path, recording: Path, what: str, env: dict[str, str]) -> int:
+    """The instructions callgrind counts for :data:`INSTRUCTIONS` (``what``: run or setup)."""
+    done = subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            "--callgrind-out-file=/dev/null",
+            sys.executable,
+            "-c",
+            INSTRUCTIONS,
+            str(src),
+            str(recording),
+            what,
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    for line in done.stderr.splitlines():
+        if "Collected :" in line:
+            return int(line.rsplit(":", 1)[1].strip())
+    raise RuntimeError(f"no instruction count from callgrind: {done.stderr[-500:]}")
+
+
+def instructions_section(tmp: Path, beside: list[str]) -> None:
+    """``diagnose``'s instructions (callgrind) for the code of each commit in ``beside`` and the
+    present code: a count that does not move with the load or a virtual machine's stolen
+    time, as CPU seconds do. Slow (~4 min a process): fault_tour only."""
+    if shutil.which("valgrind") is None:
+        print("\n## diagnose instructions: valgrind is not installed (apt-get install valgrind)")
+        return
+    print(f"\n## diagnose instructions beside the code of {', '.join(beside)} (callgrind)")
+    sources = {c: extract(c, tmp / f"ir-{i}") for i, c in enumerate(beside)}
+    sources["present"] = ROOT / "src"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "PYTHONHASHSEED": "0"}
+    recording = ROOT / "recordings" / "fault_tour.h5"
+    counts = {}
+    for label, src in tqdm(list(sources.items()), desc="codes", unit="code"):
+        run = _instructions(src, recording, "run", env)
+        counts[label] = run - _instructions(src, recording, "setup", env)
+    now = counts["present"]
+    for c in beside:
+        print(f"  fault_tour: {c} {counts[c] / 1e9:.3f} G instructions")
+    shown = ", ".join(f"{c} {100 * (now / counts[c] - 1):+.1f} %" for c in beside)
+    print(f"  fault_tour: present code {now / 1e9:.3f} G instructions; beside {shown}")
+
+
 def extract(commit: str, folder: Path) -> Path:
     """The ``src`` of ``commit`` in ``folder``, with the compiled root scan copied in."""
     archive = subprocess.run(
@@ -474,6 +540,11 @@ def main() -> None:
     parser.add_argument("--skip-cost", action="store_true")
     parser.add_argument("--skip-drills", action="store_true")
     parser.add_argument(
+        "--instructions",
+        action="store_true",
+        help="also count diagnose's instructions under callgrind beside each commit (slow)",
+    )
+    parser.add_argument(
         "--beside",
         action="append",
         metavar="COMMIT",
@@ -489,6 +560,8 @@ def main() -> None:
             library_section()
         if not args.skip_cost:
             cost_section(Path(tmp), args.beside or [OLD_COMMIT])
+        if args.instructions:
+            instructions_section(Path(tmp), args.beside or [OLD_COMMIT])
     print(f"\n(benchmark ran {time.perf_counter() - t0:.0f} s)")
     sys.stdout.flush()
 
