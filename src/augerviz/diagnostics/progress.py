@@ -78,24 +78,29 @@ class ProgressReference:
     def established(self) -> bool:
         return len(self._rates) >= self.settings.min_reference_samples
 
+    def _median_and_bar(self) -> tuple[float, float]:
+        """The reference's median and the drop under it (a fraction of it) that reads as
+        hindered; NaN for the bar while the reference is not established."""
+        s = self.settings
+        if not self.established:
+            return math.nan, math.nan
+        mid = statistics.median(self._rates)
+        if not mid > 0:
+            return mid, math.nan
+        mad = statistics.median(abs(v - mid) for v in self._rates)
+        return mid, max(s.min_drop_fraction, s.noise_multiple * 1.4826 * mad / mid)
+
     def bar_fraction(self) -> float:
         """The drop under the reference's median (a fraction of it) that reads as hindered;
         NaN while the reference is not established."""
-        s = self.settings
-        if not self.established:
-            return math.nan
-        mid = statistics.median(self._rates)
-        if not mid > 0:
-            return math.nan
-        mad = statistics.median(abs(v - mid) for v in self._rates)
-        return max(s.min_drop_fraction, s.noise_multiple * 1.4826 * mad / mid)
+        return self._median_and_bar()[1]
 
     def hindered(self, rate_mm_s: float) -> bool:
         """Whether a sample drilling at ``rate_mm_s`` is under the reference (module doc)."""
-        bar = self.bar_fraction()
+        mid, bar = self._median_and_bar()
         if not (math.isfinite(bar) and math.isfinite(rate_mm_s)):
             return False
-        return rate_mm_s < (1.0 - bar) * statistics.median(self._rates)
+        return rate_mm_s < (1.0 - bar) * mid
 
     def observe(self, time_s: float, rate_mm_s: float, nominal: bool) -> None:
         """Learn a sample of nominal drilling (``nominal``: the held decision) once
