@@ -29,6 +29,7 @@ import statistics
 from collections import deque
 from dataclasses import dataclass
 
+from augerviz.diagnostics.signatures import relative_noise
 from augerviz.errors import InputError
 
 __all__ = ["ProgressReference", "ProgressSettings"]
@@ -87,8 +88,7 @@ class ProgressReference:
         mid = statistics.median(self._rates)
         if not mid > 0:
             return mid, math.nan
-        mad = statistics.median(abs(v - mid) for v in self._rates)
-        return mid, max(s.min_drop_fraction, s.noise_multiple * 1.4826 * mad / mid)
+        return mid, max(s.min_drop_fraction, relative_noise(self._rates, mid, s.noise_multiple))
 
     def bar_fraction(self) -> float:
         """The drop under the reference's median (a fraction of it) that reads as hindered;

@@ -30,6 +30,7 @@ __all__ = [
     "dip_ratio",
     "fluctuation",
     "mse_ratio",
+    "relative_noise",
     "rotation_collapsed",
     "specific_energy_pa",
 ]
@@ -63,6 +64,14 @@ def dip_ratio(value: float, recent: Sequence[float]) -> float:
 
 #: median |X − Y| of two independent normal values is 0.954 σ.
 _MEDIAN_ABS_DIFFERENCE = 0.6745 * math.sqrt(2.0)
+
+
+def relative_noise(values: Sequence[float], mid: float, multiple: float = 1.0) -> float:
+    """``multiple`` times the robust relative noise of ``values`` about their median ``mid``:
+    1.4826 × their median absolute deviation (a standard deviation for Gaussian noise) over
+    ``mid``."""
+    mad = statistics.median(abs(v - mid) for v in values)
+    return multiple * 1.4826 * mad / mid
 
 
 def fluctuation(recent: Sequence[float], reference: float = math.nan) -> float:

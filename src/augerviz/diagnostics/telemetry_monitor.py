@@ -46,6 +46,7 @@ from augerviz.diagnostics.signatures import (
     dip_ratio,
     fluctuation,
     mse_ratio,
+    relative_noise,
     rotation_collapsed,
 )
 from augerviz.models.faults import CONDITIONS
@@ -143,8 +144,7 @@ class TelemetryMonitor:
         values = self._base[key]
         if not mid > 0:
             return fraction
-        mad = statistics.median(abs(v - mid) for v in values)
-        return min(fraction, max(floor, _NOISE_MULTIPLE * 1.4826 * mad / mid))
+        return min(fraction, max(floor, relative_noise(values, mid, _NOISE_MULTIPLE)))
 
     def update(self, sample: TelemetrySample) -> TelemetryDiagnosis:
         lim = self.limits
