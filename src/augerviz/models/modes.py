@@ -250,6 +250,41 @@ def seen_frequencies(
     return np.take_along_axis(seen, order, axis=1)[:, :n_observed]
 
 
+def _probe(size: int) -> FloatArray:
+    """A fixed, generic start vector for :func:`null_vectors` (a seeded draw: no structure of
+    ``G`` can make it orthogonal to a null vector except by chance)."""
+    probe: FloatArray = np.random.default_rng(size).standard_normal(size)
+    return probe / np.linalg.norm(probe)
+
+
+def null_vectors(matrices: FloatArray) -> FloatArray:
+    """Unit null vectors of a stack of nearly singular square matrices ``(..., N, N)``:
+    the right singular vector of the smallest singular value, ``(..., N)``, sign arbitrary
+    (the SVD's ``vt[..., -1, :]``).
+
+    By inverse iteration: with ``G = U Σ Vᵀ``, ``G⁻¹ b = Σ_i v_i (u_i·b)/σ_i`` weights each
+    direction by ``1/σ_i``, so one LU solve from a generic ``b`` leaves the other directions
+    at ``σ_N/σ_i`` of the null one. At a natural frequency ``σ_N`` sits at rounding level and
+    the vector is the SVD's to rounding, for a tenth of a batched SVD's work. A stack the
+    solve cannot take (a matrix exactly singular, or a non-finite result) falls back to the
+    SVD."""
+    g = np.asarray(matrices, dtype=np.float64)
+    probe = np.broadcast_to(_probe(g.shape[-1]), g.shape[:-1])[..., None]
+    try:
+        with np.errstate(all="ignore"):
+            v = np.linalg.solve(g, probe)[..., 0]
+            v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    except np.linalg.LinAlgError:
+        _, _, vt = np.linalg.svd(g)
+        exact: FloatArray = vt[..., -1, :]
+        return exact
+    bad = ~np.all(np.isfinite(v), axis=-1)
+    if np.any(bad):
+        v[bad] = np.linalg.svd(g[bad])[2][..., -1, :]
+    out: FloatArray = v
+    return out
+
+
 def _batch_observability(
     batch: BeamBatch, alphas: FloatArray, sensor_m: FloatArray, n_points: int
 ) -> FloatArray:
@@ -258,8 +293,7 @@ def _batch_observability(
     a = np.where(good, alphas, 1.0)
     system = CharacteristicSystem(batch)
     G, transfers = system.matrix(a)
-    _, _, vt = np.linalg.svd(G)
-    c = vt[..., -1, :]  # (B, K, 4k)
+    c = null_vectors(G)  # (B, K, 4k)
     n_b, n_k = a.shape
     starts = np.zeros((n_b, n_k, batch.n_segments, 4))
     for b, segs in enumerate(system.block_segments()):

@@ -47,8 +47,10 @@ second chain demodulates order 1 alone over five mesh periods (≈ 0.1 s at 50 H
 still fall on the other harmonics), which follows a phase error of a mesh cycle or more, then
 single orders 3 and 8 in turn on the same boxcar, each kept only if it captures more (one order
 at a time: a mode beside one harmonic beats with it within the short boxcar and would pull a
-pooled estimate). The chain competes with the slow one on captured power, and the Gauss–Newton
-passes start from the winner.
+pooled estimate). If the order-1 phase captures no more than the phase it started from, the
+window has no bend of that size and the chain stops there (the single orders would sharpen the
+short boxcar's noise). The chain competes with the slow one on captured power, and the
+Gauss–Newton passes start from the winner.
 
 No I/O: numpy only.
 """
@@ -265,7 +267,10 @@ def _refined_phase(
     fast_width = max(1, round(_FAST_PERIODS / mesh_hz * rate))
     fast = demodulated(starts[start], orders[:1], fast_width)
     fast_power = captured(fast)
-    for k in _FAST_ORDERS[1:]:
+    # A catch bends order 1 by a mesh cycle or more; if its short-boxcar phase captures no
+    # more than the phase it started from, there is no such bend for the single orders to
+    # sharpen (they would refine the boxcar's noise): the chain ends there.
+    for k in _FAST_ORDERS[1:] if fast_power > powers[start] else ():
         if k > count:
             break
         trial = demodulated(fast, orders[k - 1 : k], fast_width)
