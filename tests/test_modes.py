@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from augerviz.models.faults import Condition, DrillState, state_batch
-from augerviz.models.modes import mode_set, mode_values
+from augerviz.models.characteristic import CharacteristicSystem
+from augerviz.models.modes import mode_set, mode_values, null_vectors
 from augerviz.models.roots import natural_alphas
 from augerviz.models.tube import DEFAULT_TUBE
 
@@ -74,3 +75,28 @@ def test_buried_modes_are_invisible_above_ground() -> None:
 def test_normalised_shapes_peak_at_one() -> None:
     modes = mode_set(DrillState(1.0, 0.2), Condition(), 3)
     np.testing.assert_allclose(np.max(np.abs(modes.normalised), axis=1), 1.0, atol=1e-3)
+
+
+@pytest.mark.parametrize(
+    "condition",
+    [Condition(), Condition("binding", 0.8, 1.6), Condition("jamming", 1.0, 1.8)],
+)
+def test_null_vectors_are_the_svd_null_vectors(condition: Condition) -> None:
+    # At the natural frequencies G(α) is singular: the inverse-iteration vector is the SVD's
+    # smallest right singular vector (up to sign) and G maps it to rounding level.
+    batch = state_batch(DrillState(2.0, 0.8), condition)
+    alphas = natural_alphas(batch, 4)
+    G, _ = CharacteristicSystem(batch).matrix(alphas)
+    v = null_vectors(G)
+    reference = np.linalg.svd(G)[2][..., -1, :]
+    assert np.allclose(np.linalg.norm(v, axis=-1), 1.0)
+    assert np.all(np.abs(np.sum(v * reference, axis=-1)) > 1.0 - 1e-9)
+    residual = np.linalg.norm(G @ v[..., None], axis=(-2, -1))
+    assert np.all(residual < 1e-8 * np.linalg.norm(G, axis=(-2, -1)))
+
+
+def test_null_vectors_fall_back_to_the_svd_on_an_exactly_singular_matrix() -> None:
+    # A zero row makes LU stop on a zero pivot: the SVD answers instead.
+    g = np.diag([3.0, 2.0, 1.0, 0.0])[None]
+    v = null_vectors(g)
+    assert np.allclose(np.abs(v), [[0.0, 0.0, 0.0, 1.0]])

@@ -50,6 +50,7 @@ _EXPORTS = {
     "ObservedModes": "modes",
     "mode_set": "modes",
     "mode_values": "modes",
+    "null_vectors": "modes",
     "observability": "modes",
     "observed_modes": "modes",
     "seen_frequencies": "modes",

@@ -31,6 +31,7 @@ __all__ = [
     "ObservedModes",
     "mode_set",
     "mode_values",
+    "null_vectors",
     "observability",
     "observed_modes",
     "seen_frequencies",
@@ -79,9 +80,9 @@ def _mode_coefficients(system: CharacteristicSystem, alphas: FloatArray) -> list
     G, transfers = system.matrix(alphas[None, :])
     plain = system.plain[0]
     out = []
+    null = null_vectors(G[0])
     for k in range(alphas.size):
-        _, _, vt = np.linalg.svd(G[0, k])
-        c = vt[-1]
+        c = null[k]
         starts = np.zeros((system.batch.n_segments, 4))
         for b, segs in enumerate(system.block_segments()):
             y = c[4 * b : 4 * b + 4]
