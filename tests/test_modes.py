@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.characteristic import CharacteristicSystem
+from augerviz.models.faults import Condition, DrillState, state_batch
 from augerviz.models.modes import mode_set, mode_values, null_vectors
 from augerviz.models.roots import natural_alphas
 from augerviz.models.tube import DEFAULT_TUBE
