@@ -273,7 +273,7 @@ def null_vectors(matrices: FloatArray) -> FloatArray:
     probe = np.broadcast_to(_probe(g.shape[-1]), g.shape[:-1])[..., None]
     try:
         with np.errstate(all="ignore"):
-            v = np.linalg.solve(g, probe)[..., 0]
+            v = np.asarray(np.linalg.solve(g, probe)[..., 0], dtype=np.float64)
             v /= np.linalg.norm(v, axis=-1, keepdims=True)
     except np.linalg.LinAlgError:
         _, _, vt = np.linalg.svd(g)
@@ -282,8 +282,7 @@ def null_vectors(matrices: FloatArray) -> FloatArray:
     bad = ~np.all(np.isfinite(v), axis=-1)
     if np.any(bad):
         v[bad] = np.linalg.svd(g[bad])[2][..., -1, :]
-    out: FloatArray = v
-    return out
+    return v
 
 
 def _batch_observability(
