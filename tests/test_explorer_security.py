@@ -38,6 +38,7 @@ from augerviz.explorer.upload_check import (  # noqa: E402
     run_check,
 )
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard  # noqa: E402
+from helpers.browser import CHROMIUM, CHROMIUM_ARGS, need_browser, page_url  # noqa: E402
 from helpers.explorer_client import WAIT_CEILING_S, HeadlessClient, wait_for  # noqa: E402
 from upload_fixtures import declared_huge  # noqa: E402
 
@@ -144,10 +145,8 @@ def test_token_and_origin_options() -> None:
 
 
 def _chromium() -> Any:
-    chromium = Path("/usr/bin/chromium")
-    if not chromium.exists():
-        pytest.skip(f"{chromium} is missing")
-    return pytest.importorskip("playwright.sync_api"), chromium
+    need_browser()
+    return pytest.importorskip("playwright.sync_api"), CHROMIUM
 
 
 def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
@@ -172,9 +171,7 @@ def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
     app = ExplorerApp(port=0, access=AccessGuard("127.0.0.1", 0, token=token)).start()
     try:
         with sync_api.sync_playwright() as pw:
-            browser = pw.chromium.launch(
-                executable_path=str(chromium), args=["--headless", "--no-sandbox"]
-            )
+            browser = pw.chromium.launch(executable_path=str(chromium), args=CHROMIUM_ARGS)
             try:
                 page = browser.new_page()
                 page.set_default_timeout(WAIT_CEILING_S * 1000)
@@ -188,7 +185,7 @@ def test_a_real_cross_origin_page_cannot_connect_but_the_own_page_can() -> None:
                     [f"ws://127.0.0.1:{app.port}/?token={token}", SUBPROTOCOL],
                 )
                 assert outcome == "closed" and not app.sessions
-                page.goto(app.url)
+                page.goto(page_url(app.url))
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=120_000)
                 assert len(app.wait_for_sessions(1)) == 1
             finally:

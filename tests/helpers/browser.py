@@ -26,6 +26,31 @@ CHROMIUM_ARGS = [
 ]
 #: Page waits (ms): generous, for a software-WebGL page on a contended machine.
 PAGE_TIMEOUT_MS = 120_000
+#: Software WebGL (SwiftShader) spends most of a browser test's CPU drawing the 3D view, and
+#: no test reads its detail: test pages draw it at half resolution (viser's ``fixedDpr``) on a
+#: coarser tube (same segments, fewer vertices). The README's screenshot
+#: (``AUGERVIZ_SCREENSHOT``) is taken at full quality.
+TEST_DPR = 0.5
+
+
+def full_quality() -> bool:
+    """Whether pages draw as a user sees them (a screenshot for the README is being taken)."""
+    return bool(os.environ.get("AUGERVIZ_SCREENSHOT"))
+
+
+def page_url(url: str) -> str:
+    """``url`` of an explorer page, drawn at :data:`TEST_DPR` unless :func:`full_quality`."""
+    if full_quality():
+        return url
+    return url + ("&" if "?" in url else "/?") + f"fixedDpr={TEST_DPR:g}"
+
+
+def light_tube() -> Any:
+    """The tube resolution of test pages (:data:`TEST_DPR`); ``None`` (the default) at full
+    quality."""
+    from augerviz.explorer.mesh import TubeResolution
+
+    return None if full_quality() else TubeResolution(sides=8, rings=48, flute_steps_per_turn=8)
 
 
 def need_browser() -> None:
@@ -115,6 +140,7 @@ def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
     sync_api = pytest.importorskip("playwright.sync_api")
     from augerviz.explorer.app import LABELS, ExplorerApp
 
+    app_kwargs.setdefault("resolution", light_tube())
     app = ExplorerApp(port=0, **app_kwargs).start()
     try:
         with sync_api.sync_playwright() as pw:
@@ -122,7 +148,7 @@ def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.set_default_timeout(PAGE_TIMEOUT_MS)
-                page.goto(app.url)
+                page.goto(page_url(app.url))
                 page.wait_for_selector("canvas", timeout=PAGE_TIMEOUT_MS)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=PAGE_TIMEOUT_MS)
                 (session,) = app.wait_for_sessions(1)
