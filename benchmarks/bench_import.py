@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from field_fixtures import write_mat_v5, write_mat_v73, write_tdms
+from helpers.field_fixtures import write_mat_v5, write_mat_v73, write_tdms
 
 ROWS_PER_WRITE = 100_000
 NAMES = ("lateral_x", "lateral_y", "axial")

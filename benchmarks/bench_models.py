@@ -34,8 +34,8 @@ from augerviz.models.faults import (
     natural_frequencies_hz,
     state_batch,
 )
-from beam_fixtures import random_beams
-from fe_reference import fe_from_batch
+from helpers.beam_fixtures import random_beams
+from helpers.fe_reference import fe_from_batch
 
 
 def evaluations_per_set(batch) -> float:  # type: ignore[no-untyped-def]

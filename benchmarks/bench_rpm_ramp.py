@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from signal_fixtures import ramp_hits
+from helpers.signal_fixtures import ramp_hits
 
 
 def main() -> None:

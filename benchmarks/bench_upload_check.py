@@ -28,7 +28,7 @@ from augerviz.recording.writer import write_recording
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 sys.path.insert(0, str(RECORDINGS.parent / "tests"))
-from upload_fixtures import declared_huge  # noqa: E402
+from helpers.upload_fixtures import declared_huge  # noqa: E402
 
 
 def _children_cpu_s() -> float:

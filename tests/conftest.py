@@ -5,5 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-# The finite-element reference lives beside the tests, not in the package.
+# The test helpers (tests/helpers: the finite-element reference, fixtures) live beside the
+# tests, not in the package.
 sys.path.insert(0, str(Path(__file__).parent))

@@ -9,7 +9,7 @@ from augerviz.models.modes import observed_modes
 from augerviz.recording.reader import Telemetry
 from augerviz.signals.reading import drill_reading
 from augerviz.signals.search_ranges import search_ranges_hz
-from signal_fixtures import ramp_hits
+from helpers.signal_fixtures import ramp_hits
 
 
 def test_ranges_contain_every_condition() -> None:

@@ -19,7 +19,7 @@ from augerviz.models.faults import (
 )
 from augerviz.models.roots import natural_alphas
 from augerviz.models.tube import DEFAULT_TUBE
-from fe_reference import FEBeam
+from helpers.fe_reference import FEBeam
 
 EI = DEFAULT_TUBE.flexural_rigidity_nm2
 M = DEFAULT_TUBE.mass_per_length_kg_per_m

@@ -243,7 +243,7 @@ def test_module_does_not_import_h5py_at_start() -> None:
 
 @pytest.mark.parametrize("fmt", ["tdms", "mat"])
 def test_import_tdms_and_mat(capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str) -> None:
-    from field_fixtures import NAMES, samples, telemetry, write_mat_v73, write_tdms
+    from helpers.field_fixtures import NAMES, samples, telemetry, write_mat_v73, write_tdms
 
     x = samples(40_000)
     src = tmp_path / f"run.{fmt}"

@@ -40,7 +40,7 @@ from augerviz.explorer.upload_check import (  # noqa: E402
 from augerviz.explorer.uploads import MAX_UPLOAD_BYTES, UploadGuard  # noqa: E402
 from helpers.browser import CHROMIUM, CHROMIUM_ARGS, need_browser, page_url  # noqa: E402
 from helpers.explorer_client import WAIT_CEILING_S, HeadlessClient, wait_for  # noqa: E402
-from upload_fixtures import declared_huge  # noqa: E402
+from helpers.upload_fixtures import declared_huge  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"

@@ -12,7 +12,7 @@ from augerviz.errors import InputError
 from augerviz.recording.importers import ImportOptions
 from augerviz.recording.mat import import_mat, mat_version
 from augerviz.recording.reader import Recording
-from field_fixtures import CONSTANTS, NAMES, samples, telemetry, write_mat_v5, write_mat_v73
+from helpers.field_fixtures import CONSTANTS, NAMES, samples, telemetry, write_mat_v5, write_mat_v73
 
 WRITERS = {"5": write_mat_v5, "7.3": write_mat_v73}
 

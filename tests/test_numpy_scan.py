@@ -14,7 +14,7 @@ import pytest
 from augerviz.models import _roots, numpy_scan
 from augerviz.models.faults import CONDITIONS, Condition, DrillState, state_batch
 from augerviz.models.roots import DEFAULT_SCAN, ROOT_SCAN_ENV, Scan, scan_roots
-from beam_fixtures import HARD_CASES, random_beams
+from helpers.beam_fixtures import HARD_CASES, random_beams
 
 
 def fallback(batch, n_modes: int = 3, scan: Scan = DEFAULT_SCAN) -> np.ndarray:

@@ -19,8 +19,8 @@ from augerviz.models.faults import (
     state_batch,
 )
 from augerviz.models.roots import Scan, compiled_determinant, mode_count, natural_alphas, scan_roots
-from beam_fixtures import HARD_CASES, random_beams
-from fe_reference import fe_from_batch
+from helpers.beam_fixtures import HARD_CASES, random_beams
+from helpers.fe_reference import fe_from_batch
 
 
 @settings(max_examples=80, deadline=None)

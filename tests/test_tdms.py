@@ -12,7 +12,7 @@ from augerviz.errors import InputError
 from augerviz.recording.importers import ImportOptions
 from augerviz.recording.reader import Recording
 from augerviz.recording.tdms import check_segments, import_tdms
-from field_fixtures import CONSTANTS, NAMES, samples, telemetry, write_tdms
+from helpers.field_fixtures import CONSTANTS, NAMES, samples, telemetry, write_tdms
 
 
 def test_tdms_round_trip_samples_and_telemetry_exactly(tmp_path: Path) -> None:
