@@ -13,6 +13,7 @@ from augerviz.diagnostics.signatures import (
     dip_ratio,
     fluctuation,
     mse_ratio,
+    opening_catch,
     rotation_collapsed,
     specific_energy_pa,
 )
@@ -65,3 +66,12 @@ def test_specific_energy_is_teales() -> None:
     assert math.isnan(specific_energy_pa(500.0, 10.0, 30.0, 0.0, 0.04))
     # Its ratio to the baseline's needs no bit area: the rock took 4× the energy per volume.
     assert mse_ratio(20.0, 30.0, 0.5, (10.0, 30.0, 1.0)) == pytest.approx(4.0)
+
+
+def test_an_opening_catch_is_read_against_the_samples_after_it() -> None:
+    """The first samples stand over the floor the later ones give: a catch; level ones do
+    not; a rotation dip reads with ``dip``."""
+    assert opening_catch([10.0, 5.1], [5.0, 5.2]) == pytest.approx(1.0)
+    assert opening_catch([5.1, 4.9], [5.0, 5.2]) == pytest.approx(0.02)
+    assert opening_catch([35.0, 50.0], [50.0, 50.0], dip=True) == pytest.approx(0.3)
+    assert opening_catch([], [5.0, 5.0]) == 0.0

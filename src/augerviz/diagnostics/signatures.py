@@ -7,6 +7,10 @@ baseline), dimensionless, so a 5 N·m light drill and a 30 N·m test rig read al
   on a pebble, Sec. III.A): a sample's rise over the floor of the recent samples, as a
   fraction of that floor (:func:`catch_ratio`);
 - *stick-slip*: the rotation dipping below its recent median (:func:`dip_ratio`);
+- a catch *at the opening* of a stream (:func:`opening_catch`): the first samples have no
+  recent floor to be judged against, so a fault present from the first sample whose catches
+  land on them is seen only once later samples give the floor — the same rise, read
+  backwards;
 - a *fluctuating* rate of penetration (choking): the spread of the recent values over their
   mean (:func:`fluctuation`);
 - a *collapse* of the rotation (jamming): the speed under a fraction of its recent median
@@ -30,6 +34,7 @@ __all__ = [
     "dip_ratio",
     "fluctuation",
     "mse_ratio",
+    "opening_catch",
     "relative_noise",
     "rotation_collapsed",
     "specific_energy_pa",
@@ -60,6 +65,18 @@ def dip_ratio(value: float, recent: Sequence[float]) -> float:
         return 0.0
     mid = statistics.median(past)
     return max(0.0, (mid - value) / mid) if mid > 0 else 0.0
+
+
+def opening_catch(opening: Sequence[float], later: Sequence[float], *, dip: bool = False) -> float:
+    """The largest catch (:func:`catch_ratio`; with ``dip``, the largest dip,
+    :func:`dip_ratio`) of the stream's ``opening`` samples over the ``later`` ones.
+
+    A catch is a sample standing over the level between catches, whichever side of it that
+    level was read: the stream's first samples were never judged (no recent floor existed),
+    and the samples right after them are their floor. A catch at the opening then reads as
+    one once the floor is known, a few samples late, instead of never."""
+    judge = dip_ratio if dip else catch_ratio
+    return max((judge(v, later) for v in opening), default=0.0)
 
 
 #: median |X − Y| of two independent normal values is 0.954 σ.

@@ -19,6 +19,13 @@ hard      —                                            specific energy up; rop
 corkscr.  tension on the auger (absolute)              —                           —
 ========  ===========================================  ==========================  ========
 
+A stream's first samples have no recent floor when they come: a fault present from the first
+sample whose catches land on them (a sample is instantaneous, and at some periods the samples
+alias the revolution so that the next ones miss the catch for tens of seconds) would never be
+judged. They are judged once, against the two samples after them, on the sample that completes
+those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``): the same rise
+over the level between catches, read backwards, under the same bars.
+
 The baseline is learnt only from samples on which nothing looks wrong (no signature fired,
 no limit breached, no gap) and is *established* after ``established_samples`` of them; until
 then it is *learning*, its ratios are not used, and :meth:`TelemetryMonitor.discard_learning`
@@ -46,6 +53,7 @@ from augerviz.diagnostics.signatures import (
     dip_ratio,
     fluctuation,
     mse_ratio,
+    opening_catch,
     relative_noise,
     rotation_collapsed,
 )
@@ -63,6 +71,10 @@ _CHOKING_ESTABLISHED_ROWS = 2
 #: A catch or a dip stands this many noise standard deviations out of the baseline's noise:
 #: over the floor of six samples (≈ −1.3 σ) a nominal sample reaches it about once in 10⁴.
 _NOISE_MULTIPLE = 4.5
+#: The stream's first samples, which :func:`~augerviz.diagnostics.signatures.catch_ratio`
+#: cannot judge (it needs two earlier values for a floor), are judged against the two after
+#: them, on the sample that completes those (:func:`~augerviz.diagnostics.signatures.opening_catch`).
+_OPENING_SAMPLES = 2
 #: The smallest catch and dip (fractions) however quiet the drill.
 _CATCH_FLOOR = 0.1
 _DIP_FLOOR = 0.04
@@ -105,6 +117,8 @@ class TelemetryMonitor:
         self._recent_rop: deque[float] = deque(maxlen=self.limits.recent_samples)
         self._choking_rows = 0
         self._learnt = 0
+        # (auger torque, bit torque, rotation) of the stream's first samples without a gap.
+        self._opening: list[tuple[float, float, float]] = []
 
     def _baseline(self, key: str) -> float:
         return _median(self._base[key])
@@ -145,6 +159,33 @@ class TelemetryMonitor:
         if not mid > 0:
             return fraction
         return min(fraction, max(floor, relative_noise(values, mid, _NOISE_MULTIPLE)))
+
+    def _opening_catches(
+        self, sample: TelemetrySample, stopped: bool
+    ) -> tuple[float, float, float]:
+        """The auger-torque catch, bit-torque catch and rotation dip of the stream's first
+        :data:`_OPENING_SAMPLES` samples over the ones after them, on the sample that
+        completes those (zeros on every other sample). A fault present from the first
+        sample whose catches land on the first samples is otherwise never seen: they had no
+        floor when they came, and became the floor of the samples after them."""
+        opening = self._opening
+        values = (sample.auger_torque_Nm, sample.bit_torque_Nm, sample.rotation_speed_rpm)
+        if (
+            len(opening) >= 2 * _OPENING_SAMPLES
+            or sample.has_gap
+            or stopped
+            or not all(math.isfinite(v) for v in values)
+        ):
+            return 0.0, 0.0, 0.0
+        opening.append(values)
+        if len(opening) < 2 * _OPENING_SAMPLES:
+            return 0.0, 0.0, 0.0
+        first, later = opening[:_OPENING_SAMPLES], opening[_OPENING_SAMPLES:]
+        return (
+            opening_catch([v[0] for v in first], [v[0] for v in later]),
+            opening_catch([v[1] for v in first], [v[1] for v in later]),
+            opening_catch([v[2] for v in first], [v[2] for v in later], dip=True),
+        )
 
     def update(self, sample: TelemetrySample) -> TelemetryDiagnosis:
         lim = self.limits
@@ -240,6 +281,7 @@ class TelemetryMonitor:
             "rotation_speed_rpm", rpm_base, lim.stick_slip_fraction, _DIP_FLOOR
         )
         dip = dip_ratio(rpm, recent["rotation_speed_rpm"])
+        opening = self._opening_catches(sample, stopped)
         if probs["choking"] == 0:
             probs["binding"] = signature(
                 ramp(
@@ -256,6 +298,8 @@ class TelemetryMonitor:
                 probs["binding"],
                 mark(ramp(catch, torque_bar), "torque_catch"),
                 mark(ramp(dip, rpm_bar) if not stopped else 0.0, "stick_slip"),
+                mark(ramp(opening[0], torque_bar), "opening_torque_catch"),
+                mark(ramp(opening[2], rpm_bar), "opening_stick_slip"),
             )
         hard = 0.0
         if not stopped:
@@ -323,6 +367,7 @@ class TelemetryMonitor:
                     ramp(catch_ratio(bit, recent["bit_torque_Nm"]), lim.catch_fraction),
                     "bit_torque_catch",
                 ),
+                mark(ramp(opening[1], lim.catch_fraction), "opening_bit_catch"),
             )
         if stopped:
             # Jamming is the extreme of binding, choking and bit inclusion (Sec. III.A):
