@@ -22,8 +22,8 @@ corkscr.  tension on the auger (absolute)              —                      
 A stream's first samples have no recent floor when they come: a fault present from the first
 sample whose catches land on them (a sample is instantaneous, and at some periods the samples
 alias the revolution so that the next ones miss the catch for tens of seconds) would never be
-judged. They are judged once, against the two samples after them, on the sample that completes
-those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``): the same rise
+judged. They are judged once, against the four samples after them, on the sample that
+completes those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``): the same rise
 over the level between catches, read backwards, under the same bars.
 
 The baseline is learnt only from samples on which nothing looks wrong (no signature fired,
@@ -72,9 +72,12 @@ _CHOKING_ESTABLISHED_ROWS = 2
 #: over the floor of six samples (≈ −1.3 σ) a nominal sample reaches it about once in 10⁴.
 _NOISE_MULTIPLE = 4.5
 #: The stream's first samples, which :func:`~augerviz.diagnostics.signatures.catch_ratio`
-#: cannot judge (it needs two earlier values for a floor), are judged against the two after
-#: them, on the sample that completes those (:func:`~augerviz.diagnostics.signatures.opening_catch`).
+#: cannot judge (it needs two earlier values for a floor), are judged against the four after
+#: them — the floor the running test reads from its recent samples (the second lowest of
+#: four, the median for a dip) — on the sample that completes those
+#: (:func:`~augerviz.diagnostics.signatures.opening_catch`).
 _OPENING_SAMPLES = 2
+_OPENING_FLOOR_SAMPLES = 4
 #: The smallest catch and dip (fractions) however quiet the drill.
 _CATCH_FLOOR = 0.1
 _DIP_FLOOR = 0.04
@@ -164,21 +167,21 @@ class TelemetryMonitor:
         self, sample: TelemetrySample, stopped: bool
     ) -> tuple[float, float, float]:
         """The auger-torque catch, bit-torque catch and rotation dip of the stream's first
-        :data:`_OPENING_SAMPLES` samples over the ones after them, on the sample that
-        completes those (zeros on every other sample). A fault present from the first
+        :data:`_OPENING_SAMPLES` samples over the :data:`_OPENING_FLOOR_SAMPLES` after them,
+        on the sample that completes those (zeros on every other sample). A fault present from the first
         sample whose catches land on the first samples is otherwise never seen: they had no
         floor when they came, and became the floor of the samples after them."""
         opening = self._opening
         values = (sample.auger_torque_Nm, sample.bit_torque_Nm, sample.rotation_speed_rpm)
         if (
-            len(opening) >= 2 * _OPENING_SAMPLES
+            len(opening) >= _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES
             or sample.has_gap
             or stopped
             or not all(math.isfinite(v) for v in values)
         ):
             return 0.0, 0.0, 0.0
         opening.append(values)
-        if len(opening) < 2 * _OPENING_SAMPLES:
+        if len(opening) < _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES:
             return 0.0, 0.0, 0.0
         first, later = opening[:_OPENING_SAMPLES], opening[_OPENING_SAMPLES:]
         return (
