@@ -103,18 +103,18 @@ def test_catches_on_the_first_samples_are_seen_once_the_floor_is_known() -> None
     """A binding present from the first sample whose catches land on the first two samples
     (torque ×2, rotation −30 %), then between catches: the old monitor never judged the
     first samples (no floor yet) and called every sample nominal; they read as catches on the
-    fourth sample, against the two after them. A nominal opening stays nominal."""
+    sixth sample, against the four after them. A nominal opening stays nominal."""
     rng = np.random.default_rng(5)
     monitor = TelemetryMonitor()
     catch = dict(auger_torque_Nm=2.0, rotation_speed_rpm=0.7)
     rows = [row(0.0, rng, **catch), row(4.0, rng, **catch)]
     rows += [row(4.0 * i, rng) for i in range(2, 8)]
     conditions = [monitor.update(r).condition for r in rows]
-    assert conditions[3] == "binding"
-    assert conditions[:3] == ["nominal"] * 3
-    assert conditions[4:] == ["nominal"] * 4
+    assert conditions[5] == "binding"
+    assert conditions[:5] == ["nominal"] * 5
+    assert conditions[6:] == ["nominal"] * 2
     pebble = TelemetryMonitor()
     first = [row(0.0, rng, bit_torque_Nm=1.8)] + [row(4.0 * i, rng) for i in range(1, 6)]
-    assert [pebble.update(r).condition for r in first][3] == "bit_inclusion"
+    assert [pebble.update(r).condition for r in first][5] == "bit_inclusion"
     quiet = TelemetryMonitor()
     assert {quiet.update(row(4.0 * i, rng)).condition for i in range(30)} == {"nominal"}

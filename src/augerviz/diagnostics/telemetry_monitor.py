@@ -23,8 +23,8 @@ A stream's first samples have no recent floor when they come: a fault present fr
 sample whose catches land on them (a sample is instantaneous, and at some periods the samples
 alias the revolution so that the next ones miss the catch for tens of seconds) would never be
 judged. They are judged once, against the four samples after them, on the sample that
-completes those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``): the same rise
-over the level between catches, read backwards, under the same bars.
+completes those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``):
+the same rise over the level between catches, read backwards, under the same bars.
 
 The baseline is learnt only from samples on which nothing looks wrong (no signature fired,
 no limit breached, no gap) and is *established* after ``established_samples`` of them; until
@@ -168,9 +168,10 @@ class TelemetryMonitor:
     ) -> tuple[float, float, float]:
         """The auger-torque catch, bit-torque catch and rotation dip of the stream's first
         :data:`_OPENING_SAMPLES` samples over the :data:`_OPENING_FLOOR_SAMPLES` after them,
-        on the sample that completes those (zeros on every other sample). A fault present from the first
-        sample whose catches land on the first samples is otherwise never seen: they had no
-        floor when they came, and became the floor of the samples after them."""
+        on the sample that completes those (zeros on every other sample). A fault present
+        from the first sample whose catches land on the first samples is otherwise never
+        seen: they had no floor when they came, and became the floor of the samples after
+        them."""
         opening = self._opening
         values = (sample.auger_torque_Nm, sample.bit_torque_Nm, sample.rotation_speed_rpm)
         if (
