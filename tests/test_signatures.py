@@ -70,8 +70,7 @@ def test_specific_energy_is_teales() -> None:
 
 def test_an_opening_catch_is_read_against_the_samples_after_it() -> None:
     """The first samples stand over the floor the later ones give: a catch; level ones do
-    not; a rotation dip reads with ``dip``."""
+    not."""
     assert opening_catch([10.0, 5.1], [5.0, 5.2]) == pytest.approx(1.0)
     assert opening_catch([5.1, 4.9], [5.0, 5.2]) == pytest.approx(0.02)
-    assert opening_catch([35.0, 50.0], [50.0, 50.0], dip=True) == pytest.approx(0.3)
     assert opening_catch([], [5.0, 5.0]) == 0.0

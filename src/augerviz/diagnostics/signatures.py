@@ -67,16 +67,15 @@ def dip_ratio(value: float, recent: Sequence[float]) -> float:
     return max(0.0, (mid - value) / mid) if mid > 0 else 0.0
 
 
-def opening_catch(opening: Sequence[float], later: Sequence[float], *, dip: bool = False) -> float:
-    """The largest catch (:func:`catch_ratio`; with ``dip``, the largest dip,
-    :func:`dip_ratio`) of the stream's ``opening`` samples over the ``later`` ones.
+def opening_catch(opening: Sequence[float], later: Sequence[float]) -> float:
+    """The largest catch (:func:`catch_ratio`) of the stream's ``opening`` samples over the
+    ``later`` ones.
 
     A catch is a sample standing over the level between catches, whichever side of it that
     level was read: the stream's first samples were never judged (no recent floor existed),
     and the samples right after them are their floor. A catch at the opening then reads as
     one once the floor is known, a few samples late, instead of never."""
-    judge = dip_ratio if dip else catch_ratio
-    return max((judge(v, later) for v in opening), default=0.0)
+    return max((catch_ratio(v, later) for v in opening), default=0.0)
 
 
 #: median |X − Y| of two independent normal values is 0.954 σ.

@@ -23,8 +23,11 @@ A stream's first samples have no recent floor when they come: a fault present fr
 sample whose catches land on them (a sample is instantaneous, and at some periods the samples
 alias the revolution so that the next ones miss the catch for tens of seconds) would never be
 judged. They are judged once, against the four samples after them, on the sample that
-completes those (``opening_torque_catch``, ``opening_stick_slip``, ``opening_bit_catch``):
-the same rise over the level between catches, read backwards, under the same bars.
+completes those (``opening_torque_catch``, ``opening_bit_catch``): the same rise over the
+level between catches, read backwards, under the same bars. The rotation's dip is not read
+backwards: stick-slip comes with the catch that causes it, which the torque shows, and the
+dip alone is the noisier of the two — against four samples at the wide bar of a learning
+baseline, a noisy drill's speed wanders that far now and then.
 
 The baseline is learnt only from samples on which nothing looks wrong (no signature fired,
 no limit breached, no gap) and is *established* after ``established_samples`` of them; until
@@ -120,8 +123,8 @@ class TelemetryMonitor:
         self._recent_rop: deque[float] = deque(maxlen=self.limits.recent_samples)
         self._choking_rows = 0
         self._learnt = 0
-        # (auger torque, bit torque, rotation) of the stream's first samples without a gap.
-        self._opening: list[tuple[float, float, float]] = []
+        # (auger torque, bit torque) of the stream's first samples without a gap.
+        self._opening: list[tuple[float, float]] = []
 
     def _baseline(self, key: str) -> float:
         return _median(self._base[key])
@@ -163,32 +166,29 @@ class TelemetryMonitor:
             return fraction
         return min(fraction, max(floor, relative_noise(values, mid, _NOISE_MULTIPLE)))
 
-    def _opening_catches(
-        self, sample: TelemetrySample, stopped: bool
-    ) -> tuple[float, float, float]:
-        """The auger-torque catch, bit-torque catch and rotation dip of the stream's first
+    def _opening_catches(self, sample: TelemetrySample, stopped: bool) -> tuple[float, float]:
+        """The auger-torque and bit-torque catches of the stream's first
         :data:`_OPENING_SAMPLES` samples over the :data:`_OPENING_FLOOR_SAMPLES` after them,
         on the sample that completes those (zeros on every other sample). A fault present
         from the first sample whose catches land on the first samples is otherwise never
         seen: they had no floor when they came, and became the floor of the samples after
         them."""
         opening = self._opening
-        values = (sample.auger_torque_Nm, sample.bit_torque_Nm, sample.rotation_speed_rpm)
+        values = (sample.auger_torque_Nm, sample.bit_torque_Nm)
         if (
             len(opening) >= _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES
             or sample.has_gap
             or stopped
             or not all(math.isfinite(v) for v in values)
         ):
-            return 0.0, 0.0, 0.0
+            return 0.0, 0.0
         opening.append(values)
         if len(opening) < _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES:
-            return 0.0, 0.0, 0.0
+            return 0.0, 0.0
         first, later = opening[:_OPENING_SAMPLES], opening[_OPENING_SAMPLES:]
         return (
             opening_catch([v[0] for v in first], [v[0] for v in later]),
             opening_catch([v[1] for v in first], [v[1] for v in later]),
-            opening_catch([v[2] for v in first], [v[2] for v in later], dip=True),
         )
 
     def update(self, sample: TelemetrySample) -> TelemetryDiagnosis:
@@ -303,7 +303,6 @@ class TelemetryMonitor:
                 mark(ramp(catch, torque_bar), "torque_catch"),
                 mark(ramp(dip, rpm_bar) if not stopped else 0.0, "stick_slip"),
                 mark(ramp(opening[0], torque_bar), "opening_torque_catch"),
-                mark(ramp(opening[2], rpm_bar), "opening_stick_slip"),
             )
         hard = 0.0
         if not stopped:
