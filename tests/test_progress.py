@@ -79,3 +79,26 @@ def test_settings_are_checked() -> None:
         ProgressSettings(commit_delay_s=-1.0)
     with pytest.raises(InputError):
         ProgressSettings(noise_multiple=float("nan"))
+
+
+def test_the_drills_own_downward_drift_is_allowed_for() -> None:
+    """A drill whose rate falls by 0.001 mm/s each second while the reference is learnt, then
+    a held fault freezes it: 100 s after the reference's middle sample, nominal drilling that
+    kept drifting (12 % under the frozen median) is not hindered, as it was when the frozen
+    median was taken as the drill's rate now; a drop of a third still is. Without the sample's
+    time, or on a drill that does not drift, the bar is the noise's (10 %)."""
+    ref, flat = ProgressReference(), ProgressReference()
+    for t in np.arange(0.0, 60.0, 2.0):
+        ref.observe(float(t), 1.0 - 0.001 * float(t), True)
+        flat.observe(float(t), 1.0, True)
+    ref.observe(60.0, 0.5, False)  # a fault is held: the reference freezes
+    mid_s = 24.0  # the samples of 10–38 s joined (20 s late); 24 s is their middle
+    now_s = mid_s + 100.0
+    median = 1.0 - 0.001 * mid_s
+    drifted = median * (1.0 - 0.001 * 100.0 / median) - 0.02
+    assert ref.drift_fraction(now_s) == pytest.approx(0.1, rel=0.05)
+    assert ref.hindered(drifted)  # against the frozen median alone
+    assert not ref.hindered(drifted, now_s)
+    assert ref.hindered(0.66 * median, now_s)
+    assert flat.drift_fraction(now_s) == 0.0
+    assert flat.hindered(0.85, now_s)

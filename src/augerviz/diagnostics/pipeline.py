@@ -256,7 +256,7 @@ class Pipeline:
         degraded = diag.degraded or not fresh or bool(signal and signal.degraded)
         raw = decide(fused)
         rop = row.rate_of_penetration_mm_s
-        hindered = self.progress.hindered(rop)
+        hindered = self.progress.hindered(rop, row.time_s)
         # While the baseline learns, a telemetry signature is judged on wide fixed bars: it
         # decides alone (a recording that starts inside a fault has no second sample to wait
         # for when its catches are sparse).

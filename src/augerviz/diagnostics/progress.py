@@ -17,13 +17,25 @@ relative noise (1.4826 × its median absolute deviation over its median), and at
 hindered about once in 700, on a quiet drill or a noisy one alike. A sample joins the
 reference ``commit_delay_s`` after it was taken, and only if no fault was held meanwhile: the
 samples of an onset before it is detected, or of a gap between two held stretches of one
-fault, drill at the fault's rate. The delay (20 s, one analysis window) and the 3 σ were chosen
+fault, drill at the fault's rate.
+
+The reference freezes while a fault is held, but the drill's own rate keeps drifting with the
+formation: after a long fault, nominal drilling that has drifted slower than the frozen
+reference would read as hindered and keep the ended fault held. The reference's own trend
+says how fast this drill drifts: the Theil–Sen slope of its samples (the median of their
+pairwise slopes, as a fraction of its median per second; one noisy sample does not tilt it).
+Given a sample's time, the drop that reads as hindered widens by that slope, where it is
+downward, times the age of the reference (from its middle sample): a sample must be under the
+reference by more than the drill's noise *and* by more than the drift the drill itself showed
+could have taken it since. An upward trend widens nothing: it cannot make a nominal sample
+read slower. The delay (20 s, one analysis window) and the 3 σ were chosen
 on seed set ``tune`` of ``benchmarks/bench_telemetry.py``; the reference's 15 samples are
 enough for a median and a median absolute deviation and few enough to follow a slow drift.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 from collections import deque
@@ -73,7 +85,12 @@ class ProgressReference:
     def __init__(self, settings: ProgressSettings | None = None) -> None:
         self.settings = settings or ProgressSettings()
         self._rates: deque[float] = deque(maxlen=self.settings.reference_samples)
+        self._times: deque[float] = deque(maxlen=self.settings.reference_samples)
         self._pending: deque[tuple[float, float]] = deque()
+        # The reference's downward trend (a fraction of its median per second, ≥ 0) and the
+        # time of its middle sample, computed when a sample joins it.
+        self._fall_per_s = 0.0
+        self._middle_s = math.nan
 
     @property
     def established(self) -> bool:
@@ -95,12 +112,36 @@ class ProgressReference:
         NaN while the reference is not established."""
         return self._median_and_bar()[1]
 
-    def hindered(self, rate_mm_s: float) -> bool:
-        """Whether a sample drilling at ``rate_mm_s`` is under the reference (module doc)."""
+    def drift_fraction(self, time_s: float) -> float:
+        """How far under the reference's median (a fraction of it) the drill's own downward
+        trend may have taken its rate by ``time_s`` (module doc); 0 without a trend."""
+        if not (self.established and math.isfinite(self._middle_s) and math.isfinite(time_s)):
+            return 0.0
+        return self._fall_per_s * max(0.0, time_s - self._middle_s)
+
+    def hindered(self, rate_mm_s: float, time_s: float = math.nan) -> bool:
+        """Whether a sample drilling at ``rate_mm_s`` (taken at ``time_s``; without it the
+        drift is not allowed for) is under the reference (module doc)."""
         mid, bar = self._median_and_bar()
         if not (math.isfinite(bar) and math.isfinite(rate_mm_s)):
             return False
-        return rate_mm_s < (1.0 - bar) * mid
+        return rate_mm_s < (1.0 - bar - self.drift_fraction(time_s)) * mid
+
+    def _learn_trend(self) -> None:
+        """The Theil–Sen slope of the reference's samples, downward part, as a fraction of
+        its median per second; and the time of its middle sample."""
+        times, rates = self._times, self._rates
+        self._middle_s = statistics.median(times) if times else math.nan
+        slopes = [
+            (r2 - r1) / (t2 - t1)
+            for (t1, r1), (t2, r2) in itertools.combinations(zip(times, rates, strict=True), 2)
+            if t2 > t1
+        ]
+        mid = statistics.median(rates) if rates else math.nan
+        if not slopes or not mid > 0:
+            self._fall_per_s = 0.0
+            return
+        self._fall_per_s = max(0.0, -statistics.median(slopes) / mid)
 
     def observe(self, time_s: float, rate_mm_s: float, nominal: bool) -> None:
         """Learn a sample of nominal drilling (``nominal``: the held decision) once
@@ -112,9 +153,17 @@ class ProgressReference:
         if math.isfinite(rate_mm_s) and rate_mm_s >= 0:
             self._pending.append((time_s, rate_mm_s))
         delay = self.settings.commit_delay_s
+        joined = False
         while self._pending and self._pending[0][0] <= time_s - delay:
-            self._rates.append(self._pending.popleft()[1])
+            t, rate = self._pending.popleft()
+            self._times.append(t)
+            self._rates.append(rate)
+            joined = True
+        if joined:
+            self._learn_trend()
 
     def reset(self) -> None:
         self._rates.clear()
+        self._times.clear()
         self._pending.clear()
+        self._fall_per_s, self._middle_s = 0.0, math.nan
