@@ -88,9 +88,10 @@ class ProgressReference:
         self._times: deque[float] = deque(maxlen=self.settings.reference_samples)
         self._pending: deque[tuple[float, float]] = deque()
         # The reference's downward trend (a fraction of its median per second, ≥ 0) and the
-        # time of its middle sample, computed when a sample joins it.
+        # time of its middle sample, computed when first asked after a sample joined.
         self._fall_per_s = 0.0
         self._middle_s = math.nan
+        self._trend_stale = False
 
     @property
     def established(self) -> bool:
@@ -115,7 +116,11 @@ class ProgressReference:
     def drift_fraction(self, time_s: float) -> float:
         """How far under the reference's median (a fraction of it) the drill's own downward
         trend may have taken its rate by ``time_s`` (module doc); 0 without a trend."""
-        if not (self.established and math.isfinite(self._middle_s) and math.isfinite(time_s)):
+        if not (self.established and math.isfinite(time_s)):
+            return 0.0
+        if self._trend_stale:
+            self._learn_trend()
+        if not math.isfinite(self._middle_s):
             return 0.0
         return self._fall_per_s * max(0.0, time_s - self._middle_s)
 
@@ -125,11 +130,16 @@ class ProgressReference:
         mid, bar = self._median_and_bar()
         if not (math.isfinite(bar) and math.isfinite(rate_mm_s)):
             return False
+        # The drift only widens the bar: a sample over the noise's bar needs no trend (the
+        # Theil–Sen slope's pairs are taken only for a sample that could be hindered).
+        if not rate_mm_s < (1.0 - bar) * mid:
+            return False
         return rate_mm_s < (1.0 - bar - self.drift_fraction(time_s)) * mid
 
     def _learn_trend(self) -> None:
         """The Theil–Sen slope of the reference's samples, downward part, as a fraction of
         its median per second; and the time of its middle sample."""
+        self._trend_stale = False
         times, rates = self._times, self._rates
         self._middle_s = statistics.median(times) if times else math.nan
         slopes = [
@@ -160,10 +170,10 @@ class ProgressReference:
             self._rates.append(rate)
             joined = True
         if joined:
-            self._learn_trend()
+            self._trend_stale = True
 
     def reset(self) -> None:
         self._rates.clear()
         self._times.clear()
         self._pending.clear()
-        self._fall_per_s, self._middle_s = 0.0, math.nan
+        self._fall_per_s, self._middle_s, self._trend_stale = 0.0, math.nan, False
