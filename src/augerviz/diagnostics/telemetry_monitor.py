@@ -19,6 +19,16 @@ hard      —                                            specific energy up; rop
 corkscr.  tension on the auger (absolute)              —                           —
 ========  ===========================================  ==========================  ========
 
+A stream's first samples have no recent floor when they come: a fault present from the first
+sample whose catches land on them (a sample is instantaneous, and at some periods the samples
+alias the revolution so that the next ones miss the catch for tens of seconds) would never be
+judged. They are judged once, against the four samples after them, on the sample that
+completes those (``opening_torque_catch``, ``opening_bit_catch``): the same rise over the
+level between catches, read backwards, under the same bars. The rotation's dip is not read
+backwards: stick-slip comes with the catch that causes it, which the torque shows, and the
+dip alone is the noisier of the two — against four samples at the wide bar of a learning
+baseline, a noisy drill's speed wanders that far now and then.
+
 The baseline is learnt only from samples on which nothing looks wrong (no signature fired,
 no limit breached, no gap) and is *established* after ``established_samples`` of them; until
 then it is *learning*, its ratios are not used, and :meth:`TelemetryMonitor.discard_learning`
@@ -46,6 +56,7 @@ from augerviz.diagnostics.signatures import (
     dip_ratio,
     fluctuation,
     mse_ratio,
+    opening_catch,
     relative_noise,
     rotation_collapsed,
 )
@@ -63,6 +74,13 @@ _CHOKING_ESTABLISHED_ROWS = 2
 #: A catch or a dip stands this many noise standard deviations out of the baseline's noise:
 #: over the floor of six samples (≈ −1.3 σ) a nominal sample reaches it about once in 10⁴.
 _NOISE_MULTIPLE = 4.5
+#: The stream's first samples, which :func:`~augerviz.diagnostics.signatures.catch_ratio`
+#: cannot judge (it needs two earlier values for a floor), are judged against the four after
+#: them — the floor the running test reads from its recent samples (the second lowest of
+#: four, the median for a dip) — on the sample that completes those
+#: (:func:`~augerviz.diagnostics.signatures.opening_catch`).
+_OPENING_SAMPLES = 2
+_OPENING_FLOOR_SAMPLES = 4
 #: The smallest catch and dip (fractions) however quiet the drill.
 _CATCH_FLOOR = 0.1
 _DIP_FLOOR = 0.04
@@ -105,6 +123,8 @@ class TelemetryMonitor:
         self._recent_rop: deque[float] = deque(maxlen=self.limits.recent_samples)
         self._choking_rows = 0
         self._learnt = 0
+        # (auger torque, bit torque) of the stream's first samples without a gap.
+        self._opening: list[tuple[float, float]] = []
 
     def _baseline(self, key: str) -> float:
         return _median(self._base[key])
@@ -145,6 +165,31 @@ class TelemetryMonitor:
         if not mid > 0:
             return fraction
         return min(fraction, max(floor, relative_noise(values, mid, _NOISE_MULTIPLE)))
+
+    def _opening_catches(self, sample: TelemetrySample, stopped: bool) -> tuple[float, float]:
+        """The auger-torque and bit-torque catches of the stream's first
+        :data:`_OPENING_SAMPLES` samples over the :data:`_OPENING_FLOOR_SAMPLES` after them,
+        on the sample that completes those (zeros on every other sample). A fault present
+        from the first sample whose catches land on the first samples is otherwise never
+        seen: they had no floor when they came, and became the floor of the samples after
+        them."""
+        opening = self._opening
+        values = (sample.auger_torque_Nm, sample.bit_torque_Nm)
+        if (
+            len(opening) >= _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES
+            or sample.has_gap
+            or stopped
+            or not all(math.isfinite(v) for v in values)
+        ):
+            return 0.0, 0.0
+        opening.append(values)
+        if len(opening) < _OPENING_SAMPLES + _OPENING_FLOOR_SAMPLES:
+            return 0.0, 0.0
+        first, later = opening[:_OPENING_SAMPLES], opening[_OPENING_SAMPLES:]
+        return (
+            opening_catch([v[0] for v in first], [v[0] for v in later]),
+            opening_catch([v[1] for v in first], [v[1] for v in later]),
+        )
 
     def update(self, sample: TelemetrySample) -> TelemetryDiagnosis:
         lim = self.limits
@@ -240,6 +285,7 @@ class TelemetryMonitor:
             "rotation_speed_rpm", rpm_base, lim.stick_slip_fraction, _DIP_FLOOR
         )
         dip = dip_ratio(rpm, recent["rotation_speed_rpm"])
+        opening = self._opening_catches(sample, stopped)
         if probs["choking"] == 0:
             probs["binding"] = signature(
                 ramp(
@@ -256,6 +302,7 @@ class TelemetryMonitor:
                 probs["binding"],
                 mark(ramp(catch, torque_bar), "torque_catch"),
                 mark(ramp(dip, rpm_bar) if not stopped else 0.0, "stick_slip"),
+                mark(ramp(opening[0], torque_bar), "opening_torque_catch"),
             )
         hard = 0.0
         if not stopped:
@@ -323,6 +370,7 @@ class TelemetryMonitor:
                     ramp(catch_ratio(bit, recent["bit_torque_Nm"]), lim.catch_fraction),
                     "bit_torque_catch",
                 ),
+                mark(ramp(opening[1], lim.catch_fraction), "opening_bit_catch"),
             )
         if stopped:
             # Jamming is the extreme of binding, choking and bit inclusion (Sec. III.A):
