@@ -252,8 +252,9 @@ def seen_frequencies(
 
 
 def _probe(size: int) -> FloatArray:
-    """A fixed, generic start vector for :func:`null_vectors` (a seeded draw: no structure of
-    ``G`` can make it orthogonal to a null vector except by chance)."""
+    """A fixed, generic start vector for :func:`null_vectors`: the iteration needs it not to be
+    orthogonal to the left null vector ``u_N``, which a seeded draw is not but by chance, and
+    a fixed one makes the result repeatable."""
     probe: FloatArray = np.random.default_rng(size).standard_normal(size)
     return probe / np.linalg.norm(probe)
 
@@ -266,7 +267,7 @@ def null_vectors(matrices: FloatArray) -> FloatArray:
     By inverse iteration: with ``G = U Σ Vᵀ``, ``G⁻¹ b = Σ_i v_i (u_i·b)/σ_i`` weights each
     direction by ``1/σ_i``, so one LU solve from a generic ``b`` leaves the other directions
     at ``σ_N/σ_i`` of the null one. At a natural frequency ``σ_N`` sits at rounding level and
-    the vector is the SVD's to rounding, for a tenth of a batched SVD's work. A stack the
+    the vector is the SVD's to rounding, for about a ninth of a batched SVD's work. A stack the
     solve cannot take (a matrix exactly singular, or a non-finite result) falls back to the
     SVD."""
     g = np.asarray(matrices, dtype=np.float64)
