@@ -290,10 +290,13 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
             page.wait_for_timeout(400)
             page.get_by_role("tab", name="Diagnostics").click(force=True)
             page.wait_for_timeout(200)
-        page.wait_for_timeout(1000)
+        end = time.monotonic() + WAIT_CEILING_S  # the replay goes on however slow the page
         after = _timelines(page)
+        while not all(after[s]["n"] > before[s]["n"] for s in _SOURCES):
+            assert time.monotonic() < end, (before, after)
+            page.wait_for_timeout(500)
+            after = _timelines(page)
         for source in _SOURCES:
-            assert after[source]["n"] > before[source]["n"], (source, before, after)
             assert after[source]["finite"] == after[source]["n"]
             assert _shows_its_data(after[source]) and after[source]["min"] >= 0.0
 
@@ -308,8 +311,15 @@ def test_the_diagnostics_timeline_keeps_growing_whichever_tab_is_open(
         )
         cut = _timelines(page)
         page.get_by_role("button", name=R["play"]).click(force=True)
-        page.wait_for_timeout(2500)
+        end = time.monotonic() + WAIT_CEILING_S  # until both grew past the seek, however slow
+
+        def past_the_seek(drawn: dict[str, Any]) -> bool:
+            return all(drawn[s]["n"] > cut[s]["n"] and drawn[s]["last"] > 100.0 for s in sources)
+
         grown = _timelines(page)
-        for source in ("telemetry", "fused"):
-            assert grown[source]["n"] > cut[source]["n"], (cut, grown)
-            assert grown[source]["last"] > 100.0 and _shows_its_data(grown[source])
+        while not past_the_seek(grown):
+            assert time.monotonic() < end, (cut, grown)
+            page.wait_for_timeout(500)
+            grown = _timelines(page)
+        for source in sources:
+            assert _shows_its_data(grown[source]), grown[source]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import os
+import time
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ import pytest
 from PIL import Image
 
 from helpers.browser import choose, need_browser, served_page, type_number, wait_for_text
-from helpers.explorer_client import wait_for
+from helpers.explorer_client import WAIT_CEILING_S, wait_for
 
 RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
 JAM = "devon2006_jam.h5"
@@ -32,12 +33,21 @@ _FETCH = """async (img) => {
 
 
 def _pictures(page: Any) -> list[np.ndarray]:
-    """The pictures of the visible viser image elements, decoded at their own size."""
+    """The pictures of the visible viser image elements, decoded at their own size. An
+    image replaced while it is read (its blob URL revoked: "Failed to fetch") is left out:
+    the next read sees its successor."""
+    error = pytest.importorskip("playwright.sync_api").Error
     out = []
     for img in page.locator("img[src^='blob:']").all():
-        if img.is_visible():
+        try:
+            if not img.is_visible():
+                continue
             data = bytes(img.evaluate(_FETCH))
-            out.append(np.asarray(Image.open(io.BytesIO(data)).convert("RGB")))
+        except error as e:
+            if "Failed to fetch" not in str(e) and "not attached" not in str(e):
+                raise
+            continue
+        out.append(np.asarray(Image.open(io.BytesIO(data)).convert("RGB")))
     return out
 
 
@@ -76,9 +86,13 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
         assert picture is not None
 
         def shown() -> np.ndarray:
-            pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
-            assert pics, "no spectrogram picture on the page"
-            return pics[0]
+            end = time.monotonic() + WAIT_CEILING_S
+            while True:
+                pics = [p for p in _pictures(page) if p.shape[:2] == picture.base.shape[:2]]
+                if pics:
+                    return pics[0]
+                assert time.monotonic() < end, "no spectrogram picture on the page"
+                page.wait_for_timeout(200)
 
         first = shown()
         left, top, right, bottom = picture.box
@@ -92,11 +106,10 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
         assert expected is not None
         wait_for_text(page, r"t = 150\.0 s")
         assert panel.wait_idle(120.0)
-        deadline = 60
+        end = time.monotonic() + WAIT_CEILING_S
         column = _marker_column(shown(), picture.box)
-        while abs(column - expected) > 2 and deadline:
+        while abs(column - expected) > 2 and time.monotonic() < end:
             page.wait_for_timeout(500)
-            deadline -= 1
             column = _marker_column(shown(), picture.box)
         assert abs(column - expected) <= 2, (column, expected)
         assert abs(_marker_column(first, picture.box) - expected) > 50
