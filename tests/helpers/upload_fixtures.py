@@ -9,7 +9,7 @@ import h5py
 from augerviz.recording.reader import Recording
 from augerviz.recording.writer import write_recording
 
-RECORDINGS = Path(__file__).resolve().parents[1] / "recordings"
+RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
 def declared_huge(path: Path) -> Path:
