@@ -12,6 +12,9 @@ directory), each on two workers, so ``2 N`` workers and ``N`` browsers share the
 run's exit status, wall time and summary line; the log of each failed run is kept and its
 path printed. The exit status is 1 if any run failed.
 
+``--pytest-args "..."``: more pytest options for every run (e.g. ``--durations=30``: the
+slowest tests in each run's log, kept with ``--keep-logs DIR``).
+
 ``--quiet-check``: refuse to start when the load average is over 1 (a quiet figure measured
 beside other work is not one).
 """
@@ -21,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shlex
 import shutil
 import subprocess
 import sys
@@ -67,10 +71,12 @@ class Run:
     log: Path
 
 
-def start(log: Path) -> tuple[subprocess.Popen[bytes], float]:
+def start(log: Path, extra: list[str]) -> tuple[subprocess.Popen[bytes], float]:
     env = {**os.environ, "AUGERVIZ_REQUIRE_BROWSER": "1"}
     with log.open("wb") as out:
-        proc = subprocess.Popen(COMMAND, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(
+            [*COMMAND, *extra], cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, env=env
+        )
     return proc, time.monotonic()
 
 
@@ -87,6 +93,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=1, metavar="R")
     parser.add_argument("--quiet-check", action="store_true")
     parser.add_argument("--keep-logs", type=Path, default=None, metavar="DIR")
+    parser.add_argument("--pytest-args", default="", metavar="ARGS")
     args = parser.parse_args()
     if args.at_once < 1 or args.rounds < 1:
         parser.error("--at-once and --rounds must be at least 1")
@@ -104,7 +111,8 @@ def main() -> None:
     try:
         for r in tqdm(range(args.rounds), desc="rounds", unit="round"):
             busy0, t0 = busy_cpu_s(), time.monotonic()
-            started = [start(work / f"round{r}.{k}.log") for k in range(args.at_once)]
+            extra = shlex.split(args.pytest_args)
+            started = [start(work / f"round{r}.{k}.log", extra) for k in range(args.at_once)]
             done = [finish(p, t, work / f"round{r}.{k}.log") for k, (p, t) in enumerate(started)]
             busy, wall = busy_cpu_s() - busy0, time.monotonic() - t0
             for k, run in enumerate(done):
@@ -118,12 +126,12 @@ def main() -> None:
             )
             runs.extend(done)
         failed = [run for run in runs if run.returncode != 0]
-        if failed:
+        if failed or args.keep_logs:
             keep.mkdir(parents=True, exist_ok=True)
-            for run in failed:
+            for run in runs if args.keep_logs else failed:
                 kept = keep / run.log.name
                 shutil.copy(run.log, kept)
-                print(f"  failed run's log: {kept}")
+                print(f"  {'failed ' if run.returncode else ''}run's log: {kept}")
         walls = sorted(run.wall_s for run in runs)
         print(
             f"\n{len(runs) - len(failed)} of {len(runs)} runs passed; wall time per run "
