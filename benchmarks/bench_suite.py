@@ -12,8 +12,8 @@ directory), each on two workers, so ``2 N`` workers and ``N`` browsers share the
 run's exit status, wall time and summary line; the log of each failed run is kept and its
 path printed. The exit status is 1 if any run failed.
 
-``--pytest-args "..."``: more pytest options for every run (e.g. ``--durations=30``: the
-slowest tests in each run's log, kept with ``--keep-logs DIR``).
+``--pytest-args=ARGS``: more pytest options for every run (``--pytest-args=--durations=30``:
+the slowest tests in each run's log, kept with ``--keep-logs DIR``).
 
 ``--quiet-check``: refuse to start when the load average is over 1 (a quiet figure measured
 beside other work is not one).
