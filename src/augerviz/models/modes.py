@@ -13,6 +13,7 @@ observability above ground is almost zero: the laser cannot see them.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -251,12 +252,15 @@ def seen_frequencies(
     return np.take_along_axis(seen, order, axis=1)[:, :n_observed]
 
 
+@functools.lru_cache(maxsize=16)
 def _probe(size: int) -> FloatArray:
     """A fixed, generic start vector for :func:`null_vectors`: the iteration needs it not to be
     orthogonal to the left null vector ``u_N``, which a seeded draw is not but by chance, and
-    a fixed one makes the result repeatable."""
+    a fixed one makes the result repeatable. Drawn once per size (every depth node asks)."""
     probe: FloatArray = np.random.default_rng(size).standard_normal(size)
-    return probe / np.linalg.norm(probe)
+    probe /= np.linalg.norm(probe)
+    probe.flags.writeable = False
+    return probe
 
 
 def null_vectors(matrices: FloatArray) -> FloatArray:
