@@ -32,7 +32,7 @@ from helpers.browser import (
     type_number,
     wait_for_text,
 )
-from helpers.explorer_client import WAIT_CEILING_S
+from helpers.explorer_client import WAIT_CEILING_S, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORDINGS = ROOT / "recordings"
@@ -156,30 +156,24 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         assert replay.feed.counts["signal"] >= 1
         assert session.plots.timeline.count("telemetry") >= 20
 
-        # Seek to just before the jam, play slowly, pause while the tube is red.
+        # Seek to just before the jam, play slowly, pause while the tube is red. Paused
+        # first: a seek while the 100x run still plays would carry on from 146 s at once, and
+        # no poll would see the position near 146 s.
+        page.get_by_role("button", name=R["pause"]).click(force=True)
+        wait_for(lambda: replay.gui["pause"].disabled)  # not playing (paused or ended)
         type_number(page, R["speed"], 5)
         type_number(page, R["time"], 146)
-        end = time.monotonic() + WAIT_CEILING_S
-        while abs(replay.position_s - 146.0) > 1.0 and time.monotonic() < end:
-            time.sleep(0.05)
 
         def latest_fused() -> tuple[str, float]:
             event = replay.feed.latest.get("fused")
             return (event.condition, event.time_s) if event is not None else ("", -1.0)
 
-        # The 100x run may have been inside the jam: until the seek has reset the stream,
-        # its latest decision (and the page's status) is from after 146 s.
-        end = time.monotonic() + WAIT_CEILING_S
-        while latest_fused()[1] >= 146.0 and time.monotonic() < end:
-            time.sleep(0.05)
+        # Until the seek has reset the stream, the latest decision (and the page's status)
+        # may be from after 146 s (the 100x run may have been inside the jam).
+        wait_for(lambda: abs(replay.position_s - 146.0) <= 1.0 and latest_fused()[1] < 146.0)
         page.get_by_role("button", name=R["play"]).click(force=True)
         # The jam's first fused event is at 150 s.
-        end = time.monotonic() + WAIT_CEILING_S
-        while time.monotonic() < end:
-            condition, at_s = latest_fused()
-            if condition == "jamming" and at_s >= 146.0:
-                break
-            time.sleep(0.05)
+        wait_for(lambda: latest_fused()[0] == "jamming" and latest_fused()[1] >= 146.0)
         wait_for_text(page, "fused: jamming")
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]
