@@ -80,11 +80,21 @@ def start(log: Path, extra: list[str]) -> tuple[subprocess.Popen[bytes], float]:
     return proc, time.monotonic()
 
 
-def finish(proc: subprocess.Popen[bytes], started: float, log: Path) -> Run:
-    rc = proc.wait()
-    wall = time.monotonic() - started
-    lines = [ln for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
-    return Run(rc, wall, lines[-1].strip("= ") if lines else "(no output)", log)
+def finish_all(started: list[tuple[subprocess.Popen[bytes], float, Path]]) -> list[Run]:
+    """Wait for every run of a round, each timed to its own end (polled: waiting in order
+    would read a run that ended first as ending with the one before it)."""
+    ended: dict[int, tuple[int, float]] = {}
+    while len(ended) < len(started):
+        for k, (proc, _t0, _log) in enumerate(started):
+            if k not in ended and (rc := proc.poll()) is not None:
+                ended[k] = (rc, time.monotonic())
+        time.sleep(0.2)
+    runs = []
+    for k, (_proc, t0, log) in enumerate(started):
+        rc, t1 = ended[k]
+        lines = [ln for ln in log.read_text(errors="replace").splitlines() if ln.strip()]
+        runs.append(Run(rc, t1 - t0, lines[-1].strip("= ") if lines else "(no output)", log))
+    return runs
 
 
 def main() -> None:
@@ -112,8 +122,8 @@ def main() -> None:
         for r in tqdm(range(args.rounds), desc="rounds", unit="round"):
             busy0, t0 = busy_cpu_s(), time.monotonic()
             extra = shlex.split(args.pytest_args)
-            started = [start(work / f"round{r}.{k}.log", extra) for k in range(args.at_once)]
-            done = [finish(p, t, work / f"round{r}.{k}.log") for k, (p, t) in enumerate(started)]
+            logs = [work / f"round{r}.{k}.log" for k in range(args.at_once)]
+            done = finish_all([(*start(log, extra), log) for log in logs])
             busy, wall = busy_cpu_s() - busy0, time.monotonic() - t0
             for k, run in enumerate(done):
                 tqdm.write(

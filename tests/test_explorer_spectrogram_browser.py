@@ -69,7 +69,9 @@ def test_the_spectrogram_tab_in_replay(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
     monkeypatch.setenv("AUGERVIZ_RECORDINGS", str(RECORDINGS))
-    with served_page() as (_app, page, session):
+    # The 3D view is drawn only for the guide's picture: the test reads the map's images.
+    guide = bool(os.environ.get("AUGERVIZ_SPECTROGRAM_SCREENSHOT"))
+    with served_page(draw_3d=guide) as (_app, page, session):
         choose(page, LABELS["mode"], "Replay")
         page.get_by_text("Diagnostics received:").first.wait_for()
         choose(page, R["recording"], JAM)

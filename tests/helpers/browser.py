@@ -33,6 +33,31 @@ PAGE_TIMEOUT_MS = 120_000
 TEST_DPR = 0.5
 
 
+#: Test pages whose test reads nothing of the 3D view do not draw it: its wrapper is hidden,
+#: and viser stops drawing a canvas that is out of view (its ``useInView``). Software WebGL
+#: otherwise spends about a core while a replay updates the scene (colours, depth), and the
+#: control panel and the charts (what those tests read) stay as they are. The style sheet is
+#: on every test page, enabled or not (:func:`draw_3d_view` switches it).
+HIDE_3D_VIEW_JS = """hidden => document.addEventListener("DOMContentLoaded", () => {
+  const style = document.createElement("style");
+  style.id = "augerviz-test-no-3d";
+  style.textContent =
+    "div:has(> div > div > canvas[data-engine]) { display: none !important; }";
+  document.head.appendChild(style);
+  style.disabled = !hidden;
+})"""
+
+
+def draw_3d_view(page: Any, drawn: bool) -> None:
+    """Draw the 3D view of a :func:`served_page` page or stop drawing it (see
+    :data:`HIDE_3D_VIEW_JS`); always drawn at :func:`full_quality`."""
+    hidden = not (drawn or full_quality())
+    page.evaluate(
+        "hidden => { document.getElementById('augerviz-test-no-3d').disabled = !hidden; }",
+        hidden,
+    )
+
+
 def full_quality() -> bool:
     """Whether pages draw as a user sees them (a screenshot for the README is being taken)."""
     return bool(os.environ.get("AUGERVIZ_SCREENSHOT"))
@@ -133,10 +158,12 @@ def chart(page: Any, prefix: str) -> dict[str, Any] | None:
 
 
 @contextmanager
-def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
+def served_page(*, draw_3d: bool = False, **app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
     """An :class:`~augerviz.explorer.app.ExplorerApp` (``app_kwargs``) and a Chromium page on
     it, past the first readout: ``(app, page, session)``, the tube standing still (software
-    WebGL redraws a moving tube at about a frame a second, which slows every action)."""
+    WebGL redraws a moving tube at about a frame a second, which slows every action). The 3D
+    view is drawn only with ``draw_3d`` (or at :func:`full_quality`): see
+    :data:`HIDE_3D_VIEW_JS`."""
     sync_api = pytest.importorskip("playwright.sync_api")
     from augerviz.explorer.app import LABELS, ExplorerApp
 
@@ -148,8 +175,10 @@ def served_page(**app_kwargs: Any) -> Iterator[tuple[Any, Any, Any]]:
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.set_default_timeout(PAGE_TIMEOUT_MS)
+                hidden = not (draw_3d or full_quality())
+                page.add_init_script(f"({HIDE_3D_VIEW_JS})({str(hidden).lower()});")
                 page.goto(page_url(app.url))
-                page.wait_for_selector("canvas", timeout=PAGE_TIMEOUT_MS)
+                page.wait_for_selector("canvas", state="attached", timeout=PAGE_TIMEOUT_MS)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=PAGE_TIMEOUT_MS)
                 (session,) = app.wait_for_sessions(1)
                 session.controls.animate.value = False  # (sent to the page)
