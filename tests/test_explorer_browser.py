@@ -79,15 +79,13 @@ def _sees_the_tube_move(page, session) -> None:
 
 
 @contextmanager
-def _served_page(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, *, draw_3d: bool = False
-) -> Iterator[tuple[Any, Any]]:
+def _served_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[tuple[Any, Any]]:
     """:func:`~helpers.browser.served_page` of an explorer started from ``tmp_path`` (not the
     checkout: it must find the bundled recordings by itself): ``(app, page)``."""
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("AUGERVIZ_SESSIONS", str(tmp_path / "sessions"))
     monkeypatch.delenv("AUGERVIZ_RECORDINGS", raising=False)
-    with served_page(draw_3d=draw_3d) as (app, page, _session):
+    with served_page() as (app, page, _session):
         yield app, page
 
 
@@ -101,7 +99,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     from augerviz.models.faults import DrillState, natural_frequencies_hz
 
     screenshot = Path(os.environ.get("AUGERVIZ_SCREENSHOT") or tmp_path / "screenshot.png")
-    with _served_page(tmp_path, monkeypatch, draw_3d=True) as (app, page):
+    with _served_page(tmp_path, monkeypatch) as (app, page):
         assert app.context.recordings_dir == RECORDINGS
         for label in (LABELS["length"], LABELS["kd"], LABELS["jam_strength"]):
             assert page.get_by_text(label).count() >= 1
@@ -128,6 +126,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
         # The tube animates from bone poses alone (the geometry was sent once):
         # two pictures a quarter period apart differ where the tube is.
+        draw_3d_view(page, True)  # (test pages draw it only when the test reads it)
         session.controls.animate.value = True
         _sees_the_tube_move(page, session)
 
@@ -138,7 +137,7 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         while session.controls.animate.value and time.monotonic() < end:
             time.sleep(0.05)
         assert not session.controls.animate.value
-        # Nothing below reads the 3D view but the README's screenshot (full quality).
+        # Nothing below reads the 3D view but the README's screenshot (at full quality).
         draw_3d_view(page, False)
 
         # Replay: open the jam recording and play it fast; the timeline grows.

@@ -255,8 +255,9 @@ def test_number_boxes_keep_to_their_sliders_and_the_camera_frames_the_rig() -> N
     need_browser()
     from augerviz.explorer.camera import camera_framing, rig_extent_m
 
-    # (drawn: the camera is the one the browser's 3D view reports)
-    with served_page(draw_3d=True, use_networks=False) as (_app, page, session):
+    # (The 3D view is not drawn: the camera the browser reports is its three.js camera,
+    # drawn or not, and the test reads no pixel.)
+    with served_page(use_networks=False) as (_app, page, session):
         # The camera at start-up shows the default rig whole.
         wait_for(lambda: session.framed is not None)
         type_number(page, LABELS["length"], 3.75)
