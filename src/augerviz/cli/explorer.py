@@ -105,10 +105,16 @@ def _serve(args: argparse.Namespace) -> int:
     if not 0 <= args.port <= 65535:
         raise InputError(f"port = {args.port}: must be between 0 and 65535")
     from augerviz.explorer.access import AccessGuard, resolve_token
-    from augerviz.explorer.app import ExplorerApp
+    from augerviz.explorer.binding import check_bindable
 
+    # Host, port and access options are checked before the explorer's imports (viser, the
+    # pipeline: seconds of start-up): a mistyped option is told at once. (The app checks the
+    # address again when it binds.)
+    check_bindable(args.host, args.port)
     token = resolve_token(args.token, args.host)
     access = AccessGuard(args.host, args.port, args.allow_origin, token)
+    from augerviz.explorer.app import ExplorerApp
+
     app = ExplorerApp(
         args.host,
         args.port,
