@@ -113,6 +113,7 @@ def test_the_token_is_needed_for_the_websocket_and_the_page() -> None:
         with pytest.raises(urllib.error.HTTPError) as refused:
             urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=WAIT_CEILING_S)
         assert refused.value.code == 403
+        refused.value.close()  # (an open response holds the server's stop for seconds)
         with urllib.request.urlopen(app.url, timeout=WAIT_CEILING_S) as page:
             assert b"<html" in page.read().lower()
             cookie = page.headers["Set-Cookie"]

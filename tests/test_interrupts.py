@@ -204,7 +204,7 @@ from augerviz.cli.interrupts import checkpoint, staged
 
 def signalled():
     signal.raise_signal(signal.SIGINT)  # Ctrl-C, here (the handler runs before this returns)
-    time.sleep(5)
+    time.sleep(0.5)  # work after it (reached only where the signal comes too late)
 
 def handler(args):
 {body}
