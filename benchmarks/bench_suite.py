@@ -1,14 +1,14 @@
 """The test suite's wall time, quiet and under contention.
 
 Run: ``.venv/bin/python benchmarks/bench_suite.py`` — the README's test command
-(``python -m pytest -q``, its ``addopts`` included: two workers) once, from the checkout:
+(``python -m pytest -q``, its ``addopts`` included: three workers) once, from the checkout:
 its wall time, the CPU seconds the whole machine was busy meanwhile (``/proc/stat``: the
 browser's processes, which a ``getrusage`` of pytest does not see, included) and its summary
 line. Not pinned: the suite is meant to use the machine.
 
 ``--at-once N --rounds R``: contention. ``R`` rounds of ``N`` suites started together in the
 same checkout (a test never writes into it: every test works in its own temporary
-directory), each on two workers, so ``2 N`` workers and ``N`` browsers share the cores. Every
+directory), each on three workers, so ``3 N`` workers and ``N`` browsers share the cores. Every
 run's exit status, wall time and summary line; the log of each failed run is kept and its
 path printed. The exit status is 1 if any run failed.
 
