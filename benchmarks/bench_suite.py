@@ -118,10 +118,10 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="bench_suite_"))
     keep = args.keep_logs or ROOT / "build" / "bench_suite"
     runs: list[Run] = []
+    extra = shlex.split(args.pytest_args)
     try:
         for r in tqdm(range(args.rounds), desc="rounds", unit="round"):
             busy0, t0 = busy_cpu_s(), time.monotonic()
-            extra = shlex.split(args.pytest_args)
             logs = [work / f"round{r}.{k}.log" for k in range(args.at_once)]
             done = finish_all([(*start(log, extra), log) for log in logs])
             busy, wall = busy_cpu_s() - busy0, time.monotonic() - t0

@@ -176,8 +176,13 @@ def test_explorer_in_the_browser(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         # may be from after 146 s (the 100x run may have been inside the jam).
         wait_for(lambda: abs(replay.position_s - 146.0) <= 1.0 and latest_fused()[1] < 146.0)
         page.get_by_role("button", name=R["play"]).click(force=True)
+
         # The jam's first fused event is at 150 s.
-        wait_for(lambda: latest_fused()[0] == "jamming" and latest_fused()[1] >= 146.0)
+        def jammed_after_the_seek() -> bool:  # (one event read: condition and time agree)
+            condition, at_s = latest_fused()
+            return condition == "jamming" and at_s >= 146.0
+
+        wait_for(jammed_after_the_seek)
         wait_for_text(page, "fused: jamming")
         page.get_by_role("button", name=R["pause"]).click(force=True)
         red = FAULT_COLOURS["jamming"]

@@ -51,11 +51,14 @@ HIDE_3D_VIEW_JS = """hidden => document.addEventListener("DOMContentLoaded", () 
 def draw_3d_view(page: Any, drawn: bool) -> None:
     """Draw the 3D view of a :func:`served_page` page or stop drawing it (see
     :data:`HIDE_3D_VIEW_JS`); always drawn at :func:`full_quality`."""
-    hidden = not (drawn or full_quality())
     page.evaluate(
         "hidden => { document.getElementById('augerviz-test-no-3d').disabled = !hidden; }",
-        hidden,
+        _hides_3d_view(drawn),
     )
+
+
+def _hides_3d_view(drawn: bool) -> bool:
+    return not (drawn or full_quality())
 
 
 def full_quality() -> bool:
@@ -175,8 +178,8 @@ def served_page(*, draw_3d: bool = False, **app_kwargs: Any) -> Iterator[tuple[A
             try:
                 page = browser.new_page(viewport={"width": 1280, "height": 800})
                 page.set_default_timeout(PAGE_TIMEOUT_MS)
-                hidden = not (draw_3d or full_quality())
-                page.add_init_script(f"({HIDE_3D_VIEW_JS})({str(hidden).lower()});")
+                hidden = str(_hides_3d_view(draw_3d)).lower()
+                page.add_init_script(f"({HIDE_3D_VIEW_JS})({hidden});")
                 page.goto(page_url(app.url))
                 page.wait_for_selector("canvas", state="attached", timeout=PAGE_TIMEOUT_MS)
                 page.get_by_text(LABELS["depth"]).first.wait_for(timeout=PAGE_TIMEOUT_MS)
